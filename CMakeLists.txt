@@ -1,0 +1,96 @@
+cmake_minimum_required(VERSION 3.25)
+project(alcal VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(ALCAL_OPENMP "Parallel selectors and batched kernels with OpenMP" ON)
+option(ALCAL_NATIVE "Compile for this machine's instruction set (-march=native)" ON)
+option(ALCAL_BUILD_CLI "Build the alcal command-line tool (CLI11, fmt, toml++)" ON)
+option(ALCAL_BUILD_TESTS "Build the doctest suite" ON)
+option(ALCAL_BUILD_BENCH "Build the Google Benchmark runner" ON)
+option(ALCAL_NLOPT "Build the NLopt DIRECT backend (reference and optional optimizer)" ON)
+option(ALCAL_BENCH_TORCH "Add LibTorch peers to the benchmarks" OFF)
+option(ALCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+if(ALCAL_OPENMP)
+  find_package(OpenMP REQUIRED)
+endif()
+
+# Warnings for our own targets only.
+function(alcal_warnings target)
+  target_compile_options(${target} PRIVATE $<BUILD_INTERFACE:-Wall -Wextra -Wpedantic>)
+  # GCC 12 reports false positives inside Eigen's inlined AVX-512 kernels (partial
+  # packets of 7-vectors); they point into system headers, not at our code.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${target} PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized -Wno-restrict)
+  endif()
+endfunction()
+
+if(ALCAL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(ALCAL_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+# --- alcal_core: kinematics, nn, select, opt, calib. Needs only Eigen (OpenMP optional).
+file(GLOB ALCAL_CORE_SOURCES CONFIGURE_DEPENDS
+  src/kinematics/*.cpp src/nn/*.cpp src/select/*.cpp src/opt/*.cpp src/calib/*.cpp)
+add_library(alcal_core ${ALCAL_CORE_SOURCES})
+add_library(alcal::core ALIAS alcal_core)
+target_include_directories(alcal_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(alcal_core PUBLIC Eigen3::Eigen)
+if(ALCAL_OPENMP)
+  target_link_libraries(alcal_core PUBLIC OpenMP::OpenMP_CXX)
+  target_compile_definitions(alcal_core PUBLIC ALCAL_HAVE_OPENMP=1)
+endif()
+alcal_warnings(alcal_core)
+
+# --- alcal_io: files (CSV, robot TOML, experiment grids), atomic writes. toml++.
+find_package(tomlplusplus 3 REQUIRED)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/icub_right_arm.toml ALCAL_EMBEDDED_ROBOT)
+configure_file(src/io/embedded_robot.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_robot.cpp @ONLY)
+file(GLOB ALCAL_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
+add_library(alcal_io ${ALCAL_IO_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/embedded_robot.cpp)
+add_library(alcal::io ALIAS alcal_io)
+target_link_libraries(alcal_io PUBLIC alcal_core PRIVATE tomlplusplus::tomlplusplus)
+alcal_warnings(alcal_io)
+
+# --- alcal_nlopt: NLopt's DIRECT behind our optimizer interface.
+if(ALCAL_NLOPT)
+  find_package(NLopt 2.7 REQUIRED)
+  file(GLOB ALCAL_NLOPT_SOURCES CONFIGURE_DEPENDS src/opt_nlopt/*.cpp)
+  add_library(alcal_nlopt ${ALCAL_NLOPT_SOURCES})
+  add_library(alcal::nlopt ALIAS alcal_nlopt)
+  target_link_libraries(alcal_nlopt PUBLIC alcal_core PRIVATE NLopt::nlopt)
+  target_compile_definitions(alcal_nlopt PUBLIC ALCAL_HAVE_NLOPT=1)
+  alcal_warnings(alcal_nlopt)
+endif()
+
+# --- the CLI
+if(ALCAL_BUILD_CLI)
+  find_package(CLI11 REQUIRED)
+  find_package(fmt REQUIRED)
+  file(GLOB ALCAL_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
+  add_executable(alcal ${ALCAL_CLI_SOURCES})
+  target_link_libraries(alcal PRIVATE alcal_io CLI11::CLI11 fmt::fmt)
+  if(ALCAL_NLOPT)
+    target_link_libraries(alcal PRIVATE alcal_nlopt)
+  endif()
+  alcal_warnings(alcal)
+endif()
+
+if(ALCAL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(ALCAL_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,8 @@
+find_package(benchmark REQUIRED)
+file(GLOB ALCAL_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
+add_executable(alcal-bench ${ALCAL_BENCH_SOURCES})
+target_link_libraries(alcal-bench PRIVATE alcal_io benchmark::benchmark_main)
+if(ALCAL_NLOPT)
+  target_link_libraries(alcal-bench PRIVATE alcal_nlopt NLopt::nlopt)
+endif()
+alcal_warnings(alcal-bench)

@@ -1,0 +1,34 @@
+#include <benchmark/benchmark.h>
+
+#include "alcal/io/robot_file.hpp"
+#include "alcal/kinematics/sampling.hpp"
+
+using namespace alcal;
+
+// One iCub pose (FK + Shepperd quaternion), configurations cycled from a fixed set.
+static void BM_ForwardKinematics(benchmark::State& state) {
+  const DhChain chain = default_robot();
+  Rng rng(1);
+  const Eigen::MatrixXd Q = sample_configurations(chain, 1024, rng);
+  Eigen::Index i = 0;
+  for (auto _ : state) {
+    Vector7d p = pose_vector(chain.forward(Q.col(i).data()));
+    benchmark::DoNotOptimize(p);
+    i = (i + 1) & 1023;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_ForwardKinematics);
+
+// Batched FK over N configurations with T threads: items = poses.
+static void BM_ForwardKinematicsBatch(benchmark::State& state) {
+  const DhChain chain = default_robot();
+  Rng rng(1);
+  const Eigen::MatrixXd Q = sample_configurations(chain, state.range(0), rng);
+  for (auto _ : state) {
+    Eigen::MatrixXd Y = chain.forward_batch(Q, static_cast<int>(state.range(1)));
+    benchmark::DoNotOptimize(Y.data());
+  }
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+BENCHMARK(BM_ForwardKinematicsBatch)->ArgNames({"n", "threads"})->Args({20000, 1})->Args({20000, 2})->UseRealTime();

@@ -1,0 +1,27 @@
+#pragma once
+// Library error types. The library never prints; it throws these with a message
+// that names the file, line, field or option at fault.
+#include <stdexcept>
+#include <string>
+
+namespace alcal {
+
+// A bad option value or a bad description (robot file field, preset, selector options).
+struct ConfigError : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
+};
+
+// A file that cannot be read or written, or whose contents are malformed.
+struct FileError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace alcal
+
+// Internal consistency checks in hot loops; compiled out in Release.
+#ifdef NDEBUG
+#define ALCAL_ASSERT(cond) ((void)0)
+#else
+#include <cassert>
+#define ALCAL_ASSERT(cond) assert(cond)
+#endif

@@ -1,0 +1,61 @@
+#include "cli_common.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+
+#include <fmt/core.h>
+
+#include "alcal/io/atomic_file.hpp"
+#include "alcal/io/robot_file.hpp"
+
+namespace alcal::cli {
+namespace {
+double now_seconds() {
+  using namespace std::chrono;
+  return duration<double>(steady_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+void add_robot_option(CLI::App* app, std::string& path, const char* what) {
+  app->add_option("--robot", path, std::string(what) + "; default: the embedded iCub right arm")
+      ->check(CLI::ExistingFile);
+}
+
+DhChain load_robot_or_default(const std::string& path) {
+  return path.empty() ? default_robot() : load_robot(path);
+}
+
+void write_output(const std::string& path, const std::string& text) {
+  if (path.empty())
+    std::fwrite(text.data(), 1, text.size(), stdout);
+  else
+    write_file_atomically(path, text);
+}
+
+Progress::Progress(std::string label)
+    : label_(std::move(label)), tty_(::isatty(2) != 0), start_(now_seconds()) {}
+
+void Progress::update(double fraction, const std::string& detail) {
+  const double t = now_seconds() - start_;
+  // Plain lines at most every 5 s (logs stay short); a bar at most 10 times a second.
+  if (t - last_print_ < (tty_ ? 0.1 : 5.0) && fraction < 1.0) return;
+  last_print_ = t;
+  const double eta = fraction > 0 ? t * (1 - fraction) / fraction : 0;
+  if (tty_) {
+    const int width = 30, filled = static_cast<int>(fraction * width);
+    fmt::print(stderr, "\r{} [{}{}] {:5.1f}% {} ETA {:.0f}s   ", label_, std::string(filled, '#'),
+               std::string(width - filled, '.'), 100 * fraction, detail, eta);
+  } else {
+    fmt::print(stderr, "{}: {:5.1f}% {} (elapsed {:.0f}s, ETA {:.0f}s)\n", label_, 100 * fraction,
+               detail, t, eta);
+  }
+  std::fflush(stderr);
+}
+
+void Progress::done() {
+  if (tty_) fmt::print(stderr, "\n");
+}
+
+}  // namespace alcal::cli

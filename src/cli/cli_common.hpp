@@ -1,0 +1,46 @@
+#pragma once
+// Shared pieces of the CLI subcommands: robot loading, output, progress.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "alcal/kinematics/dh_chain.hpp"
+
+namespace alcal::cli {
+
+// Each subcommand registers itself and returns the action run when it is chosen.
+using Action = std::function<int()>;
+struct Command {
+  CLI::App* app;
+  Action run;
+};
+
+// Adds --robot FILE (default: the embedded iCub right arm).
+void add_robot_option(CLI::App* app, std::string& path, const char* what = "robot description (TOML)");
+DhChain load_robot_or_default(const std::string& path);
+
+// Writes text to `path` atomically, or to stdout when path is empty.
+void write_output(const std::string& path, const std::string& text);
+
+// A progress line: a bar on a terminal (stderr), plain lines otherwise.
+class Progress {
+ public:
+  explicit Progress(std::string label);
+  void update(double fraction, const std::string& detail);
+  void done();
+
+ private:
+  std::string label_;
+  bool tty_;
+  double start_;
+  double last_print_ = -1;
+};
+
+void register_kinematics_commands(CLI::App& app, std::vector<Command>& out);
+void register_nn_commands(CLI::App& app, std::vector<Command>& out);
+void register_select_commands(CLI::App& app, std::vector<Command>& out);
+void register_calib_commands(CLI::App& app, std::vector<Command>& out);
+
+}  // namespace alcal::cli

@@ -1,0 +1,95 @@
+// alcal fk | sample | perturb
+#include <fmt/core.h>
+
+#include "alcal/core/error.hpp"
+#include "alcal/core/rng.hpp"
+#include "alcal/io/atomic_file.hpp"
+#include "alcal/io/csv.hpp"
+#include "alcal/io/robot_file.hpp"
+#include "alcal/kinematics/sampling.hpp"
+#include "alcal/kinematics/true_robot.hpp"
+#include "cli_common.hpp"
+
+namespace alcal::cli {
+
+void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
+  {
+    auto* c = app.add_subcommand("fk", "Forward kinematics: poses of the configurations in a CSV file");
+    auto robot = std::make_shared<std::string>();
+    auto in = std::make_shared<std::string>();
+    auto outp = std::make_shared<std::string>();
+    auto clamp = std::make_shared<bool>(false);
+    add_robot_option(c, *robot);
+    c->add_option("--in", *in, "configurations CSV (q0..q6 in degrees)")->required()->check(CLI::ExistingFile);
+    c->add_option("--out", *outp, "output CSV (q columns then x,y,z,qw,qx,qy,qz); stdout if omitted");
+    c->add_flag("--clamp", *clamp, "clamp angles outside the limits instead of rejecting them");
+    out.push_back({c, [=] {
+                     const DhChain chain = load_robot_or_default(*robot);
+                     Dataset d = read_dataset(*in, chain, {.require_labels = false, .clamp = *clamp});
+                     d.Y = chain.forward_batch(d.Q);
+                     write_output(*outp, format_dataset(d));
+                     return 0;
+                   }});
+  }
+  {
+    auto* c = app.add_subcommand("sample", "Uniform random configurations within the limits (optionally labeled)");
+    struct Opts {
+      std::string robot, true_robot, out;
+      long long n = 0;
+      std::uint64_t seed = 1;
+      bool label = false;
+      MeasurementNoise noise;
+    };
+    auto o = std::make_shared<Opts>();
+    add_robot_option(c, o->robot);
+    c->add_option("--n", o->n, "number of configurations")->required()->check(CLI::Range(1LL, 100000000LL));
+    c->add_option("--seed", o->seed, "random seed")->required();
+    c->add_flag("--label", o->label, "append the measured pose (x,y,z,qw,qx,qy,qz) to each row");
+    c->add_option("--true-robot", o->true_robot, "robot that produces the labels (default: --robot)")->check(CLI::ExistingFile);
+    c->add_option("--noise-pos", o->noise.position_mm, "measurement noise on position, per axis [mm]")->check(CLI::NonNegativeNumber);
+    c->add_option("--noise-rot", o->noise.rotation_deg, "measurement noise on orientation, per axis [deg]")->check(CLI::NonNegativeNumber);
+    c->add_option("--out", o->out, "output CSV")->required();
+    out.push_back({c, [=] {
+                     const DhChain chain = load_robot_or_default(o->robot);
+                     Rng rng(o->seed);
+                     Dataset d;
+                     d.Q = sample_configurations(chain, o->n, rng);
+                     if (o->label) {
+                       const DhChain labeler = o->true_robot.empty() ? chain : load_robot(o->true_robot);
+                       if (labeler.dof() != chain.dof())
+                         throw ConfigError("--true-robot " + o->true_robot + " has " + std::to_string(labeler.dof()) +
+                                           " joints, --robot has " + std::to_string(chain.dof()));
+                       Rng noise_rng = rng.fork(1);
+                       d.Y = measure_batch(labeler, d.Q, o->noise, noise_rng);
+                     } else if (!o->true_robot.empty() || o->noise.position_mm > 0 || o->noise.rotation_deg > 0) {
+                       throw ConfigError("--true-robot, --noise-pos and --noise-rot need --label");
+                     }
+                     write_dataset(o->out, d);
+                     return 0;
+                   }});
+  }
+  {
+    auto* c = app.add_subcommand("perturb", "Write a true robot: the nominal DH parameters with seeded Gaussian errors");
+    struct Opts {
+      std::string robot, out;
+      std::uint64_t seed = 1;
+      PerturbationSigmas s;
+    };
+    auto o = std::make_shared<Opts>();
+    add_robot_option(c, o->robot, "nominal robot description (TOML)");
+    c->add_option("--seed", o->seed, "random seed")->required();
+    c->add_option("--sigma-a", o->s.a_mm, "std of each link's a [mm]")->check(CLI::NonNegativeNumber);
+    c->add_option("--sigma-d", o->s.d_mm, "std of each link's d [mm]")->check(CLI::NonNegativeNumber);
+    c->add_option("--sigma-alpha", o->s.alpha_deg, "std of each link's alpha [deg]")->check(CLI::NonNegativeNumber);
+    c->add_option("--sigma-offset", o->s.offset_deg, "std of each link's theta offset [deg]")->check(CLI::NonNegativeNumber);
+    c->add_option("--out", o->out, "output robot TOML")->required();
+    out.push_back({c, [=] {
+                     const DhChain chain = load_robot_or_default(o->robot);
+                     Rng rng(o->seed);
+                     write_file_atomically(o->out, robot_to_toml(perturb(chain, o->s, rng)));
+                     return 0;
+                   }});
+  }
+}
+
+}  // namespace alcal::cli

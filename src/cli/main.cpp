@@ -1,0 +1,33 @@
+// alcal: active-learning self-calibration of robot arms. The CLI is the only place
+// that prints; library errors arrive as exceptions and end in a message and exit 1.
+#include <cstdio>
+#include <exception>
+
+#include <fmt/core.h>
+
+#include "cli_common.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"alcal: active-learning self-calibration of robot arms (MLP + GSx/iGS/McD + DIRECT)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "alcal 0.1.0");
+  std::vector<alcal::cli::Command> commands;
+  alcal::cli::register_kinematics_commands(app, commands);
+  alcal::cli::register_nn_commands(app, commands);
+  alcal::cli::register_select_commands(app, commands);
+  alcal::cli::register_calib_commands(app, commands);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    for (auto& c : commands)
+      if (c.app->parsed()) return c.run();
+  } catch (const std::exception& e) {
+    std::fflush(stdout);
+    fmt::print(stderr, "alcal: error: {}\n", e.what());
+    return 1;
+  }
+  return 1;
+}

@@ -1,0 +1,170 @@
+#include "alcal/io/robot_file.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include <toml++/toml.h>
+
+#include "alcal/core/error.hpp"
+#include "alcal/io/atomic_file.hpp"
+
+namespace alcal {
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+struct Context {
+  const std::string& source;
+  std::string where(const toml::node& n) const {
+    return source + ":" + std::to_string(n.source().begin.line) + ": ";
+  }
+};
+
+double number(const Context& ctx, const toml::table& t, const std::string& key,
+              const std::string& owner, bool* present = nullptr) {
+  const toml::node* n = t.get(key);
+  if (present) *present = n != nullptr;
+  if (!n) {
+    if (present) return 0;
+    throw ConfigError(ctx.where(t) + owner + ": missing field '" + key + "'");
+  }
+  std::optional<double> v = n->value<double>();
+  if (!v || !(n->is_floating_point() || n->is_integer()))
+    throw ConfigError(ctx.where(*n) + owner + ": field '" + key + "' must be a number");
+  if (!std::isfinite(*v))
+    throw ConfigError(ctx.where(*n) + owner + ": field '" + key + "' must be finite");
+  return *v;
+}
+
+Pose parse_base(const Context& ctx, const toml::node& node) {
+  const toml::array* rows = node.as_array();
+  auto bad = [&](const std::string& why) {
+    return ConfigError(ctx.where(node) + "field 'base': " + why);
+  };
+  if (!rows || rows->size() != 4) throw bad("must be a 4x4 array of numbers");
+  Eigen::Matrix4d M;
+  for (int r = 0; r < 4; ++r) {
+    const toml::array* row = (*rows)[r].as_array();
+    if (!row || row->size() != 4) throw bad("row " + std::to_string(r) + " must have 4 numbers");
+    for (int c = 0; c < 4; ++c) {
+      std::optional<double> v = (*row)[c].value<double>();
+      if (!v || !std::isfinite(*v))
+        throw bad("row " + std::to_string(r) + ", column " + std::to_string(c) +
+                  " must be a finite number");
+      M(r, c) = *v;
+    }
+  }
+  Pose p;
+  p.R = M.topLeftCorner<3, 3>();
+  p.t = M.topRightCorner<3, 1>();
+  if ((p.R.transpose() * p.R - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
+      p.R.determinant() < 0 || M.row(3).cwiseAbs().sum() != 1.0 || M(3, 3) != 1.0)
+    throw bad("must be a rigid transform (orthonormal rotation, last row 0 0 0 1)");
+  return p;
+}
+
+}  // namespace
+
+DhChain parse_robot(const std::string& text, const std::string& source) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw ConfigError(source + ":" + std::to_string(e.source().begin.line) + ":" +
+                      std::to_string(e.source().begin.column) + ": " +
+                      std::string(e.description()));
+  }
+  const Context ctx{source};
+  std::string name = "robot";
+  if (const toml::node* n = root.get("name")) {
+    if (!n->is_string()) throw ConfigError(ctx.where(*n) + "field 'name' must be a string");
+    name = *n->value<std::string>();
+  }
+  Pose base;
+  if (const toml::node* n = root.get("base")) base = parse_base(ctx, *n);
+  const toml::node* links_node = root.get("link");
+  const toml::array* links = links_node ? links_node->as_array() : nullptr;
+  if (!links || links->empty())
+    throw ConfigError(source + ": no [[link]] tables (a robot needs at least one link)");
+  std::vector<DhLink> out;
+  for (std::size_t i = 0; i < links->size(); ++i) {
+    const std::string owner = "link " + std::to_string(i);
+    const toml::table* t = (*links)[i].as_table();
+    if (!t) throw ConfigError(ctx.where((*links)[i]) + owner + ": must be a table");
+    for (auto&& [key, value] : *t) {
+      const std::string k(key.str());
+      if (k != "a" && k != "d" && k != "alpha" && k != "offset" && k != "fixed" && k != "min" &&
+          k != "max")
+        throw ConfigError(ctx.where(value) + owner + ": unknown field '" + k + "'");
+    }
+    DhLink l;
+    l.a = number(ctx, *t, "a", owner);
+    l.d = number(ctx, *t, "d", owner);
+    l.alpha = number(ctx, *t, "alpha", owner) * kDeg;
+    l.offset = number(ctx, *t, "offset", owner) * kDeg;
+    bool has_fixed = false, has_min = false, has_max = false;
+    const double fixed = number(ctx, *t, "fixed", owner, &has_fixed);
+    const double lo = number(ctx, *t, "min", owner, &has_min);
+    const double hi = number(ctx, *t, "max", owner, &has_max);
+    if (has_fixed && (has_min || has_max))
+      throw ConfigError(ctx.where(*t) + owner + ": give either 'fixed' or 'min'/'max', not both");
+    if (!has_fixed && !(has_min && has_max))
+      throw ConfigError(ctx.where(*t) + owner + ": missing field '" +
+                        std::string(has_min ? "max" : "min") +
+                        "' (an active joint needs min and max; a fixed link needs 'fixed')");
+    if (has_fixed) {
+      l.fixed = true;
+      l.fixed_value = fixed * kDeg;
+    } else {
+      if (lo > hi)
+        throw ConfigError(ctx.where(*t) + owner + ": min (" + std::to_string(lo) + ") > max (" +
+                          std::to_string(hi) + ")");
+      l.min = lo * kDeg;
+      l.max = hi * kDeg;
+    }
+    out.push_back(l);
+  }
+  bool any_active = false;
+  for (const DhLink& l : out) any_active |= !l.fixed;
+  if (!any_active) throw ConfigError(source + ": no active joint (every link is 'fixed')");
+  return DhChain(std::move(out), base, name);
+}
+
+DhChain load_robot(const std::string& path) { return parse_robot(read_file(path), path); }
+
+DhChain default_robot() { return parse_robot(default_robot_toml(), "<embedded icub_right_arm>"); }
+
+std::string robot_to_toml(const DhChain& chain) {
+  auto num = [](double v) {
+    char b[40];
+    std::snprintf(b, sizeof b, "%.17g", v);
+    return std::string(b);
+  };
+  std::string s = "# Written by alcal. Lengths in mm, angles in degrees.\n";
+  s += "name = \"" + chain.name() + "\"\n";
+  const Pose& B = chain.base();
+  if (!B.R.isIdentity(0) || !B.t.isZero(0)) {
+    s += "base = [";
+    for (int r = 0; r < 4; ++r) {
+      s += r ? ", [" : "[";
+      for (int c = 0; c < 4; ++c) {
+        const double v = r < 3 ? (c < 3 ? B.R(r, c) : B.t[r]) : (c < 3 ? 0.0 : 1.0);
+        s += (c ? ", " : "") + num(v);
+      }
+      s += "]";
+    }
+    s += "]\n";
+  }
+  for (const DhLink& l : chain.links()) {
+    s += "\n[[link]]\n";
+    s += "a = " + num(l.a) + "\nd = " + num(l.d) + "\nalpha = " + num(l.alpha / kDeg) +
+         "\noffset = " + num(l.offset / kDeg) + "\n";
+    if (l.fixed)
+      s += "fixed = " + num(l.fixed_value / kDeg) + "\n";
+    else
+      s += "min = " + num(l.min / kDeg) + "\nmax = " + num(l.max / kDeg) + "\n";
+  }
+  return s;
+}
+
+}  // namespace alcal

@@ -1,0 +1,15 @@
+find_package(doctest REQUIRED)
+find_package(orocos_kdl REQUIRED)
+file(GLOB_RECURSE ALCAL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+add_executable(alcal-tests test_main.cpp test_support.cpp ${ALCAL_TEST_SOURCES})
+target_link_libraries(alcal-tests PRIVATE alcal_io doctest::doctest ${orocos_kdl_LIBRARIES})
+target_include_directories(alcal-tests PRIVATE ${orocos_kdl_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR})
+if(ALCAL_NLOPT)
+  target_link_libraries(alcal-tests PRIVATE alcal_nlopt NLopt::nlopt)
+endif()
+target_compile_definitions(alcal-tests PRIVATE
+  ALCAL_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+  ALCAL_CLI_PATH="$<$<TARGET_EXISTS:alcal>:$<TARGET_FILE:alcal>>")
+alcal_warnings(alcal-tests)
+include(doctest)
+doctest_discover_tests(alcal-tests)

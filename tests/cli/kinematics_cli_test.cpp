@@ -1,0 +1,79 @@
+#include <filesystem>
+
+#include <doctest/doctest.h>
+
+#include "alcal/io/csv.hpp"
+#include "test_support.hpp"
+
+using alcal::test::run_cli;
+using alcal::test::TempDir;
+
+namespace {
+// Runs a failing command: non-zero exit, the expected text, and no output file.
+void check_fails(const std::string& args, const std::string& expected, const std::string& out_file) {
+  const auto r = run_cli(args);
+  CAPTURE(args);
+  CAPTURE(r.output);
+  CHECK(r.status != 0);
+  CHECK(r.output.find(expected) != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(out_file));
+}
+}  // namespace
+
+TEST_CASE("alcal sample and fk agree, and the same seed gives the same bytes") {
+  TempDir d("cli-fk");
+  REQUIRE(run_cli("sample --n 50 --seed 3 --label --out " + d.file("a.csv")).status == 0);
+  REQUIRE(run_cli("sample --n 50 --seed 3 --label --out " + d.file("b.csv")).status == 0);
+  CHECK(alcal::test::read_text(d.file("a.csv")) == alcal::test::read_text(d.file("b.csv")));
+  REQUIRE(run_cli("sample --n 50 --seed 3 --out " + d.file("q.csv")).status == 0);
+  REQUIRE(run_cli("fk --in " + d.file("q.csv") + " --out " + d.file("p.csv")).status == 0);
+  // The file holds degrees: deg → rad → deg may move the last bit, hence a tolerance.
+  const auto fk = alcal::read_csv(d.file("p.csv")), sampled = alcal::read_csv(d.file("a.csv"));
+  CHECK(fk.header == sampled.header);
+  CHECK((fk.values - sampled.values).cwiseAbs().maxCoeff() < 1e-9);
+  const auto r = run_cli("fk --in " + d.file("q.csv"));
+  CHECK(r.status == 0);
+  CHECK(r.output == alcal::test::read_text(d.file("p.csv")));
+}
+
+TEST_CASE("alcal CLI rejects bad input with a message, non-zero exit and no output file") {
+  TempDir d("cli-bad");
+  const std::string out = d.file("out.csv");
+  alcal::test::write_text(d.file("nan.csv"), "q0,q1,q2,q3,q4,q5,q6\n0,10,0,nan,0,-10,0\n");
+  alcal::test::write_text(d.file("short.csv"), "q0,q1,q2,q3,q4,q5,q6\n0,10,0\n");
+  alcal::test::write_text(d.file("limits.csv"), "q0,q1,q2,q3,q4,q5,q6\n0,10,0,20,0,-10,50\n");
+  alcal::test::write_text(d.file("empty.csv"), "");
+  alcal::test::write_text(d.file("noheader.csv"), "0,10,0,20,0,-10,0\n");
+  alcal::test::write_text(d.file("bad.toml"), "[[link]]\na = 1\n");
+  check_fails("fk --in " + d.file("nan.csv") + " --out " + out, "nan.csv:2:4: column 'q3': not a finite number", out);
+  check_fails("fk --in " + d.file("short.csv") + " --out " + out, "short.csv:2: expected 7 columns, found 3", out);
+  check_fails("fk --in " + d.file("limits.csv") + " --out " + out, "limits.csv:2:7: column 'q6': angle 50 deg outside", out);
+  check_fails("fk --in " + d.file("empty.csv") + " --out " + out, "empty.csv: empty file", out);
+  check_fails("fk --in " + d.file("noheader.csv") + " --out " + out, "noheader.csv:1:1: missing header row", out);
+  check_fails("fk --robot " + d.file("bad.toml") + " --in " + d.file("nan.csv") + " --out " + out,
+              "bad.toml:1: link 0: missing field 'd'", out);
+  check_fails("fk --in " + d.file("missing.csv") + " --out " + out, "--in: File does not exist", out);
+  check_fails("sample --n 10 --seed 1 --bogus --out " + out, "--bogus", out);
+  check_fails("sample --n -5 --seed 1 --out " + out, "--n", out);
+  check_fails("sample --n 5 --seed 1 --noise-pos 1 --out " + out, "need --label", out);
+  check_fails("perturb --seed 1 --sigma-a -1 --out " + out, "--sigma-a", out);
+  check_fails("sample --n 5 --seed 1 --out /nonexistent-dir/x.csv", "/nonexistent-dir/x.csv: cannot create", out);
+  CHECK(run_cli("fk --in " + d.file("limits.csv") + " --clamp --out " + out).status == 0);
+  CHECK(std::filesystem::exists(out));
+}
+
+TEST_CASE("every subcommand has --help") {
+  for (const char* c : {"fk", "sample", "perturb"}) {
+    const auto r = run_cli(std::string(c) + " --help");
+    CHECK(r.status == 0);
+    CHECK(r.output.find("--out") != std::string::npos);
+  }
+}
+
+TEST_CASE("alcal perturb writes a robot that sample --true-robot uses") {
+  TempDir d("cli-perturb");
+  REQUIRE(run_cli("perturb --seed 4 --sigma-a 1 --sigma-offset 0.5 --out " + d.file("true.toml")).status == 0);
+  REQUIRE(run_cli("sample --n 5 --seed 1 --label --true-robot " + d.file("true.toml") + " --out " + d.file("t.csv")).status == 0);
+  REQUIRE(run_cli("sample --n 5 --seed 1 --label --out " + d.file("n.csv")).status == 0);
+  CHECK(alcal::test::read_text(d.file("t.csv")) != alcal::test::read_text(d.file("n.csv")));
+}

@@ -1,0 +1,25 @@
+#include "test_support.hpp"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+
+namespace alcal::test {
+
+int TempDir::getpid_wrapper() { return static_cast<int>(::getpid()); }
+
+RunResult run_cli(const std::string& args, const std::string& env) {
+  const std::string cmd = env + " '" + std::string(ALCAL_CLI_PATH) + "' " + args + " 2>&1";
+  RunResult r{-1, ""};
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+  const int st = ::pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+}  // namespace alcal::test
