@@ -42,15 +42,21 @@ endif()
 
 # --- alcal_core: kinematics, nn, select, opt, calib. Needs only Eigen (OpenMP optional).
 file(GLOB ALCAL_CORE_SOURCES CONFIGURE_DEPENDS
-  src/kinematics/*.cpp src/nn/*.cpp src/select/*.cpp src/opt/*.cpp src/calib/*.cpp)
+  src/core/*.cpp src/kinematics/*.cpp src/nn/*.cpp src/select/*.cpp src/opt/*.cpp src/calib/*.cpp)
 add_library(alcal_core ${ALCAL_CORE_SOURCES})
 add_library(alcal::core ALIAS alcal_core)
 target_include_directories(alcal_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(alcal_core PUBLIC Eigen3::Eigen)
+# No hidden threads: Eigen must not parallelize its products behind our back (our own
+# OpenMP loops decide), and the GEMM packing buffers of our layer sizes go on the stack
+# so that predict() allocates nothing.
+target_compile_definitions(alcal_core PUBLIC EIGEN_DONT_PARALLELIZE EIGEN_STACK_ALLOCATION_LIMIT=1048576)
 if(ALCAL_OPENMP)
   target_link_libraries(alcal_core PUBLIC OpenMP::OpenMP_CXX)
   target_compile_definitions(alcal_core PUBLIC ALCAL_HAVE_OPENMP=1)
 endif()
+# Lets GCC vectorize sqrt in plain loops (Adam); nothing of ours reads errno from math.
+target_compile_options(alcal_core PRIVATE -fno-math-errno)
 alcal_warnings(alcal_core)
 
 # --- alcal_io: files (CSV, robot TOML, experiment grids), atomic writes. toml++.

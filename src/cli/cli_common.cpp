@@ -7,7 +7,7 @@
 
 #include <fmt/core.h>
 
-#include "alcal/io/atomic_file.hpp"
+#include "alcal/core/atomic_file.hpp"
 #include "alcal/io/robot_file.hpp"
 
 namespace alcal::cli {

@@ -3,7 +3,7 @@
 
 #include "alcal/core/error.hpp"
 #include "alcal/core/rng.hpp"
-#include "alcal/io/atomic_file.hpp"
+#include "alcal/core/atomic_file.hpp"
 #include "alcal/io/csv.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/kinematics/sampling.hpp"

@@ -5,7 +5,7 @@
 #include <cstdio>
 
 #include "alcal/core/error.hpp"
-#include "alcal/io/atomic_file.hpp"
+#include "alcal/core/atomic_file.hpp"
 
 namespace alcal {
 namespace {

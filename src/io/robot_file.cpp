@@ -6,7 +6,7 @@
 #include <toml++/toml.h>
 
 #include "alcal/core/error.hpp"
-#include "alcal/io/atomic_file.hpp"
+#include "alcal/core/atomic_file.hpp"
 
 namespace alcal {
 namespace {

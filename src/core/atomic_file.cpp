@@ -1,4 +1,4 @@
-#include "alcal/io/atomic_file.hpp"
+#include "alcal/core/atomic_file.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>

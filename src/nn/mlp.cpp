@@ -1,0 +1,234 @@
+#include "alcal/nn/mlp.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "alcal/core/error.hpp"
+
+namespace alcal {
+
+void validate(const MlpConfig& c) {
+  if (c.sizes.size() < 2) throw ConfigError("MlpConfig::sizes: needs at least an input and an output size");
+  for (std::size_t i = 0; i < c.sizes.size(); ++i)
+    if (c.sizes[i] < 1 || c.sizes[i] > 65536)
+      throw ConfigError("MlpConfig::sizes[" + std::to_string(i) + "] = " + std::to_string(c.sizes[i]) +
+                        "; must be in [1, 65536]");
+  if (!(c.dropout >= 0 && c.dropout < 1))
+    throw ConfigError("MlpConfig::dropout = " + std::to_string(c.dropout) + "; must be in [0, 1)");
+  if (c.activation != Activation::Relu && c.activation != Activation::Tanh)
+    throw ConfigError("MlpConfig::activation: unknown value");
+}
+
+template <class S>
+Eigen::Index Mlp<S>::num_params(const std::vector<int>& sizes) {
+  Eigen::Index n = 0;
+  for (std::size_t l = 0; l + 1 < sizes.size(); ++l) n += Eigen::Index(sizes[l + 1]) * (sizes[l] + 1);
+  return n;
+}
+
+template <class S>
+void Mlp<S>::layout() {
+  Eigen::Index off = 0;
+  for (int l = 0; l < num_layers(); ++l) {
+    w_offset_.push_back(off);
+    off += Eigen::Index(config_.sizes[l + 1]) * config_.sizes[l];
+    b_offset_.push_back(off);
+    off += config_.sizes[l + 1];
+  }
+}
+
+template <class S>
+Mlp<S>::Mlp(const MlpConfig& config, Rng& rng) : config_(config) {
+  validate(config_);
+  params_.resize(num_params(config_.sizes));
+  layout();
+  for (int l = 0; l < num_layers(); ++l) {
+    const double bound = 1.0 / std::sqrt(double(config_.sizes[l]));
+    const Eigen::Index nw = Eigen::Index(config_.sizes[l + 1]) * config_.sizes[l];
+    for (Eigen::Index i = 0; i < nw + config_.sizes[l + 1]; ++i)
+      params_[w_offset_[l] + i] = static_cast<S>(rng.uniform(-bound, bound));
+  }
+}
+
+template <class S>
+Mlp<S>::Mlp(const MlpConfig& config, Vector params) : config_(config), params_(std::move(params)) {
+  validate(config_);
+  if (params_.size() != num_params(config_.sizes))
+    throw ConfigError("Mlp: expected " + std::to_string(num_params(config_.sizes)) + " parameters, got " +
+                      std::to_string(params_.size()));
+  layout();
+}
+
+template <class S>
+typename Mlp<S>::ConstMatrixMap Mlp<S>::W(int l) const {
+  return ConstMatrixMap(params_.data() + w_offset_[l], config_.sizes[l + 1], config_.sizes[l]);
+}
+
+template <class S>
+typename Mlp<S>::ConstVectorMap Mlp<S>::b(int l) const {
+  return ConstVectorMap(params_.data() + b_offset_[l], config_.sizes[l + 1]);
+}
+
+template <class S>
+MlpWorkspace<S>::MlpWorkspace(const Mlp<S>& net, Eigen::Index capacity) : capacity_(capacity) {
+  const auto& s = net.config().sizes;
+  act_.resize(s.size());
+  deriv_.resize(s.size() - 2);
+  delta_.resize(s.size() - 1);
+  for (std::size_t l = 1; l < s.size(); ++l) {
+    act_[l].resize(s[l], capacity);
+    delta_[l - 1].resize(s[l], capacity);
+    if (l + 1 < s.size()) deriv_[l - 1].resize(s[l], capacity);
+  }
+  int widest = 0;
+  for (int v : s) widest = std::max(widest, v);
+  bits_.resize(std::size_t(widest + 1) / 2);
+}
+
+namespace {
+
+// Bias, activation and dropout in one pass over a hidden layer's pre-activations Z
+// (in place: Z becomes the activations); D receives the derivative times the mask.
+template <class S, class ZBlock, class DBlock, class BVec>
+void hidden_epilogue(ZBlock&& Z, DBlock&& D, const BVec& b, Activation act, const DropoutKey* key,
+                     const std::uint64_t* ids, int layer, double p, std::vector<std::uint64_t>& bits) {
+  const Eigen::Index h = Z.rows();
+  const S keep_scale = static_cast<S>(1.0 / (1.0 - p));
+  // Keep a unit iff its 32 random bits are >= p·2^32.
+  const auto threshold = static_cast<std::uint32_t>(std::min(p * 4294967296.0, 4294967295.0));
+  for (Eigen::Index c = 0; c < Z.cols(); ++c) {
+    S* z = Z.col(c).data();
+    S* d = D.col(c).data();
+    if (key && p > 0) {
+      const std::uint64_t id = ids ? ids[c] : std::uint64_t(c);
+      const std::uint64_t base = counter_hash(key->key, key->pass, id, std::uint64_t(layer));
+      const Eigen::Index pairs = (h + 1) / 2;
+      for (Eigen::Index u = 0; u < pairs; ++u) bits[u] = mix64(base + std::uint64_t(u));
+      const auto* r32 = reinterpret_cast<const std::uint32_t*>(bits.data());
+      if (act == Activation::Relu) {
+        for (Eigen::Index u = 0; u < h; ++u) {
+          const S v = z[u] + b[u];
+          const S m = r32[u] >= threshold ? keep_scale : S(0);
+          const S g = v > S(0) ? m : S(0);
+          d[u] = g;
+          z[u] = v * g;
+        }
+      } else {
+        for (Eigen::Index u = 0; u < h; ++u) {
+          const S a = std::tanh(z[u] + b[u]);
+          const S m = r32[u] >= threshold ? keep_scale : S(0);
+          d[u] = (S(1) - a * a) * m;
+          z[u] = a * m;
+        }
+      }
+    } else if (act == Activation::Relu) {
+      for (Eigen::Index u = 0; u < h; ++u) {
+        const S v = z[u] + b[u];
+        d[u] = v > S(0) ? S(1) : S(0);
+        z[u] = v > S(0) ? v : S(0);
+      }
+    } else {
+      for (Eigen::Index u = 0; u < h; ++u) {
+        const S a = std::tanh(z[u] + b[u]);
+        d[u] = S(1) - a * a;
+        z[u] = a;
+      }
+    }
+  }
+}
+
+}  // namespace
+
+template <class S>
+void Mlp<S>::forward(const S* X, Eigen::Index n, const DropoutKey* key, const std::uint64_t* ids,
+                     MlpWorkspace<S>& ws) const {
+  ALCAL_ASSERT(n <= ws.capacity_);
+  const int L = num_layers();
+  for (int l = 0; l < L; ++l) {
+    auto Z = ws.act_[l + 1].leftCols(n);
+    if (l == 0)
+      Z.noalias() = W(0) * ConstMatrixMap(X, input_size(), n);
+    else
+      Z.noalias() = W(l) * ws.act_[l].leftCols(n);
+    if (l + 1 == L)
+      Z.colwise() += b(l);
+    else
+      hidden_epilogue<S>(Z, ws.deriv_[l].leftCols(n), b(l), config_.activation, key, ids, l,
+                         config_.dropout, ws.bits_);
+  }
+}
+
+template <class S>
+void Mlp<S>::predict(const S* X, Eigen::Index n, S* Y, MlpWorkspace<S>& ws) const {
+  forward(X, n, nullptr, nullptr, ws);
+  MatrixMap(Y, output_size(), n) = ws.output(n);
+}
+
+template <class S>
+S loss_value(const Eigen::Ref<const typename Mlp<S>::Matrix>& P,
+             const Eigen::Ref<const typename Mlp<S>::Matrix>& T, LossKind loss) {
+  const auto r = (P - T).array();
+  const S count = S(P.size());
+  switch (loss) {
+    case LossKind::L1: return r.abs().sum() / count;
+    case LossKind::Mse: return r.square().sum() / count;
+    case LossKind::Huber:
+      return (r.abs() < S(1)).select(S(0.5) * r.square(), r.abs() - S(0.5)).sum() / count;
+  }
+  return S(0);
+}
+
+template <class S>
+S Mlp<S>::loss_and_gradient(const S* X, const S* T, Eigen::Index n, LossKind loss, const DropoutKey* key,
+                            const std::uint64_t* ids, S* grad, MlpWorkspace<S>& ws) const {
+  forward(X, n, key, ids, ws);
+  const int L = num_layers();
+  const auto Y = ws.act_[L].leftCols(n);
+  const ConstMatrixMap Tm(T, output_size(), n);
+  auto G = ws.delta_[L - 1].leftCols(n);
+  const S inv = S(1) / S(Y.size());
+  S value = 0;
+  // dL/dY for the mean loss.
+  switch (loss) {
+    case LossKind::L1:
+      value = (Y - Tm).array().abs().sum() * inv;
+      G = (Y - Tm).array().sign() * inv;  // sign(0) = 0
+      break;
+    case LossKind::Mse:
+      value = (Y - Tm).array().square().sum() * inv;
+      G = (Y - Tm) * (S(2) * inv);
+      break;
+    case LossKind::Huber: {
+      value = loss_value<S>(Y, Tm, loss);
+      G = (Y - Tm).array().max(S(-1)).min(S(1)) * inv;
+      break;
+    }
+  }
+  for (int l = L - 1; l >= 0; --l) {
+    auto Gl = ws.delta_[l].leftCols(n);
+    MatrixMap gW(grad + w_offset_[l], config_.sizes[l + 1], config_.sizes[l]);
+    VectorMap gb(grad + b_offset_[l], config_.sizes[l + 1]);
+    if (l == 0)
+      gW.noalias() = Gl * ConstMatrixMap(X, input_size(), n).transpose();
+    else
+      gW.noalias() = Gl * ws.act_[l].leftCols(n).transpose();
+    gb = Gl.rowwise().sum();
+    if (l > 0) {
+      auto Gp = ws.delta_[l - 1].leftCols(n);
+      Gp.noalias() = W(l).transpose() * Gl;
+      Gp.array() *= ws.deriv_[l - 1].leftCols(n).array();
+    }
+  }
+  return value;
+}
+
+template class Mlp<float>;
+template class Mlp<double>;
+template class MlpWorkspace<float>;
+template class MlpWorkspace<double>;
+template float loss_value<float>(const Eigen::Ref<const Mlp<float>::Matrix>&,
+                                 const Eigen::Ref<const Mlp<float>::Matrix>&, LossKind);
+template double loss_value<double>(const Eigen::Ref<const Mlp<double>::Matrix>&,
+                                   const Eigen::Ref<const Mlp<double>::Matrix>&, LossKind);
+
+}  // namespace alcal
