@@ -1,4 +1,118 @@
+// alcal train | predict | eval
+#include <fmt/core.h>
+
+#include "alcal/calib/metrics.hpp"
+#include "alcal/calib/preset.hpp"
+#include "alcal/core/error.hpp"
+#include "alcal/io/csv.hpp"
+#include "alcal/nn/model.hpp"
 #include "cli_common.hpp"
+
 namespace alcal::cli {
-void register_nn_commands(CLI::App&, std::vector<Command>&) {}
+
+void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
+  {
+    auto* c = app.add_subcommand("train", "Train the network on a labeled set (continues from --model when given)");
+    struct Opts {
+      std::string labeled, model, preset = "default", out, robot, validation;
+      std::uint64_t seed = 1;
+      int epochs = -1, batch = -1, patience = 0;
+      double lr = -1;
+    };
+    auto o = std::make_shared<Opts>();
+    add_robot_option(c, o->robot);
+    c->add_option("--labeled", o->labeled, "labeled set CSV (q0..q6, x,y,z,qw,qx,qy,qz)")->required()->check(CLI::ExistingFile);
+    c->add_option("--model", o->model, "model to continue from (calibration settings); omitted: a new network (pretraining settings)")->check(CLI::ExistingFile);
+    c->add_option("--preset", o->preset, "thesis | thesis-as-reported | default")->capture_default_str();
+    c->add_option("--epochs", o->epochs, "override the preset's epochs")->check(CLI::Range(0, 1000000));
+    c->add_option("--batch", o->batch, "override the preset's mini-batch size")->check(CLI::Range(1, 1000000));
+    c->add_option("--lr", o->lr, "override the preset's learning rate")->check(CLI::PositiveNumber);
+    c->add_option("--validation", o->validation, "labeled set for validation (reported per epoch; early stopping with --patience)")->check(CLI::ExistingFile);
+    c->add_option("--patience", o->patience, "stop after this many epochs without validation improvement (0: off)")->check(CLI::NonNegativeNumber);
+    c->add_option("--seed", o->seed, "random seed (initialization, shuffling, dropout)")->required();
+    c->add_option("--out", o->out, "output model file (.alm)")->required();
+    out.push_back({c, [=] {
+                     const Preset preset = preset_by_name(o->preset);
+                     const DhChain robot = load_robot_or_default(o->robot);
+                     const Dataset data = read_dataset(o->labeled, robot, {.require_labels = true});
+                     Rng rng(o->seed);
+                     const bool fresh = o->model.empty();
+                     Model model = fresh ? Model{Mlp<float>(preset.network, rng), Standardizer::fit(data.Q),
+                                                 Standardizer::fit(data.Y)}
+                                         : load_model(o->model);
+                     if (model.net.input_size() != robot.dof())
+                       throw ConfigError("--model " + o->model + " takes " + std::to_string(model.net.input_size()) +
+                                         " joints, the robot has " + std::to_string(robot.dof()));
+                     TrainOptions t = fresh ? preset.pretrain : preset.calibrate;
+                     if (o->epochs >= 0) t.epochs = o->epochs;
+                     if (o->batch > 0) t.batch_size = o->batch;
+                     if (o->lr > 0) t.learning_rate = o->lr;
+                     t.patience = o->patience;
+                     Eigen::MatrixXf Xv, Yv;
+                     if (!o->validation.empty()) {
+                       const Dataset v = read_dataset(o->validation, robot, {.require_labels = true});
+                       Xv = model.standardize_inputs(v.Q);
+                       Yv = model.standardize_outputs(v.Y);
+                     }
+                     Adam<float> adam(model.net.num_params(), preset.adam);
+                     Progress bar("train");
+                     const auto report = train(model.net, adam, model.standardize_inputs(data.Q),
+                                               model.standardize_outputs(data.Y), t, rng,
+                                               [&](const EpochInfo& e) {
+                                                 bar.update(double(e.epoch) / e.epochs,
+                                                            fmt::format("epoch {}/{} loss {:.4f}", e.epoch, e.epochs, e.train_loss));
+                                               },
+                                               Xv.size() ? &Xv : nullptr, Yv.size() ? &Yv : nullptr);
+                     bar.done();
+                     save_model(o->out, model);
+                     fmt::print("trained {} epochs on {} samples (final training loss {:.5f}{}); wrote {}\n",
+                                report.epochs_run, data.size(), report.final_train_loss,
+                                report.stopped_early ? ", stopped early" : "", o->out);
+                     return 0;
+                   }});
+  }
+  {
+    auto* c = app.add_subcommand("predict", "Predicted poses of the configurations in a CSV file");
+    struct Opts {
+      std::string model, in, out, robot;
+      bool clip = false;
+      int threads = 1;
+    };
+    auto o = std::make_shared<Opts>();
+    add_robot_option(c, o->robot, "robot description (for the joint limits)");
+    c->add_option("--model", o->model, "model file (.alm)")->required()->check(CLI::ExistingFile);
+    c->add_option("--in", o->in, "configurations CSV (q0..q6 in degrees)")->required()->check(CLI::ExistingFile);
+    c->add_option("--out", o->out, "output CSV; stdout if omitted");
+    c->add_flag("--clip", o->clip, "apply the thesis's clip (quaternion components > 1 set to 1) before normalizing");
+    c->add_option("--threads", o->threads, "threads")->check(CLI::Range(1, 256));
+    out.push_back({c, [=] {
+                     const DhChain robot = load_robot_or_default(o->robot);
+                     const Model model = load_model(o->model);
+                     Dataset d = read_dataset(o->in, robot);
+                     d.Y = model.predict_poses(d.Q, o->threads, o->clip);
+                     write_output(o->out, format_dataset(d));
+                     return 0;
+                   }});
+  }
+  {
+    auto* c = app.add_subcommand("eval", "Errors of a model on a labeled test set");
+    struct Opts {
+      std::string model, test, robot;
+    };
+    auto o = std::make_shared<Opts>();
+    add_robot_option(c, o->robot, "robot description (for the joint limits)");
+    c->add_option("--model", o->model, "model file (.alm)")->required()->check(CLI::ExistingFile);
+    c->add_option("--test", o->test, "labeled test set CSV")->required()->check(CLI::ExistingFile);
+    out.push_back({c, [=] {
+                     const DhChain robot = load_robot_or_default(o->robot);
+                     const Model model = load_model(o->model);
+                     const Dataset d = read_dataset(o->test, robot, {.require_labels = true});
+                     const PoseErrors e = pose_errors(model.predict_poses(d.Q), d.Y);
+                     fmt::print("samples,position_mm,angular_rad,geodesic_deg\n{},{:.6f},{:.6f},{:.6f}\n", d.size(),
+                                e.position_mm, e.angular_rad, e.geodesic_deg);
+                     return 0;
+                   }});
+  }
+}
+
 }  // namespace alcal::cli
