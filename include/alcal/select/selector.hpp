@@ -1,0 +1,77 @@
+#pragma once
+// Pool-based active-learning selectors (thesis §3.2.4, §4.5.1): choose a batch of k
+// configurations from a pool of candidates, in pick order. Picked points leave the pool.
+//   Random — k distinct pool points uniformly.
+//   GSx    — greedy sampling on the input (Alg. 3.1, Eq. 3.35–3.38): repeatedly the pool
+//            point whose minimum distance to T ∪ B is largest.
+//   iGS    — improved greedy sampling (Alg. 3.2, Eq. 3.39–3.41): maximize
+//            min_k d^x_nk · d^y_nk with d^y between the labels of T ∪ B and the model's
+//            predictions (standardized outputs); each pick is labeled at once.
+//   McD    — Monte-Carlo dropout (Eq. 3.42): the k points of largest summed std over T
+//            stochastic passes, computed once per batch.
+// GSx and iGS keep each pool point's current minimum and update it with the newly
+// picked point only: O(N·d) time per pick and O(N) memory, never an N×N matrix.
+// Argmax ties go to the lowest pool index, so every thread count gives the same picks.
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "alcal/core/rng.hpp"
+#include "alcal/nn/model.hpp"
+#include "alcal/select/labeler.hpp"
+
+namespace alcal {
+
+enum class Method { Random, Gsx, Igs, Mcd };
+Method method_from_string(const std::string& name);  // "random", "gsx", "igs", "mcd"; throws ConfigError
+std::string to_string(Method m);
+
+struct SelectorOptions {
+  Method method = Method::Random;
+  // Per-joint factor applied to input differences before distances: empty = raw joint
+  // radians (the thesis); 1/(max - min) normalizes each joint by its range.
+  Eigen::VectorXd input_scale;
+  int mc_passes = 25;  // McD's T (thesis §4.3)
+  int threads = 1;
+};
+
+// Candidates (dof × N, [rad]) and which of them are already taken.
+class Pool {
+ public:
+  explicit Pool(Eigen::MatrixXd candidates);
+  const Eigen::MatrixXd& candidates() const { return Q_; }
+  Eigen::Index size() const { return Q_.cols(); }
+  Eigen::Index available() const { return available_; }
+  bool taken(Eigen::Index i) const { return taken_[std::size_t(i)] != 0; }
+  void take(Eigen::Index i);
+
+ private:
+  Eigen::MatrixXd Q_;
+  std::vector<std::uint8_t> taken_;
+  Eigen::Index available_;
+};
+
+// The chosen batch in pick order.
+struct Selection {
+  std::vector<Eigen::Index> indices;  // pool columns (-1 for synthesized points)
+  Eigen::MatrixXd Q;                  // dof × k [rad]
+  Eigen::MatrixXd Y;                  // 7 × k labels obtained while selecting (iGS), else empty
+};
+
+// What a selector may look at: the labeled set T (configurations dof × n, poses 7 × n),
+// the current model (iGS, McD) and the labeler (iGS labels each pick at once).
+struct SelectionInputs {
+  const Eigen::MatrixXd* labeled_Q = nullptr;
+  const Eigen::MatrixXd* labeled_Y = nullptr;
+  const Model* model = nullptr;
+  Labeler* labeler = nullptr;
+};
+
+// Chooses k points of `pool` and marks them taken. Throws ConfigError when k exceeds
+// the available points, the pool is empty, dimensions disagree, or iGS/McD lack a
+// model (iGS also a labeler).
+Selection select_from_pool(const SelectorOptions& options, Pool& pool, const SelectionInputs& inputs,
+                           Eigen::Index k, Rng& rng);
+
+}  // namespace alcal

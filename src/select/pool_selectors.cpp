@@ -1,0 +1,228 @@
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "alcal/core/error.hpp"
+#include "alcal/nn/mc_dropout.hpp"
+#include "alcal/select/selector.hpp"
+
+namespace alcal {
+
+Vector7d TableLabeler::label(Eigen::Index i, const double*) {
+  if (i < 0 || i >= poses_.cols())
+    throw ConfigError("TableLabeler: no measured pose for pool row " + std::to_string(i) +
+                      " (a table labels pool points only; the table has " + std::to_string(poses_.cols()) + " rows)");
+  return poses_.col(i);
+}
+
+Method method_from_string(const std::string& s) {
+  if (s == "random") return Method::Random;
+  if (s == "gsx") return Method::Gsx;
+  if (s == "igs") return Method::Igs;
+  if (s == "mcd") return Method::Mcd;
+  throw ConfigError("unknown method '" + s + "' (valid: random, gsx, igs, mcd)");
+}
+
+std::string to_string(Method m) {
+  switch (m) {
+    case Method::Random: return "random";
+    case Method::Gsx: return "gsx";
+    case Method::Igs: return "igs";
+    case Method::Mcd: return "mcd";
+  }
+  return "?";
+}
+
+Pool::Pool(Eigen::MatrixXd candidates)
+    : Q_(std::move(candidates)), taken_(std::size_t(Q_.cols()), 0), available_(Q_.cols()) {}
+
+void Pool::take(Eigen::Index i) {
+  if (!taken_[std::size_t(i)]) --available_;
+  taken_[std::size_t(i)] = 1;
+}
+
+namespace {
+
+constexpr double kTaken = -std::numeric_limits<double>::infinity();
+constexpr Eigen::Index kChunk = 2048;  // fixed chunks: the same reduction for any thread count
+
+struct Best {
+  double value = kTaken;
+  Eigen::Index index = -1;
+};
+
+// The greedy min-distance state of GSx (outputs absent) and iGS (outputs present):
+// score[n] = min over reference points r of d²(x_n, x_r) [· d²(f_n, y_r)], in squared
+// form (monotone in the thesis's distances, so the same argmax and no sqrt).
+class GreedyScores {
+ public:
+  GreedyScores(const Pool& pool, const Eigen::VectorXd& scale, const Eigen::MatrixXd* outputs, int threads)
+      : threads_(threads) {
+    X_ = pool.candidates().transpose();  // N × d: one contiguous column per joint
+    if (scale.size()) X_ = X_ * scale.asDiagonal();
+    if (outputs) F_ = outputs->transpose();
+    score_.setConstant(pool.size(), std::numeric_limits<double>::infinity());
+    d2_.resize(pool.size());
+    if (outputs) e2_.resize(pool.size());
+    for (Eigen::Index n = 0; n < pool.size(); ++n)
+      if (pool.taken(n)) score_[n] = kTaken;
+  }
+
+  // Folds reference point (x [scaled], y) into every score; returns the new argmax.
+  Best update(const Eigen::VectorXd& x, const Eigen::VectorXd* y) {
+    const Eigen::Index N = X_.rows(), chunks = (N + kChunk - 1) / kChunk;
+    best_.assign(static_cast<std::size_t>(chunks), Best{});
+#pragma omp parallel for num_threads(threads_) schedule(static) if (threads_ > 1)
+    for (Eigen::Index c = 0; c < chunks; ++c) {
+      const Eigen::Index lo = c * kChunk, hi = std::min(N, lo + kChunk);
+      auto seg = score_.segment(lo, hi - lo).array();
+      auto d2 = d2_.segment(lo, hi - lo).array();
+      d2 = (X_.col(0).segment(lo, hi - lo).array() - x[0]).square();
+      for (Eigen::Index j = 1; j < X_.cols(); ++j) d2 += (X_.col(j).segment(lo, hi - lo).array() - x[j]).square();
+      if (y) {
+        auto e2 = e2_.segment(lo, hi - lo).array();
+        e2 = (F_.col(0).segment(lo, hi - lo).array() - (*y)[0]).square();
+        for (Eigen::Index j = 1; j < F_.cols(); ++j) e2 += (F_.col(j).segment(lo, hi - lo).array() - (*y)[j]).square();
+        d2 *= e2;
+      }
+      seg = seg.min(d2);
+      // Argmax, lowest index on ties: a vectorized max per tile, and a scalar scan only
+      // of the tiles that beat the best so far (rare after the first few).
+      Best b;
+      constexpr Eigen::Index kTile = 256;
+      for (Eigen::Index t0 = lo; t0 < hi; t0 += kTile) {
+        const Eigen::Index len = std::min(kTile, hi - t0);
+        if (!(score_.segment(t0, len).maxCoeff() > b.value)) continue;
+        for (Eigen::Index n = t0; n < t0 + len; ++n)
+          if (score_[n] > b.value) b = {score_[n], n};
+      }
+      best_[std::size_t(c)] = b;
+    }
+    Best all;
+    for (const Best& b : best_)
+      if (b.value > all.value) all = b;
+    return all;
+  }
+
+  void take(Eigen::Index n) { score_[n] = kTaken; }
+  Eigen::VectorXd scaled_input(Eigen::Index n) const { return X_.row(n).transpose(); }
+
+ private:
+  int threads_;
+  Eigen::MatrixXd X_, F_;
+  Eigen::VectorXd score_;
+  Eigen::VectorXd d2_, e2_;  // per-update scratch, allocated once
+  std::vector<Best> best_;   // per-chunk argmax
+};
+
+// The r-th available pool point (0-based), for uniform draws among the available.
+Eigen::Index nth_available(const Pool& pool, Eigen::Index r) {
+  for (Eigen::Index n = 0; n < pool.size(); ++n)
+    if (!pool.taken(n) && r-- == 0) return n;
+  return -1;
+}
+
+void check_inputs(const SelectorOptions& o, const Pool& pool, const SelectionInputs& in, Eigen::Index k) {
+  if (pool.size() == 0) throw ConfigError("the pool is empty");
+  if (k < 1) throw ConfigError("batch size k = " + std::to_string(k) + "; must be >= 1");
+  if (k > pool.available())
+    throw ConfigError("batch size k = " + std::to_string(k) + " is larger than the pool (" +
+                      std::to_string(pool.available()) + " points available)");
+  const Eigen::Index dof = pool.candidates().rows();
+  if (o.input_scale.size() && o.input_scale.size() != dof)
+    throw ConfigError("input_scale has " + std::to_string(o.input_scale.size()) + " entries, the pool " +
+                      std::to_string(dof) + " joints");
+  if (in.labeled_Q && in.labeled_Q->cols() > 0) {
+    if (in.labeled_Q->rows() != dof)
+      throw ConfigError("the labeled set has " + std::to_string(in.labeled_Q->rows()) + " joints, the pool " +
+                        std::to_string(dof));
+    if (!in.labeled_Y || in.labeled_Y->cols() != in.labeled_Q->cols())
+      throw ConfigError("the labeled set needs a pose for every configuration");
+  }
+  if (o.method == Method::Igs || o.method == Method::Mcd) {
+    if (!in.model) throw ConfigError(to_string(o.method) + " needs a model (--model)");
+    if (in.model->net.input_size() != dof)
+      throw ConfigError("the model takes " + std::to_string(in.model->net.input_size()) + " joints, the pool has " +
+                        std::to_string(dof));
+  }
+  if (o.method == Method::Igs && !in.labeler)
+    throw ConfigError("igs labels each pick at once and needs a labeler (--labels, --robot or --true-robot)");
+}
+
+}  // namespace
+
+Selection select_from_pool(const SelectorOptions& o, Pool& pool, const SelectionInputs& in, Eigen::Index k,
+                           Rng& rng) {
+  check_inputs(o, pool, in, k);
+  Selection s;
+  const Eigen::Index nT = in.labeled_Q ? in.labeled_Q->cols() : 0;
+  switch (o.method) {
+    case Method::Random: {
+      for (Eigen::Index i = 0; i < k; ++i) {
+        const Eigen::Index n = nth_available(pool, Eigen::Index(rng.below(std::uint64_t(pool.available()))));
+        pool.take(n);
+        s.indices.push_back(n);
+      }
+      break;
+    }
+    case Method::Gsx:
+    case Method::Igs: {
+      const bool igs = o.method == Method::Igs;
+      Eigen::MatrixXd F;  // standardized predictions for the pool, once per batch
+      if (igs) F = in.model->predict_standardized(in.model->standardize_inputs(pool.candidates()), o.threads).cast<double>();
+      GreedyScores scores(pool, o.input_scale, igs ? &F : nullptr, o.threads);
+      auto scaled = [&](const Eigen::VectorXd& q) -> Eigen::VectorXd {
+        return o.input_scale.size() ? Eigen::VectorXd(q.cwiseProduct(o.input_scale)) : q;
+      };
+      auto standardized_label = [&](const Eigen::VectorXd& pose) -> Eigen::VectorXd {
+        return in.model->output.apply(pose).col(0);
+      };
+      Best next;
+      for (Eigen::Index t = 0; t < nT; ++t) {
+        const Eigen::VectorXd y = igs ? standardized_label(in.labeled_Y->col(t)) : Eigen::VectorXd();
+        next = scores.update(scaled(in.labeled_Q->col(t)), igs ? &y : nullptr);
+      }
+      if (igs) s.Y.resize(7, k);
+      for (Eigen::Index i = 0; i < k; ++i) {
+        Eigen::Index n;
+        if (nT == 0 && i == 0)  // T ∪ B empty: the thesis picks the first point at random
+          n = nth_available(pool, Eigen::Index(rng.below(std::uint64_t(pool.available()))));
+        else
+          n = next.index;
+        pool.take(n);
+        scores.take(n);
+        s.indices.push_back(n);
+        if (igs) {
+          const Vector7d pose = in.labeler->label(n, pool.candidates().col(n).data());
+          s.Y.col(i) = pose;
+          const Eigen::VectorXd y = standardized_label(pose);
+          next = scores.update(scores.scaled_input(n), &y);
+        } else {
+          next = scores.update(scores.scaled_input(n), nullptr);
+        }
+      }
+      break;
+    }
+    case Method::Mcd: {
+      McDropoutOptions mo{o.mc_passes, rng.key(), o.threads};
+      const Eigen::VectorXf u = mc_dropout_uncertainty(in.model->net, in.model->standardize_inputs(pool.candidates()), mo);
+      std::vector<Eigen::Index> order;
+      for (Eigen::Index n = 0; n < pool.size(); ++n)
+        if (!pool.taken(n)) order.push_back(n);
+      std::partial_sort(order.begin(), order.begin() + k, order.end(), [&](Eigen::Index a, Eigen::Index b) {
+        return u[a] > u[b] || (u[a] == u[b] && a < b);
+      });
+      for (Eigen::Index i = 0; i < k; ++i) {
+        pool.take(order[std::size_t(i)]);
+        s.indices.push_back(order[std::size_t(i)]);
+      }
+      break;
+    }
+  }
+  s.Q.resize(pool.candidates().rows(), k);
+  for (Eigen::Index i = 0; i < k; ++i) s.Q.col(i) = pool.candidates().col(s.indices[std::size_t(i)]);
+  return s;
+}
+
+}  // namespace alcal
