@@ -55,8 +55,11 @@ if(ALCAL_OPENMP)
   target_link_libraries(alcal_core PUBLIC OpenMP::OpenMP_CXX)
   target_compile_definitions(alcal_core PUBLIC ALCAL_HAVE_OPENMP=1)
 endif()
-# Lets GCC vectorize sqrt in plain loops (Adam); nothing of ours reads errno from math.
-target_compile_options(alcal_core PRIVATE -fno-math-errno)
+# -fno-math-errno lets GCC vectorize sqrt in plain loops (Adam); nothing of ours reads
+# errno from math. -ffp-contract=off: no silent FMA contraction, so scalar arithmetic
+# (DIRECT's hull tests, the bookkeeping of every selector) rounds the same on every
+# machine and as in the reference implementations.
+target_compile_options(alcal_core PRIVATE -fno-math-errno -ffp-contract=off)
 alcal_warnings(alcal_core)
 
 # --- alcal_io: files (CSV, robot TOML, experiment grids), atomic writes. toml++.

@@ -11,5 +11,7 @@ target_compile_definitions(alcal-tests PRIVATE
   ALCAL_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
   ALCAL_CLI_PATH="$<$<TARGET_EXISTS:alcal>:$<TARGET_FILE:alcal>>")
 alcal_warnings(alcal-tests)
+# The suite functions must round as in the reference runs (no FMA contraction).
+target_compile_options(alcal-tests PRIVATE -ffp-contract=off)
 include(doctest)
 doctest_discover_tests(alcal-tests)
