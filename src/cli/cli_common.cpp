@@ -8,7 +8,11 @@
 #include <fmt/core.h>
 
 #include "alcal/core/atomic_file.hpp"
+#include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
+#ifdef ALCAL_HAVE_NLOPT
+#include "alcal/opt/nlopt_direct.hpp"
+#endif
 
 namespace alcal::cli {
 namespace {
@@ -25,6 +29,21 @@ void add_robot_option(CLI::App* app, std::string& path, const char* what) {
 
 DhChain load_robot_or_default(const std::string& path) {
   return path.empty() ? default_robot() : load_robot(path);
+}
+
+BoxMinimizer minimizer_by_name(const std::string& name, DirectMode& mode) {
+  const bool nlopt = name.starts_with("nlopt-orig-");
+  const std::string variant = nlopt ? name.substr(11) : name;
+  if (variant != "direct" && variant != "direct-l")
+    throw ConfigError("--optimizer: unknown value '" + name +
+                      "' (valid: direct, direct-l, nlopt-orig-direct, nlopt-orig-direct-l)");
+  mode = variant == "direct" ? DirectMode::Jones : DirectMode::LocallyBiased;
+  if (!nlopt) return direct_minimize;
+#ifdef ALCAL_HAVE_NLOPT
+  return nlopt_direct_minimize;
+#else
+  throw ConfigError("--optimizer " + name + ": this alcal was built without NLopt (-DALCAL_NLOPT=OFF)");
+#endif
 }
 
 void write_output(const std::string& path, const std::string& text) {

@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include "alcal/kinematics/dh_chain.hpp"
+#include "alcal/select/query_selector.hpp"
 
 namespace alcal::cli {
 
@@ -20,6 +21,10 @@ struct Command {
 // Adds --robot FILE (default: the embedded iCub right arm).
 void add_robot_option(CLI::App* app, std::string& path, const char* what = "robot description (TOML)");
 DhChain load_robot_or_default(const std::string& path);
+
+// The DIRECT backend named on the command line (--optimizer); sets `mode`.
+// direct | direct-l (ours), nlopt-orig-direct | nlopt-orig-direct-l (NLopt's).
+BoxMinimizer minimizer_by_name(const std::string& name, DirectMode& mode);
 
 // Writes text to `path` atomically, or to stdout when path is empty.
 void write_output(const std::string& path, const std::string& text);

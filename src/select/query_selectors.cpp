@@ -1,0 +1,133 @@
+#include <cmath>
+#include <limits>
+#include <optional>
+
+#include "alcal/core/error.hpp"
+#include "alcal/select/query_selector.hpp"
+
+namespace alcal {
+
+namespace {
+
+Eigen::VectorXd uniform_in_box(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, Rng& rng) {
+  Eigen::VectorXd q(lo.size());
+  for (Eigen::Index j = 0; j < lo.size(); ++j) q[j] = rng.uniform(lo[j], hi[j]);
+  return q;
+}
+
+// The reference set T ∪ B of GSx and iGS, in scaled inputs and standardized labels.
+struct References {
+  Eigen::MatrixXd X;  // d × m
+  Eigen::MatrixXd Y;  // 7 × m (iGS only)
+  Eigen::Index m = 0;
+  void add(const Eigen::VectorXd& x, const Eigen::VectorXd* y) {
+    if (m == X.cols()) {
+      X.conservativeResize(x.size(), std::max<Eigen::Index>(16, 2 * m));
+      if (y) Y.conservativeResize(y->size(), X.cols());
+    }
+    X.col(m) = x;
+    if (y) Y.col(m) = *y;
+    ++m;
+  }
+};
+
+}  // namespace
+
+Selection synthesize_queries(const QueryOptions& o, const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
+                             const SelectionInputs& in, Eigen::Index k, Rng& rng) {
+  const Eigen::Index dof = lower.size();
+  if (k < 1) throw ConfigError("batch size k = " + std::to_string(k) + "; must be >= 1");
+  if (upper.size() != dof) throw ConfigError("synthesize_queries: lower and upper bounds differ in size");
+  if (o.method == Method::Igs || o.method == Method::Mcd) {
+    if (!in.model) throw ConfigError(to_string(o.method) + " needs a model (--model)");
+    if (in.model->net.input_size() != dof)
+      throw ConfigError("the model takes " + std::to_string(in.model->net.input_size()) + " joints, the robot has " +
+                        std::to_string(dof));
+  }
+  if (o.method == Method::Igs && !in.labeler)
+    throw ConfigError("igs labels each pick at once and needs a labeler (--robot or --true-robot)");
+  if (o.input_scale.size() && o.input_scale.size() != dof)
+    throw ConfigError("input_scale has " + std::to_string(o.input_scale.size()) + " entries, the robot " +
+                      std::to_string(dof) + " joints");
+  const BoxMinimizer minimize = o.minimizer ? o.minimizer : BoxMinimizer(direct_minimize);
+  const bool igs = o.method == Method::Igs;
+  auto scaled = [&](const Eigen::VectorXd& q) -> Eigen::VectorXd {
+    return o.input_scale.size() ? Eigen::VectorXd(q.cwiseProduct(o.input_scale)) : q;
+  };
+  References refs;
+  if (in.labeled_Q)
+    for (Eigen::Index t = 0; t < in.labeled_Q->cols(); ++t) {
+      const Eigen::VectorXd y = igs ? Eigen::VectorXd(in.model->output.apply(in.labeled_Y->col(t)).col(0)) : Eigen::VectorXd();
+      refs.add(scaled(in.labeled_Q->col(t)), igs ? &y : nullptr);
+    }
+  Selection s;
+  s.Q.resize(dof, k);
+  if (igs) s.Y.resize(7, k);
+  // Scratch of the objectives, allocated once per batch.
+  const int T = o.mc_passes;
+  std::optional<MlpWorkspace<float>> workspace;
+  if (in.model) workspace.emplace(in.model->net, std::max(1, T));
+  Eigen::MatrixXf xin(dof, std::max(1, T));
+  std::vector<std::uint64_t> pass_ids(std::size_t(std::max(1, T)));
+  for (int t = 0; t < T; ++t) pass_ids[std::size_t(t)] = std::uint64_t(t);
+  const std::uint64_t mc_key = o.method == Method::Mcd ? rng.key() : 0;
+  auto standardized_input = [&](const Eigen::VectorXd& q, Eigen::Index col) {
+    for (Eigen::Index j = 0; j < dof; ++j)
+      xin(j, col) = float((q[j] - in.model->input.mean[j]) / in.model->input.std[j]);
+  };
+  for (Eigen::Index i = 0; i < k; ++i) {
+    Eigen::VectorXd q;
+    const bool first_random = (o.method == Method::Gsx || igs) && refs.m == 0;
+    if (o.method == Method::Random || first_random) {
+      q = uniform_in_box(lower, upper, rng);
+    } else {
+      Objective utility;
+      if (o.method == Method::Gsx) {
+        utility = [&](const Eigen::VectorXd& th) {
+          const Eigen::VectorXd x = scaled(th);
+          double m = std::numeric_limits<double>::infinity();
+          for (Eigen::Index r = 0; r < refs.m; ++r) m = std::min(m, (refs.X.col(r) - x).squaredNorm());
+          return -std::sqrt(m);
+        };
+      } else if (igs) {
+        utility = [&](const Eigen::VectorXd& th) {
+          standardized_input(th, 0);
+          in.model->net.forward(xin.data(), 1, nullptr, nullptr, *workspace);
+          const Eigen::VectorXd f = workspace->output(1).col(0).cast<double>();
+          const Eigen::VectorXd x = scaled(th);
+          double m = std::numeric_limits<double>::infinity();
+          for (Eigen::Index r = 0; r < refs.m; ++r)
+            m = std::min(m, (refs.X.col(r) - x).squaredNorm() * (refs.Y.col(r) - f).squaredNorm());
+          return -std::sqrt(m);
+        };
+      } else {  // McD: T passes as T columns, column t with the mask of pass t of this query
+        const DropoutKey key{counter_hash(mc_key, std::uint64_t(i), 0, 0), 0};
+        utility = [&, key](const Eigen::VectorXd& th) {
+          for (int t = 0; t < T; ++t) standardized_input(th, t);
+          in.model->net.forward(xin.data(), T, &key, pass_ids.data(), *workspace);
+          const auto out = workspace->output(T);
+          double sum = 0;
+          for (Eigen::Index r = 0; r < out.rows(); ++r) {
+            const double mean = out.row(r).cast<double>().mean();
+            sum += std::sqrt((out.row(r).cast<double>().array() - mean).square().sum() / double(T - 1));
+          }
+          return -sum;
+        };
+      }
+      q = minimize(utility, lower, upper, o.direct).x;
+    }
+    s.Q.col(i) = q;
+    s.indices.push_back(-1);
+    if (igs) {
+      const Vector7d pose = in.labeler->label(-1, q.data());
+      s.Y.col(i) = pose;
+      const Eigen::VectorXd y = in.model->output.apply(pose).col(0);
+      refs.add(scaled(q), &y);
+    } else if (o.method == Method::Gsx) {
+      refs.add(scaled(q), nullptr);
+    }
+  }
+  return s;
+}
+
+}  // namespace alcal
