@@ -1,4 +1,118 @@
+// alcal calibrate | experiment | merge
+#include <filesystem>
+
+#include <fmt/core.h>
+
+#include "alcal/core/atomic_file.hpp"
+#include "alcal/core/error.hpp"
+#include "alcal/io/results_file.hpp"
+#include "alcal/io/robot_file.hpp"
 #include "cli_common.hpp"
+#include "experiment_command.hpp"
+
 namespace alcal::cli {
-void register_calib_commands(CLI::App&, std::vector<Command>&) {}
+
+namespace {
+
+std::string timing_path(const std::string& results) {
+  const std::filesystem::path p(results);
+  return (p.parent_path() / (p.stem().string() + ".timing.csv")).string();
+}
+
+void print_table(const std::vector<IterationRecord>& records) {
+  fmt::print("{:>9} {:>8} {:>22} {:>22} {:>22} {:>9}\n", "iteration", "n_train", "position [mm]", "angular [rad]",
+             "geodesic [deg]", "time [s]");
+  for (const auto& s : summarize(records))
+    fmt::print("{:>9} {:>8} {:>12.3f} ± {:<7.3f} {:>12.5f} ± {:<7.5f} {:>12.3f} ± {:<7.3f} {:>9.2f}\n", s.iteration,
+               s.n_train, s.mean.position_mm, s.sem.position_mm, s.mean.angular_rad, s.sem.angular_rad,
+               s.mean.geodesic_deg, s.sem.geodesic_deg, s.seconds_total);
+}
+
+}  // namespace
+
+void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
+  auto* c = app.add_subcommand("calibrate", "Active-learning calibration of a simulated robot (thesis §4.5)");
+  struct Opts {
+    std::string preset = "default", method = "gsx", mode = "pool", robot, true_robot, optimizer = "direct", out;
+    long batch = 250, pool = 20000, evals = 2000;
+    int iterations = 5, reps = 1, threads = 1;
+    double seconds = 0;
+    std::uint64_t seed = 1;
+    bool normalize = false;
+    MeasurementNoise noise;
+  };
+  auto o = std::make_shared<Opts>();
+  c->add_option("--preset", o->preset, "thesis | thesis-as-reported | default")->capture_default_str();
+  c->add_option("--method", o->method, "random | gsx | igs | mcd")->capture_default_str();
+  c->add_option("--mode", o->mode, "pool | query")->capture_default_str();
+  c->add_option("--batch", o->batch, "configurations measured per iteration (k)")->capture_default_str();
+  c->add_option("--iterations", o->iterations, "iterations")->capture_default_str();
+  c->add_option("--pool-size", o->pool, "pool size (pool mode)")->capture_default_str();
+  c->add_option("--reps", o->reps, "repetitions (seeds s, s+1, ...)")->capture_default_str();
+  c->add_option("--seed", o->seed, "random seed")->capture_default_str();
+  add_robot_option(c, o->robot, "nominal robot (pretraining)");
+  c->add_option("--true-robot", o->true_robot, "the robot that is measured (default: the nominal robot, as the thesis)")
+      ->check(CLI::ExistingFile);
+  c->add_option("--noise-pos", o->noise.position_mm, "measurement noise on position [mm]")->check(CLI::NonNegativeNumber);
+  c->add_option("--noise-rot", o->noise.rotation_deg, "measurement noise on orientation [deg]")->check(CLI::NonNegativeNumber);
+  c->add_option("--evals", o->evals, "query mode: DIRECT evaluations per pick")->capture_default_str();
+  c->add_option("--seconds", o->seconds, "query mode: DIRECT seconds per pick instead (not reproducible)")
+      ->check(CLI::PositiveNumber);
+  c->add_option("--optimizer", o->optimizer, "direct | direct-l | nlopt-orig-direct | nlopt-orig-direct-l")->capture_default_str();
+  c->add_flag("--normalize", o->normalize, "selector distances on joints normalized by their range");
+  c->add_option("--threads", o->threads, "threads for selectors and predictions (results do not depend on it)")
+      ->check(CLI::Range(1, 256));
+  c->add_option("--out", o->out, "results CSV (timings go to <name>.timing.csv beside it)")->required();
+  out.push_back({c, [=] {
+    CalibrationConfig cfg;
+    cfg.preset = preset_by_name(o->preset);
+    cfg.method = method_from_string(o->method);
+    if (o->mode != "pool" && o->mode != "query") throw ConfigError("--mode: unknown value '" + o->mode + "' (valid: pool, query)");
+    cfg.query_mode = o->mode == "query";
+    cfg.batch = o->batch;
+    cfg.iterations = o->iterations;
+    cfg.pool_size = o->pool;
+    cfg.repetitions = o->reps;
+    cfg.seed = o->seed;
+    cfg.query_evaluations = o->evals;
+    cfg.query_seconds = o->seconds;
+    cfg.minimizer = minimizer_by_name(o->optimizer, cfg.direct_mode);
+    cfg.normalize_inputs = o->normalize;
+    cfg.noise = o->noise;
+    cfg.threads = o->threads;
+    auto rename = [](const std::string& m) {
+      return m == "batch" ? "--batch" : m == "iterations" ? "--iterations" : m == "pool_size" ? "--pool-size"
+           : m == "repetitions" ? "--reps" : m == "query_evaluations" ? "--evals" : "";
+    };
+    try {
+      validate(cfg);
+    } catch (const ConfigError& e) {  // name the option, not the struct field
+      const std::string msg = e.what(), field = msg.substr(0, msg.find(' '));
+      const std::string opt = rename(field);
+      throw ConfigError(opt.empty() ? msg : opt + msg.substr(field.size()));
+    }
+    const DhChain nominal = load_robot_or_default(o->robot);
+    const DhChain truth = o->true_robot.empty() ? nominal : load_robot(o->true_robot);
+    Progress bar("calibrate");
+    const auto records = run_calibration(cfg, nominal, truth, [&](const CalibrationProgress& p) {
+      const double per_rep = 1.0 / p.repetitions, per_it = per_rep / (p.iterations + 1);
+      double f = p.repetition * per_rep + p.iteration * per_it;
+      if (p.epochs > 0) f += per_it * double(p.epoch) / p.epochs;
+      bar.update(std::min(f, 0.999), fmt::format("rep {}/{} iteration {}/{} {} {}", p.repetition + 1, p.repetitions,
+                                                 p.iteration, p.iterations, p.stage,
+                                                 p.epochs ? fmt::format("epoch {}/{}", p.epoch, p.epochs) : ""));
+    });
+    bar.done();
+    const CellKey key{o->method, o->mode, o->batch, cfg.query_mode ? 0 : o->pool};
+    write_file_atomically(o->out, results_header() + results_rows(key, records));
+    write_file_atomically(timing_path(o->out), timing_header() + timing_rows(key, records));
+    fmt::print("{} {} calibration, preset {}, batch {}, {} repetition(s); mean ± SEM on {} test poses:\n", o->method,
+               o->mode, o->preset, o->batch, o->reps, cfg.test_size);
+    print_table(records);
+    fmt::print("wrote {} and {}\n", o->out, timing_path(o->out));
+    return 0;
+  }});
+  register_experiment_commands(app, out);
+}
+
 }  // namespace alcal::cli

@@ -1,0 +1,70 @@
+#pragma once
+// The calibration routine (thesis §4.5, Figures 4.9–4.11): pretrain the network on
+// random samples of the nominal robot, then for each iteration select a batch of k
+// configurations (pool or query mode), label them with the true robot, add them to the
+// training set, train on the whole training set and evaluate on a fixed test set of
+// random configurations of the true robot. Repetitions use seeds s, s+1, ...
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "alcal/calib/metrics.hpp"
+#include "alcal/calib/preset.hpp"
+#include "alcal/kinematics/dh_chain.hpp"
+#include "alcal/kinematics/true_robot.hpp"
+#include "alcal/select/query_selector.hpp"
+
+namespace alcal {
+
+struct CalibrationConfig {
+  Preset preset = preset_by_name("thesis");
+  Method method = Method::Gsx;
+  bool query_mode = false;          // query synthesis (DIRECT) instead of a pool
+  Eigen::Index batch = 250;         // k: configurations measured per iteration
+  int iterations = 5;
+  Eigen::Index pool_size = 20000;   // pool mode (thesis: 10000 or 20000)
+  int repetitions = 1;
+  std::uint64_t seed = 1;           // repetition r uses seed + r
+  Eigen::Index test_size = 1000;    // thesis §4.4
+  long query_evaluations = 2000;    // DIRECT budget per synthesized pick
+  double query_seconds = 0;         // > 0: a time budget instead (the thesis: 1 s)
+  BoxMinimizer minimizer;           // empty: our DIRECT
+  DirectMode direct_mode = DirectMode::Jones;
+  bool normalize_inputs = false;    // selector distances on joints scaled to their range
+  MeasurementNoise noise;           // on the labels of the true robot
+  int threads = 1;                  // selectors and batched predictions
+};
+void validate(const CalibrationConfig& c);  // throws ConfigError naming the field
+
+// One evaluated state: iteration 0 is the pretrained network.
+struct IterationRecord {
+  int repetition = 0;
+  int iteration = 0;
+  Eigen::Index n_train = 0;
+  PoseErrors errors;
+  double seconds_select = 0, seconds_label = 0, seconds_train = 0, seconds_eval = 0;
+};
+
+struct CalibrationProgress {
+  int repetition, repetitions, iteration, iterations;
+  int epoch, epochs;         // of the training under way (0 when not training)
+  const char* stage;         // "pretrain", "select", "label", "train", "eval"
+};
+using CalibrationCallback = std::function<void(const CalibrationProgress&)>;
+
+// Runs every repetition. `nominal` is the model the network is pretrained on; `truth`
+// labels the calibration batches and the test set.
+std::vector<IterationRecord> run_calibration(const CalibrationConfig& config, const DhChain& nominal,
+                                             const DhChain& truth, const CalibrationCallback& progress = {});
+
+// Mean and standard error of the mean over repetitions, per iteration.
+struct IterationSummary {
+  int iteration = 0;
+  Eigen::Index n_train = 0;
+  int repetitions = 0;
+  PoseErrors mean, sem;
+  double seconds_total = 0;  // mean wall time of the iteration (select + label + train + eval)
+};
+std::vector<IterationSummary> summarize(const std::vector<IterationRecord>& records);
+
+}  // namespace alcal

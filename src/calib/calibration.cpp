@@ -1,0 +1,196 @@
+#include "alcal/calib/calibration.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <optional>
+
+#include "alcal/core/error.hpp"
+#include "alcal/kinematics/sampling.hpp"
+#include "alcal/nn/model.hpp"
+
+namespace alcal {
+
+void validate(const CalibrationConfig& c) {
+  auto fail = [](const std::string& field, const std::string& value, const std::string& why) {
+    throw ConfigError(field + " = " + value + "; " + why);
+  };
+  if (c.batch < 1) fail("batch", std::to_string(c.batch), "must be >= 1");
+  if (c.iterations < 1) fail("iterations", std::to_string(c.iterations), "must be >= 1");
+  if (c.repetitions < 1) fail("repetitions", std::to_string(c.repetitions), "must be >= 1");
+  if (c.test_size < 1) fail("test_size", std::to_string(c.test_size), "must be >= 1");
+  if (!c.query_mode) {
+    if (c.pool_size < 1) fail("pool_size", std::to_string(c.pool_size), "must be >= 1");
+    if (c.batch * c.iterations > c.pool_size)
+      fail("batch", std::to_string(c.batch),
+           "batch x iterations (" + std::to_string(c.batch * c.iterations) + ") is larger than the pool (" +
+               std::to_string(c.pool_size) + ")");
+  }
+  if (c.query_mode && c.query_evaluations < 1 && !(c.query_seconds > 0))
+    fail("query_evaluations", std::to_string(c.query_evaluations), "must be >= 1 (or set query_seconds)");
+  if (c.threads < 1) fail("threads", std::to_string(c.threads), "must be >= 1");
+  if (c.preset.pretrain_samples < 1) fail("preset.pretrain_samples", std::to_string(c.preset.pretrain_samples), "must be >= 1");
+  if (c.preset.standardizer_samples < 2)
+    fail("preset.standardizer_samples", std::to_string(c.preset.standardizer_samples), "must be >= 2");
+  validate(c.preset.network);
+  validate(c.preset.pretrain);
+  validate(c.preset.calibrate);
+  validate(c.noise);
+}
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Independent streams of one repetition, so that e.g. the test set does not depend on
+// the selector's draws.
+enum Stream : std::uint64_t { kStandardizer = 1, kPretrain, kTest, kPool, kInit, kTrain, kSelect, kNoise };
+
+}  // namespace
+
+std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const DhChain& nominal, const DhChain& truth,
+                                             const CalibrationCallback& progress) {
+  validate(c);
+  if (nominal.dof() != truth.dof())
+    throw ConfigError("the true robot has " + std::to_string(truth.dof()) + " joints, the nominal robot " +
+                      std::to_string(nominal.dof()));
+  if (c.preset.network.sizes.front() != nominal.dof() || c.preset.network.sizes.back() != 7)
+    throw ConfigError("preset network sizes do not match the robot: input must be " + std::to_string(nominal.dof()) +
+                      " and output 7");
+  std::vector<IterationRecord> out;
+  for (int rep = 0; rep < c.repetitions; ++rep) {
+    const Rng root(c.seed + std::uint64_t(rep));
+    auto stream = [&](Stream s) { return root.fork(s); };
+    auto report = [&](int it, int epoch, int epochs, const char* stage) {
+      if (progress) progress({rep, c.repetitions, it, c.iterations, epoch, epochs, stage});
+    };
+
+    // Standardizers from random labeled samples of the nominal robot (thesis §4.2.2).
+    Rng rs = stream(kStandardizer);
+    const Eigen::MatrixXd Qs = sample_configurations(nominal, c.preset.standardizer_samples, rs);
+    Rng ri = stream(kInit);
+    Model model{Mlp<float>(c.preset.network, ri), Standardizer::fit(Qs), Standardizer::fit(nominal.forward_batch(Qs))};
+
+    // Pretraining on the nominal robot (thesis §4.2.3).
+    Rng rp = stream(kPretrain);
+    const Eigen::MatrixXd Qp = sample_configurations(nominal, c.preset.pretrain_samples, rp);
+    Rng rt = stream(kTrain);
+    {
+      Adam<float> adam(model.net.num_params(), c.preset.adam);
+      train(model.net, adam, model.standardize_inputs(Qp), model.standardize_outputs(nominal.forward_batch(Qp)),
+            c.preset.pretrain, rt, [&](const EpochInfo& e) { report(0, e.epoch, e.epochs, "pretrain"); });
+    }
+
+    // The fixed test set: noise-free poses of the true robot (the error to the real hand).
+    Rng rtest = stream(kTest);
+    const Eigen::MatrixXd Qtest = sample_configurations(nominal, c.test_size, rtest);
+    const Eigen::MatrixXd Ytest = truth.forward_batch(Qtest, c.threads);
+    auto evaluate = [&](IterationRecord& rec) {
+      const auto t0 = std::chrono::steady_clock::now();
+      rec.errors = pose_errors(model.predict_poses(Qtest, c.threads), Ytest);
+      rec.seconds_eval = seconds_since(t0);
+    };
+    IterationRecord pre;
+    pre.repetition = rep;
+    evaluate(pre);
+    out.push_back(pre);
+
+    Rng rpool = stream(kPool);
+    std::optional<Pool> pool;
+    if (!c.query_mode) pool.emplace(sample_configurations(nominal, c.pool_size, rpool));
+    SimulatedLabeler labeler(truth, c.noise, stream(kNoise).key());
+    Rng rsel = stream(kSelect);
+    Eigen::MatrixXd TQ(nominal.dof(), 0), TY(7, 0);
+    Adam<float> adam(model.net.num_params(), c.preset.adam);
+    Eigen::VectorXd scale;
+    if (c.normalize_inputs) scale = (nominal.upper() - nominal.lower()).cwiseInverse();
+
+    for (int it = 1; it <= c.iterations; ++it) {
+      IterationRecord rec;
+      rec.repetition = rep;
+      rec.iteration = it;
+      report(it, 0, 0, "select");
+      auto t0 = std::chrono::steady_clock::now();
+      const SelectionInputs in{TQ.cols() ? &TQ : nullptr, TY.cols() ? &TY : nullptr, &model, &labeler};
+      Selection s;
+      if (pool) {
+        SelectorOptions so;
+        so.method = c.method;
+        so.input_scale = scale;
+        so.mc_passes = c.preset.mc_passes;
+        so.threads = c.threads;
+        s = select_from_pool(so, *pool, in, c.batch, rsel);
+      } else {
+        QueryOptions qo;
+        qo.method = c.method;
+        qo.input_scale = scale;
+        qo.mc_passes = c.preset.mc_passes;
+        qo.minimizer = c.minimizer;
+        qo.direct.mode = c.direct_mode;
+        qo.direct.max_evaluations = c.query_seconds > 0 ? 0 : c.query_evaluations;
+        qo.direct.max_seconds = c.query_seconds;
+        s = synthesize_queries(qo, nominal.lower(), nominal.upper(), in, c.batch, rsel);
+      }
+      rec.seconds_select = seconds_since(t0);
+
+      // iGS labeled its picks while selecting (each label enters the next distance).
+      report(it, 0, 0, "label");
+      t0 = std::chrono::steady_clock::now();
+      if (s.Y.cols() != s.Q.cols()) {
+        s.Y.resize(7, s.Q.cols());
+        for (Eigen::Index j = 0; j < s.Q.cols(); ++j) s.Y.col(j) = labeler.label(s.indices[std::size_t(j)], s.Q.col(j).data());
+      }
+      rec.seconds_label = seconds_since(t0);
+      TQ.conservativeResize(Eigen::NoChange, TQ.cols() + s.Q.cols());
+      TQ.rightCols(s.Q.cols()) = s.Q;
+      TY.conservativeResize(Eigen::NoChange, TY.cols() + s.Y.cols());
+      TY.rightCols(s.Y.cols()) = s.Y;
+      rec.n_train = TQ.cols();
+
+      // Train on the whole training set (thesis §4.5).
+      t0 = std::chrono::steady_clock::now();
+      if (c.preset.reset_optimizer_each_iteration) adam.reset();
+      train(model.net, adam, model.standardize_inputs(TQ), model.standardize_outputs(TY), c.preset.calibrate, rt,
+            [&](const EpochInfo& e) { report(it, e.epoch, e.epochs, "train"); });
+      rec.seconds_train = seconds_since(t0);
+      report(it, 0, 0, "eval");
+      evaluate(rec);
+      out.push_back(rec);
+    }
+  }
+  return out;
+}
+
+std::vector<IterationSummary> summarize(const std::vector<IterationRecord>& records) {
+  std::map<int, std::vector<const IterationRecord*>> by_iteration;
+  for (const auto& r : records) by_iteration[r.iteration].push_back(&r);
+  std::vector<IterationSummary> out;
+  for (const auto& [it, rs] : by_iteration) {
+    IterationSummary s;
+    s.iteration = it;
+    s.n_train = rs.front()->n_train;
+    s.repetitions = int(rs.size());
+    const double n = double(rs.size());
+    auto stat = [&](auto get, double& mean, double& sem) {
+      double m = 0;
+      for (auto* r : rs) m += get(*r);
+      m /= n;
+      double ss = 0;
+      for (auto* r : rs) ss += (get(*r) - m) * (get(*r) - m);
+      mean = m;
+      sem = rs.size() > 1 ? std::sqrt(ss / (n - 1) / n) : 0.0;
+    };
+    stat([](const IterationRecord& r) { return r.errors.position_mm; }, s.mean.position_mm, s.sem.position_mm);
+    stat([](const IterationRecord& r) { return r.errors.angular_rad; }, s.mean.angular_rad, s.sem.angular_rad);
+    stat([](const IterationRecord& r) { return r.errors.geodesic_deg; }, s.mean.geodesic_deg, s.sem.geodesic_deg);
+    double unused;
+    stat([](const IterationRecord& r) { return r.seconds_select + r.seconds_label + r.seconds_train + r.seconds_eval; },
+         s.seconds_total, unused);
+    out.push_back(s);
+  }
+  return out;
+}
+
+}  // namespace alcal

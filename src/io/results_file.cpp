@@ -1,0 +1,40 @@
+#include "alcal/io/results_file.hpp"
+
+#include <cstdio>
+
+namespace alcal {
+
+namespace {
+std::string num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+std::string prefix(const CellKey& k, const IterationRecord& r) {
+  return k.method + "," + k.mode + "," + std::to_string(k.batch) + "," + std::to_string(k.pool) + "," +
+         std::to_string(r.repetition) + "," + std::to_string(r.iteration) + ",";
+}
+}  // namespace
+
+std::string results_header() {
+  return "method,mode,batch,pool,rep,iteration,n_train,position_mm,angular_rad,geodesic_deg\n";
+}
+std::string timing_header() { return "method,mode,batch,pool,rep,iteration,select_s,label_s,train_s,eval_s\n"; }
+
+std::string results_rows(const CellKey& key, const std::vector<IterationRecord>& records) {
+  std::string s;
+  for (const auto& r : records)
+    s += prefix(key, r) + std::to_string(r.n_train) + "," + num(r.errors.position_mm) + "," + num(r.errors.angular_rad) +
+         "," + num(r.errors.geodesic_deg) + "\n";
+  return s;
+}
+
+std::string timing_rows(const CellKey& key, const std::vector<IterationRecord>& records) {
+  std::string s;
+  for (const auto& r : records)
+    s += prefix(key, r) + num(r.seconds_select) + "," + num(r.seconds_label) + "," + num(r.seconds_train) + "," +
+         num(r.seconds_eval) + "\n";
+  return s;
+}
+
+}  // namespace alcal
