@@ -1,0 +1,74 @@
+#pragma once
+// Experiment grids (TOML) of independent calibration cells, and the merge of finished
+// cells into summary tables. A cell is one repetition of one (method, mode, batch,
+// pool) combination; its results are a small CSV file written atomically, so a run can
+// be sharded across processes or machines, killed and resumed.
+//
+//   name = "thesis"
+//   preset = "thesis"                      # thesis | thesis-as-reported | default
+//   methods = ["random", "gsx", "igs", "mcd"]
+//   modes = ["pool", "query"]
+//   pools = [10000, 20000]                 # pool mode only
+//   repetitions = 5
+//   seed = 1
+//   query_evaluations = 2000               # or query_seconds = 1.0
+//   [[batch]]                              # batch sizes with their iterations
+//   size = 250
+//   iterations = 5
+//   # optional: robot, true_robot (paths relative to the grid file), noise_pos [mm],
+//   # noise_rot [deg], normalize (bool), test_size, optimizer, threads
+#include <string>
+#include <vector>
+
+#include "alcal/calib/calibration.hpp"
+#include "alcal/io/results_file.hpp"
+
+namespace alcal {
+
+struct ExperimentGrid {
+  struct Batch {
+    long size = 0;
+    int iterations = 0;
+  };
+  std::string name = "experiment", preset = "thesis", optimizer = "direct";
+  std::vector<std::string> methods, modes;
+  std::vector<long> pools;
+  std::vector<Batch> batches;
+  int repetitions = 1, threads = 1;
+  std::uint64_t seed = 1;
+  long query_evaluations = 2000, test_size = 1000;
+  double query_seconds = 0;
+  std::string robot, true_robot;  // empty: the embedded iCub right arm
+  MeasurementNoise noise;
+  bool normalize = false;
+};
+
+// Throws ConfigError naming the file, line and field: unknown keys, an unknown method,
+// mode or preset, sizes < 1, zero iterations, a batch larger than a pool, ...
+ExperimentGrid parse_grid(const std::string& toml_text, const std::string& source);
+ExperimentGrid load_grid(const std::string& path);
+
+struct Cell {
+  std::string method, mode;
+  long batch = 0, pool = 0;  // pool 0 in query mode
+  int iterations = 0, rep = 0;
+  std::string id() const;    // file stem, e.g. "gsx_pool_b250_p20000_r3"
+  CellKey key() const { return {method, mode, batch, pool}; }
+};
+// Every cell of the grid in a fixed order (mode, batch, pool, method, rep).
+std::vector<Cell> grid_cells(const ExperimentGrid& g);
+
+// One parsed row of a results table.
+struct ResultRow {
+  CellKey key;
+  IterationRecord record;
+};
+std::vector<ResultRow> parse_results(const std::string& csv_text, const std::string& source);
+
+// summary.csv: mean and SEM per (method, mode, batch, pool, iteration) and the ratio
+// e_R / e_AL (thesis Eq. 5.1) against Random of the same mode, batch, pool and
+// iteration where Random ran. summary.md: the same as markdown tables.
+std::string summary_csv(const std::vector<ResultRow>& rows);
+std::string summary_markdown(const std::vector<ResultRow>& rows, const std::string& title);
+
+}  // namespace alcal

@@ -1,0 +1,288 @@
+#include "alcal/io/experiment.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <sstream>
+#include <tuple>
+
+#include <toml++/toml.h>
+
+#include "alcal/calib/preset.hpp"
+#include "alcal/core/atomic_file.hpp"
+#include "alcal/core/error.hpp"
+#include "alcal/select/selector.hpp"
+
+namespace alcal {
+
+namespace {
+
+struct GridReader {
+  const std::string& source;
+  std::string at(const toml::node& n) const { return source + ":" + std::to_string(n.source().begin.line) + ": "; }
+  [[noreturn]] void fail(const toml::node& n, const std::string& msg) const { throw ConfigError(at(n) + msg); }
+
+  template <class T>
+  T integer(const toml::table& t, const char* key, T fallback, T min) const {
+    const toml::node* n = t.get(key);
+    if (!n) return fallback;
+    if (!n->is_integer()) fail(*n, std::string("field '") + key + "' must be an integer");
+    const auto v = n->value<std::int64_t>().value();
+    if (v < std::int64_t(min)) fail(*n, std::string("field '") + key + "' = " + std::to_string(v) + "; must be >= " + std::to_string(min));
+    return T(v);
+  }
+  double number(const toml::table& t, const char* key, double fallback) const {
+    const toml::node* n = t.get(key);
+    if (!n) return fallback;
+    if (!(n->is_integer() || n->is_floating_point())) fail(*n, std::string("field '") + key + "' must be a number");
+    const double v = n->value<double>().value();
+    if (!std::isfinite(v) || v < 0) fail(*n, std::string("field '") + key + "' must be finite and >= 0");
+    return v;
+  }
+  std::string string(const toml::table& t, const char* key, const std::string& fallback) const {
+    const toml::node* n = t.get(key);
+    if (!n) return fallback;
+    if (!n->is_string()) fail(*n, std::string("field '") + key + "' must be a string");
+    return n->value<std::string>().value();
+  }
+  std::vector<std::string> strings(const toml::table& t, const char* key) const {
+    const toml::node* n = t.get(key);
+    if (!n) throw ConfigError(source + ": missing field '" + key + "'");
+    const toml::array* a = n->as_array();
+    if (!a || a->empty()) fail(*n, std::string("field '") + key + "' must be a non-empty array of strings");
+    std::vector<std::string> out;
+    for (const auto& e : *a) {
+      if (!e.is_string()) fail(*n, std::string("field '") + key + "' must contain strings only");
+      out.push_back(e.value<std::string>().value());
+    }
+    return out;
+  }
+};
+
+std::string num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+int method_rank(const std::string& m) {
+  static const char* order[] = {"random", "gsx", "igs", "mcd"};
+  for (int i = 0; i < 4; ++i)
+    if (m == order[i]) return i;
+  return 4;
+}
+
+}  // namespace
+
+ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw ConfigError(source + ":" + std::to_string(e.source().begin.line) + ":" +
+                      std::to_string(e.source().begin.column) + ": " + std::string(e.description()));
+  }
+  const GridReader r{source};
+  static const std::set<std::string> known = {"name", "preset", "methods", "modes", "pools", "repetitions", "seed",
+                                              "query_evaluations", "query_seconds", "batch", "robot", "true_robot",
+                                              "noise_pos", "noise_rot", "normalize", "test_size", "optimizer", "threads"};
+  for (auto&& [k, v] : root)
+    if (!known.count(std::string(k.str()))) r.fail(v, "unknown field '" + std::string(k.str()) + "'");
+  ExperimentGrid g;
+  g.name = r.string(root, "name", g.name);
+  g.preset = r.string(root, "preset", g.preset);
+  try {
+    preset_by_name(g.preset);
+  } catch (const ConfigError& e) {
+    r.fail(*root.get("preset"), std::string("field 'preset': ") + e.what());
+  }
+  g.methods = r.strings(root, "methods");
+  for (const auto& m : g.methods) try {
+      method_from_string(m);
+    } catch (const ConfigError& e) {
+      r.fail(*root.get("methods"), std::string("field 'methods': ") + e.what());
+    }
+  g.modes = r.strings(root, "modes");
+  for (const auto& m : g.modes)
+    if (m != "pool" && m != "query") r.fail(*root.get("modes"), "field 'modes': unknown mode '" + m + "' (valid: pool, query)");
+  const bool pool_mode = std::find(g.modes.begin(), g.modes.end(), "pool") != g.modes.end();
+  if (const toml::node* n = root.get("pools")) {
+    const toml::array* a = n->as_array();
+    if (!a || a->empty()) r.fail(*n, "field 'pools' must be a non-empty array of integers");
+    for (const auto& e : *a) {
+      if (!e.is_integer() || e.value<std::int64_t>().value() < 1) r.fail(*n, "field 'pools': every pool size must be an integer >= 1");
+      g.pools.push_back(long(e.value<std::int64_t>().value()));
+    }
+  } else if (pool_mode) {
+    throw ConfigError(source + ": missing field 'pools' (needed by mode 'pool')");
+  }
+  const toml::node* bn = root.get("batch");
+  const toml::array* batches = bn ? bn->as_array() : nullptr;
+  if (!batches || batches->empty()) throw ConfigError(source + ": no [[batch]] tables (each with size and iterations)");
+  for (std::size_t i = 0; i < batches->size(); ++i) {
+    const toml::table* t = (*batches)[i].as_table();
+    if (!t) r.fail((*batches)[i], "batch " + std::to_string(i) + ": must be a table");
+    for (auto&& [k, v] : *t)
+      if (k.str() != "size" && k.str() != "iterations") r.fail(v, "batch " + std::to_string(i) + ": unknown field '" + std::string(k.str()) + "'");
+    if (!t->get("size") || !t->get("iterations"))
+      r.fail(*t, "batch " + std::to_string(i) + ": needs 'size' and 'iterations'");
+    ExperimentGrid::Batch b{r.integer<long>(*t, "size", 0, 1), r.integer<int>(*t, "iterations", 0, 1)};
+    for (long p : g.pools)
+      if (pool_mode && b.size * b.iterations > p)
+        r.fail(*t, "batch " + std::to_string(i) + ": size x iterations = " + std::to_string(b.size * b.iterations) +
+                       " is larger than the pool of " + std::to_string(p));
+    g.batches.push_back(b);
+  }
+  g.repetitions = r.integer<int>(root, "repetitions", 1, 1);
+  g.threads = r.integer<int>(root, "threads", 1, 1);
+  g.seed = r.integer<std::uint64_t>(root, "seed", 1, 0);
+  g.query_evaluations = r.integer<long>(root, "query_evaluations", 2000, 1);
+  g.test_size = r.integer<long>(root, "test_size", 1000, 1);
+  g.query_seconds = r.number(root, "query_seconds", 0);
+  g.noise.position_mm = r.number(root, "noise_pos", 0);
+  g.noise.rotation_deg = r.number(root, "noise_rot", 0);
+  g.optimizer = r.string(root, "optimizer", g.optimizer);
+  if (const toml::node* n = root.get("normalize")) {
+    if (!n->is_boolean()) r.fail(*n, "field 'normalize' must be true or false");
+    g.normalize = n->value<bool>().value();
+  }
+  // Robot paths are relative to the grid file.
+  const auto dir = std::filesystem::path(source).parent_path();
+  auto path_field = [&](const char* key) {
+    const std::string v = r.string(root, key, "");
+    return v.empty() || std::filesystem::path(v).is_absolute() ? v : (dir / v).string();
+  };
+  g.robot = path_field("robot");
+  g.true_robot = path_field("true_robot");
+  return g;
+}
+
+ExperimentGrid load_grid(const std::string& path) { return parse_grid(read_file(path), path); }
+
+std::string Cell::id() const {
+  return method + "_" + mode + "_b" + std::to_string(batch) + "_p" + std::to_string(pool) + "_r" + std::to_string(rep);
+}
+
+std::vector<Cell> grid_cells(const ExperimentGrid& g) {
+  std::vector<Cell> cells;
+  for (const auto& mode : g.modes)
+    for (const auto& b : g.batches) {
+      const std::vector<long> pools = mode == "pool" ? g.pools : std::vector<long>{0};
+      for (long pool : pools)
+        for (const auto& method : g.methods)
+          for (int rep = 0; rep < g.repetitions; ++rep) cells.push_back({method, mode, b.size, pool, b.iterations, rep});
+    }
+  return cells;
+}
+
+std::vector<ResultRow> parse_results(const std::string& text, const std::string& source) {
+  std::istringstream in(text);
+  std::string line;
+  int line_no = 0;
+  std::vector<ResultRow> rows;
+  const std::string header = results_header();
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line_no == 1) {
+      if (line + "\n" != header) throw FileError(source + ":1: not a results table (expected the header " + header.substr(0, header.size() - 1) + ")");
+      continue;
+    }
+    if (line.empty()) continue;
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) f.push_back(cell);
+    if (f.size() != 10) throw FileError(source + ":" + std::to_string(line_no) + ": expected 10 columns, found " + std::to_string(f.size()));
+    try {
+      ResultRow r;
+      r.key = {f[0], f[1], std::stol(f[2]), std::stol(f[3])};
+      r.record.repetition = std::stoi(f[4]);
+      r.record.iteration = std::stoi(f[5]);
+      r.record.n_train = std::stol(f[6]);
+      r.record.errors = {std::stod(f[7]), std::stod(f[8]), std::stod(f[9])};
+      rows.push_back(r);
+    } catch (const std::exception&) {
+      throw FileError(source + ":" + std::to_string(line_no) + ": malformed number");
+    }
+  }
+  if (line_no == 0) throw FileError(source + ": empty file");
+  return rows;
+}
+
+namespace {
+
+using GroupKey = std::tuple<std::string, long, long, int, std::string, int>;  // mode, batch, pool, rank, method, iteration
+
+struct Group {
+  CellKey key;
+  IterationSummary s;
+};
+
+std::vector<Group> groups(const std::vector<ResultRow>& rows) {
+  std::map<GroupKey, std::vector<IterationRecord>> by;
+  std::map<GroupKey, CellKey> keys;
+  for (const auto& r : rows) {
+    const GroupKey k{r.key.mode, r.key.batch, r.key.pool, method_rank(r.key.method), r.key.method, r.record.iteration};
+    by[k].push_back(r.record);
+    keys[k] = r.key;
+  }
+  std::vector<Group> out;
+  for (const auto& [k, recs] : by) out.push_back({keys[k], summarize(recs).front()});
+  return out;
+}
+
+const Group* random_of(const std::vector<Group>& gs, const Group& g) {
+  for (const auto& o : gs)
+    if (o.key.method == "random" && o.key.mode == g.key.mode && o.key.batch == g.key.batch && o.key.pool == g.key.pool &&
+        o.s.iteration == g.s.iteration)
+      return &o;
+  return nullptr;
+}
+
+}  // namespace
+
+std::string summary_csv(const std::vector<ResultRow>& rows) {
+  const auto gs = groups(rows);
+  std::string s =
+      "method,mode,batch,pool,iteration,n_train,reps,position_mm,position_sem,angular_rad,angular_sem,geodesic_deg,"
+      "geodesic_sem,ratio_position,ratio_angular\n";
+  for (const auto& g : gs) {
+    const Group* r = random_of(gs, g);
+    s += g.key.method + "," + g.key.mode + "," + std::to_string(g.key.batch) + "," + std::to_string(g.key.pool) + "," +
+         std::to_string(g.s.iteration) + "," + std::to_string(g.s.n_train) + "," + std::to_string(g.s.repetitions) + "," +
+         num(g.s.mean.position_mm) + "," + num(g.s.sem.position_mm) + "," + num(g.s.mean.angular_rad) + "," +
+         num(g.s.sem.angular_rad) + "," + num(g.s.mean.geodesic_deg) + "," + num(g.s.sem.geodesic_deg) + "," +
+         (r ? num(r->s.mean.position_mm / g.s.mean.position_mm) : "") + "," +
+         (r ? num(r->s.mean.angular_rad / g.s.mean.angular_rad) : "") + "\n";
+  }
+  return s;
+}
+
+std::string summary_markdown(const std::vector<ResultRow>& rows, const std::string& title) {
+  const auto gs = groups(rows);
+  std::string s = "# " + title + "\n\nMean ± standard error over repetitions; ratio = e_R / e_AL (thesis Eq. 5.1, > 1: "
+                  "better than Random).\n";
+  std::string current;
+  char buf[512];
+  for (const auto& g : gs) {
+    const std::string section = g.key.mode + " mode, batch " + std::to_string(g.key.batch) +
+                                (g.key.mode == "pool" ? ", pool " + std::to_string(g.key.pool) : "");
+    if (section != current) {
+      current = section;
+      s += "\n## " + section + "\n\n| method | iteration | n_train | position [mm] | angular [rad] | geodesic [deg] | ratio (position) |\n"
+           "|---|---|---|---|---|---|---|\n";
+    }
+    const Group* r = random_of(gs, g);
+    std::snprintf(buf, sizeof buf, "| %s | %d | %ld | %.3f ± %.3f | %.5f ± %.5f | %.3f ± %.3f | %s |\n", g.key.method.c_str(),
+                  g.s.iteration, long(g.s.n_train), g.s.mean.position_mm, g.s.sem.position_mm, g.s.mean.angular_rad,
+                  g.s.sem.angular_rad, g.s.mean.geodesic_deg, g.s.sem.geodesic_deg,
+                  r ? (std::to_string(r->s.mean.position_mm / g.s.mean.position_mm).substr(0, 5)).c_str() : "");
+    s += buf;
+  }
+  return s;
+}
+
+}  // namespace alcal
