@@ -76,10 +76,12 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
     // Pretraining on the nominal robot (thesis §4.2.3).
     Rng rp = stream(kPretrain);
     const Eigen::MatrixXd Qp = sample_configurations(nominal, c.preset.pretrain_samples, rp);
+    const Eigen::MatrixXd Yp = nominal.forward_batch(Qp, c.threads);
     Rng rt = stream(kTrain);
+    const auto t_pretrain = std::chrono::steady_clock::now();
     {
       Adam<float> adam(model.net.num_params(), c.preset.adam);
-      train(model.net, adam, model.standardize_inputs(Qp), model.standardize_outputs(nominal.forward_batch(Qp)),
+      train(model.net, adam, model.standardize_inputs(Qp), model.standardize_outputs(Yp),
             c.preset.pretrain, rt, [&](const EpochInfo& e) { report(0, e.epoch, e.epochs, "pretrain"); });
     }
 
@@ -94,6 +96,7 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
     };
     IterationRecord pre;
     pre.repetition = rep;
+    pre.seconds_train = seconds_since(t_pretrain);
     evaluate(pre);
     out.push_back(pre);
 
@@ -152,7 +155,11 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
       // Train on the whole training set (thesis §4.5).
       t0 = std::chrono::steady_clock::now();
       if (c.preset.reset_optimizer_each_iteration) adam.reset();
-      train(model.net, adam, model.standardize_inputs(TQ), model.standardize_outputs(TY), c.preset.calibrate, rt,
+      const Eigen::Index replay = std::min<Eigen::Index>(Qp.cols(), Eigen::Index(c.preset.replay_ratio * double(TQ.cols())));
+      Eigen::MatrixXd XQ(TQ.rows(), TQ.cols() + replay), XY(7, TQ.cols() + replay);
+      XQ << TQ, Qp.leftCols(replay);
+      XY << TY, Yp.leftCols(replay);
+      train(model.net, adam, model.standardize_inputs(XQ), model.standardize_outputs(XY), c.preset.calibrate, rt,
             [&](const EpochInfo& e) { report(it, e.epoch, e.epochs, "train"); });
       rec.seconds_train = seconds_since(t0);
       report(it, 0, 0, "eval");

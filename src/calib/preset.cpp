@@ -18,6 +18,12 @@ Preset thesis() {
 }
 }  // namespace
 
+void apply(const PresetOverrides& o, Preset& p) {
+  if (o.pretrain_samples >= 0) p.pretrain_samples = o.pretrain_samples;
+  if (o.pretrain_epochs >= 0) p.pretrain.epochs = o.pretrain_epochs;
+  if (o.train_epochs >= 0) p.calibrate.epochs = o.train_epochs;
+}
+
 std::vector<std::string> preset_names() { return {"thesis", "thesis-as-reported", "default"}; }
 
 Preset preset_by_name(const std::string& name) {
@@ -33,22 +39,27 @@ Preset preset_by_name(const std::string& name) {
     return p;
   }
   if (name == "default") {
+    // Ours (README, "The default preset"): simulation is free, so pretrain on many
+    // nominal samples with a fast cosine-annealed Adam; calibrate by short fine-tuning
+    // on the measured set plus a replay of pretraining samples, so that a few hundred
+    // measurements refine the map instead of overwriting it. A light dropout (0.05,
+    // off in training) keeps MC-dropout uncertainty available to McD.
     p.name = name;
-    // A light dropout keeps MC-dropout uncertainty meaningful without costing accuracy;
-    // cosine-annealed Adam from 1e-3 converges in far fewer epochs than the thesis's 1500.
     p.network.dropout = 0.05;
+    p.pretrain_samples = 20000;
     p.pretrain.dropout = p.calibrate.dropout = false;
-    p.pretrain.epochs = 150;
-    p.pretrain.batch_size = 32;
-    p.pretrain.learning_rate = 2e-3;
+    p.pretrain.epochs = 100;
+    p.pretrain.batch_size = 64;
+    p.pretrain.learning_rate = 3e-3;
     p.pretrain.schedule = LrSchedule::Cosine;
     p.pretrain.cosine_floor = 0.01;
-    p.calibrate.epochs = 60;
+    p.calibrate.epochs = 30;
     p.calibrate.batch_size = 32;
-    p.calibrate.learning_rate = 5e-4;
+    p.calibrate.learning_rate = 3e-4;
     p.calibrate.schedule = LrSchedule::Cosine;
     p.calibrate.cosine_floor = 0.01;
     p.reset_optimizer_each_iteration = true;
+    p.replay_ratio = 16;
     return p;
   }
   std::string valid;

@@ -40,6 +40,7 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
     std::uint64_t seed = 1;
     bool normalize = false;
     MeasurementNoise noise;
+    PresetOverrides overrides;
   };
   auto o = std::make_shared<Opts>();
   c->add_option("--preset", o->preset, "thesis | thesis-as-reported | default")->capture_default_str();
@@ -60,12 +61,19 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
       ->check(CLI::PositiveNumber);
   c->add_option("--optimizer", o->optimizer, "direct | direct-l | nlopt-orig-direct | nlopt-orig-direct-l")->capture_default_str();
   c->add_flag("--normalize", o->normalize, "selector distances on joints normalized by their range");
+  c->add_option("--pretrain-samples", o->overrides.pretrain_samples, "override the preset's pretraining set size")
+      ->check(CLI::Range(1, 100000000));
+  c->add_option("--pretrain-epochs", o->overrides.pretrain_epochs, "override the preset's pretraining epochs")
+      ->check(CLI::Range(0, 1000000));
+  c->add_option("--train-epochs", o->overrides.train_epochs, "override the preset's epochs after each batch")
+      ->check(CLI::Range(0, 1000000));
   c->add_option("--threads", o->threads, "threads for selectors and predictions (results do not depend on it)")
       ->check(CLI::Range(1, 256));
   c->add_option("--out", o->out, "results CSV (timings go to <name>.timing.csv beside it)")->required();
   out.push_back({c, [=] {
     CalibrationConfig cfg;
     cfg.preset = preset_by_name(o->preset);
+    apply(o->overrides, cfg.preset);
     cfg.method = method_from_string(o->method);
     if (o->mode != "pool" && o->mode != "query") throw ConfigError("--mode: unknown value '" + o->mode + "' (valid: pool, query)");
     cfg.query_mode = o->mode == "query";

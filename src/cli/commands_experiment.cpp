@@ -40,6 +40,7 @@ Shard parse_shard(const std::string& s) {
 CalibrationConfig cell_config(const ExperimentGrid& g, const Cell& c) {
   CalibrationConfig cfg;
   cfg.preset = preset_by_name(g.preset);
+  apply(g.overrides, cfg.preset);
   cfg.method = method_from_string(c.method);
   cfg.query_mode = c.mode == "query";
   cfg.batch = c.batch;

@@ -88,7 +88,8 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   const GridReader r{source};
   static const std::set<std::string> known = {"name", "preset", "methods", "modes", "pools", "repetitions", "seed",
                                               "query_evaluations", "query_seconds", "batch", "robot", "true_robot",
-                                              "noise_pos", "noise_rot", "normalize", "test_size", "optimizer", "threads"};
+                                              "noise_pos", "noise_rot", "normalize", "test_size", "optimizer", "threads",
+                                              "pretrain_samples", "pretrain_epochs", "train_epochs"};
   for (auto&& [k, v] : root)
     if (!known.count(std::string(k.str()))) r.fail(v, "unknown field '" + std::string(k.str()) + "'");
   ExperimentGrid g;
@@ -142,6 +143,9 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   g.query_evaluations = r.integer<long>(root, "query_evaluations", 2000, 1);
   g.test_size = r.integer<long>(root, "test_size", 1000, 1);
   g.query_seconds = r.number(root, "query_seconds", 0);
+  g.overrides.pretrain_samples = r.integer<int>(root, "pretrain_samples", -1, 1);
+  g.overrides.pretrain_epochs = r.integer<int>(root, "pretrain_epochs", -1, 0);
+  g.overrides.train_epochs = r.integer<int>(root, "train_epochs", -1, 0);
   g.noise.position_mm = r.number(root, "noise_pos", 0);
   g.noise.rotation_deg = r.number(root, "noise_rot", 0);
   g.optimizer = r.string(root, "optimizer", g.optimizer);

@@ -24,7 +24,17 @@ struct Preset {
   TrainOptions calibrate;           // thesis Table 4.3: 1500 epochs, batch 10, lr 1e-7
   int mc_passes = 25;               // thesis §4.3
   bool reset_optimizer_each_iteration = false;  // keep Adam's moments across iterations
+  // Calibration trains on the measured set T plus replay_ratio·|T| of the pretraining
+  // samples (nominal robot), so a small T refines the pretrained map instead of
+  // overwriting it. 0 = T only (the thesis).
+  double replay_ratio = 0;
 };
+
+// Overrides of a preset's sizes, for quick studies and tests (negative = keep).
+struct PresetOverrides {
+  int pretrain_samples = -1, pretrain_epochs = -1, train_epochs = -1;
+};
+void apply(const PresetOverrides& o, Preset& p);
 
 // Throws ConfigError naming the valid presets.
 Preset preset_by_name(const std::string& name);

@@ -16,7 +16,8 @@
 //   size = 250
 //   iterations = 5
 //   # optional: robot, true_robot (paths relative to the grid file), noise_pos [mm],
-//   # noise_rot [deg], normalize (bool), test_size, optimizer, threads
+//   # noise_rot [deg], normalize (bool), test_size, optimizer, threads,
+//   # pretrain_samples, pretrain_epochs, train_epochs (override the preset's sizes)
 #include <string>
 #include <vector>
 
@@ -41,6 +42,7 @@ struct ExperimentGrid {
   std::string robot, true_robot;  // empty: the embedded iCub right arm
   MeasurementNoise noise;
   bool normalize = false;
+  PresetOverrides overrides;
 };
 
 // Throws ConfigError naming the file, line and field: unknown keys, an unknown method,

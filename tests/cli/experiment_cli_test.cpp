@@ -1,0 +1,122 @@
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <thread>
+
+#include <doctest/doctest.h>
+
+#include "alcal/io/experiment.hpp"
+#include "test_support.hpp"
+
+using alcal::test::read_text;
+using alcal::test::run_cli;
+using alcal::test::TempDir;
+namespace fs = std::filesystem;
+
+namespace {
+const std::string kGrid = alcal::test::data_path("tiny_grid.toml");
+
+std::string run_to_summary(const std::string& dir, const std::string& extra = "") {
+  REQUIRE(run_cli("experiment --config " + kGrid + " --out " + dir + extra).status == 0);
+  REQUIRE(run_cli("merge " + dir).status == 0);
+  return read_text(dir + "/summary.csv");
+}
+
+// Every file under a final name in cells/ is a complete cell.
+void check_cells_complete(const std::string& dir) {
+  for (const auto& e : fs::directory_iterator(dir + "/cells")) {
+    const std::string name = e.path().filename().string();
+    CAPTURE(name);
+    CHECK(name.find(".tmp.") == std::string::npos);
+    if (name.ends_with(".timing.csv")) continue;
+    const auto rows = alcal::parse_results(read_text(e.path().string()), name);
+    CHECK(rows.size() == 3);  // iterations 0..2
+  }
+}
+}  // namespace
+
+TEST_CASE("alcal calibrate writes identical results for 1 and 2 threads, timings apart") {
+  TempDir d("cli-calibrate");
+  const std::string args = "calibrate --method igs --batch 20 --iterations 2 --pool-size 300 --reps 2 --seed 4 "
+                           "--pretrain-samples 200 --pretrain-epochs 2 --train-epochs 2 ";
+  const auto a = run_cli(args + "--threads 1 --out " + d.file("a.csv"), "OMP_NUM_THREADS=1");
+  REQUIRE(a.status == 0);
+  REQUIRE(run_cli(args + "--threads 2 --out " + d.file("b.csv"), "OMP_NUM_THREADS=2").status == 0);
+  CHECK(read_text(d.file("a.csv")) == read_text(d.file("b.csv")));
+  CHECK(fs::exists(d.file("a.timing.csv")));
+  CHECK(a.output.find("position [mm]") != std::string::npos);
+}
+
+TEST_CASE("sharded runs merge to the same bytes as one run, and reruns skip finished cells") {
+  TempDir d("cli-shard");
+  const std::string whole = run_to_summary(d.file("whole"));
+  REQUIRE(run_cli("experiment --config " + kGrid + " --out " + d.file("sharded") + " --shard 2/2").status == 0);
+  REQUIRE(run_cli("experiment --config " + kGrid + " --out " + d.file("sharded") + " --shard 1/2").status == 0);
+  REQUIRE(run_cli("merge " + d.file("sharded")).status == 0);
+  CHECK(read_text(d.file("sharded") + "/summary.csv") == whole);
+  CHECK(read_text(d.file("sharded") + "/results.csv") == read_text(d.file("whole") + "/results.csv"));
+  const auto rerun = run_cli("experiment --config " + kGrid + " --out " + d.file("whole"));
+  CHECK(rerun.output.find("0 run now, 16 already finished") != std::string::npos);
+  CHECK(read_text(d.file("whole") + "/summary.md").find("| gsx | 2 | 40 |") != std::string::npos);
+}
+
+TEST_CASE("an experiment killed with SIGKILL resumes to the summary of an uninterrupted run") {
+  TempDir d("cli-kill");
+  const std::string reference = run_to_summary(d.file("ref"));
+  const std::string dir = d.file("killed");
+  unsigned seed = 12345;
+  for (int kill = 0; kill < 4; ++kill) {
+    const pid_t pid = fork();
+    REQUIRE(pid >= 0);
+    if (pid == 0) {
+      const int devnull = ::open("/dev/null", O_WRONLY);
+      ::dup2(devnull, 1);
+      ::dup2(devnull, 2);
+      ::execl(ALCAL_CLI_PATH, "alcal", "experiment", "--config", kGrid.c_str(), "--out", dir.c_str(), (char*)nullptr);
+      ::_exit(127);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(150 + rand_r(&seed) % 500));
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    if (fs::exists(dir + "/cells")) check_cells_complete(dir);
+  }
+  CHECK(run_to_summary(dir) == reference);
+  check_cells_complete(dir);
+}
+
+TEST_CASE("bad grids and options give errors naming the field, and write no results") {
+  TempDir d("cli-grid-bad");
+  auto fails = [&](const std::string& grid, const std::string& text) {
+    alcal::test::write_text(d.file("g.toml"), grid);
+    const auto r = run_cli("experiment --config " + d.file("g.toml") + " --out " + d.file("out"));
+    CAPTURE(grid);
+    CAPTURE(r.output);
+    CHECK(r.status != 0);
+    CHECK(r.output.find(text) != std::string::npos);
+    CHECK_FALSE(fs::exists(d.file("out") + "/cells"));
+  };
+  const std::string ok = "methods = [\"gsx\"]\nmodes = [\"pool\"]\npools = [100]\n[[batch]]\nsize = 10\niterations = 2\n";
+  fails("preset = \"fast\"\n" + ok, "g.toml:1: field 'preset': unknown preset 'fast'");
+  fails("methods = [\"best\"]\nmodes = [\"pool\"]\npools = [100]\n[[batch]]\nsize = 10\niterations = 2\n", "field 'methods': unknown method 'best'");
+  fails("methods = [\"gsx\"]\nmodes = [\"pool\"]\npools = [100]\n[[batch]]\nsize = 10\niterations = 0\n", "field 'iterations' = 0; must be >= 1");
+  fails("methods = [\"gsx\"]\nmodes = [\"pool\"]\npools = [100]\n[[batch]]\nsize = -3\niterations = 2\n", "field 'size' = -3; must be >= 1");
+  fails("methods = [\"gsx\"]\nmodes = [\"pool\"]\npools = [100]\n[[batch]]\nsize = 60\niterations = 2\n", "is larger than the pool of 100");
+  fails(ok + "colour = 3\n", "unknown field 'colour'");
+  fails("methods = [\"gsx\"\n", "g.toml:1:");
+  const auto r = run_cli("experiment --config " + kGrid + " --out " + d.file("o2") + " --shard 3/2");
+  CHECK(r.status != 0);
+  CHECK(r.output.find("--shard '3/2': need 1 <= i <= n") != std::string::npos);
+  const auto c = run_cli("calibrate --method gsx --batch 600 --iterations 2 --pool-size 1000 --out " + d.file("r.csv"));
+  CHECK(c.status != 0);
+  CHECK(c.output.find("--batch = 600; batch x iterations (1200) is larger than the pool (1000)") != std::string::npos);
+  CHECK_FALSE(fs::exists(d.file("r.csv")));
+  const auto z = run_cli("calibrate --iterations 0 --out " + d.file("r.csv"));
+  CHECK(z.output.find("--iterations = 0; must be >= 1") != std::string::npos);
+  const auto u = run_cli("calibrate --preset best --out " + d.file("r.csv"));
+  CHECK(u.output.find("unknown preset 'best'") != std::string::npos);
+}
