@@ -15,3 +15,5 @@ alcal_warnings(alcal-tests)
 target_compile_options(alcal-tests PRIVATE -ffp-contract=off)
 include(doctest)
 doctest_discover_tests(alcal-tests)
+add_test(NAME "tools/experiment-parallel merges to the sequential summary"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_parallel_test.sh $<TARGET_FILE:alcal>)
