@@ -174,9 +174,10 @@ std::vector<IterationSummary> summarize(const std::vector<IterationRecord>& reco
   std::map<int, std::vector<const IterationRecord*>> by_iteration;
   for (const auto& r : records) by_iteration[r.iteration].push_back(&r);
   std::vector<IterationSummary> out;
-  for (const auto& [it, rs] : by_iteration) {
+  for (const auto& entry : by_iteration) {
+    const auto& rs = entry.second;  // a plain reference: clang 14 cannot capture bindings
     IterationSummary s;
-    s.iteration = it;
+    s.iteration = entry.first;
     s.n_train = rs.front()->n_train;
     s.repetitions = int(rs.size());
     const double n = double(rs.size());

@@ -101,7 +101,11 @@ std::vector<std::string> config_columns(int dof) {
 std::vector<std::string> pose_columns() { return {"x", "y", "z", "qw", "qx", "qy", "qz"}; }
 
 Dataset read_dataset(const std::string& path, const DhChain& chain, const ReadOptions& opt) {
-  const CsvTable t = read_csv(path);
+  return parse_dataset(read_file(path), path, chain, opt);
+}
+
+Dataset parse_dataset(const std::string& text, const std::string& path, const DhChain& chain, const ReadOptions& opt) {
+  const CsvTable t = parse_csv(text, path);
   std::vector<std::string> want = config_columns(chain.dof());
   const auto pose = pose_columns();
   const bool has_pose_header = t.header.size() == want.size() + pose.size();

@@ -12,14 +12,24 @@
 
 using namespace alcal;
 
-// Counting malloc for the allocation-free test: glibc lets the executable interpose
-// malloc; every call is forwarded to glibc's own allocator.
-extern "C" void* __libc_malloc(std::size_t);
-extern "C" void* __libc_calloc(std::size_t, std::size_t);
-extern "C" void* __libc_realloc(void*, std::size_t);
+// Counting allocations for the allocation-free test. Normally the executable interposes
+// malloc (glibc allows it) and forwards to glibc's allocator; under AddressSanitizer,
+// which owns malloc, the sanitizer's allocation hook counts instead.
 namespace {
 thread_local long g_allocations = 0;
 }
+#ifdef ALCAL_SANITIZED
+extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*)(const volatile void*, std::size_t),
+                                                        void (*)(const volatile void*));
+namespace {
+void count_malloc(const volatile void*, std::size_t) { ++g_allocations; }
+void ignore_free(const volatile void*) {}
+const int g_hooks = __sanitizer_install_malloc_and_free_hooks(count_malloc, ignore_free);
+}  // namespace
+#else
+extern "C" void* __libc_malloc(std::size_t);
+extern "C" void* __libc_calloc(std::size_t, std::size_t);
+extern "C" void* __libc_realloc(void*, std::size_t);
 extern "C" void* malloc(std::size_t n) {
   ++g_allocations;
   return __libc_malloc(n);
@@ -32,6 +42,7 @@ extern "C" void* realloc(void* p, std::size_t n) {
   ++g_allocations;
   return __libc_realloc(p, n);
 }
+#endif
 
 namespace {
 // A model trained on `n` random iCub samples (no dropout in training, Adam 1e-3).

@@ -44,6 +44,9 @@ struct ReadOptions {
 // Throws FileError naming file:line:column for a bad header, a wrong column count, a
 // non-numeric or non-finite cell, an angle outside the limits, or an empty file.
 Dataset read_dataset(const std::string& path, const DhChain& chain, const ReadOptions& opt = {});
+// The same from CSV text; `source` names it in errors.
+Dataset parse_dataset(const std::string& text, const std::string& source, const DhChain& chain,
+                      const ReadOptions& opt = {});
 
 // Formats columns of `values` (one column per row of output) under `header`, %.17g.
 std::string format_csv(const std::vector<std::string>& header, const Eigen::MatrixXd& values);
