@@ -7,3 +7,10 @@ if(ALCAL_NLOPT)
 endif()
 alcal_warnings(alcal-bench)
 target_compile_options(alcal-bench PRIVATE -ffp-contract=off)
+if(ALCAL_BENCH_TORCH)
+  # Debian's libtorch-dev (LibTorch 1.13); install libopenblas0-openmp beside it, or
+  # LibTorch falls back to the reference BLAS and is an unfair peer.
+  find_package(Torch REQUIRED)
+  target_sources(alcal-bench PRIVATE torch_peer.cpp)
+  target_link_libraries(alcal-bench PRIVATE ${TORCH_LIBRARIES})
+endif()

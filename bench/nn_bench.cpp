@@ -16,7 +16,7 @@ Eigen::MatrixXf random_inputs(Eigen::Index rows, Eigen::Index cols, Rng& rng) {
 
 // One Adam step (forward with dropout, L1 loss, backward, update) on a mini-batch of
 // size B of the thesis network 7-256-128-64-7. items = steps.
-static void BM_TrainStep(benchmark::State& state) {
+static void train_step(benchmark::State& state, int threads) {
   const Eigen::Index B = state.range(0);
   Rng rng(1);
   Mlp<float> net(MlpConfig{}, rng);
@@ -29,12 +29,15 @@ static void BM_TrainStep(benchmark::State& state) {
   std::uint64_t step = 0;
   for (auto _ : state) {
     const DropoutKey key{7, step++};
-    net.loss_and_gradient(X.data(), T.data(), B, LossKind::L1, &key, ids.data(), grad.data(), ws);
-    adam.step(net.params().data(), grad.data(), 1e-7);
+    net.train_step(X.data(), T.data(), B, LossKind::L1, &key, ids.data(), adam, 1e-7, grad.data(), ws, threads);
   }
   state.SetItemsProcessed(state.iterations());
 }
+static void BM_TrainStep(benchmark::State& state) { train_step(state, 1); }
 BENCHMARK(BM_TrainStep)->Arg(10)->Arg(25)->Arg(256);
+// The same step with its gradient/update blocks shared by threads.
+static void BM_TrainStepThreads(benchmark::State& state) { train_step(state, int(state.range(1))); }
+BENCHMARK(BM_TrainStepThreads)->ArgNames({"batch", "threads"})->Args({10, 2})->Args({256, 2})->UseRealTime();
 
 // Inference (no dropout) over N inputs, one thread. items = samples.
 static void BM_Predict(benchmark::State& state) {

@@ -60,6 +60,8 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
     throw ConfigError("preset network sizes do not match the robot: input must be " + std::to_string(nominal.dof()) +
                       " and output 7");
   std::vector<IterationRecord> out;
+  TrainOptions pretrain = c.preset.pretrain, calibrate = c.preset.calibrate;
+  pretrain.threads = calibrate.threads = c.threads;
   for (int rep = 0; rep < c.repetitions; ++rep) {
     const Rng root(c.seed + std::uint64_t(rep));
     auto stream = [&](Stream s) { return root.fork(s); };
@@ -82,7 +84,7 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
     {
       Adam<float> adam(model.net.num_params(), c.preset.adam);
       train(model.net, adam, model.standardize_inputs(Qp), model.standardize_outputs(Yp),
-            c.preset.pretrain, rt, [&](const EpochInfo& e) { report(0, e.epoch, e.epochs, "pretrain"); });
+            pretrain, rt, [&](const EpochInfo& e) { report(0, e.epoch, e.epochs, "pretrain"); });
     }
 
     // The fixed test set: noise-free poses of the true robot (the error to the real hand).
@@ -159,7 +161,7 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
       Eigen::MatrixXd XQ(TQ.rows(), TQ.cols() + replay), XY(7, TQ.cols() + replay);
       XQ << TQ, Qp.leftCols(replay);
       XY << TY, Yp.leftCols(replay);
-      train(model.net, adam, model.standardize_inputs(XQ), model.standardize_outputs(XY), c.preset.calibrate, rt,
+      train(model.net, adam, model.standardize_inputs(XQ), model.standardize_outputs(XY), calibrate, rt,
             [&](const EpochInfo& e) { report(it, e.epoch, e.epochs, "train"); });
       rec.seconds_train = seconds_since(t0);
       report(it, 0, 0, "eval");

@@ -30,40 +30,38 @@ void Adam<S>::reset() {
 }
 
 template <class S>
-void Adam<S>::step(S* params, const S* grad, double lr) {
+void Adam<S>::begin_step(double lr) {
   ++t_;
   const double alpha = lr > 0 ? lr : o_.learning_rate;
   const double bc1 = 1 - std::pow(o_.beta1, double(t_));
   const double bc2 = 1 - std::pow(o_.beta2, double(t_));
-  const Eigen::Index n = m_.size();
-  // One fused pass over parameters, gradient and both moments (instead of three Eigen
-  // statements, three passes): the step is bound by memory traffic and sqrt/div.
-  // Plain loops without FMA contraction: the same bits whatever the vector width.
-  S* __restrict p = params;
-  const S* __restrict g = grad;
-  S* __restrict m = m_.data();
-  S* __restrict v = v_.data();
-  const S b1 = S(o_.beta1), b2 = S(o_.beta2), c1 = S(1) - b1, c2 = S(1) - b2;
-  const S step_size = S(alpha / bc1), eps = S(o_.eps);
-  if (o_.eps_inside_sqrt) {
-    const S inv_bc2 = S(1 / bc2);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const S mi = b1 * m[i] + c1 * g[i];
-      const S vi = b2 * v[i] + c2 * (g[i] * g[i]);
-      m[i] = mi;
-      v[i] = vi;
-      p[i] -= step_size * mi / std::sqrt(vi * inv_bc2 + eps);
-    }
-  } else {
-    const S inv_sqrt_bc2 = S(1 / std::sqrt(bc2));
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const S mi = b1 * m[i] + c1 * g[i];
-      const S vi = b2 * v[i] + c2 * (g[i] * g[i]);
-      m[i] = mi;
-      v[i] = vi;
-      p[i] -= step_size * mi / (std::sqrt(vi) * inv_sqrt_bc2 + eps);
-    }
-  }
+  step_size_ = S(alpha / bc1);
+  inv_sqrt_bc2_ = S(1 / std::sqrt(bc2));
+  inv_bc2_ = S(1 / bc2);
+}
+
+template <class S>
+void Adam<S>::update(S* params, const S* grad, Eigen::Index begin, Eigen::Index end) {
+  // Eigen array expressions (512-bit packets with AVX-512; GCC's own vectorizer stops at
+  // 256 bits here). No FMA contraction: a range gives the same bits however the ranges
+  // of one step are shared among threads.
+  const Eigen::Index n = end - begin;
+  using Array = Eigen::Array<S, Eigen::Dynamic, 1>;
+  Eigen::Map<Array> p(params + begin, n), m(m_.data() + begin, n), v(v_.data() + begin, n);
+  const Eigen::Map<const Array> g(grad + begin, n);
+  const S b1 = S(o_.beta1), b2 = S(o_.beta2), c1 = S(1) - b1, c2 = S(1) - b2, eps = S(o_.eps);
+  m = b1 * m + c1 * g;
+  v = b2 * v + c2 * g.square();
+  if (o_.eps_inside_sqrt)
+    p -= step_size_ * m / (v * inv_bc2_ + eps).sqrt();
+  else
+    p -= step_size_ * m / (v.sqrt() * inv_sqrt_bc2_ + eps);
+}
+
+template <class S>
+void Adam<S>::step(S* params, const S* grad, double lr) {
+  begin_step(lr);
+  update(params, grad, 0, m_.size());
 }
 
 template class Adam<float>;

@@ -35,6 +35,14 @@ void Mlp<S>::layout() {
     b_offset_.push_back(off);
     off += config_.sizes[l + 1];
   }
+  // Blocks of about 8K weights (32 KB: gradient, weights and moments stay in L2),
+  // whole columns each so that a block is a contiguous parameter range.
+  for (int l = num_layers() - 1; l >= 0; --l) {
+    const Eigen::Index rows = config_.sizes[l + 1], cols = config_.sizes[l];
+    const Eigen::Index per = std::max<Eigen::Index>(1, 8192 / rows);
+    for (Eigen::Index c = 0; c < cols; c += per) blocks_.push_back({l, c, std::min(cols, c + per)});
+    blocks_.push_back({l, -1, -1});
+  }
 }
 
 template <class S>
@@ -179,8 +187,8 @@ S loss_value(const Eigen::Ref<const typename Mlp<S>::Matrix>& P,
 }
 
 template <class S>
-S Mlp<S>::loss_and_gradient(const S* X, const S* T, Eigen::Index n, LossKind loss, const DropoutKey* key,
-                            const std::uint64_t* ids, S* grad, MlpWorkspace<S>& ws) const {
+S Mlp<S>::forward_and_deltas(const S* X, const S* T, Eigen::Index n, LossKind loss, const DropoutKey* key,
+                             const std::uint64_t* ids, MlpWorkspace<S>& ws) const {
   forward(X, n, key, ids, ws);
   const int L = num_layers();
   const auto Y = ws.act_[L].leftCols(n);
@@ -198,26 +206,61 @@ S Mlp<S>::loss_and_gradient(const S* X, const S* T, Eigen::Index n, LossKind los
       value = (Y - Tm).array().square().sum() * inv;
       G = (Y - Tm) * (S(2) * inv);
       break;
-    case LossKind::Huber: {
+    case LossKind::Huber:
       value = loss_value<S>(Y, Tm, loss);
       G = (Y - Tm).array().max(S(-1)).min(S(1)) * inv;
       break;
-    }
   }
-  for (int l = L - 1; l >= 0; --l) {
-    auto Gl = ws.delta_[l].leftCols(n);
-    MatrixMap gW(grad + w_offset_[l], config_.sizes[l + 1], config_.sizes[l]);
-    VectorMap gb(grad + b_offset_[l], config_.sizes[l + 1]);
-    if (l == 0)
-      gW.noalias() = Gl * ConstMatrixMap(X, input_size(), n).transpose();
-    else
-      gW.noalias() = Gl * ws.act_[l].leftCols(n).transpose();
-    gb = Gl.rowwise().sum();
-    if (l > 0) {
-      auto Gp = ws.delta_[l - 1].leftCols(n);
-      Gp.noalias() = W(l).transpose() * Gl;
-      Gp.array() *= ws.deriv_[l - 1].leftCols(n).array();
-    }
+  for (int l = L - 1; l > 0; --l) {
+    auto Gp = ws.delta_[l - 1].leftCols(n);
+    Gp.noalias() = W(l).transpose() * ws.delta_[l].leftCols(n);
+    Gp.array() *= ws.deriv_[l - 1].leftCols(n).array();
+  }
+  return value;
+}
+
+template <class S>
+void Mlp<S>::weight_gradient(const S* X, Eigen::Index n, int l, Eigen::Index c0, Eigen::Index c1, S* grad,
+                             MlpWorkspace<S>& ws) const {
+  const auto Gl = ws.delta_[l].leftCols(n);
+  const Eigen::Index rows = config_.sizes[l + 1];
+  if (c0 < 0) {
+    VectorMap(grad + b_offset_[l], rows) = Gl.rowwise().sum();
+    return;
+  }
+  MatrixMap gW(grad + w_offset_[l] + c0 * rows, rows, c1 - c0);
+  if (l == 0)
+    gW.noalias() = Gl * ConstMatrixMap(X, input_size(), n).middleRows(c0, c1 - c0).transpose();
+  else
+    gW.noalias() = Gl * ws.act_[l].leftCols(n).middleRows(c0, c1 - c0).transpose();
+}
+
+template <class S>
+S Mlp<S>::loss_and_gradient(const S* X, const S* T, Eigen::Index n, LossKind loss, const DropoutKey* key,
+                            const std::uint64_t* ids, S* grad, MlpWorkspace<S>& ws) const {
+  const S value = forward_and_deltas(X, T, n, loss, key, ids, ws);
+  for (int l = 0; l < num_layers(); ++l) {
+    weight_gradient(X, n, l, 0, config_.sizes[l], grad, ws);
+    weight_gradient(X, n, l, -1, -1, grad, ws);
+  }
+  return value;
+}
+
+template <class S>
+S Mlp<S>::train_step(const S* X, const S* T, Eigen::Index n, LossKind loss, const DropoutKey* key,
+                     const std::uint64_t* ids, Adam<S>& adam, double lr, S* grad, MlpWorkspace<S>& ws, int threads) {
+  const S value = forward_and_deltas(X, T, n, loss, key, ids, ws);
+  adam.begin_step(lr);
+  const Eigen::Index count = Eigen::Index(blocks_.size());
+  (void)threads;
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
+  for (Eigen::Index i = 0; i < count; ++i) {
+    const Block& b = blocks_[std::size_t(i)];
+    weight_gradient(X, n, b.layer, b.c0, b.c1, grad, ws);
+    const Eigen::Index rows = config_.sizes[b.layer + 1];
+    const Eigen::Index begin = b.c0 < 0 ? b_offset_[b.layer] : w_offset_[b.layer] + b.c0 * rows;
+    const Eigen::Index end = b.c0 < 0 ? b_offset_[b.layer] + rows : w_offset_[b.layer] + b.c1 * rows;
+    adam.update(params_.data(), grad, begin, end);
   }
   return value;
 }

@@ -16,6 +16,7 @@ void validate(const TrainOptions& o) {
     throw ConfigError("TrainOptions::learning_rate = " + std::to_string(o.learning_rate) + "; must be > 0");
   if (o.step_every < 1) throw ConfigError("TrainOptions::step_every must be >= 1");
   if (o.patience < 0) throw ConfigError("TrainOptions::patience must be >= 0");
+  if (o.threads < 1) throw ConfigError("TrainOptions::threads must be >= 1");
 }
 
 namespace {
@@ -85,9 +86,8 @@ TrainReport train(Mlp<S>& net, Adam<S>& adam, const typename Mlp<S>::Matrix& X,
         Yb.col(j) = Y.col(Eigen::Index(order[std::size_t(start + j)]));
       }
       const DropoutKey key{dropout_key, std::uint64_t(adam.steps())};
-      loss_sum += double(net.loss_and_gradient(Xb.data(), Yb.data(), m, o.loss, o.dropout ? &key : nullptr,
-                                               order.data() + start, grad.data(), ws)) * double(m);
-      adam.step(net.params().data(), grad.data(), lr);
+      loss_sum += double(net.train_step(Xb.data(), Yb.data(), m, o.loss, o.dropout ? &key : nullptr,
+                                        order.data() + start, adam, lr, grad.data(), ws, o.threads)) * double(m);
     }
     EpochInfo info{epoch + 1, o.epochs, loss_sum / double(n)};
     if (validating) {

@@ -32,7 +32,7 @@ struct CalibrationConfig {
   DirectMode direct_mode = DirectMode::Jones;
   bool normalize_inputs = false;    // selector distances on joints scaled to their range
   MeasurementNoise noise;           // on the labels of the true robot
-  int threads = 1;                  // selectors and batched predictions
+  int threads = 1;                  // selectors, predictions and training steps (same results for any count)
 };
 void validate(const CalibrationConfig& c);  // throws ConfigError naming the field
 

@@ -24,6 +24,11 @@ class Adam {
   // One step on params (size n) with gradient grad; lr overrides options.learning_rate
   // when > 0 (learning-rate schedules).
   void step(S* params, const S* grad, double lr = -1);
+  // The same step in pieces, so that each block of parameters can be updated while its
+  // gradient is still in cache (Mlp::train_step): begin_step once, then update every
+  // parameter range [begin, end) exactly once, from any thread.
+  void begin_step(double lr = -1);
+  void update(S* params, const S* grad, Eigen::Index begin, Eigen::Index end);
   void reset();  // zero moments and step count
   long steps() const { return t_; }
   const AdamOptions& options() const { return o_; }
@@ -32,6 +37,7 @@ class Adam {
   AdamOptions o_;
   Vector m_, v_;
   long t_ = 0;
+  S step_size_ = 0, inv_sqrt_bc2_ = 0, inv_bc2_ = 0;
 };
 
 extern template class Adam<float>;

@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 
 #include "alcal/core/rng.hpp"
+#include "alcal/nn/adam.hpp"
 
 namespace alcal {
 
@@ -79,11 +80,32 @@ class Mlp {
   S loss_and_gradient(const S* X, const S* T, Eigen::Index n, LossKind loss, const DropoutKey* key,
                       const std::uint64_t* ids, S* grad, MlpWorkspace<S>& ws) const;
 
+  // One training step: forward, loss, backward and an Adam update, with each block of
+  // weight gradients applied while it is in cache. With threads > 1 the blocks are
+  // shared among threads; every block is computed the same way by whichever thread
+  // takes it, so the parameters are bitwise equal for any thread count. Returns the
+  // loss; grad is scratch (size num_params()). Allocation-free.
+  S train_step(const S* X, const S* T, Eigen::Index n, LossKind loss, const DropoutKey* key,
+               const std::uint64_t* ids, Adam<S>& adam, double lr, S* grad, MlpWorkspace<S>& ws,
+               int threads = 1);
+
  private:
+  // Forward, loss, and the deltas of every layer (ws.delta_); returns the loss.
+  S forward_and_deltas(const S* X, const S* T, Eigen::Index n, LossKind loss, const DropoutKey* key,
+                       const std::uint64_t* ids, MlpWorkspace<S>& ws) const;
+  // dL/dW_l for columns [c0, c1) of layer l (c0 = c1 = -1: the bias) into grad.
+  void weight_gradient(const S* X, Eigen::Index n, int l, Eigen::Index c0, Eigen::Index c1, S* grad,
+                       MlpWorkspace<S>& ws) const;
   void layout();
   MlpConfig config_;
   Vector params_;
   std::vector<Eigen::Index> w_offset_, b_offset_;
+  // train_step's blocks: (layer, first column, end column); column -1 is the bias.
+  struct Block {
+    int layer;
+    Eigen::Index c0, c1;
+  };
+  std::vector<Block> blocks_;
 };
 
 // Scratch space for batches of up to `capacity` samples, allocated once.

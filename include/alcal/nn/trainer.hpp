@@ -24,6 +24,7 @@ struct TrainOptions {
   double step_gamma = 0.5;
   double cosine_floor = 0.0;     // Cosine: final lr as a fraction of learning_rate
   int patience = 0;              // early stopping on the validation loss; 0 = off
+  int threads = 1;               // threads of each step's gradient/update blocks (same bits for any count)
 };
 void validate(const TrainOptions& o);  // throws ConfigError
 
