@@ -4,6 +4,9 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
+
+#include <doctest/doctest.h>
 
 namespace alcal::test {
 
@@ -20,6 +23,15 @@ RunResult run_cli(const std::string& args, const std::string& env) {
   const int st = ::pclose(p);
   r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   return r;
+}
+
+void check_cli_fails(const std::string& args, const std::string& expected, const std::string& out_file) {
+  const auto r = run_cli(args);
+  CAPTURE(args);
+  CAPTURE(r.output);
+  CHECK(r.status != 0);
+  CHECK(r.output.find(expected) != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(out_file));
 }
 
 }  // namespace alcal::test

@@ -42,4 +42,8 @@ struct RunResult {
 };
 RunResult run_cli(const std::string& args, const std::string& env = "");
 
+// Runs a command that must fail: a non-zero exit, `expected` in its output, and no
+// file at `out_file` afterwards.
+void check_cli_fails(const std::string& args, const std::string& expected, const std::string& out_file);
+
 }  // namespace alcal::test

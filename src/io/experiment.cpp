@@ -11,6 +11,8 @@
 
 #include <toml++/toml.h>
 
+#include "toml_document.hpp"
+
 #include "alcal/calib/preset.hpp"
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
@@ -78,13 +80,7 @@ int method_rank(const std::string& m) {
 }  // namespace
 
 ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
-  toml::table root;
-  try {
-    root = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    throw ConfigError(source + ":" + std::to_string(e.source().begin.line) + ":" +
-                      std::to_string(e.source().begin.column) + ": " + std::string(e.description()));
-  }
+  const toml::table root = parse_toml(text, source);
   const GridReader r{source};
   static const std::set<std::string> known = {"name", "preset", "methods", "modes", "pools", "repetitions", "seed",
                                               "query_evaluations", "query_seconds", "batch", "robot", "true_robot",

@@ -5,6 +5,8 @@
 
 #include <toml++/toml.h>
 
+#include "toml_document.hpp"
+
 #include "alcal/core/error.hpp"
 #include "alcal/core/atomic_file.hpp"
 
@@ -66,14 +68,7 @@ Pose parse_base(const Context& ctx, const toml::node& node) {
 }  // namespace
 
 DhChain parse_robot(const std::string& text, const std::string& source) {
-  toml::table root;
-  try {
-    root = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    throw ConfigError(source + ":" + std::to_string(e.source().begin.line) + ":" +
-                      std::to_string(e.source().begin.column) + ": " +
-                      std::string(e.description()));
-  }
+  const toml::table root = parse_toml(text, source);
   const Context ctx{source};
   std::string name = "robot";
   if (const toml::node* n = root.get("name")) {

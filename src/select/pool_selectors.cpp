@@ -6,6 +6,7 @@
 #include "alcal/core/error.hpp"
 #include "alcal/nn/mc_dropout.hpp"
 #include "alcal/select/selector.hpp"
+#include "selection_checks.hpp"
 
 namespace alcal {
 
@@ -129,25 +130,7 @@ void check_inputs(const SelectorOptions& o, const Pool& pool, const SelectionInp
   if (k > pool.available())
     throw ConfigError("batch size k = " + std::to_string(k) + " is larger than the pool (" +
                       std::to_string(pool.available()) + " points available)");
-  const Eigen::Index dof = pool.candidates().rows();
-  if (o.input_scale.size() && o.input_scale.size() != dof)
-    throw ConfigError("input_scale has " + std::to_string(o.input_scale.size()) + " entries, the pool " +
-                      std::to_string(dof) + " joints");
-  if (in.labeled_Q && in.labeled_Q->cols() > 0) {
-    if (in.labeled_Q->rows() != dof)
-      throw ConfigError("the labeled set has " + std::to_string(in.labeled_Q->rows()) + " joints, the pool " +
-                        std::to_string(dof));
-    if (!in.labeled_Y || in.labeled_Y->cols() != in.labeled_Q->cols())
-      throw ConfigError("the labeled set needs a pose for every configuration");
-  }
-  if (o.method == Method::Igs || o.method == Method::Mcd) {
-    if (!in.model) throw ConfigError(to_string(o.method) + " needs a model (--model)");
-    if (in.model->net.input_size() != dof)
-      throw ConfigError("the model takes " + std::to_string(in.model->net.input_size()) + " joints, the pool has " +
-                        std::to_string(dof));
-  }
-  if (o.method == Method::Igs && !in.labeler)
-    throw ConfigError("igs labels each pick at once and needs a labeler (--labels, --robot or --true-robot)");
+  check_selection_inputs(o.method, in, pool.candidates().rows(), o.input_scale, "the pool");
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include "alcal/core/error.hpp"
 #include "alcal/select/query_selector.hpp"
+#include "selection_checks.hpp"
 
 namespace alcal {
 
@@ -38,17 +39,7 @@ Selection synthesize_queries(const QueryOptions& o, const Eigen::VectorXd& lower
   const Eigen::Index dof = lower.size();
   if (k < 1) throw ConfigError("batch size k = " + std::to_string(k) + "; must be >= 1");
   if (upper.size() != dof) throw ConfigError("synthesize_queries: lower and upper bounds differ in size");
-  if (o.method == Method::Igs || o.method == Method::Mcd) {
-    if (!in.model) throw ConfigError(to_string(o.method) + " needs a model (--model)");
-    if (in.model->net.input_size() != dof)
-      throw ConfigError("the model takes " + std::to_string(in.model->net.input_size()) + " joints, the robot has " +
-                        std::to_string(dof));
-  }
-  if (o.method == Method::Igs && !in.labeler)
-    throw ConfigError("igs labels each pick at once and needs a labeler (--robot or --true-robot)");
-  if (o.input_scale.size() && o.input_scale.size() != dof)
-    throw ConfigError("input_scale has " + std::to_string(o.input_scale.size()) + " entries, the robot " +
-                      std::to_string(dof) + " joints");
+  check_selection_inputs(o.method, in, dof, o.input_scale, "the robot");
   const BoxMinimizer minimize = o.minimizer ? o.minimizer : BoxMinimizer(direct_minimize);
   const bool igs = o.method == Method::Igs;
   auto scaled = [&](const Eigen::VectorXd& q) -> Eigen::VectorXd {

@@ -8,17 +8,7 @@
 using alcal::test::run_cli;
 using alcal::test::TempDir;
 
-namespace {
-// Runs a failing command: non-zero exit, the expected text, and no output file.
-void check_fails(const std::string& args, const std::string& expected, const std::string& out_file) {
-  const auto r = run_cli(args);
-  CAPTURE(args);
-  CAPTURE(r.output);
-  CHECK(r.status != 0);
-  CHECK(r.output.find(expected) != std::string::npos);
-  CHECK_FALSE(std::filesystem::exists(out_file));
-}
-}  // namespace
+using alcal::test::check_cli_fails;
 
 TEST_CASE("alcal sample and fk agree, and the same seed gives the same bytes") {
   TempDir d("cli-fk");
@@ -45,19 +35,19 @@ TEST_CASE("alcal CLI rejects bad input with a message, non-zero exit and no outp
   alcal::test::write_text(d.file("empty.csv"), "");
   alcal::test::write_text(d.file("noheader.csv"), "0,10,0,20,0,-10,0\n");
   alcal::test::write_text(d.file("bad.toml"), "[[link]]\na = 1\n");
-  check_fails("fk --in " + d.file("nan.csv") + " --out " + out, "nan.csv:2:4: column 'q3': not a finite number", out);
-  check_fails("fk --in " + d.file("short.csv") + " --out " + out, "short.csv:2: expected 7 columns, found 3", out);
-  check_fails("fk --in " + d.file("limits.csv") + " --out " + out, "limits.csv:2:7: column 'q6': angle 50 deg outside", out);
-  check_fails("fk --in " + d.file("empty.csv") + " --out " + out, "empty.csv: empty file", out);
-  check_fails("fk --in " + d.file("noheader.csv") + " --out " + out, "noheader.csv:1:1: missing header row", out);
-  check_fails("fk --robot " + d.file("bad.toml") + " --in " + d.file("nan.csv") + " --out " + out,
+  check_cli_fails("fk --in " + d.file("nan.csv") + " --out " + out, "nan.csv:2:4: column 'q3': not a finite number", out);
+  check_cli_fails("fk --in " + d.file("short.csv") + " --out " + out, "short.csv:2: expected 7 columns, found 3", out);
+  check_cli_fails("fk --in " + d.file("limits.csv") + " --out " + out, "limits.csv:2:7: column 'q6': angle 50 deg outside", out);
+  check_cli_fails("fk --in " + d.file("empty.csv") + " --out " + out, "empty.csv: empty file", out);
+  check_cli_fails("fk --in " + d.file("noheader.csv") + " --out " + out, "noheader.csv:1:1: missing header row", out);
+  check_cli_fails("fk --robot " + d.file("bad.toml") + " --in " + d.file("nan.csv") + " --out " + out,
               "bad.toml:1: link 0: missing field 'd'", out);
-  check_fails("fk --in " + d.file("missing.csv") + " --out " + out, "--in: File does not exist", out);
-  check_fails("sample --n 10 --seed 1 --bogus --out " + out, "--bogus", out);
-  check_fails("sample --n -5 --seed 1 --out " + out, "--n", out);
-  check_fails("sample --n 5 --seed 1 --noise-pos 1 --out " + out, "need --label", out);
-  check_fails("perturb --seed 1 --sigma-a -1 --out " + out, "--sigma-a", out);
-  check_fails("sample --n 5 --seed 1 --out /nonexistent-dir/x.csv", "/nonexistent-dir/x.csv: cannot create", out);
+  check_cli_fails("fk --in " + d.file("missing.csv") + " --out " + out, "--in: File does not exist", out);
+  check_cli_fails("sample --n 10 --seed 1 --bogus --out " + out, "--bogus", out);
+  check_cli_fails("sample --n -5 --seed 1 --out " + out, "--n", out);
+  check_cli_fails("sample --n 5 --seed 1 --noise-pos 1 --out " + out, "need --label", out);
+  check_cli_fails("perturb --seed 1 --sigma-a -1 --out " + out, "--sigma-a", out);
+  check_cli_fails("sample --n 5 --seed 1 --out /nonexistent-dir/x.csv", "/nonexistent-dir/x.csv: cannot create", out);
   CHECK(run_cli("fk --in " + d.file("limits.csv") + " --clamp --out " + out).status == 0);
   CHECK(std::filesystem::exists(out));
 }

@@ -35,14 +35,7 @@ TEST_CASE("alcal train, predict and eval reject bad input without writing output
   REQUIRE(run_cli("sample --n 20 --seed 1 --label --out " + d.file("labeled.csv")).status == 0);
   alcal::test::write_text(d.file("trunc.alm"), "ALCALMLP\x01");
   const std::string out = d.file("m.alm");
-  auto fails = [&](const std::string& args, const std::string& text) {
-    const auto r = run_cli(args);
-    CAPTURE(args);
-    CAPTURE(r.output);
-    CHECK(r.status != 0);
-    CHECK(r.output.find(text) != std::string::npos);
-    CHECK_FALSE(std::filesystem::exists(out));
-  };
+  auto fails = [&](const std::string& args, const std::string& text) { alcal::test::check_cli_fails(args, text, out); };
   fails("train --labeled " + d.file("unlabeled.csv") + " --seed 1 --out " + out, "a labeled set needs the 14 columns");
   fails("train --labeled " + d.file("labeled.csv") + " --preset fancy --seed 1 --out " + out,
         "unknown preset 'fancy' (valid: thesis, thesis-as-reported, default)");

@@ -42,12 +42,7 @@ TEST_CASE("alcal select rejects bad requests with a message and no output file")
   REQUIRE(run_cli("sample --n 40 --seed 7 --label --out " + d.file("other_labels.csv")).status == 0);
   const std::string out = d.file("picks.csv");
   auto fails = [&](const std::string& args, const std::string& text) {
-    const auto r = run_cli(args + " --out " + out);
-    CAPTURE(args);
-    CAPTURE(r.output);
-    CHECK(r.status != 0);
-    CHECK(r.output.find(text) != std::string::npos);
-    CHECK_FALSE(std::filesystem::exists(out));
+    alcal::test::check_cli_fails(args + " --out " + out, text, out);
   };
   const std::string pool = " --pool " + d.file("pool.csv");
   fails("select --method gsx --k 51 --seed 1" + pool, "batch size k = 51 is larger than the pool (50 points available)");

@@ -1,0 +1,33 @@
+#pragma once
+// Input checks shared by the pool and query-synthesis selectors.
+#include <string>
+
+#include "alcal/core/error.hpp"
+#include "alcal/select/selector.hpp"
+
+namespace alcal {
+
+// `space` names where candidates come from in messages ("the pool", "the robot").
+inline void check_selection_inputs(Method method, const SelectionInputs& in, Eigen::Index dof,
+                                   const Eigen::VectorXd& input_scale, const std::string& space) {
+  if (input_scale.size() && input_scale.size() != dof)
+    throw ConfigError("input_scale has " + std::to_string(input_scale.size()) + " entries, " + space + " " +
+                      std::to_string(dof) + " joints");
+  if (in.labeled_Q && in.labeled_Q->cols() > 0) {
+    if (in.labeled_Q->rows() != dof)
+      throw ConfigError("the labeled set has " + std::to_string(in.labeled_Q->rows()) + " joints, " + space + " " +
+                        std::to_string(dof));
+    if (!in.labeled_Y || in.labeled_Y->cols() != in.labeled_Q->cols())
+      throw ConfigError("the labeled set needs a pose for every configuration");
+  }
+  if (method == Method::Igs || method == Method::Mcd) {
+    if (!in.model) throw ConfigError(to_string(method) + " needs a model (--model)");
+    if (in.model->net.input_size() != dof)
+      throw ConfigError("the model takes " + std::to_string(in.model->net.input_size()) + " joints, " + space +
+                        " has " + std::to_string(dof));
+  }
+  if (method == Method::Igs && !in.labeler)
+    throw ConfigError("igs labels each pick at once and needs a labeler (--labels, --robot or --true-robot)");
+}
+
+}  // namespace alcal
