@@ -8,6 +8,7 @@
 #include "alcal/core/error.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/nn/model.hpp"
+#include "alcal/select/route.hpp"
 
 namespace alcal {
 
@@ -138,6 +139,20 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
         qo.direct.max_seconds = c.query_seconds;
         s = synthesize_queries(qo, nominal.lower(), nominal.upper(), in, c.batch, rsel);
       }
+      // The measurement order: pick order, or a short route from the last measured pose.
+      const Eigen::VectorXd last = TQ.cols() ? Eigen::VectorXd(TQ.col(TQ.cols() - 1)) : Eigen::VectorXd();
+      const Eigen::VectorXd* from = TQ.cols() ? &last : nullptr;
+      if (c.route_batches) {
+        const auto order = short_route(s.Q, from);
+        Selection r = s;
+        for (std::size_t j = 0; j < order.size(); ++j) {
+          r.indices[j] = s.indices[std::size_t(order[j])];
+          r.Q.col(Eigen::Index(j)) = s.Q.col(order[j]);
+          if (s.Y.cols() == s.Q.cols()) r.Y.col(Eigen::Index(j)) = s.Y.col(order[j]);
+        }
+        s = std::move(r);
+      }
+      rec.travel_deg = joint_travel(s.Q, {}, from) * 180.0 / 3.14159265358979323846;
       rec.seconds_select = seconds_since(t0);
 
       // iGS labeled its picks while selecting (each label enters the next distance).
@@ -196,6 +211,7 @@ std::vector<IterationSummary> summarize(const std::vector<IterationRecord>& reco
     stat([](const IterationRecord& r) { return r.errors.angular_rad; }, s.mean.angular_rad, s.sem.angular_rad);
     stat([](const IterationRecord& r) { return r.errors.geodesic_deg; }, s.mean.geodesic_deg, s.sem.geodesic_deg);
     double unused;
+    stat([](const IterationRecord& r) { return r.travel_deg; }, s.travel_deg, unused);
     stat([](const IterationRecord& r) { return r.seconds_select + r.seconds_label + r.seconds_train + r.seconds_eval; },
          s.seconds_total, unused);
     out.push_back(s);

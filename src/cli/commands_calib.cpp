@@ -20,12 +20,12 @@ std::string timing_path(const std::string& results) {
 }
 
 void print_table(const std::vector<IterationRecord>& records) {
-  fmt::print("{:>9} {:>8} {:>22} {:>22} {:>22} {:>9}\n", "iteration", "n_train", "position [mm]", "angular [rad]",
-             "geodesic [deg]", "time [s]");
+  fmt::print("{:>9} {:>8} {:>22} {:>22} {:>22} {:>12} {:>9}\n", "iteration", "n_train", "position [mm]", "angular [rad]",
+             "geodesic [deg]", "travel [deg]", "time [s]");
   for (const auto& s : summarize(records))
-    fmt::print("{:>9} {:>8} {:>12.3f} ± {:<7.3f} {:>12.5f} ± {:<7.5f} {:>12.3f} ± {:<7.3f} {:>9.2f}\n", s.iteration,
+    fmt::print("{:>9} {:>8} {:>12.3f} ± {:<7.3f} {:>12.5f} ± {:<7.5f} {:>12.3f} ± {:<7.3f} {:>12.0f} {:>9.2f}\n", s.iteration,
                s.n_train, s.mean.position_mm, s.sem.position_mm, s.mean.angular_rad, s.sem.angular_rad,
-               s.mean.geodesic_deg, s.sem.geodesic_deg, s.seconds_total);
+               s.mean.geodesic_deg, s.sem.geodesic_deg, s.travel_deg, s.seconds_total);
 }
 
 }  // namespace
@@ -38,7 +38,7 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
     int iterations = 5, reps = 1, threads = 1;
     double seconds = 0;
     std::uint64_t seed = 1;
-    bool normalize = false;
+    bool normalize = false, route = false;
     MeasurementNoise noise;
     PresetOverrides overrides;
   };
@@ -61,6 +61,7 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
       ->check(CLI::PositiveNumber);
   c->add_option("--optimizer", o->optimizer, "direct | direct-l | nlopt-orig-direct | nlopt-orig-direct-l")->capture_default_str();
   c->add_flag("--normalize", o->normalize, "selector distances on joints normalized by their range");
+  c->add_flag("--route", o->route, "measure each batch along a short route (less joint travel) instead of pick order");
   c->add_option("--pretrain-samples", o->overrides.pretrain_samples, "override the preset's pretraining set size")
       ->check(CLI::Range(1, 100000000));
   c->add_option("--pretrain-epochs", o->overrides.pretrain_epochs, "override the preset's pretraining epochs")
@@ -86,6 +87,7 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
     cfg.query_seconds = o->seconds;
     cfg.minimizer = minimizer_by_name(o->optimizer, cfg.direct_mode);
     cfg.normalize_inputs = o->normalize;
+    cfg.route_batches = o->route;
     cfg.noise = o->noise;
     cfg.threads = o->threads;
     auto rename = [](const std::string& m) {

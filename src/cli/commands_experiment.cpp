@@ -53,6 +53,7 @@ CalibrationConfig cell_config(const ExperimentGrid& g, const Cell& c) {
   cfg.query_seconds = g.query_seconds;
   cfg.minimizer = minimizer_by_name(g.optimizer, cfg.direct_mode);
   cfg.normalize_inputs = g.normalize;
+  cfg.route_batches = g.route;
   cfg.noise = g.noise;
   cfg.threads = g.threads;
   return cfg;

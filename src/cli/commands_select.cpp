@@ -8,6 +8,7 @@
 #include "alcal/io/csv.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/select/query_selector.hpp"
+#include "alcal/select/route.hpp"
 #include "cli_common.hpp"
 
 namespace alcal::cli {
@@ -16,7 +17,7 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
   auto* c = app.add_subcommand("select", "Choose the next configurations to measure (pool or query-synthesis mode)");
   struct Opts {
     std::string method = "gsx", mode = "pool", pool, labeled, model, labels, robot, true_robot, out;
-    std::string optimizer = "direct";
+    std::string optimizer = "direct", order = "pick";
     long k = 0, evals = 2000;
     double seconds = 0;
     std::uint64_t seed = 1;
@@ -42,6 +43,8 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
   c->add_option("--seconds", o->seconds, "query mode: DIRECT wall time per pick instead of --evals (the thesis: 1 s)")->check(CLI::PositiveNumber);
   c->add_option("--optimizer", o->optimizer, "direct | direct-l | nlopt-orig-direct | nlopt-orig-direct-l")->capture_default_str();
   c->add_option("--threads", o->threads, "threads for the selectors")->check(CLI::Range(1, 256));
+  c->add_option("--order", o->order, "row order of picks.csv: pick (selection order) | route (a short route from the last --labeled row)")
+      ->capture_default_str();
   c->add_flag("--clamp", o->clamp, "clamp input angles outside the limits instead of rejecting them");
   c->add_option("--out", o->out, "picks CSV: index (pool mode), q0..q6 [deg], and for igs the labels obtained")->required();
   out.push_back({c, [=] {
@@ -100,6 +103,12 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
       }
       s = synthesize_queries(qo, robot.lower(), robot.upper(), in, o->k, rng);
     }
+    if (o->order != "pick" && o->order != "route") throw ConfigError("--order: unknown value '" + o->order + "' (valid: pick, route)");
+    const Eigen::VectorXd last = T.size() ? Eigen::VectorXd(T.Q.col(T.size() - 1)) : Eigen::VectorXd();
+    std::vector<Eigen::Index> order = o->order == "route" ? short_route(s.Q, T.size() ? &last : nullptr)
+                                                          : std::vector<Eigen::Index>{};
+    if (order.empty())
+      for (Eigen::Index c = 0; c < s.Q.cols(); ++c) order.push_back(c);
     const double kDeg = 180.0 / 3.14159265358979323846;
     std::vector<std::string> header;
     if (pool_mode) header.push_back("index");
@@ -109,10 +118,11 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
       for (auto& h : pose_columns()) header.push_back(h);
     Eigen::MatrixXd values(Eigen::Index(header.size()), s.Q.cols());
     for (Eigen::Index c = 0; c < s.Q.cols(); ++c) {
+      const Eigen::Index src = order[std::size_t(c)];
       Eigen::Index r = 0;
-      if (pool_mode) values(r++, c) = double(s.indices[std::size_t(c)]);
-      values.block(r, c, robot.dof(), 1) = s.Q.col(c) * kDeg;
-      if (with_labels) values.block(r + robot.dof(), c, 7, 1) = s.Y.col(c);
+      if (pool_mode) values(r++, c) = double(s.indices[std::size_t(src)]);
+      values.block(r, c, robot.dof(), 1) = s.Q.col(src) * kDeg;
+      if (with_labels) values.block(r + robot.dof(), c, 7, 1) = s.Y.col(src);
     }
     write_output(o->out, format_csv(header, values));
     return 0;

@@ -85,7 +85,7 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   static const std::set<std::string> known = {"name", "preset", "methods", "modes", "pools", "repetitions", "seed",
                                               "query_evaluations", "query_seconds", "batch", "robot", "true_robot",
                                               "noise_pos", "noise_rot", "normalize", "test_size", "optimizer", "threads",
-                                              "pretrain_samples", "pretrain_epochs", "train_epochs"};
+                                              "pretrain_samples", "pretrain_epochs", "train_epochs", "route"};
   for (auto&& [k, v] : root)
     if (!known.count(std::string(k.str()))) r.fail(v, "unknown field '" + std::string(k.str()) + "'");
   ExperimentGrid g;
@@ -145,10 +145,11 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   g.noise.position_mm = r.number(root, "noise_pos", 0);
   g.noise.rotation_deg = r.number(root, "noise_rot", 0);
   g.optimizer = r.string(root, "optimizer", g.optimizer);
-  if (const toml::node* n = root.get("normalize")) {
-    if (!n->is_boolean()) r.fail(*n, "field 'normalize' must be true or false");
-    g.normalize = n->value<bool>().value();
-  }
+  for (auto [key, flag] : {std::pair<const char*, bool*>{"normalize", &g.normalize}, {"route", &g.route}})
+    if (const toml::node* n = root.get(key)) {
+      if (!n->is_boolean()) r.fail(*n, std::string("field '") + key + "' must be true or false");
+      *flag = n->value<bool>().value();
+    }
   // Robot paths are relative to the grid file.
   const auto dir = std::filesystem::path(source).parent_path();
   auto path_field = [&](const char* key) {
@@ -195,7 +196,7 @@ std::vector<ResultRow> parse_results(const std::string& text, const std::string&
     std::stringstream ss(line);
     std::string cell;
     while (std::getline(ss, cell, ',')) f.push_back(cell);
-    if (f.size() != 10) throw FileError(source + ":" + std::to_string(line_no) + ": expected 10 columns, found " + std::to_string(f.size()));
+    if (f.size() != 11) throw FileError(source + ":" + std::to_string(line_no) + ": expected 11 columns, found " + std::to_string(f.size()));
     try {
       ResultRow r;
       r.key = {f[0], f[1], std::stol(f[2]), std::stol(f[3])};
@@ -203,6 +204,7 @@ std::vector<ResultRow> parse_results(const std::string& text, const std::string&
       r.record.iteration = std::stoi(f[5]);
       r.record.n_train = std::stol(f[6]);
       r.record.errors = {std::stod(f[7]), std::stod(f[8]), std::stod(f[9])};
+      r.record.travel_deg = std::stod(f[10]);
       rows.push_back(r);
     } catch (const std::exception&) {
       throw FileError(source + ":" + std::to_string(line_no) + ": malformed number");
@@ -248,7 +250,7 @@ std::string summary_csv(const std::vector<ResultRow>& rows) {
   const auto gs = groups(rows);
   std::string s =
       "method,mode,batch,pool,iteration,n_train,reps,position_mm,position_sem,angular_rad,angular_sem,geodesic_deg,"
-      "geodesic_sem,ratio_position,ratio_angular\n";
+      "geodesic_sem,ratio_position,ratio_angular,travel_deg\n";
   for (const auto& g : gs) {
     const Group* r = random_of(gs, g);
     s += g.key.method + "," + g.key.mode + "," + std::to_string(g.key.batch) + "," + std::to_string(g.key.pool) + "," +
@@ -256,7 +258,7 @@ std::string summary_csv(const std::vector<ResultRow>& rows) {
          num(g.s.mean.position_mm) + "," + num(g.s.sem.position_mm) + "," + num(g.s.mean.angular_rad) + "," +
          num(g.s.sem.angular_rad) + "," + num(g.s.mean.geodesic_deg) + "," + num(g.s.sem.geodesic_deg) + "," +
          (r ? num(r->s.mean.position_mm / g.s.mean.position_mm) : "") + "," +
-         (r ? num(r->s.mean.angular_rad / g.s.mean.angular_rad) : "") + "\n";
+         (r ? num(r->s.mean.angular_rad / g.s.mean.angular_rad) : "") + "," + num(g.s.travel_deg) + "\n";
   }
   return s;
 }
@@ -272,14 +274,15 @@ std::string summary_markdown(const std::vector<ResultRow>& rows, const std::stri
                                 (g.key.mode == "pool" ? ", pool " + std::to_string(g.key.pool) : "");
     if (section != current) {
       current = section;
-      s += "\n## " + section + "\n\n| method | iteration | n_train | position [mm] | angular [rad] | geodesic [deg] | ratio (position) |\n"
-           "|---|---|---|---|---|---|---|\n";
+      s += "\n## " + section + "\n\n| method | iteration | n_train | position [mm] | angular [rad] | geodesic [deg] | ratio (position) | travel [deg] |\n"
+           "|---|---|---|---|---|---|---|---|\n";
     }
     const Group* r = random_of(gs, g);
-    std::snprintf(buf, sizeof buf, "| %s | %d | %ld | %.3f ± %.3f | %.5f ± %.5f | %.3f ± %.3f | %s |\n", g.key.method.c_str(),
+    std::snprintf(buf, sizeof buf, "| %s | %d | %ld | %.3f ± %.3f | %.5f ± %.5f | %.3f ± %.3f | %s | %.0f |\n", g.key.method.c_str(),
                   g.s.iteration, long(g.s.n_train), g.s.mean.position_mm, g.s.sem.position_mm, g.s.mean.angular_rad,
                   g.s.sem.angular_rad, g.s.mean.geodesic_deg, g.s.sem.geodesic_deg,
-                  r ? (std::to_string(r->s.mean.position_mm / g.s.mean.position_mm).substr(0, 5)).c_str() : "");
+                  r ? (std::to_string(r->s.mean.position_mm / g.s.mean.position_mm).substr(0, 5)).c_str() : "",
+                  g.s.travel_deg);
     s += buf;
   }
   return s;

@@ -70,3 +70,16 @@ TEST_CASE("bad calibration configurations name their field") {
   c.pool_size = -5;
   CHECK_THROWS_WITH_AS(run_calibration(c, robot, robot), "pool_size = -5; must be >= 1", ConfigError);
 }
+
+TEST_CASE("routing a batch measures the same kind of batch with less joint travel") {
+  const DhChain robot = default_robot();
+  auto c = small_config(Method::Gsx, false);
+  const auto picked = run_calibration(c, robot, robot);
+  c.route_batches = true;
+  const auto routed = run_calibration(c, robot, robot);
+  for (std::size_t i = 1; i < picked.size(); ++i) {
+    CAPTURE(i);
+    CHECK(routed[i].travel_deg > 0);
+    CHECK(routed[i].travel_deg < 0.5 * picked[i].travel_deg);  // GSx spreads its picks: a route halves the motion
+  }
+}

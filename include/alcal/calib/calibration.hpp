@@ -31,6 +31,7 @@ struct CalibrationConfig {
   BoxMinimizer minimizer;           // empty: our DIRECT
   DirectMode direct_mode = DirectMode::Jones;
   bool normalize_inputs = false;    // selector distances on joints scaled to their range
+  bool route_batches = false;       // measure each batch along a short route (short_route), not in pick order
   MeasurementNoise noise;           // on the labels of the true robot
   int threads = 1;                  // selectors, predictions and training steps (same results for any count)
 };
@@ -42,6 +43,7 @@ struct IterationRecord {
   int iteration = 0;
   Eigen::Index n_train = 0;
   PoseErrors errors;
+  double travel_deg = 0;  // joint travel Σ|Δq| [deg] measuring this batch, from the previous measured configuration
   double seconds_select = 0, seconds_label = 0, seconds_train = 0, seconds_eval = 0;
 };
 
@@ -63,6 +65,7 @@ struct IterationSummary {
   Eigen::Index n_train = 0;
   int repetitions = 0;
   PoseErrors mean, sem;
+  double travel_deg = 0;     // mean joint travel of the iteration's batch
   double seconds_total = 0;  // mean wall time of the iteration (select + label + train + eval)
 };
 std::vector<IterationSummary> summarize(const std::vector<IterationRecord>& records);

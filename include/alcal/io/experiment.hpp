@@ -17,7 +17,8 @@
 //   iterations = 5
 //   # optional: robot, true_robot (paths relative to the grid file), noise_pos [mm],
 //   # noise_rot [deg], normalize (bool), test_size, optimizer, threads,
-//   # pretrain_samples, pretrain_epochs, train_epochs (override the preset's sizes)
+//   # pretrain_samples, pretrain_epochs, train_epochs (override the preset's sizes),
+//   # route (bool: measure each batch along a short route)
 #include <string>
 #include <vector>
 
@@ -42,6 +43,7 @@ struct ExperimentGrid {
   std::string robot, true_robot;  // empty: the embedded iCub right arm
   MeasurementNoise noise;
   bool normalize = false;
+  bool route = false;  // measure batches along a short route
   PresetOverrides overrides;
 };
 
