@@ -127,6 +127,8 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
         so.input_scale = scale;
         so.mc_passes = c.preset.mc_passes;
         so.threads = c.threads;
+        so.diverse_candidates = c.diverse_candidates;
+        so.uncertainty_weight = c.uncertainty_weight;
         s = select_from_pool(so, *pool, in, c.batch, rsel);
       } else {
         QueryOptions qo;

@@ -44,7 +44,7 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
   };
   auto o = std::make_shared<Opts>();
   c->add_option("--preset", o->preset, "thesis | thesis-as-reported | default")->capture_default_str();
-  c->add_option("--method", o->method, "random | gsx | igs | mcd")->capture_default_str();
+  c->add_option("--method", o->method, "random | gsx | igs | mcd | mcd-diverse")->capture_default_str();
   c->add_option("--mode", o->mode, "pool | query")->capture_default_str();
   c->add_option("--batch", o->batch, "configurations measured per iteration (k)")->capture_default_str();
   c->add_option("--iterations", o->iterations, "iterations")->capture_default_str();

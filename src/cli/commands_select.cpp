@@ -18,7 +18,8 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
   struct Opts {
     std::string method = "gsx", mode = "pool", pool, labeled, model, labels, robot, true_robot, out;
     std::string optimizer = "direct", order = "pick";
-    long k = 0, evals = 2000;
+    long k = 0, evals = 2000, diverse_m = 0;
+    double uncertainty_weight = 1.0;
     double seconds = 0;
     std::uint64_t seed = 1;
     int threads = 1;
@@ -26,7 +27,10 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
     MeasurementNoise noise;
   };
   auto o = std::make_shared<Opts>();
-  c->add_option("--method", o->method, "random | gsx | igs | mcd")->capture_default_str();
+  c->add_option("--method", o->method, "random | gsx | igs | mcd | mcd-diverse")->capture_default_str();
+  c->add_option("--diverse-m", o->diverse_m, "mcd-diverse: candidates (the m most uncertain; default 5k)")->check(CLI::NonNegativeNumber);
+  c->add_option("--uncertainty-weight", o->uncertainty_weight, "mcd-diverse: exponent w of the uncertainty in d * u^w")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
   c->add_option("--mode", o->mode, "pool | query")->capture_default_str();
   c->add_option("--k", o->k, "batch size")->required()->check(CLI::Range(1L, 100000000L));
   c->add_option("--seed", o->seed, "random seed")->required();
@@ -89,6 +93,8 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
       so.method = method;
       so.input_scale = scale;
       so.threads = o->threads;
+      so.diverse_candidates = o->diverse_m;
+      so.uncertainty_weight = o->uncertainty_weight;
       s = select_from_pool(so, pool, in, o->k, rng);
     } else {
       QueryOptions qo;

@@ -22,7 +22,8 @@ Method method_from_string(const std::string& s) {
   if (s == "gsx") return Method::Gsx;
   if (s == "igs") return Method::Igs;
   if (s == "mcd") return Method::Mcd;
-  throw ConfigError("unknown method '" + s + "' (valid: random, gsx, igs, mcd)");
+  if (s == "mcd-diverse") return Method::McdDiverse;
+  throw ConfigError("unknown method '" + s + "' (valid: random, gsx, igs, mcd, mcd-diverse)");
 }
 
 std::string to_string(Method m) {
@@ -31,6 +32,7 @@ std::string to_string(Method m) {
     case Method::Gsx: return "gsx";
     case Method::Igs: return "igs";
     case Method::Mcd: return "mcd";
+    case Method::McdDiverse: return "mcd-diverse";
   }
   return "?";
 }
@@ -94,6 +96,11 @@ class GreedyScores {
       constexpr Eigen::Index kTile = 256;
       for (Eigen::Index t0 = lo; t0 < hi; t0 += kTile) {
         const Eigen::Index len = std::min(kTile, hi - t0);
+        if (weight_.size()) {
+          for (Eigen::Index n = t0; n < t0 + len; ++n)
+            if (score_[n] * weight_[n] > b.value) b = {score_[n] * weight_[n], n};
+          continue;
+        }
         if (!(score_.segment(t0, len).maxCoeff() > b.value)) continue;
         for (Eigen::Index n = t0; n < t0 + len; ++n)
           if (score_[n] > b.value) b = {score_[n], n};
@@ -107,6 +114,8 @@ class GreedyScores {
   }
 
   void take(Eigen::Index n) { score_[n] = kTaken; }
+  // Multiplies each point's score in the argmax (weights > 0; empty: none).
+  void set_weights(Eigen::VectorXd w) { weight_ = std::move(w); }
   Eigen::VectorXd scaled_input(Eigen::Index n) const { return X_.row(n).transpose(); }
 
  private:
@@ -114,6 +123,7 @@ class GreedyScores {
   Eigen::MatrixXd X_, F_;
   Eigen::VectorXd score_;
   Eigen::VectorXd d2_, e2_;  // per-update scratch, allocated once
+  Eigen::VectorXd weight_;
   std::vector<Best> best_;   // per-chunk argmax
 };
 
@@ -184,6 +194,59 @@ Selection select_from_pool(const SelectorOptions& o, Pool& pool, const Selection
         } else {
           next = scores.update(scores.scaled_input(n), nullptr);
         }
+      }
+      break;
+    }
+    case Method::McdDiverse: {
+      // Top-m uncertain candidates, then farthest-point selection among them with scores
+      // d · u^w, so a batch is not a cluster of near-duplicates. With w = 0 and m >= the
+      // pool the uncertainty plays no part and is not computed: this is GSx.
+      const Eigen::Index m = o.diverse_candidates > 0 ? std::min<Eigen::Index>(o.diverse_candidates, pool.available())
+                                                      : std::min<Eigen::Index>(5 * k, pool.available());
+      const bool need_u = o.uncertainty_weight > 0 || m < pool.available();
+      Eigen::VectorXf u;
+      if (need_u) {
+        McDropoutOptions mo{o.mc_passes, rng.key(), o.threads};
+        u = mc_dropout_uncertainty(in.model->net, in.model->standardize_inputs(pool.candidates()), mo);
+      }
+      Pool candidates = pool;
+      if (m < pool.available()) {
+        std::vector<Eigen::Index> order;
+        for (Eigen::Index n = 0; n < pool.size(); ++n)
+          if (!pool.taken(n)) order.push_back(n);
+        std::partial_sort(order.begin(), order.begin() + m, order.end(), [&](Eigen::Index a, Eigen::Index b) {
+          return u[a] > u[b] || (u[a] == u[b] && a < b);
+        });
+        for (auto it = order.begin() + m; it != order.end(); ++it) candidates.take(*it);
+      }
+      GreedyScores scores(candidates, o.input_scale, nullptr, o.threads);
+      if (o.uncertainty_weight > 0) {
+        Eigen::VectorXd w(pool.size());
+        for (Eigen::Index n = 0; n < pool.size(); ++n)
+          w[n] = std::pow(std::max(double(u[n]), 1e-12), 2 * o.uncertainty_weight);  // squared scores
+        scores.set_weights(std::move(w));
+      }
+      Best next;
+      for (Eigen::Index t = 0; t < nT; ++t)
+        next = scores.update(o.input_scale.size() ? Eigen::VectorXd(in.labeled_Q->col(t).cwiseProduct(o.input_scale))
+                                                  : Eigen::VectorXd(in.labeled_Q->col(t)),
+                             nullptr);
+      for (Eigen::Index i = 0; i < k; ++i) {
+        Eigen::Index n = next.index;
+        if (nT == 0 && i == 0) {
+          if (o.uncertainty_weight > 0) {  // the most uncertain candidate
+            n = -1;
+            for (Eigen::Index c = 0; c < pool.size(); ++c)
+              if (!candidates.taken(c) && (n < 0 || u[c] > u[n])) n = c;
+          } else {
+            n = nth_available(candidates, Eigen::Index(rng.below(std::uint64_t(candidates.available()))));
+          }
+        }
+        pool.take(n);
+        candidates.take(n);
+        scores.take(n);
+        s.indices.push_back(n);
+        next = scores.update(scores.scaled_input(n), nullptr);
       }
       break;
     }

@@ -40,6 +40,8 @@ Selection synthesize_queries(const QueryOptions& o, const Eigen::VectorXd& lower
   if (k < 1) throw ConfigError("batch size k = " + std::to_string(k) + "; must be >= 1");
   if (upper.size() != dof) throw ConfigError("synthesize_queries: lower and upper bounds differ in size");
   check_selection_inputs(o.method, in, dof, o.input_scale, "the robot");
+  if (o.method == Method::McdDiverse)
+    throw ConfigError("mcd-diverse is a pool-mode selector (query mode synthesizes one point at a time; use mcd)");
   const BoxMinimizer minimize = o.minimizer ? o.minimizer : BoxMinimizer(direct_minimize);
   const bool igs = o.method == Method::Igs;
   auto scaled = [&](const Eigen::VectorXd& q) -> Eigen::VectorXd {

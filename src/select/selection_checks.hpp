@@ -20,7 +20,7 @@ inline void check_selection_inputs(Method method, const SelectionInputs& in, Eig
     if (!in.labeled_Y || in.labeled_Y->cols() != in.labeled_Q->cols())
       throw ConfigError("the labeled set needs a pose for every configuration");
   }
-  if (method == Method::Igs || method == Method::Mcd) {
+  if (method == Method::Igs || method == Method::Mcd || method == Method::McdDiverse) {
     if (!in.model) throw ConfigError(to_string(method) + " needs a model (--model)");
     if (in.model->net.input_size() != dof)
       throw ConfigError("the model takes " + std::to_string(in.model->net.input_size()) + " joints, " + space +

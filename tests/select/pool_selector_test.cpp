@@ -1,5 +1,6 @@
 #include <cmath>
 #include <limits>
+#include <set>
 
 #include <doctest/doctest.h>
 
@@ -183,5 +184,33 @@ TEST_CASE("selectors reject impossible requests with clear errors") {
                        "the labeled set has 6 joints, the pool 7", ConfigError);
   Pool empty(Eigen::MatrixXd(7, 0));
   CHECK_THROWS_WITH_AS(select_from_pool(o, empty, {}, 1, rng), "the pool is empty", ConfigError);
-  CHECK_THROWS_WITH_AS(method_from_string("best"), "unknown method 'best' (valid: random, gsx, igs, mcd)", ConfigError);
+  CHECK_THROWS_WITH_AS(method_from_string("best"), "unknown method 'best' (valid: random, gsx, igs, mcd, mcd-diverse)", ConfigError);
+}
+
+TEST_CASE("batch-diverse McD: m = k is McD's batch, m = N without uncertainty weight is GSx") {
+  Rng data_rng(21);
+  const Eigen::MatrixXd poolQ = random_points(7, 1500, data_rng);
+  const Model model = small_model(data_rng);
+  for (Eigen::Index nT : {Eigen::Index(0), Eigen::Index(30)}) {
+    CAPTURE(nT);
+    const Eigen::MatrixXd TQ = random_points(7, nT, data_rng), TY = random_points(7, nT, data_rng);
+    const SelectionInputs in{&TQ, &TY, &model, nullptr};
+    auto run = [&](Method m, Eigen::Index cands, double w) {
+      Pool pool(poolQ);
+      SelectorOptions o;
+      o.method = m;
+      o.diverse_candidates = cands;
+      o.uncertainty_weight = w;
+      Rng rng(99);
+      return select_from_pool(o, pool, in, 25, rng).indices;
+    };
+    auto mcd = run(Method::Mcd, 0, 1.0), diverse_k = run(Method::McdDiverse, 25, 1.0);
+    std::sort(mcd.begin(), mcd.end());
+    std::sort(diverse_k.begin(), diverse_k.end());
+    CHECK(diverse_k == mcd);
+    CHECK(run(Method::McdDiverse, 1500, 0.0) == run(Method::Gsx, 0, 0.0));
+    // In between: distinct picks, all among the m most uncertain.
+    const auto mid = run(Method::McdDiverse, 200, 1.0);
+    CHECK(std::set<Eigen::Index>(mid.begin(), mid.end()).size() == 25);
+  }
 }

@@ -31,6 +31,8 @@ struct CalibrationConfig {
   BoxMinimizer minimizer;           // empty: our DIRECT
   DirectMode direct_mode = DirectMode::Jones;
   bool normalize_inputs = false;    // selector distances on joints scaled to their range
+  Eigen::Index diverse_candidates = 0;  // mcd-diverse: m (0: 5·batch)
+  double uncertainty_weight = 1.0;      // mcd-diverse: w
   bool route_batches = false;       // measure each batch along a short route (short_route), not in pick order
   MeasurementNoise noise;           // on the labels of the true robot
   int threads = 1;                  // selectors, predictions and training steps (same results for any count)

@@ -9,6 +9,8 @@
 //            predictions (standardized outputs); each pick is labeled at once.
 //   McD    — Monte-Carlo dropout (Eq. 3.42): the k points of largest summed std over T
 //            stochastic passes, computed once per batch.
+//   McD-diverse — a non-redundant McD batch (pool mode): the m most uncertain points,
+//            then farthest-point selection among them maximizing min-distance · u^w.
 // GSx and iGS keep each pool point's current minimum and update it with the newly
 // picked point only: O(N·d) time per pick and O(N) memory, never an N×N matrix.
 // Argmax ties go to the lowest pool index, so every thread count gives the same picks.
@@ -23,8 +25,9 @@
 
 namespace alcal {
 
-enum class Method { Random, Gsx, Igs, Mcd };
-Method method_from_string(const std::string& name);  // "random", "gsx", "igs", "mcd"; throws ConfigError
+enum class Method { Random, Gsx, Igs, Mcd, McdDiverse };
+// "random", "gsx", "igs", "mcd", "mcd-diverse"; throws ConfigError
+Method method_from_string(const std::string& name);
 std::string to_string(Method m);
 
 struct SelectorOptions {
@@ -33,6 +36,10 @@ struct SelectorOptions {
   // radians (the thesis); 1/(max - min) normalizes each joint by its range.
   Eigen::VectorXd input_scale;
   int mc_passes = 25;  // McD's T (thesis §4.3)
+  // McD-diverse: candidates m (0: 5·k) and the uncertainty exponent w. m = k gives McD's
+  // batch; m = pool size with w = 0 gives GSx.
+  Eigen::Index diverse_candidates = 0;
+  double uncertainty_weight = 1.0;
   int threads = 1;
 };
 
