@@ -26,13 +26,16 @@ std::string run_to_summary(const std::string& dir, const std::string& extra = ""
   return read_text(dir + "/summary.csv");
 }
 
-// Every file under a final name in cells/ is a complete cell.
-void check_cells_complete(const std::string& dir) {
+// Every file under a final name in cells/ is a complete cell. A kill during a write may
+// leave a temporary file (never under a final name); `allow_temporaries` is false once
+// a run has finished, which removes them at its start.
+void check_cells_complete(const std::string& dir, bool allow_temporaries) {
   for (const auto& e : fs::directory_iterator(dir + "/cells")) {
     const std::string name = e.path().filename().string();
     CAPTURE(name);
-    CHECK(name.find(".tmp.") == std::string::npos);
-    if (name.ends_with(".timing.csv")) continue;
+    const bool temporary = name.find(".tmp.") != std::string::npos;
+    CHECK((allow_temporaries || !temporary));
+    if (temporary || name.ends_with(".timing.csv")) continue;
     const auto rows = alcal::parse_results(read_text(e.path().string()), name);
     CHECK(rows.size() == 3);  // iterations 0..2
   }
@@ -83,10 +86,10 @@ TEST_CASE("an experiment killed with SIGKILL resumes to the summary of an uninte
     ::kill(pid, SIGKILL);
     int status = 0;
     ::waitpid(pid, &status, 0);
-    if (fs::exists(dir + "/cells")) check_cells_complete(dir);
+    if (fs::exists(dir + "/cells")) check_cells_complete(dir, true);
   }
   CHECK(run_to_summary(dir) == reference);
-  check_cells_complete(dir);
+  check_cells_complete(dir, false);
 }
 
 TEST_CASE("bad grids and options give errors naming the field, and write no results") {
