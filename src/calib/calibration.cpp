@@ -8,6 +8,7 @@
 #include "alcal/core/error.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/nn/model.hpp"
+#include "alcal/nn/mc_dropout.hpp"
 #include "alcal/select/route.hpp"
 
 namespace alcal {
@@ -37,6 +38,7 @@ void validate(const CalibrationConfig& c) {
   validate(c.preset.pretrain);
   validate(c.preset.calibrate);
   validate(c.noise);
+  validate(c.stopping);
 }
 
 namespace {
@@ -109,11 +111,16 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
     SimulatedLabeler labeler(truth, c.noise, stream(kNoise).key());
     Rng rsel = stream(kSelect);
     Eigen::MatrixXd TQ(nominal.dof(), 0), TY(7, 0);
+    Eigen::MatrixXd VQ(nominal.dof(), 0), VY(7, 0);  // held-out measured poses (validation rules)
+    std::vector<double> validation_history;
+    long measured = 0;
     Adam<float> adam(model.net.num_params(), c.preset.adam);
     Eigen::VectorXd scale;
     if (c.normalize_inputs) scale = (nominal.upper() - nominal.lower()).cwiseInverse();
 
     for (int it = 1; it <= c.iterations; ++it) {
+      const Eigen::Index batch =
+          c.stopping.max_poses > 0 ? std::min<Eigen::Index>(c.batch, c.stopping.max_poses - measured) : c.batch;
       IterationRecord rec;
       rec.repetition = rep;
       rec.iteration = it;
@@ -129,7 +136,7 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
         so.threads = c.threads;
         so.diverse_candidates = c.diverse_candidates;
         so.uncertainty_weight = c.uncertainty_weight;
-        s = select_from_pool(so, *pool, in, c.batch, rsel);
+        s = select_from_pool(so, *pool, in, batch, rsel);
       } else {
         QueryOptions qo;
         qo.method = c.method;
@@ -139,7 +146,7 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
         qo.direct.mode = c.direct_mode;
         qo.direct.max_evaluations = c.query_seconds > 0 ? 0 : c.query_evaluations;
         qo.direct.max_seconds = c.query_seconds;
-        s = synthesize_queries(qo, nominal.lower(), nominal.upper(), in, c.batch, rsel);
+        s = synthesize_queries(qo, nominal.lower(), nominal.upper(), in, batch, rsel);
       }
       // The measurement order: pick order, or a short route from the last measured pose.
       const Eigen::VectorXd last = TQ.cols() ? Eigen::VectorXd(TQ.col(TQ.cols() - 1)) : Eigen::VectorXd();
@@ -165,10 +172,17 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
         for (Eigen::Index j = 0; j < s.Q.cols(); ++j) s.Y.col(j) = labeler.label(s.indices[std::size_t(j)], s.Q.col(j).data());
       }
       rec.seconds_label = seconds_since(t0);
-      TQ.conservativeResize(Eigen::NoChange, TQ.cols() + s.Q.cols());
-      TQ.rightCols(s.Q.cols()) = s.Q;
-      TY.conservativeResize(Eigen::NoChange, TY.cols() + s.Y.cols());
-      TY.rightCols(s.Y.cols()) = s.Y;
+      // Every validation_every-th measured pose is held out when a validation rule is on.
+      for (Eigen::Index j = 0; j < s.Q.cols(); ++j) {
+        const bool held_out = c.stopping.needs_validation() && (measured + 1) % c.stopping.validation_every == 0;
+        Eigen::MatrixXd& Q = held_out ? VQ : TQ;
+        Eigen::MatrixXd& Y = held_out ? VY : TY;
+        Q.conservativeResize(Eigen::NoChange, Q.cols() + 1);
+        Q.col(Q.cols() - 1) = s.Q.col(j);
+        Y.conservativeResize(Eigen::NoChange, Y.cols() + 1);
+        Y.col(Y.cols() - 1) = s.Y.col(j);
+        ++measured;
+      }
       rec.n_train = TQ.cols();
 
       // Train on the whole training set (thesis §4.5).
@@ -183,7 +197,18 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
       rec.seconds_train = seconds_since(t0);
       report(it, 0, 0, "eval");
       evaluate(rec);
+      if (VQ.cols() > 0) {
+        rec.validation_mm = pose_errors(model.predict_poses(VQ, c.threads), VY).position_mm;
+        validation_history.push_back(rec.validation_mm);
+      }
+      if (c.stopping.uncertainty_below > 0) {
+        const Eigen::MatrixXd& U = pool ? pool->candidates() : Qtest;  // query mode: the test configurations
+        McDropoutOptions mo{c.preset.mc_passes, counter_hash(c.seed, std::uint64_t(rep), std::uint64_t(it), 7), c.threads};
+        rec.uncertainty = double(mc_dropout_uncertainty(model.net, model.standardize_inputs(U), mo).mean());
+      }
+      rec.stopped_by = stopping_rule(c.stopping, measured, validation_history, rec.uncertainty);
       out.push_back(rec);
+      if (!rec.stopped_by.empty()) break;
     }
   }
   return out;

@@ -1,4 +1,5 @@
 // alcal calibrate | experiment | merge
+#include <cmath>
 #include <filesystem>
 
 #include <fmt/core.h>
@@ -34,11 +35,13 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
   auto* c = app.add_subcommand("calibrate", "Active-learning calibration of a simulated robot (thesis §4.5)");
   struct Opts {
     std::string preset = "default", method = "gsx", mode = "pool", robot, true_robot, optimizer = "direct", out;
-    long batch = 250, pool = 20000, evals = 2000;
+    long batch = 250, pool = 20000, evals = 2000, diverse_m = 0;
+    double uncertainty_weight = 1.0;
     int iterations = 5, reps = 1, threads = 1;
     double seconds = 0;
     std::uint64_t seed = 1;
     bool normalize = false, route = false;
+    StoppingRules stopping;
     MeasurementNoise noise;
     PresetOverrides overrides;
   };
@@ -62,6 +65,19 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
   c->add_option("--optimizer", o->optimizer, "direct | direct-l | nlopt-orig-direct | nlopt-orig-direct-l")->capture_default_str();
   c->add_flag("--normalize", o->normalize, "selector distances on joints normalized by their range");
   c->add_flag("--route", o->route, "measure each batch along a short route (less joint travel) instead of pick order");
+  c->add_option("--diverse-m", o->diverse_m, "mcd-diverse: candidates (the m most uncertain; default 5 x batch)")
+      ->check(CLI::NonNegativeNumber);
+  c->add_option("--uncertainty-weight", o->uncertainty_weight, "mcd-diverse: exponent w in min-distance * u^w")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  c->add_option("--max-poses", o->stopping.max_poses, "stop once this many poses are measured")->check(CLI::NonNegativeNumber);
+  c->add_option("--target-mm", o->stopping.target_mm, "stop when the error on held-out measured poses is <= this [mm]")
+      ->check(CLI::NonNegativeNumber);
+  c->add_option("--plateau", o->stopping.plateau_percent, "stop when the held-out error improved by less than this [%] ...")
+      ->check(CLI::NonNegativeNumber);
+  c->add_option("--plateau-batches", o->stopping.plateau_batches, "... over the last this many batches")
+      ->check(CLI::NonNegativeNumber);
+  c->add_option("--uncertainty-below", o->stopping.uncertainty_below, "stop when McD's mean pool uncertainty is below this")
+      ->check(CLI::NonNegativeNumber);
   c->add_option("--pretrain-samples", o->overrides.pretrain_samples, "override the preset's pretraining set size")
       ->check(CLI::Range(1, 100000000));
   c->add_option("--pretrain-epochs", o->overrides.pretrain_epochs, "override the preset's pretraining epochs")
@@ -88,6 +104,9 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
     cfg.minimizer = minimizer_by_name(o->optimizer, cfg.direct_mode);
     cfg.normalize_inputs = o->normalize;
     cfg.route_batches = o->route;
+    cfg.stopping = o->stopping;
+    cfg.diverse_candidates = o->diverse_m;
+    cfg.uncertainty_weight = o->uncertainty_weight;
     cfg.noise = o->noise;
     cfg.threads = o->threads;
     auto rename = [](const std::string& m) {
@@ -119,6 +138,12 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
     fmt::print("{} {} calibration, preset {}, batch {}, {} repetition(s); mean ± SEM on {} test poses:\n", o->method,
                o->mode, o->preset, o->batch, o->reps, cfg.test_size);
     print_table(records);
+    for (const auto& r : records)
+      if (!r.stopped_by.empty())
+        fmt::print("repetition {}: stopped by the {} rule after iteration {} ({} poses trained on{}); true test error {:.3f} mm\n",
+                   r.repetition, r.stopped_by, r.iteration, r.n_train,
+                   std::isnan(r.validation_mm) ? "" : fmt::format(", held-out error {:.3f} mm", r.validation_mm),
+                   r.errors.position_mm);
     fmt::print("wrote {} and {}\n", o->out, timing_path(o->out));
     return 0;
   }});

@@ -54,6 +54,9 @@ CalibrationConfig cell_config(const ExperimentGrid& g, const Cell& c) {
   cfg.minimizer = minimizer_by_name(g.optimizer, cfg.direct_mode);
   cfg.normalize_inputs = g.normalize;
   cfg.route_batches = g.route;
+  cfg.stopping = g.stopping;
+  cfg.diverse_candidates = g.diverse_m;
+  cfg.uncertainty_weight = g.uncertainty_weight;
   cfg.noise = g.noise;
   cfg.threads = g.threads;
   return cfg;

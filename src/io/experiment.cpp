@@ -85,7 +85,9 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   static const std::set<std::string> known = {"name", "preset", "methods", "modes", "pools", "repetitions", "seed",
                                               "query_evaluations", "query_seconds", "batch", "robot", "true_robot",
                                               "noise_pos", "noise_rot", "normalize", "test_size", "optimizer", "threads",
-                                              "pretrain_samples", "pretrain_epochs", "train_epochs", "route"};
+                                              "pretrain_samples", "pretrain_epochs", "train_epochs", "route",
+                                              "max_poses", "target_mm", "plateau_percent", "plateau_batches",
+                                              "uncertainty_below", "diverse_m", "uncertainty_weight"};
   for (auto&& [k, v] : root)
     if (!known.count(std::string(k.str()))) r.fail(v, "unknown field '" + std::string(k.str()) + "'");
   ExperimentGrid g;
@@ -142,6 +144,18 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   g.overrides.pretrain_samples = r.integer<int>(root, "pretrain_samples", -1, 1);
   g.overrides.pretrain_epochs = r.integer<int>(root, "pretrain_epochs", -1, 0);
   g.overrides.train_epochs = r.integer<int>(root, "train_epochs", -1, 0);
+  g.stopping.max_poses = r.integer<long>(root, "max_poses", 0, 0);
+  g.stopping.target_mm = r.number(root, "target_mm", 0);
+  g.stopping.plateau_percent = r.number(root, "plateau_percent", 0);
+  g.stopping.plateau_batches = r.integer<int>(root, "plateau_batches", 0, 0);
+  g.stopping.uncertainty_below = r.number(root, "uncertainty_below", 0);
+  try {
+    validate(g.stopping);
+  } catch (const ConfigError& e) {
+    throw ConfigError(source + ": " + e.what());
+  }
+  g.diverse_m = r.integer<long>(root, "diverse_m", 0, 0);
+  g.uncertainty_weight = r.number(root, "uncertainty_weight", 1.0);
   g.noise.position_mm = r.number(root, "noise_pos", 0);
   g.noise.rotation_deg = r.number(root, "noise_rot", 0);
   g.optimizer = r.string(root, "optimizer", g.optimizer);
@@ -196,7 +210,8 @@ std::vector<ResultRow> parse_results(const std::string& text, const std::string&
     std::stringstream ss(line);
     std::string cell;
     while (std::getline(ss, cell, ',')) f.push_back(cell);
-    if (f.size() != 11) throw FileError(source + ":" + std::to_string(line_no) + ": expected 11 columns, found " + std::to_string(f.size()));
+    if (!line.empty() && line.back() == ',') f.push_back("");  // an empty stopped_by
+    if (f.size() != 14) throw FileError(source + ":" + std::to_string(line_no) + ": expected 14 columns, found " + std::to_string(f.size()));
     try {
       ResultRow r;
       r.key = {f[0], f[1], std::stol(f[2]), std::stol(f[3])};
@@ -205,6 +220,9 @@ std::vector<ResultRow> parse_results(const std::string& text, const std::string&
       r.record.n_train = std::stol(f[6]);
       r.record.errors = {std::stod(f[7]), std::stod(f[8]), std::stod(f[9])};
       r.record.travel_deg = std::stod(f[10]);
+      r.record.validation_mm = std::stod(f[11]);
+      r.record.uncertainty = std::stod(f[12]);
+      r.record.stopped_by = f[13];
       rows.push_back(r);
     } catch (const std::exception&) {
       throw FileError(source + ":" + std::to_string(line_no) + ": malformed number");

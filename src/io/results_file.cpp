@@ -17,7 +17,7 @@ std::string prefix(const CellKey& k, const IterationRecord& r) {
 }  // namespace
 
 std::string results_header() {
-  return "method,mode,batch,pool,rep,iteration,n_train,position_mm,angular_rad,geodesic_deg,travel_deg\n";
+  return "method,mode,batch,pool,rep,iteration,n_train,position_mm,angular_rad,geodesic_deg,travel_deg,validation_mm,uncertainty,stopped_by\n";
 }
 std::string timing_header() { return "method,mode,batch,pool,rep,iteration,select_s,label_s,train_s,eval_s\n"; }
 
@@ -25,7 +25,8 @@ std::string results_rows(const CellKey& key, const std::vector<IterationRecord>&
   std::string s;
   for (const auto& r : records)
     s += prefix(key, r) + std::to_string(r.n_train) + "," + num(r.errors.position_mm) + "," + num(r.errors.angular_rad) +
-         "," + num(r.errors.geodesic_deg) + "," + num(r.travel_deg) + "\n";
+         "," + num(r.errors.geodesic_deg) + "," + num(r.travel_deg) + "," + num(r.validation_mm) + "," +
+         num(r.uncertainty) + "," + r.stopped_by + "\n";
   return s;
 }
 

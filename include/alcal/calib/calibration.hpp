@@ -5,11 +5,13 @@
 // training set, train on the whole training set and evaluate on a fixed test set of
 // random configurations of the true robot. Repetitions use seeds s, s+1, ...
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "alcal/calib/metrics.hpp"
 #include "alcal/calib/preset.hpp"
+#include "alcal/calib/stopping.hpp"
 #include "alcal/kinematics/dh_chain.hpp"
 #include "alcal/kinematics/true_robot.hpp"
 #include "alcal/select/query_selector.hpp"
@@ -35,6 +37,7 @@ struct CalibrationConfig {
   double uncertainty_weight = 1.0;      // mcd-diverse: w
   bool route_batches = false;       // measure each batch along a short route (short_route), not in pick order
   MeasurementNoise noise;           // on the labels of the true robot
+  StoppingRules stopping;           // optional early stops (iterations stays the maximum)
   int threads = 1;                  // selectors, predictions and training steps (same results for any count)
 };
 void validate(const CalibrationConfig& c);  // throws ConfigError naming the field
@@ -45,6 +48,9 @@ struct IterationRecord {
   int iteration = 0;
   Eigen::Index n_train = 0;
   PoseErrors errors;
+  double validation_mm = std::numeric_limits<double>::quiet_NaN();  // held-out measured poses (validation rules)
+  double uncertainty = std::numeric_limits<double>::quiet_NaN();    // McD mean pool uncertainty (uncertainty rule)
+  std::string stopped_by;  // the stopping rule that ended the repetition here, if any
   double travel_deg = 0;  // joint travel Σ|Δq| [deg] measuring this batch, from the previous measured configuration
   double seconds_select = 0, seconds_label = 0, seconds_train = 0, seconds_eval = 0;
 };

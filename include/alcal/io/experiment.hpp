@@ -18,7 +18,9 @@
 //   # optional: robot, true_robot (paths relative to the grid file), noise_pos [mm],
 //   # noise_rot [deg], normalize (bool), test_size, optimizer, threads,
 //   # pretrain_samples, pretrain_epochs, train_epochs (override the preset's sizes),
-//   # route (bool: measure each batch along a short route)
+//   # route (bool: measure each batch along a short route), stopping rules max_poses,
+//   # target_mm, plateau_percent, plateau_batches, uncertainty_below, and mcd-diverse's
+//   # diverse_m and uncertainty_weight
 #include <string>
 #include <vector>
 
@@ -45,6 +47,9 @@ struct ExperimentGrid {
   bool normalize = false;
   bool route = false;  // measure batches along a short route
   PresetOverrides overrides;
+  StoppingRules stopping;          // max_poses, target_mm, plateau_percent, plateau_batches, uncertainty_below
+  long diverse_m = 0;              // mcd-diverse candidates (0: 5·batch)
+  double uncertainty_weight = 1.0; // mcd-diverse exponent
 };
 
 // Throws ConfigError naming the file, line and field: unknown keys, an unknown method,
