@@ -136,12 +136,14 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
         so.threads = c.threads;
         so.diverse_candidates = c.diverse_candidates;
         so.uncertainty_weight = c.uncertainty_weight;
+        so.movement_penalty = c.movement_penalty;
         s = select_from_pool(so, *pool, in, batch, rsel);
       } else {
         QueryOptions qo;
         qo.method = c.method;
         qo.input_scale = scale;
         qo.mc_passes = c.preset.mc_passes;
+        qo.movement_penalty = c.movement_penalty;
         qo.minimizer = c.minimizer;
         qo.direct.mode = c.direct_mode;
         qo.direct.max_evaluations = c.query_seconds > 0 ? 0 : c.query_evaluations;

@@ -36,7 +36,7 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
   struct Opts {
     std::string preset = "default", method = "gsx", mode = "pool", robot, true_robot, optimizer = "direct", out;
     long batch = 250, pool = 20000, evals = 2000, diverse_m = 0;
-    double uncertainty_weight = 1.0;
+    double uncertainty_weight = 1.0, movement_penalty = 0;
     int iterations = 5, reps = 1, threads = 1;
     double seconds = 0;
     std::uint64_t seed = 1;
@@ -69,6 +69,8 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
       ->check(CLI::NonNegativeNumber);
   c->add_option("--uncertainty-weight", o->uncertainty_weight, "mcd-diverse: exponent w in min-distance * u^w")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
+  c->add_option("--movement-penalty", o->movement_penalty, "cost-sensitive selection: utility - lambda * ||dq|| [per rad]")
+      ->check(CLI::NonNegativeNumber);
   c->add_option("--max-poses", o->stopping.max_poses, "stop once this many poses are measured")->check(CLI::NonNegativeNumber);
   c->add_option("--target-mm", o->stopping.target_mm, "stop when the error on held-out measured poses is <= this [mm]")
       ->check(CLI::NonNegativeNumber);
@@ -107,6 +109,7 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
     cfg.stopping = o->stopping;
     cfg.diverse_candidates = o->diverse_m;
     cfg.uncertainty_weight = o->uncertainty_weight;
+    cfg.movement_penalty = o->movement_penalty;
     cfg.noise = o->noise;
     cfg.threads = o->threads;
     auto rename = [](const std::string& m) {

@@ -57,6 +57,7 @@ CalibrationConfig cell_config(const ExperimentGrid& g, const Cell& c) {
   cfg.stopping = g.stopping;
   cfg.diverse_candidates = g.diverse_m;
   cfg.uncertainty_weight = g.uncertainty_weight;
+  cfg.movement_penalty = g.movement_penalty;
   cfg.noise = g.noise;
   cfg.threads = g.threads;
   return cfg;

@@ -19,7 +19,7 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
     std::string method = "gsx", mode = "pool", pool, labeled, model, labels, robot, true_robot, out;
     std::string optimizer = "direct", order = "pick";
     long k = 0, evals = 2000, diverse_m = 0;
-    double uncertainty_weight = 1.0;
+    double uncertainty_weight = 1.0, movement_penalty = 0;
     double seconds = 0;
     std::uint64_t seed = 1;
     int threads = 1;
@@ -29,6 +29,8 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
   auto o = std::make_shared<Opts>();
   c->add_option("--method", o->method, "random | gsx | igs | mcd | mcd-diverse")->capture_default_str();
   c->add_option("--diverse-m", o->diverse_m, "mcd-diverse: candidates (the m most uncertain; default 5k)")->check(CLI::NonNegativeNumber);
+  c->add_option("--movement-penalty", o->movement_penalty, "cost-sensitive selection: utility - lambda * ||dq|| [per rad]")
+      ->check(CLI::NonNegativeNumber);
   c->add_option("--uncertainty-weight", o->uncertainty_weight, "mcd-diverse: exponent w of the uncertainty in d * u^w")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   c->add_option("--mode", o->mode, "pool | query")->capture_default_str();
@@ -95,11 +97,13 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
       so.threads = o->threads;
       so.diverse_candidates = o->diverse_m;
       so.uncertainty_weight = o->uncertainty_weight;
+      so.movement_penalty = o->movement_penalty;
       s = select_from_pool(so, pool, in, o->k, rng);
     } else {
       QueryOptions qo;
       qo.method = method;
       qo.input_scale = scale;
+      qo.movement_penalty = o->movement_penalty;
       qo.minimizer = minimizer_by_name(o->optimizer, qo.direct.mode);
       if (o->seconds > 0) {
         qo.direct.max_evaluations = 0;

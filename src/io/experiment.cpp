@@ -87,7 +87,7 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
                                               "noise_pos", "noise_rot", "normalize", "test_size", "optimizer", "threads",
                                               "pretrain_samples", "pretrain_epochs", "train_epochs", "route",
                                               "max_poses", "target_mm", "plateau_percent", "plateau_batches",
-                                              "uncertainty_below", "diverse_m", "uncertainty_weight"};
+                                              "uncertainty_below", "diverse_m", "uncertainty_weight", "movement_penalty"};
   for (auto&& [k, v] : root)
     if (!known.count(std::string(k.str()))) r.fail(v, "unknown field '" + std::string(k.str()) + "'");
   ExperimentGrid g;
@@ -156,6 +156,7 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   }
   g.diverse_m = r.integer<long>(root, "diverse_m", 0, 0);
   g.uncertainty_weight = r.number(root, "uncertainty_weight", 1.0);
+  g.movement_penalty = r.number(root, "movement_penalty", 0);
   g.noise.position_mm = r.number(root, "noise_pos", 0);
   g.noise.rotation_deg = r.number(root, "noise_rot", 0);
   g.optimizer = r.string(root, "optimizer", g.optimizer);

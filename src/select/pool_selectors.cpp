@@ -114,6 +114,18 @@ class GreedyScores {
   }
 
   void take(Eigen::Index n) { score_[n] = kTaken; }
+  // The argmax of utility - λ·||q_n - prev|| (cost-sensitive selection, Cunha et al.
+  // 2021): utility = sqrt(score · weight) is the thesis's distance (GSx), d^x·d^y (iGS)
+  // or d·u^w (McD-diverse); Q holds the raw configurations [rad].
+  Best penalized_argmax(double lambda, const Eigen::MatrixXd& Q, const Eigen::VectorXd& prev) const {
+    Best b;
+    for (Eigen::Index n = 0; n < score_.size(); ++n) {
+      if (score_[n] == kTaken) continue;
+      const double v = std::sqrt(score_[n] * (weight_.size() ? weight_[n] : 1.0)) - lambda * (Q.col(n) - prev).norm();
+      if (v > b.value) b = {v, n};
+    }
+    return b;
+  }
   // Multiplies each point's score in the argmax (weights > 0; empty: none).
   void set_weights(Eigen::VectorXd w) { weight_ = std::move(w); }
   Eigen::VectorXd scaled_input(Eigen::Index n) const { return X_.row(n).transpose(); }
@@ -181,6 +193,11 @@ Selection select_from_pool(const SelectorOptions& o, Pool& pool, const Selection
         Eigen::Index n;
         if (nT == 0 && i == 0)  // T ∪ B empty: the thesis picks the first point at random
           n = nth_available(pool, Eigen::Index(rng.below(std::uint64_t(pool.available()))));
+        else if (o.movement_penalty > 0)
+          n = scores.penalized_argmax(o.movement_penalty, pool.candidates(),
+                                      i > 0 ? Eigen::VectorXd(pool.candidates().col(s.indices.back()))
+                                            : Eigen::VectorXd(in.labeled_Q->col(nT - 1)))
+                  .index;
         else
           n = next.index;
         pool.take(n);
@@ -233,6 +250,11 @@ Selection select_from_pool(const SelectorOptions& o, Pool& pool, const Selection
                              nullptr);
       for (Eigen::Index i = 0; i < k; ++i) {
         Eigen::Index n = next.index;
+        if (o.movement_penalty > 0 && (i > 0 || nT > 0))
+          n = scores.penalized_argmax(o.movement_penalty, pool.candidates(),
+                                      i > 0 ? Eigen::VectorXd(pool.candidates().col(s.indices.back()))
+                                            : Eigen::VectorXd(in.labeled_Q->col(nT - 1)))
+                  .index;
         if (nT == 0 && i == 0) {
           if (o.uncertainty_weight > 0) {  // the most uncertain candidate
             n = -1;
@@ -253,6 +275,23 @@ Selection select_from_pool(const SelectorOptions& o, Pool& pool, const Selection
     case Method::Mcd: {
       McDropoutOptions mo{o.mc_passes, rng.key(), o.threads};
       const Eigen::VectorXf u = mc_dropout_uncertainty(in.model->net, in.model->standardize_inputs(pool.candidates()), mo);
+      if (o.movement_penalty > 0) {  // sequential: each pick maximizes u_n - λ·||q_n - previous||
+        for (Eigen::Index i = 0; i < k; ++i) {
+          const bool has_prev = i > 0 || nT > 0;
+          const Eigen::VectorXd prev = i > 0 ? Eigen::VectorXd(pool.candidates().col(s.indices.back()))
+                                     : nT > 0 ? Eigen::VectorXd(in.labeled_Q->col(nT - 1))
+                                              : Eigen::VectorXd();
+          Best b;
+          for (Eigen::Index n = 0; n < pool.size(); ++n) {
+            if (pool.taken(n)) continue;
+            const double v = u[n] - (has_prev ? o.movement_penalty * (pool.candidates().col(n) - prev).norm() : 0.0);
+            if (v > b.value) b = {v, n};
+          }
+          pool.take(b.index);
+          s.indices.push_back(b.index);
+        }
+        break;
+      }
       std::vector<Eigen::Index> order;
       for (Eigen::Index n = 0; n < pool.size(); ++n)
         if (!pool.taken(n)) order.push_back(n);

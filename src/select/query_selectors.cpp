@@ -107,6 +107,15 @@ Selection synthesize_queries(const QueryOptions& o, const Eigen::VectorXd& lower
           return -sum;
         };
       }
+      if (o.movement_penalty > 0) {
+        const bool has_prev = i > 0 || (in.labeled_Q && in.labeled_Q->cols() > 0);
+        if (has_prev) {
+          const Eigen::VectorXd prev = i > 0 ? Eigen::VectorXd(s.Q.col(i - 1)) : Eigen::VectorXd(in.labeled_Q->col(in.labeled_Q->cols() - 1));
+          utility = [base = std::move(utility), prev, lambda = o.movement_penalty](const Eigen::VectorXd& th) {
+            return base(th) + lambda * (th - prev).norm();  // minimized: -(u - λ·d)
+          };
+        }
+      }
       q = minimize(utility, lower, upper, o.direct).x;
     }
     s.Q.col(i) = q;

@@ -214,3 +214,75 @@ TEST_CASE("batch-diverse McD: m = k is McD's batch, m = N without uncertainty we
     CHECK(std::set<Eigen::Index>(mid.begin(), mid.end()).size() == 25);
   }
 }
+
+TEST_CASE("cost-sensitive GSx equals the brute-force penalized utility and moves less") {
+  Rng data_rng(31);
+  const Eigen::MatrixXd poolQ = random_points(7, 800, data_rng), TQ = random_points(7, 10, data_rng);
+  const Eigen::MatrixXd TY = random_points(7, 10, data_rng);
+  const double lambda = 0.5;
+  Pool pool(poolQ);
+  SelectorOptions o;
+  o.method = Method::Gsx;
+  o.movement_penalty = lambda;
+  Rng rng(1);
+  const auto picks = select_from_pool(o, pool, {&TQ, &TY, nullptr, nullptr}, 15, rng).indices;
+  // Brute force: argmax over the pool of min_r ||x_n - x_r|| - λ ||x_n - previous||.
+  std::vector<bool> taken(800, false);
+  Eigen::MatrixXd refs = TQ;
+  Eigen::VectorXd prev = TQ.col(9);
+  std::vector<Eigen::Index> expect;
+  for (int i = 0; i < 15; ++i) {
+    double best = -std::numeric_limits<double>::infinity();
+    Eigen::Index arg = -1;
+    for (Eigen::Index n = 0; n < 800; ++n) {
+      if (taken[std::size_t(n)]) continue;
+      double m = std::numeric_limits<double>::infinity();
+      for (Eigen::Index r = 0; r < refs.cols(); ++r) m = std::min(m, (poolQ.col(n) - refs.col(r)).norm());
+      const double v = m - lambda * (poolQ.col(n) - prev).norm();
+      if (v > best) best = v, arg = n;
+    }
+    taken[std::size_t(arg)] = true;
+    expect.push_back(arg);
+    refs.conservativeResize(7, refs.cols() + 1);
+    refs.col(refs.cols() - 1) = poolQ.col(arg);
+    prev = poolQ.col(arg);
+  }
+  CHECK(picks == expect);
+  // Travel along the picks (from the last labeled point) shrinks with the penalty.
+  auto travel = [&](const std::vector<Eigen::Index>& idx) {
+    double t = 0;
+    Eigen::VectorXd at = TQ.col(9);
+    for (Eigen::Index n : idx) t += (poolQ.col(n) - at).norm(), at = poolQ.col(n);
+    return t;
+  };
+  Pool plain(poolQ);
+  o.movement_penalty = 0;
+  Rng rng2(1);
+  CHECK(travel(picks) < travel(select_from_pool(o, plain, {&TQ, &TY, nullptr, nullptr}, 15, rng2).indices));
+}
+
+TEST_CASE("cost-sensitive McD trades uncertainty for motion") {
+  Rng data_rng(32);
+  const Eigen::MatrixXd poolQ = random_points(7, 600, data_rng), TQ = random_points(7, 1, data_rng);
+  const Eigen::MatrixXd TY = random_points(7, 1, data_rng);
+  const Model model = small_model(data_rng);
+  auto run = [&](double lambda) {
+    Pool pool(poolQ);
+    SelectorOptions o;
+    o.method = Method::Mcd;
+    o.movement_penalty = lambda;
+    Rng rng(4);
+    return select_from_pool(o, pool, {&TQ, &TY, &model, nullptr}, 20, rng);
+  };
+  const Selection plain = run(0), tiny = run(1e-12), costly = run(10.0);
+  std::vector<Eigen::Index> a = plain.indices, b = tiny.indices;
+  std::sort(a.begin(), a.end());
+  std::sort(b.begin(), b.end());
+  CHECK(a == b);  // a negligible penalty keeps McD's batch
+  auto travel = [&](const Selection& s) {
+    double t = (s.Q.col(0) - TQ.col(0)).norm();
+    for (Eigen::Index i = 1; i < s.Q.cols(); ++i) t += (s.Q.col(i) - s.Q.col(i - 1)).norm();
+    return t;
+  };
+  CHECK(travel(costly) < 0.5 * travel(plain));
+}

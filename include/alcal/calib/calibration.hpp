@@ -35,6 +35,7 @@ struct CalibrationConfig {
   bool normalize_inputs = false;    // selector distances on joints scaled to their range
   Eigen::Index diverse_candidates = 0;  // mcd-diverse: m (0: 5·batch)
   double uncertainty_weight = 1.0;      // mcd-diverse: w
+  double movement_penalty = 0;          // cost-sensitive selection λ (SelectorOptions::movement_penalty)
   bool route_batches = false;       // measure each batch along a short route (short_route), not in pick order
   MeasurementNoise noise;           // on the labels of the true robot
   StoppingRules stopping;           // optional early stops (iterations stays the maximum)

@@ -20,7 +20,7 @@
 //   # pretrain_samples, pretrain_epochs, train_epochs (override the preset's sizes),
 //   # route (bool: measure each batch along a short route), stopping rules max_poses,
 //   # target_mm, plateau_percent, plateau_batches, uncertainty_below, and mcd-diverse's
-//   # diverse_m and uncertainty_weight
+//   # diverse_m and uncertainty_weight, movement_penalty
 #include <string>
 #include <vector>
 
@@ -50,6 +50,7 @@ struct ExperimentGrid {
   StoppingRules stopping;          // max_poses, target_mm, plateau_percent, plateau_batches, uncertainty_below
   long diverse_m = 0;              // mcd-diverse candidates (0: 5·batch)
   double uncertainty_weight = 1.0; // mcd-diverse exponent
+  double movement_penalty = 0;     // cost-sensitive selection λ
 };
 
 // Throws ConfigError naming the file, line and field: unknown keys, an unknown method,

@@ -29,6 +29,7 @@ struct QueryOptions {
   BoxMinimizer minimizer;       // empty: direct_minimize
   Eigen::VectorXd input_scale;  // as SelectorOptions::input_scale
   int mc_passes = 25;
+  double movement_penalty = 0;  // as SelectorOptions::movement_penalty
 };
 
 // Synthesizes k configurations in the box [lower, upper] (size dof, [rad]). iGS labels

@@ -40,6 +40,10 @@ struct SelectorOptions {
   // batch; m = pool size with w = 0 gives GSx.
   Eigen::Index diverse_candidates = 0;
   double uncertainty_weight = 1.0;
+  // Cost-sensitive selection (Cunha et al. 2021): each pick maximizes utility − λ·||q −
+  // q_previous|| [λ in utility units per rad], q_previous the last pick (or the last
+  // measured configuration). 0: off (the thesis).
+  double movement_penalty = 0;
   int threads = 1;
 };
 
