@@ -20,6 +20,7 @@ Eigen::MatrixXf Model::predict_standardized(const Eigen::MatrixXf& X, int thread
   Eigen::MatrixXf Y(net.output_size(), N);
   constexpr Eigen::Index block = 256;
   const Eigen::Index blocks = (N + block - 1) / block;
+  (void)threads;  // unused without OpenMP
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
     MlpWorkspace<float> ws(net, block);

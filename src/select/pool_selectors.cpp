@@ -131,7 +131,7 @@ class GreedyScores {
   Eigen::VectorXd scaled_input(Eigen::Index n) const { return X_.row(n).transpose(); }
 
  private:
-  int threads_;
+  [[maybe_unused]] int threads_;  // unused without OpenMP
   Eigen::MatrixXd X_, F_;
   Eigen::VectorXd score_;
   Eigen::VectorXd d2_, e2_;  // per-update scratch, allocated once
