@@ -27,6 +27,9 @@ function(alcal_warnings target)
   target_compile_options(${target} PRIVATE $<BUILD_INTERFACE:-Wall -Wextra -Wpedantic>)
   # GCC 12 reports false positives inside Eigen's inlined AVX-512 kernels (partial
   # packets of 7-vectors); they point into system headers, not at our code.
+  if(NOT ALCAL_OPENMP)  # the OpenMP pragmas are meant to be ignored then
+    target_compile_options(${target} PRIVATE -Wno-unknown-pragmas)
+  endif()
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     target_compile_options(${target} PRIVATE -Wno-array-bounds -Wno-maybe-uninitialized -Wno-uninitialized -Wno-restrict)
   endif()
