@@ -1,0 +1,136 @@
+#include "alcal/kinematics/dh_identification.hpp"
+
+#include <cmath>
+
+#include <Eigen/SVD>
+
+#include "alcal/core/error.hpp"
+
+namespace alcal {
+
+std::vector<DhParameter> identified_parameters(const DhChain& chain, const IdentificationOptions& o) {
+  std::vector<DhParameter> p;
+  for (int i = 0; i < chain.num_links(); ++i)
+    if (!chain.links()[std::size_t(i)].fixed || o.include_fixed_links)
+      for (int k = 0; k < 4; ++k) p.push_back({i, k});
+  return p;
+}
+
+Eigen::MatrixXd pose_jacobian(const DhChain& chain, const double* q, const std::vector<DhParameter>& params) {
+  FkWorkspace ws(chain);
+  chain.forward_frames(q, ws);
+  const Eigen::Vector3d p_end = ws.frames.back().t;
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(6, Eigen::Index(params.size()));
+  for (std::size_t c = 0; c < params.size(); ++c) {
+    const int i = params[c].link;
+    const Pose& before = ws.frames[std::size_t(i)];     // frame i-1: z is the joint axis
+    const Pose& after = ws.frames[std::size_t(i) + 1];  // frame i: x is the common normal
+    const Eigen::Vector3d z = before.R.col(2), x = after.R.col(0);
+    switch (params[c].kind) {
+      case 0: J.col(Eigen::Index(c)).head<3>() = x; break;                        // a: along x_i
+      case 1: J.col(Eigen::Index(c)).head<3>() = z; break;                        // d: along z_{i-1}
+      case 2:                                                                     // alpha: about x_i at o_i
+        J.col(Eigen::Index(c)) << x.cross(p_end - after.t), x;
+        break;
+      default:                                                                    // offset: about z_{i-1} at o_{i-1}
+        J.col(Eigen::Index(c)) << z.cross(p_end - before.t), z;
+        break;
+    }
+  }
+  return J;
+}
+
+namespace {
+
+DhChain with_parameters(const DhChain& base, const std::vector<DhParameter>& params, const Eigen::VectorXd& delta) {
+  std::vector<DhLink> links = base.links();
+  for (std::size_t c = 0; c < params.size(); ++c) {
+    DhLink& l = links[std::size_t(params[c].link)];
+    double* field[4] = {&l.a, &l.d, &l.alpha, &l.offset};
+    *field[params[c].kind] += delta[Eigen::Index(c)];
+  }
+  return DhChain(std::move(links), base.base(), base.name());
+}
+
+// Rotation vector of R (log map), accurate for small angles.
+Eigen::Vector3d rotation_log(const Eigen::Matrix3d& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
+}
+
+// Weighted residuals (6N) of `chain` against the measurements.
+Eigen::VectorXd residuals(const DhChain& chain, const Eigen::MatrixXd& Q, const Eigen::MatrixXd& Y,
+                          const IdentificationOptions& o) {
+  Eigen::VectorXd r(6 * Q.cols());
+  for (Eigen::Index n = 0; n < Q.cols(); ++n) {
+    const Pose T = chain.forward(Q.col(n).data());
+    const Eigen::Matrix3d Rm = rotation_from_quaternion(Y.col(n).tail<4>());
+    r.segment<3>(6 * n) = o.position_weight * (Y.col(n).head<3>() - T.t);
+    r.segment<3>(6 * n + 3) = o.orientation_weight * rotation_log(Rm * T.R.transpose());
+  }
+  return r;
+}
+
+}  // namespace
+
+IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& Q, const Eigen::MatrixXd& Y,
+                                 const IdentificationOptions& o) {
+  if (Q.rows() != nominal.dof() || Y.rows() != 7 || Y.cols() != Q.cols() || Q.cols() == 0)
+    throw ConfigError("identify_dh: expected configurations (" + std::to_string(nominal.dof()) +
+                      " x N) and poses (7 x N) of equal N > 0");
+  const auto params = identified_parameters(nominal, o);
+  const Eigen::Index P = Eigen::Index(params.size());
+  Eigen::VectorXd total = Eigen::VectorXd::Zero(P);
+  DhChain current = nominal;
+  Eigen::VectorXd r = residuals(current, Q, Y, o);
+  double lambda = 1e-6;
+  IdentificationResult out{current};
+  out.parameters = int(P);
+  for (int it = 0; it < o.max_iterations; ++it) {
+    Eigen::MatrixXd J(6 * Q.cols(), P);
+    for (Eigen::Index n = 0; n < Q.cols(); ++n) {
+      const Eigen::MatrixXd Jn = pose_jacobian(current, Q.col(n).data(), params);
+      J.middleRows(6 * n, 3) = o.position_weight * Jn.topRows(3);
+      J.middleRows(6 * n + 3, 3) = o.orientation_weight * Jn.bottomRows(3);
+    }
+    // Truncated-SVD Levenberg–Marquardt step: damp the kept directions, drop the
+    // unidentifiable ones (their corrections stay at zero).
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    const Eigen::VectorXd& s = svd.singularValues();
+    const double cutoff = o.singular_cutoff * (s.size() ? s[0] : 0.0);
+    int rank = 0;
+    Eigen::VectorXd ut_r = svd.matrixU().transpose() * r;
+    Eigen::VectorXd coef = Eigen::VectorXd::Zero(s.size());
+    for (Eigen::Index k = 0; k < s.size(); ++k)
+      if (s[k] > cutoff) {
+        ++rank;
+        coef[k] = s[k] / (s[k] * s[k] + lambda) * ut_r[k];
+      }
+    out.rank = rank;
+    const Eigen::VectorXd step = svd.matrixV() * coef;
+    const DhChain trial = with_parameters(nominal, params, total + step);
+    const Eigen::VectorXd r_trial = residuals(trial, Q, Y, o);
+    out.iterations = it + 1;
+    if (r_trial.squaredNorm() <= r.squaredNorm()) {
+      total += step;
+      current = trial;
+      r = r_trial;
+      lambda = std::max(lambda / 10, 1e-15);
+      if (step.norm() < o.tolerance) break;
+    } else {
+      lambda *= 10;
+      if (lambda > 1e10) break;
+    }
+  }
+  out.chain = current;
+  double sp = 0, so = 0;
+  for (Eigen::Index n = 0; n < Q.cols(); ++n) {
+    sp += r.segment<3>(6 * n).squaredNorm();
+    so += r.segment<3>(6 * n + 3).squaredNorm();
+  }
+  out.rms_position_mm = std::sqrt(sp / double(Q.cols())) / o.position_weight;
+  out.rms_orientation_rad = std::sqrt(so / double(Q.cols())) / o.orientation_weight;
+  return out;
+}
+
+}  // namespace alcal
