@@ -128,22 +128,23 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
       auto t0 = std::chrono::steady_clock::now();
       const SelectionInputs in{TQ.cols() ? &TQ : nullptr, TY.cols() ? &TY : nullptr, &model, &labeler};
       Selection s;
+      // The settings pool and query selectors share.
+      auto common = [&](auto& opts) {
+        opts.method = c.method;
+        opts.input_scale = scale;
+        opts.mc_passes = c.preset.mc_passes;
+        opts.movement_penalty = c.movement_penalty;
+      };
       if (pool) {
         SelectorOptions so;
-        so.method = c.method;
-        so.input_scale = scale;
-        so.mc_passes = c.preset.mc_passes;
+        common(so);
         so.threads = c.threads;
         so.diverse_candidates = c.diverse_candidates;
         so.uncertainty_weight = c.uncertainty_weight;
-        so.movement_penalty = c.movement_penalty;
         s = select_from_pool(so, *pool, in, batch, rsel);
       } else {
         QueryOptions qo;
-        qo.method = c.method;
-        qo.input_scale = scale;
-        qo.mc_passes = c.preset.mc_passes;
-        qo.movement_penalty = c.movement_penalty;
+        common(qo);
         qo.minimizer = c.minimizer;
         qo.direct.mode = c.direct_mode;
         qo.direct.max_evaluations = c.query_seconds > 0 ? 0 : c.query_evaluations;
