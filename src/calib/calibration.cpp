@@ -53,11 +53,11 @@ enum Stream : std::uint64_t { kStandardizer = 1, kPretrain, kTest, kPool, kInit,
 
 }  // namespace
 
-std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const DhChain& nominal, const DhChain& truth,
+std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const DhChain& nominal, const TrueRobot& truth,
                                              const CalibrationCallback& progress) {
   validate(c);
-  if (nominal.dof() != truth.dof())
-    throw ConfigError("the true robot has " + std::to_string(truth.dof()) + " joints, the nominal robot " +
+  if (nominal.dof() != truth.chain().dof())
+    throw ConfigError("the true robot has " + std::to_string(truth.chain().dof()) + " joints, the nominal robot " +
                       std::to_string(nominal.dof()));
   if (c.preset.network.sizes.front() != nominal.dof() || c.preset.network.sizes.back() != 7)
     throw ConfigError("preset network sizes do not match the robot: input must be " + std::to_string(nominal.dof()) +
@@ -93,7 +93,7 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
     // The fixed test set: noise-free poses of the true robot (the error to the real hand).
     Rng rtest = stream(kTest);
     const Eigen::MatrixXd Qtest = sample_configurations(nominal, c.test_size, rtest);
-    const Eigen::MatrixXd Ytest = truth.forward_batch(Qtest, c.threads);
+    const Eigen::MatrixXd Ytest = truth.poses(Qtest, c.threads);
     auto evaluate = [&](IterationRecord& rec) {
       const auto t0 = std::chrono::steady_clock::now();
       rec.errors = pose_errors(model.predict_poses(Qtest, c.threads), Ytest);

@@ -22,48 +22,6 @@ namespace alcal {
 
 namespace {
 
-struct GridReader {
-  const std::string& source;
-  std::string at(const toml::node& n) const { return source + ":" + std::to_string(n.source().begin.line) + ": "; }
-  [[noreturn]] void fail(const toml::node& n, const std::string& msg) const { throw ConfigError(at(n) + msg); }
-
-  template <class T>
-  T integer(const toml::table& t, const char* key, T fallback, T min) const {
-    const toml::node* n = t.get(key);
-    if (!n) return fallback;
-    if (!n->is_integer()) fail(*n, std::string("field '") + key + "' must be an integer");
-    const auto v = n->value<std::int64_t>().value();
-    if (v < std::int64_t(min)) fail(*n, std::string("field '") + key + "' = " + std::to_string(v) + "; must be >= " + std::to_string(min));
-    return T(v);
-  }
-  double number(const toml::table& t, const char* key, double fallback) const {
-    const toml::node* n = t.get(key);
-    if (!n) return fallback;
-    if (!(n->is_integer() || n->is_floating_point())) fail(*n, std::string("field '") + key + "' must be a number");
-    const double v = n->value<double>().value();
-    if (!std::isfinite(v) || v < 0) fail(*n, std::string("field '") + key + "' must be finite and >= 0");
-    return v;
-  }
-  std::string string(const toml::table& t, const char* key, const std::string& fallback) const {
-    const toml::node* n = t.get(key);
-    if (!n) return fallback;
-    if (!n->is_string()) fail(*n, std::string("field '") + key + "' must be a string");
-    return n->value<std::string>().value();
-  }
-  std::vector<std::string> strings(const toml::table& t, const char* key) const {
-    const toml::node* n = t.get(key);
-    if (!n) throw ConfigError(source + ": missing field '" + key + "'");
-    const toml::array* a = n->as_array();
-    if (!a || a->empty()) fail(*n, std::string("field '") + key + "' must be a non-empty array of strings");
-    std::vector<std::string> out;
-    for (const auto& e : *a) {
-      if (!e.is_string()) fail(*n, std::string("field '") + key + "' must contain strings only");
-      out.push_back(e.value<std::string>().value());
-    }
-    return out;
-  }
-};
-
 std::string num(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.17g", v);
@@ -81,7 +39,7 @@ int method_rank(const std::string& m) {
 
 ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   const toml::table root = parse_toml(text, source);
-  const GridReader r{source};
+  const TomlReader r{source};
   static const std::set<std::string> known = {"name", "preset", "methods", "modes", "pools", "repetitions", "seed",
                                               "query_evaluations", "query_seconds", "batch", "robot", "true_robot",
                                               "noise_pos", "noise_rot", "normalize", "test_size", "optimizer", "threads",

@@ -39,8 +39,9 @@ DhChain perturb(const DhChain& nominal, const PerturbationSigmas& s, Rng& rng) {
   return DhChain(std::move(links), nominal.base(), nominal.name());
 }
 
-Vector7d measure(const DhChain& robot, const double* q, const MeasurementNoise& noise, Rng& rng) {
-  Pose T = robot.forward(q);
+namespace {
+// Position noise, then a random small rotation R·exp([ω]×) with ω ~ N(0, σ²I).
+Vector7d with_noise(Pose T, const MeasurementNoise& noise, Rng& rng) {
   if (noise.position_mm > 0)
     for (int i = 0; i < 3; ++i) T.t[i] += noise.position_mm * rng.normal();
   if (noise.rotation_deg > 0) {
@@ -50,6 +51,108 @@ Vector7d measure(const DhChain& robot, const double* q, const MeasurementNoise& 
     if (angle > 0) T.R = T.R * Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
   }
   return pose_vector(T);
+}
+}  // namespace
+
+Vector7d measure(const DhChain& robot, const double* q, const MeasurementNoise& noise, Rng& rng) {
+  return with_noise(robot.forward(q), noise, rng);
+}
+
+Vector7d measure(const TrueRobot& robot, const double* q, ArmState& state, const MeasurementNoise& noise, Rng& rng) {
+  return with_noise(robot.move_to(q, state), noise, rng);
+}
+
+void validate(const NonGeometricErrors& e, int num_links) {
+  check_sigma(e.compliance_deg_per_nm, "compliance_deg_per_nm");
+  check_sigma(e.link_mass_kg_each, "link_mass_kg");
+  check_sigma(e.encoder_deg, "encoder_deg");
+  check_sigma(e.backlash_deg, "backlash_deg");
+  if (!e.link_mass_kg.empty() && int(e.link_mass_kg.size()) != num_links)
+    throw ConfigError("link_mass_kg has " + std::to_string(e.link_mass_kg.size()) + " values; the robot has " +
+                      std::to_string(num_links) + " links");
+  for (double m : e.link_mass_kg) check_sigma(m, "link_mass_kg");
+  if (!e.gravity.allFinite()) throw ConfigError("gravity must be finite");
+  if (e.encoder_harmonics < 1 || e.encoder_harmonics > 16)
+    throw ConfigError("encoder_harmonics = " + std::to_string(e.encoder_harmonics) + "; must be in [1, 16]");
+}
+
+TrueRobot::TrueRobot(DhChain chain) : TrueRobot(std::move(chain), {}, Rng(0)) {}
+
+TrueRobot::TrueRobot(DhChain chain, NonGeometricErrors errors, Rng rng)
+    : chain_(std::move(chain)), errors_(std::move(errors)) {
+  validate(errors_, chain_.num_links());
+  const int n = chain_.dof(), H = errors_.encoder_harmonics;
+  amplitude_ = Eigen::MatrixXd::Zero(n, H);
+  phase_ = Eigen::MatrixXd::Zero(n, H);
+  backlash_ = Eigen::VectorXd::Zero(n);
+  if (errors_.encoder_deg > 0)
+    for (int j = 0; j < n; ++j)
+      for (int h = 0; h < H; ++h) {
+        amplitude_(j, h) = errors_.encoder_deg * kDeg * rng.normal() / (h + 1);
+        phase_(j, h) = rng.uniform(0, 2 * 3.14159265358979323846);
+      }
+  if (errors_.backlash_deg > 0)
+    for (int j = 0; j < n; ++j) backlash_[j] = errors_.backlash_deg * kDeg * rng.uniform(0.5, 1.5);
+  mass_ = errors_.link_mass_kg.empty() ? std::vector<double>(std::size_t(chain_.num_links()), errors_.link_mass_kg_each)
+                                       : errors_.link_mass_kg;
+}
+
+ArmState TrueRobot::start_state() const {
+  return {(chain_.lower() + chain_.upper()) / 2, std::vector<signed char>(std::size_t(chain_.dof()), 1)};
+}
+
+Eigen::VectorXd TrueRobot::load_torques(const double* q) const {
+  FkWorkspace ws(chain_);
+  chain_.forward_frames(q, ws);
+  const int n = chain_.dof(), L = chain_.num_links();
+  Eigen::VectorXd tau(n);
+  for (int j = 0; j < n; ++j) {
+    const int i = chain_.active_link(j);  // joint i turns about z of frames[i]
+    const Eigen::Vector3d z = ws.frames[std::size_t(i)].R.col(2), o = ws.frames[std::size_t(i)].t;
+    Eigen::Vector3d moment = Eigen::Vector3d::Zero();
+    for (int k = i; k < L; ++k)
+      moment += ((ws.frames[std::size_t(k + 1)].t - o) * 1e-3).cross(mass_[std::size_t(k)] * errors_.gravity);
+    tau[j] = z.dot(moment);
+  }
+  return tau;
+}
+
+Eigen::VectorXd TrueRobot::actual_angles(const double* q, const ArmState& state) const {
+  const int n = chain_.dof();
+  Eigen::VectorXd a(n);
+  for (int j = 0; j < n; ++j) {
+    double e = 0;
+    for (Eigen::Index h = 0; h < amplitude_.cols(); ++h) e += amplitude_(j, h) * std::sin(double(h + 1) * q[j] + phase_(j, h));
+    a[j] = q[j] + e + 0.5 * backlash_[j] * state.direction[std::size_t(j)];
+  }
+  if (errors_.compliance_deg_per_nm > 0) a += errors_.compliance_deg_per_nm * kDeg * load_torques(a.data());
+  return a;
+}
+
+Pose TrueRobot::move_to(const double* q, ArmState& state) const {
+  for (int j = 0; j < chain_.dof(); ++j) {
+    if (q[j] > state.last[j]) state.direction[std::size_t(j)] = 1;
+    if (q[j] < state.last[j]) state.direction[std::size_t(j)] = -1;
+    state.last[j] = q[j];
+  }
+  if (!errors_.any()) return chain_.forward(q);
+  const Eigen::VectorXd a = actual_angles(q, state);
+  return chain_.forward(a.data());
+}
+
+Eigen::MatrixXd TrueRobot::poses(const Eigen::MatrixXd& Q, int threads) const {
+  if (!errors_.any()) return chain_.forward_batch(Q, threads);
+  ArmState state = start_state();
+  Eigen::MatrixXd Y(7, Q.cols());
+  for (Eigen::Index c = 0; c < Q.cols(); ++c) Y.col(c) = pose_vector(move_to(Q.col(c).data(), state));
+  return Y;
+}
+
+TrueRobot make_true_robot(const DhChain& nominal, const PerturbationSigmas& sigmas, const NonGeometricErrors& errors,
+                          std::uint64_t seed) {
+  Rng rng(seed);
+  DhChain chain = perturb(nominal, sigmas, rng);
+  return TrueRobot(std::move(chain), errors, rng.fork(1));
 }
 
 Eigen::MatrixXd measure_batch(const DhChain& robot, const Eigen::MatrixXd& Q,

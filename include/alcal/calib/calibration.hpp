@@ -66,7 +66,7 @@ using CalibrationCallback = std::function<void(const CalibrationProgress&)>;
 // Runs every repetition. `nominal` is the model the network is pretrained on; `truth`
 // labels the calibration batches and the test set.
 std::vector<IterationRecord> run_calibration(const CalibrationConfig& config, const DhChain& nominal,
-                                             const DhChain& truth, const CalibrationCallback& progress = {});
+                                             const TrueRobot& truth, const CalibrationCallback& progress = {});
 
 // Mean and standard error of the mean over repetitions, per iteration.
 struct IterationSummary {

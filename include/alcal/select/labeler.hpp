@@ -17,21 +17,23 @@ class Labeler {
   virtual Vector7d label(Eigen::Index pool_index, const double* q) = 0;
 };
 
-// A simulated robot: FK of the nominal or true robot plus measurement noise, with
-// its own seeded noise stream (so labels do not depend on the selector's draws).
+// A simulated robot: the true robot moved to each configuration in the order asked
+// (backlash remembers it), plus measurement noise from its own seeded stream (so labels
+// do not depend on the selector's draws).
 class SimulatedLabeler : public Labeler {
  public:
-  SimulatedLabeler(DhChain robot, MeasurementNoise noise, std::uint64_t seed)
-      : robot_(std::move(robot)), noise_(noise), rng_(seed) {
+  SimulatedLabeler(TrueRobot robot, MeasurementNoise noise, std::uint64_t seed)
+      : robot_(std::move(robot)), noise_(noise), rng_(seed), state_(robot_.start_state()) {
     validate(noise_);
   }
-  Vector7d label(Eigen::Index, const double* q) override { return measure(robot_, q, noise_, rng_); }
-  const DhChain& robot() const { return robot_; }
+  Vector7d label(Eigen::Index, const double* q) override { return measure(robot_, q, state_, noise_, rng_); }
+  const TrueRobot& robot() const { return robot_; }
 
  private:
-  DhChain robot_;
+  TrueRobot robot_;
   MeasurementNoise noise_;
   Rng rng_;
+  ArmState state_;
 };
 
 // Labels measured ahead of time for every pool configuration (7 × N, same order).

@@ -1,0 +1,56 @@
+#include <doctest/doctest.h>
+
+#include "alcal/core/error.hpp"
+#include "alcal/io/robot_file.hpp"
+#include "alcal/io/scenario_file.hpp"
+#include "alcal/kinematics/sampling.hpp"
+#include "test_support.hpp"
+
+using namespace alcal;
+
+namespace {
+std::string error_of(const std::string& text) {
+  try {
+    parse_scenario(text, "s.toml", ALCAL_DATA_DIR);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+}  // namespace
+
+TEST_CASE("the shipped scenarios load and name their robot in one place") {
+  const Scenario g = load_scenario(test::data_path("scenarios/geometric.toml"));
+  CHECK(g.name == "geometric");
+  CHECK(g.perturbation.a_mm == 2.0);
+  CHECK(!g.errors.any());
+  CHECK(g.noise.position_mm == 0.1);
+  const Scenario c = load_scenario(test::data_path("scenarios/compliant.toml"));
+  CHECK(c.errors.compliance_deg_per_nm == 0.1);
+  CHECK(c.errors.link_mass_kg.size() == 10);
+  CHECK(c.errors.gravity == Eigen::Vector3d(-9.81, 0, 0));
+  // Same seed and perturbation: the compliant robot is the geometric one plus its errors.
+  Rng rng(1);
+  const Eigen::MatrixXd Q = sample_configurations(g.nominal, 20, rng);
+  CHECK(g.true_robot().chain().forward_batch(Q) == c.true_robot().chain().forward_batch(Q));
+  CHECK(g.true_robot().poses(Q) != c.true_robot().poses(Q));
+}
+
+TEST_CASE("a scenario's robot path is relative to the scenario file") {
+  const Scenario s = parse_scenario("robot = \"icub_right_arm_root.toml\"\n", "s.toml", ALCAL_DATA_DIR);
+  CHECK(s.nominal.name() == "icub_right_arm_root");
+  CHECK(s.name == "s");
+  CHECK(error_of("robot = \"missing.toml\"\n").rfind("s.toml:1: field 'robot': ", 0) == 0);
+}
+
+TEST_CASE("scenario file errors name the file, line and field") {
+  CHECK(error_of("seeds = 3\n") == "s.toml:1: unknown field 'seeds'");
+  CHECK(error_of("[perturbation]\na_mm = -1\n") == "s.toml:2: field 'a_mm' must be finite and >= 0");
+  CHECK(error_of("[errors]\ncompliance = 1\n") == "s.toml:2: [errors]: unknown field 'compliance'");
+  CHECK(error_of("[errors]\nlink_mass_kg = [1, 2]\n") == "s.toml:2: field 'link_mass_kg' has 2 values; the robot has 10 links");
+  CHECK(error_of("[errors]\ngravity = [0, 0]\n") == "s.toml:2: field 'gravity' must be an array of 3 numbers [m/s^2]");
+  CHECK(error_of("[errors]\nencoder_harmonics = 0\n") == "s.toml:2: field 'encoder_harmonics' = 0; must be >= 1");
+  CHECK(error_of("noise = 3\n") == "s.toml:1: 'noise' must be a table");
+  CHECK(error_of("[noise]\nposition_mm = \"x\"\n") == "s.toml:2: field 'position_mm' must be a number");
+  CHECK(error_of("seed = ").rfind("s.toml:1:", 0) == 0);
+}
