@@ -13,17 +13,56 @@
 
 namespace alcal {
 
+ModelKind model_kind_from_string(const std::string& name) {
+  if (name == "mlp") return ModelKind::Mlp;
+  if (name == "hybrid") return ModelKind::Hybrid;
+  if (name == "dh") return ModelKind::Dh;
+  throw ConfigError("unknown model kind '" + name + "' (valid: mlp, hybrid, dh)");
+}
+
+std::string to_string(ModelKind k) {
+  switch (k) {
+    case ModelKind::Mlp: return "mlp";
+    case ModelKind::Hybrid: return "hybrid";
+    case ModelKind::Dh: return "dh";
+  }
+  return "?";
+}
+
+int iteration_count(const CalibrationConfig& c) {
+  return c.pose_counts.empty() ? c.iterations : int(c.pose_counts.size());
+}
+
+Eigen::Index batch_size(const CalibrationConfig& c, int it) {
+  if (c.pose_counts.empty()) return c.batch;
+  const auto i = std::size_t(it - 1);
+  return c.pose_counts[i] - (i ? c.pose_counts[i - 1] : 0);
+}
+
 void validate(const CalibrationConfig& c) {
   auto fail = [](const std::string& field, const std::string& value, const std::string& why) {
     throw ConfigError(field + " = " + value + "; " + why);
   };
-  if (c.batch < 1) fail("batch", std::to_string(c.batch), "must be >= 1");
-  if (c.iterations < 1) fail("iterations", std::to_string(c.iterations), "must be >= 1");
+  for (std::size_t i = 0; i < c.pose_counts.size(); ++i)
+    if (c.pose_counts[i] < 1 || (i && c.pose_counts[i] <= c.pose_counts[i - 1]))
+      fail("pose_counts", std::to_string(c.pose_counts[i]), "the counts must be >= 1 and strictly increasing");
+  if (c.pose_counts.empty()) {
+    if (c.batch < 1) fail("batch", std::to_string(c.batch), "must be >= 1");
+    if (c.iterations < 1) fail("iterations", std::to_string(c.iterations), "must be >= 1");
+  }
+  if (c.model_kind == ModelKind::Dh && c.method != Method::Random && c.method != Method::Gsx)
+    fail("method", to_string(c.method), "model kind dh has no network to predict with or drop out of: use random or gsx");
+  if (c.model_kind == ModelKind::Dh && c.stopping.uncertainty_below > 0)
+    fail("uncertainty_below", std::to_string(c.stopping.uncertainty_below), "model kind dh has no MC-dropout uncertainty");
+  if (c.preset.residual_steps < 1) fail("preset.residual_steps", std::to_string(c.preset.residual_steps), "must be >= 1");
   if (c.repetitions < 1) fail("repetitions", std::to_string(c.repetitions), "must be >= 1");
   if (c.test_size < 1) fail("test_size", std::to_string(c.test_size), "must be >= 1");
   if (!c.query_mode) {
     if (c.pool_size < 1) fail("pool_size", std::to_string(c.pool_size), "must be >= 1");
-    if (c.batch * c.iterations > c.pool_size)
+    if (!c.pose_counts.empty() && c.pose_counts.back() > c.pool_size)
+      fail("pose_counts", std::to_string(c.pose_counts.back()),
+           "more poses than the pool holds (" + std::to_string(c.pool_size) + ")");
+    if (c.pose_counts.empty() && c.batch * c.iterations > c.pool_size)
       fail("batch", std::to_string(c.batch),
            "batch x iterations (" + std::to_string(c.batch * c.iterations) + ") is larger than the pool (" +
                std::to_string(c.pool_size) + ")");
@@ -37,6 +76,7 @@ void validate(const CalibrationConfig& c) {
   validate(c.preset.network);
   validate(c.preset.pretrain);
   validate(c.preset.calibrate);
+  validate(c.preset.residual);
   validate(c.noise);
   validate(c.stopping);
 }
@@ -50,6 +90,21 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 // Independent streams of one repetition, so that e.g. the test set does not depend on
 // the selector's draws.
 enum Stream : std::uint64_t { kStandardizer = 1, kPretrain, kTest, kPool, kInit, kTrain, kSelect, kNoise };
+
+// A hybrid network starts as the zero correction: its output layer is zero.
+void zero_output_layer(Mlp<float>& net) {
+  const int last = net.num_layers() - 1;
+  auto& p = net.params();
+  p.segment(net.W(last).data() - p.data(), net.W(last).size()).setZero();
+  p.segment(net.b(last).data() - p.data(), net.b(last).size()).setZero();
+}
+
+// The corrections standardizer before any measurement: the identity correction.
+Standardizer identity_correction_standardizer() {
+  Eigen::MatrixXd D = Eigen::MatrixXd::Zero(7, 1);
+  D(3, 0) = 1;
+  return correction_standardizer(D);
+}
 
 }  // namespace
 
@@ -69,7 +124,7 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
     const Rng root(c.seed + std::uint64_t(rep));
     auto stream = [&](Stream s) { return root.fork(s); };
     auto report = [&](int it, int epoch, int epochs, const char* stage) {
-      if (progress) progress({rep, c.repetitions, it, c.iterations, epoch, epochs, stage});
+      if (progress) progress({rep, c.repetitions, it, iteration_count(c), epoch, epochs, stage});
     };
 
     // Standardizers from random labeled samples of the nominal robot (thesis §4.2.2).
@@ -77,6 +132,15 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
     const Eigen::MatrixXd Qs = sample_configurations(nominal, c.preset.standardizer_samples, rs);
     Rng ri = stream(kInit);
     Model model{Mlp<float>(c.preset.network, ri), Standardizer::fit(Qs), Standardizer::fit(nominal.forward_batch(Qs))};
+    const bool plain = c.model_kind == ModelKind::Mlp, hybrid = c.model_kind == ModelKind::Hybrid;
+    const bool identify = c.model_kind == ModelKind::Dh || (hybrid && !c.hybrid_on_nominal);
+    DhChain identified = nominal;  // dh: the model; hybrid: the base the network corrects
+    bool corrections_scaled = false;
+    if (hybrid) {
+      model.base = nominal;
+      model.output = identity_correction_standardizer();
+      zero_output_layer(model.net);
+    }
 
     // Pretraining on the nominal robot (thesis §4.2.3).
     Rng rp = stream(kPretrain);
@@ -84,7 +148,7 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
     const Eigen::MatrixXd Yp = nominal.forward_batch(Qp, c.threads);
     Rng rt = stream(kTrain);
     const auto t_pretrain = std::chrono::steady_clock::now();
-    {
+    if (plain) {  // hybrid and dh start from the kinematic model itself
       Adam<float> adam(model.net.num_params(), c.preset.adam);
       train(model.net, adam, model.standardize_inputs(Qp), model.standardize_outputs(Yp),
             pretrain, rt, [&](const EpochInfo& e) { report(0, e.epoch, e.epochs, "pretrain"); });
@@ -94,9 +158,12 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
     Rng rtest = stream(kTest);
     const Eigen::MatrixXd Qtest = sample_configurations(nominal, c.test_size, rtest);
     const Eigen::MatrixXd Ytest = truth.poses(Qtest, c.threads);
+    auto predict = [&](const Eigen::MatrixXd& Q) {
+      return c.model_kind == ModelKind::Dh ? identified.forward_batch(Q, c.threads) : model.predict_poses(Q, c.threads);
+    };
     auto evaluate = [&](IterationRecord& rec) {
       const auto t0 = std::chrono::steady_clock::now();
-      rec.errors = pose_errors(model.predict_poses(Qtest, c.threads), Ytest);
+      rec.errors = pose_errors(predict(Qtest), Ytest);
       rec.seconds_eval = seconds_since(t0);
     };
     IterationRecord pre;
@@ -118,15 +185,18 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
     Eigen::VectorXd scale;
     if (c.normalize_inputs) scale = (nominal.upper() - nominal.lower()).cwiseInverse();
 
-    for (int it = 1; it <= c.iterations; ++it) {
+    const int iterations = iteration_count(c);
+    for (int it = 1; it <= iterations; ++it) {
+      const Eigen::Index wanted = batch_size(c, it);
       const Eigen::Index batch =
-          c.stopping.max_poses > 0 ? std::min<Eigen::Index>(c.batch, c.stopping.max_poses - measured) : c.batch;
+          c.stopping.max_poses > 0 ? std::min<Eigen::Index>(wanted, c.stopping.max_poses - measured) : wanted;
       IterationRecord rec;
       rec.repetition = rep;
       rec.iteration = it;
       report(it, 0, 0, "select");
       auto t0 = std::chrono::steady_clock::now();
-      const SelectionInputs in{TQ.cols() ? &TQ : nullptr, TY.cols() ? &TY : nullptr, &model, &labeler};
+      const SelectionInputs in{TQ.cols() ? &TQ : nullptr, TY.cols() ? &TY : nullptr,
+                               c.model_kind == ModelKind::Dh ? nullptr : &model, &labeler};
       Selection s;
       // The settings pool and query selectors share.
       auto common = [&](auto& opts) {
@@ -190,18 +260,33 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
 
       // Train on the whole training set (thesis §4.5).
       t0 = std::chrono::steady_clock::now();
-      if (c.preset.reset_optimizer_each_iteration) adam.reset();
-      const Eigen::Index replay = std::min<Eigen::Index>(Qp.cols(), Eigen::Index(c.preset.replay_ratio * double(TQ.cols())));
-      Eigen::MatrixXd XQ(TQ.rows(), TQ.cols() + replay), XY(7, TQ.cols() + replay);
-      XQ << TQ, Qp.leftCols(replay);
-      XY << TY, Yp.leftCols(replay);
-      train(model.net, adam, model.standardize_inputs(XQ), model.standardize_outputs(XY), calibrate, rt,
-            [&](const EpochInfo& e) { report(it, e.epoch, e.epochs, "train"); });
+      auto on_epoch = [&](const EpochInfo& e) { report(it, e.epoch, e.epochs, "train"); };
+      if (identify) identified = identify_dh(nominal, TQ, TY, c.identification).chain;
+      if (hybrid) {
+        if (identify) model.base = identified;
+        if (!corrections_scaled) {  // the first measurements set the scale of the corrections
+          model.output = correction_standardizer(model.network_targets(TQ, TY));
+          corrections_scaled = true;
+        }
+        TrainOptions residual = c.preset.residual;
+        residual.threads = c.threads;
+        const long steps_per_epoch = long((TQ.cols() + residual.batch_size - 1) / residual.batch_size);
+        residual.epochs = int((c.preset.residual_steps + steps_per_epoch - 1) / steps_per_epoch);
+        adam.reset();
+        train(model.net, adam, model.standardize_inputs(TQ), model.standardize_labels(TQ, TY), residual, rt, on_epoch);
+      } else if (plain) {
+        if (c.preset.reset_optimizer_each_iteration) adam.reset();
+        const Eigen::Index replay = std::min<Eigen::Index>(Qp.cols(), Eigen::Index(c.preset.replay_ratio * double(TQ.cols())));
+        Eigen::MatrixXd XQ(TQ.rows(), TQ.cols() + replay), XY(7, TQ.cols() + replay);
+        XQ << TQ, Qp.leftCols(replay);
+        XY << TY, Yp.leftCols(replay);
+        train(model.net, adam, model.standardize_inputs(XQ), model.standardize_outputs(XY), calibrate, rt, on_epoch);
+      }
       rec.seconds_train = seconds_since(t0);
       report(it, 0, 0, "eval");
       evaluate(rec);
       if (VQ.cols() > 0) {
-        rec.validation_mm = pose_errors(model.predict_poses(VQ, c.threads), VY).position_mm;
+        rec.validation_mm = pose_errors(predict(VQ), VY).position_mm;
         validation_history.push_back(rec.validation_mm);
       }
       if (c.stopping.uncertainty_below > 0) {

@@ -14,6 +14,12 @@ Preset thesis() {
   p.calibrate.epochs = 1500;
   p.calibrate.batch_size = 10;
   p.calibrate.learning_rate = 1e-7;
+  // Not in the thesis (it has no hybrid model): ours, shared by every preset.
+  p.residual.batch_size = 32;
+  p.residual.learning_rate = 1e-3;
+  p.residual.dropout = false;
+  p.residual.schedule = LrSchedule::Cosine;
+  p.residual.cosine_floor = 0.01;
   return p;
 }
 }  // namespace

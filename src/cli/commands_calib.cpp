@@ -1,6 +1,7 @@
 // alcal calibrate | experiment | merge
 #include <cmath>
 #include <filesystem>
+#include <optional>
 
 #include <fmt/core.h>
 
@@ -8,6 +9,7 @@
 #include "alcal/core/error.hpp"
 #include "alcal/io/results_file.hpp"
 #include "alcal/io/robot_file.hpp"
+#include "alcal/io/scenario_file.hpp"
 #include "cli_common.hpp"
 #include "experiment_command.hpp"
 
@@ -35,6 +37,8 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
   auto* c = app.add_subcommand("calibrate", "Active-learning calibration of a simulated robot (thesis §4.5)");
   struct Opts {
     std::string preset = "default", method = "gsx", mode = "pool", robot, true_robot, optimizer = "direct", out;
+    std::string scenario, model_kind = "mlp", hybrid_base = "identified";
+    std::vector<long> pose_counts;
     long batch = 250, pool = 20000, evals = 2000, diverse_m = 0;
     double uncertainty_weight = 1.0, movement_penalty = 0;
     int iterations = 5, reps = 1, threads = 1;
@@ -55,10 +59,25 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
   c->add_option("--reps", o->reps, "repetitions (seeds s, s+1, ...)")->capture_default_str();
   c->add_option("--seed", o->seed, "random seed")->capture_default_str();
   add_robot_option(c, o->robot, "nominal robot (pretraining)");
-  c->add_option("--true-robot", o->true_robot, "the robot that is measured (default: the nominal robot, as the thesis)")
-      ->check(CLI::ExistingFile);
-  c->add_option("--noise-pos", o->noise.position_mm, "measurement noise on position [mm]")->check(CLI::NonNegativeNumber);
-  c->add_option("--noise-rot", o->noise.rotation_deg, "measurement noise on orientation [deg]")->check(CLI::NonNegativeNumber);
+  auto* true_robot = c->add_option("--true-robot", o->true_robot,
+                                   "the robot that is measured (default: the nominal robot, as the thesis)")
+                         ->check(CLI::ExistingFile);
+  auto* noise_pos = c->add_option("--noise-pos", o->noise.position_mm, "measurement noise on position [mm]")
+                        ->check(CLI::NonNegativeNumber);
+  auto* noise_rot = c->add_option("--noise-rot", o->noise.rotation_deg, "measurement noise on orientation [deg]")
+                        ->check(CLI::NonNegativeNumber);
+  c->add_option("--scenario", o->scenario,
+                "scenario file (data/scenarios/*.toml): nominal robot, true robot's errors and noise in one place")
+      ->check(CLI::ExistingFile)
+      ->excludes(true_robot)
+      ->excludes(noise_pos)
+      ->excludes(noise_rot)
+      ->excludes("--robot");
+  c->add_option("--model-kind", o->model_kind, "mlp (the thesis) | hybrid (network corrects a DH model) | dh (DH identification)")
+      ->capture_default_str();
+  c->add_option("--hybrid-base", o->hybrid_base, "hybrid: the DH model corrected: identified | nominal")->capture_default_str();
+  c->add_option("--pose-counts", o->pose_counts, "measured poses after each iteration, e.g. 25,50,100,250 (replaces --batch/--iterations)")
+      ->delimiter(',');
   c->add_option("--evals", o->evals, "query mode: DIRECT evaluations per pick")->capture_default_str();
   c->add_option("--seconds", o->seconds, "query mode: DIRECT seconds per pick instead (not reproducible)")
       ->check(CLI::PositiveNumber);
@@ -94,6 +113,11 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
     cfg.preset = preset_by_name(o->preset);
     apply(o->overrides, cfg.preset);
     cfg.method = method_from_string(o->method);
+    cfg.model_kind = model_kind_from_string(o->model_kind);
+    if (o->hybrid_base != "identified" && o->hybrid_base != "nominal")
+      throw ConfigError("--hybrid-base: unknown value '" + o->hybrid_base + "' (valid: identified, nominal)");
+    cfg.hybrid_on_nominal = o->hybrid_base == "nominal";
+    cfg.pose_counts.assign(o->pose_counts.begin(), o->pose_counts.end());
     if (o->mode != "pool" && o->mode != "query") throw ConfigError("--mode: unknown value '" + o->mode + "' (valid: pool, query)");
     cfg.query_mode = o->mode == "query";
     cfg.batch = o->batch;
@@ -112,9 +136,15 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
     cfg.movement_penalty = o->movement_penalty;
     cfg.noise = o->noise;
     cfg.threads = o->threads;
+    std::optional<Scenario> scenario;
+    if (!o->scenario.empty()) {
+      scenario = load_scenario(o->scenario);
+      cfg.noise = scenario->noise;
+    }
     auto rename = [](const std::string& m) {
       return m == "batch" ? "--batch" : m == "iterations" ? "--iterations" : m == "pool_size" ? "--pool-size"
-           : m == "repetitions" ? "--reps" : m == "query_evaluations" ? "--evals" : "";
+           : m == "repetitions" ? "--reps" : m == "query_evaluations" ? "--evals" : m == "pose_counts" ? "--pose-counts"
+           : m == "method" ? "--method" : "";
     };
     try {
       validate(cfg);
@@ -123,8 +153,8 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
       const std::string opt = rename(field);
       throw ConfigError(opt.empty() ? msg : opt + msg.substr(field.size()));
     }
-    const DhChain nominal = load_robot_or_default(o->robot);
-    const DhChain truth = o->true_robot.empty() ? nominal : load_robot(o->true_robot);
+    const DhChain nominal = scenario ? scenario->nominal : load_robot_or_default(o->robot);
+    const TrueRobot truth = scenario ? scenario->true_robot() : o->true_robot.empty() ? nominal : load_robot(o->true_robot);
     Progress bar("calibrate");
     const auto records = run_calibration(cfg, nominal, truth, [&](const CalibrationProgress& p) {
       const double per_rep = 1.0 / p.repetitions, per_it = per_rep / (p.iterations + 1);
@@ -135,11 +165,13 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
                                                  p.epochs ? fmt::format("epoch {}/{}", p.epoch, p.epochs) : ""));
     });
     bar.done();
-    const CellKey key{o->method, o->mode, o->batch, cfg.query_mode ? 0 : o->pool};
+    const CellKey key{o->method, o->mode, cfg.pose_counts.empty() ? o->batch : 0, cfg.query_mode ? 0 : o->pool,
+                      scenario ? std::filesystem::path(o->scenario).stem().string() : "none", o->model_kind};
     write_file_atomically(o->out, results_header() + results_rows(key, records));
     write_file_atomically(timing_path(o->out), timing_header() + timing_rows(key, records));
-    fmt::print("{} {} calibration, preset {}, batch {}, {} repetition(s); mean ± SEM on {} test poses:\n", o->method,
-               o->mode, o->preset, o->batch, o->reps, cfg.test_size);
+    fmt::print("{} {} calibration, model {}{}, preset {}, {}, {} repetition(s); mean ± SEM on {} test poses:\n", o->method,
+               o->mode, o->model_kind, scenario ? ", scenario " + scenario->name : "", o->preset,
+               cfg.pose_counts.empty() ? fmt::format("batch {}", o->batch) : "pose-count schedule", o->reps, cfg.test_size);
     print_table(records);
     for (const auto& r : records)
       if (!r.stopped_by.empty())

@@ -1,6 +1,7 @@
 // alcal experiment | merge
 #include <chrono>
 #include <filesystem>
+#include <optional>
 
 #include <fmt/core.h>
 
@@ -8,6 +9,7 @@
 #include "alcal/core/error.hpp"
 #include "alcal/io/experiment.hpp"
 #include "alcal/io/robot_file.hpp"
+#include "alcal/io/scenario_file.hpp"
 #include "experiment_command.hpp"
 
 namespace fs = std::filesystem;
@@ -58,8 +60,11 @@ CalibrationConfig cell_config(const ExperimentGrid& g, const Cell& c) {
   cfg.diverse_candidates = g.diverse_m;
   cfg.uncertainty_weight = g.uncertainty_weight;
   cfg.movement_penalty = g.movement_penalty;
-  cfg.noise = g.noise;
+  cfg.noise = c.scenario.empty() ? g.noise : load_scenario(c.scenario).noise;
   cfg.threads = g.threads;
+  cfg.model_kind = model_kind_from_string(c.model);
+  cfg.hybrid_on_nominal = g.hybrid_on_nominal;
+  if (c.batch == 0) cfg.pose_counts.assign(g.pose_counts.begin(), g.pose_counts.end());
   return cfg;
 }
 
@@ -87,8 +92,8 @@ void register_experiment_commands(CLI::App& app, std::vector<Command>& out) {
       const Shard shard = parse_shard(o->shard);
       ExperimentGrid grid = load_grid(o->config);
       if (o->threads > 0) grid.threads = o->threads;
-      const DhChain nominal = grid.robot.empty() ? default_robot() : load_robot(grid.robot);
-      const DhChain truth = grid.true_robot.empty() ? nominal : load_robot(grid.true_robot);
+      const DhChain grid_nominal = grid.robot.empty() ? default_robot() : load_robot(grid.robot);
+      const TrueRobot grid_truth = grid.true_robot.empty() ? grid_nominal : load_robot(grid.true_robot);
       const auto cells = grid_cells(grid);
       for (const auto& cell : cells) validate(cell_config(grid, cell));  // fail before any work
       fs::create_directories(fs::path(o->out) / "cells");
@@ -107,7 +112,10 @@ void register_experiment_commands(CLI::App& app, std::vector<Command>& out) {
         ++done;
         if (fs::exists(cell_results(o->out, cell))) continue;
         const auto t0 = std::chrono::steady_clock::now();
-        auto records = run_calibration(cell_config(grid, cell), nominal, truth);
+        std::optional<Scenario> scenario;
+        if (!cell.scenario.empty()) scenario = load_scenario(cell.scenario);
+        auto records = scenario ? run_calibration(cell_config(grid, cell), scenario->nominal, scenario->true_robot())
+                                : run_calibration(cell_config(grid, cell), grid_nominal, grid_truth);
         for (auto& r : records) r.repetition = cell.rep;
         // Timing first: the results file is the mark of a finished cell.
         write_file_atomically(cell_timing(o->out, cell), timing_header() + timing_rows(cell.key(), records));

@@ -45,7 +45,8 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
                                               "noise_pos", "noise_rot", "normalize", "test_size", "optimizer", "threads",
                                               "pretrain_samples", "pretrain_epochs", "train_epochs", "route",
                                               "max_poses", "target_mm", "plateau_percent", "plateau_batches",
-                                              "uncertainty_below", "diverse_m", "uncertainty_weight", "movement_penalty"};
+                                              "uncertainty_below", "diverse_m", "uncertainty_weight", "movement_penalty",
+                                              "scenarios", "model_kinds", "hybrid_base", "pose_counts"};
   for (auto&& [k, v] : root)
     if (!known.count(std::string(k.str()))) r.fail(v, "unknown field '" + std::string(k.str()) + "'");
   ExperimentGrid g;
@@ -78,8 +79,25 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   }
   const toml::node* bn = root.get("batch");
   const toml::array* batches = bn ? bn->as_array() : nullptr;
-  if (!batches || batches->empty()) throw ConfigError(source + ": no [[batch]] tables (each with size and iterations)");
-  for (std::size_t i = 0; i < batches->size(); ++i) {
+  if (const toml::node* n = root.get("pose_counts")) {
+    if (bn) r.fail(*n, "field 'pose_counts' replaces the [[batch]] tables: give one or the other");
+    const toml::array* a = n->as_array();
+    if (!a || a->empty()) r.fail(*n, "field 'pose_counts' must be a non-empty array of integers");
+    for (const auto& e : *a) {
+      const long v = e.is_integer() ? long(e.value<std::int64_t>().value()) : 0;
+      if (v < 1 || (!g.pose_counts.empty() && v <= g.pose_counts.back()))
+        r.fail(*n, "field 'pose_counts': the counts must be integers >= 1, strictly increasing");
+      g.pose_counts.push_back(v);
+    }
+    for (long p : g.pools)
+      if (pool_mode && g.pose_counts.back() > p)
+        r.fail(*n, "field 'pose_counts': " + std::to_string(g.pose_counts.back()) + " poses are more than the pool of " +
+                       std::to_string(p));
+    g.batches.push_back({0, int(g.pose_counts.size())});
+  } else if (!batches || batches->empty()) {
+    throw ConfigError(source + ": no [[batch]] tables (each with size and iterations)");
+  }
+  for (std::size_t i = 0; batches && i < batches->size(); ++i) {
     const toml::table* t = (*batches)[i].as_table();
     if (!t) r.fail((*batches)[i], "batch " + std::to_string(i) + ": must be a table");
     for (auto&& [k, v] : *t)
@@ -131,24 +149,50 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   };
   g.robot = path_field("robot");
   g.true_robot = path_field("true_robot");
+  if (const toml::node* n = root.get("scenarios")) {
+    for (const char* other : {"robot", "true_robot", "noise_pos", "noise_rot"})
+      if (root.get(other)) r.fail(*n, std::string("field 'scenarios' names the robots and the noise: remove '") + other + "'");
+    for (const auto& s : r.strings(root, "scenarios")) {
+      // Loaded by the runner, not here: merge parses the grid's copy, away from the files.
+      g.scenarios.push_back(std::filesystem::path(s).is_absolute() ? s : (dir / s).string());
+    }
+  }
+  if (root.get("model_kinds")) {
+    g.model_kinds = r.strings(root, "model_kinds");
+    for (const auto& k : g.model_kinds) try {
+        model_kind_from_string(k);
+      } catch (const ConfigError& e) {
+        r.fail(*root.get("model_kinds"), std::string("field 'model_kinds': ") + e.what());
+      }
+  }
+  const std::string base = r.string(root, "hybrid_base", "identified");
+  if (base != "identified" && base != "nominal")
+    r.fail(*root.get("hybrid_base"), "field 'hybrid_base': unknown value '" + base + "' (valid: identified, nominal)");
+  g.hybrid_on_nominal = base == "nominal";
   return g;
 }
 
 ExperimentGrid load_grid(const std::string& path) { return parse_grid(read_file(path), path); }
 
 std::string Cell::id() const {
-  return method + "_" + mode + "_b" + std::to_string(batch) + "_p" + std::to_string(pool) + "_r" + std::to_string(rep);
+  return (scenario.empty() ? "" : scenario_name + "_") + (model == "mlp" ? "" : model + "_") + method + "_" + mode + "_b" + std::to_string(batch) + "_p" + std::to_string(pool) + "_r" + std::to_string(rep);
 }
 
 std::vector<Cell> grid_cells(const ExperimentGrid& g) {
   std::vector<Cell> cells;
-  for (const auto& mode : g.modes)
-    for (const auto& b : g.batches) {
-      const std::vector<long> pools = mode == "pool" ? g.pools : std::vector<long>{0};
-      for (long pool : pools)
-        for (const auto& method : g.methods)
-          for (int rep = 0; rep < g.repetitions; ++rep) cells.push_back({method, mode, b.size, pool, b.iterations, rep});
-    }
+  const std::vector<std::string> scenarios = g.scenarios.empty() ? std::vector<std::string>{""} : g.scenarios;
+  for (const auto& scenario : scenarios) {
+    const std::string name = std::filesystem::path(scenario).stem().string();
+    for (const auto& model : g.model_kinds)
+      for (const auto& mode : g.modes)
+        for (const auto& b : g.batches) {
+          const std::vector<long> pools = mode == "pool" ? g.pools : std::vector<long>{0};
+          for (long pool : pools)
+            for (const auto& method : g.methods)
+              for (int rep = 0; rep < g.repetitions; ++rep)
+                cells.push_back({method, mode, b.size, pool, b.iterations, rep, scenario, name, model});
+        }
+  }
   return cells;
 }
 
@@ -169,11 +213,11 @@ std::vector<ResultRow> parse_results(const std::string& text, const std::string&
     std::stringstream ss(line);
     std::string cell;
     while (std::getline(ss, cell, ',')) f.push_back(cell);
-    if (!line.empty() && line.back() == ',') f.push_back("");  // an empty stopped_by
-    if (f.size() != 14) throw FileError(source + ":" + std::to_string(line_no) + ": expected 14 columns, found " + std::to_string(f.size()));
+    if (!line.empty() && line.back() == ',') f.push_back("");  // an empty last field
+    if (f.size() != 16) throw FileError(source + ":" + std::to_string(line_no) + ": expected 16 columns, found " + std::to_string(f.size()));
     try {
       ResultRow r;
-      r.key = {f[0], f[1], std::stol(f[2]), std::stol(f[3])};
+      r.key = {f[0], f[1], std::stol(f[2]), std::stol(f[3]), f[14], f[15]};
       r.record.repetition = std::stoi(f[4]);
       r.record.iteration = std::stoi(f[5]);
       r.record.n_train = std::stol(f[6]);
@@ -193,7 +237,8 @@ std::vector<ResultRow> parse_results(const std::string& text, const std::string&
 
 namespace {
 
-using GroupKey = std::tuple<std::string, long, long, int, std::string, int>;  // mode, batch, pool, rank, method, iteration
+// scenario, model, mode, batch, pool, rank, method, iteration
+using GroupKey = std::tuple<std::string, std::string, std::string, long, long, int, std::string, int>;
 
 struct Group {
   CellKey key;
@@ -204,7 +249,7 @@ std::vector<Group> groups(const std::vector<ResultRow>& rows) {
   std::map<GroupKey, std::vector<IterationRecord>> by;
   std::map<GroupKey, CellKey> keys;
   for (const auto& r : rows) {
-    const GroupKey k{r.key.mode, r.key.batch, r.key.pool, method_rank(r.key.method), r.key.method, r.record.iteration};
+    const GroupKey k{r.key.scenario, r.key.model, r.key.mode, r.key.batch, r.key.pool, method_rank(r.key.method), r.key.method, r.record.iteration};
     by[k].push_back(r.record);
     keys[k] = r.key;
   }
@@ -215,8 +260,8 @@ std::vector<Group> groups(const std::vector<ResultRow>& rows) {
 
 const Group* random_of(const std::vector<Group>& gs, const Group& g) {
   for (const auto& o : gs)
-    if (o.key.method == "random" && o.key.mode == g.key.mode && o.key.batch == g.key.batch && o.key.pool == g.key.pool &&
-        o.s.iteration == g.s.iteration)
+    if (o.key.method == "random" && o.key.scenario == g.key.scenario && o.key.model == g.key.model && o.key.mode == g.key.mode && o.key.batch == g.key.batch && o.key.pool == g.key.pool &&
+        o.s.n_train == g.s.n_train && o.s.iteration == g.s.iteration)
       return &o;
   return nullptr;
 }
@@ -227,7 +272,7 @@ std::string summary_csv(const std::vector<ResultRow>& rows) {
   const auto gs = groups(rows);
   std::string s =
       "method,mode,batch,pool,iteration,n_train,reps,position_mm,position_sem,angular_rad,angular_sem,geodesic_deg,"
-      "geodesic_sem,ratio_position,ratio_angular,travel_deg\n";
+      "geodesic_sem,ratio_position,ratio_angular,travel_deg,scenario,model\n";
   for (const auto& g : gs) {
     const Group* r = random_of(gs, g);
     s += g.key.method + "," + g.key.mode + "," + std::to_string(g.key.batch) + "," + std::to_string(g.key.pool) + "," +
@@ -235,7 +280,8 @@ std::string summary_csv(const std::vector<ResultRow>& rows) {
          num(g.s.mean.position_mm) + "," + num(g.s.sem.position_mm) + "," + num(g.s.mean.angular_rad) + "," +
          num(g.s.sem.angular_rad) + "," + num(g.s.mean.geodesic_deg) + "," + num(g.s.sem.geodesic_deg) + "," +
          (r ? num(r->s.mean.position_mm / g.s.mean.position_mm) : "") + "," +
-         (r ? num(r->s.mean.angular_rad / g.s.mean.angular_rad) : "") + "," + num(g.s.travel_deg) + "\n";
+         (r ? num(r->s.mean.angular_rad / g.s.mean.angular_rad) : "") + "," + num(g.s.travel_deg) + "," + g.key.scenario + "," +
+         g.key.model + "\n";
   }
   return s;
 }
@@ -247,7 +293,9 @@ std::string summary_markdown(const std::vector<ResultRow>& rows, const std::stri
   std::string current;
   char buf[512];
   for (const auto& g : gs) {
-    const std::string section = g.key.mode + " mode, batch " + std::to_string(g.key.batch) +
+    const std::string section = (g.key.scenario == "none" ? "" : "scenario " + g.key.scenario + ", ") +
+                                (g.key.model == "mlp" ? "" : "model " + g.key.model + ", ") + g.key.mode + " mode" +
+                                (g.key.batch ? ", batch " + std::to_string(g.key.batch) : ", pose-count schedule") +
                                 (g.key.mode == "pool" ? ", pool " + std::to_string(g.key.pool) : "");
     if (section != current) {
       current = section;

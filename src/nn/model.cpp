@@ -33,20 +33,79 @@ Eigen::MatrixXf Model::predict_standardized(const Eigen::MatrixXf& X, int thread
   return Y;
 }
 
-Eigen::MatrixXd Model::predict_poses(const Eigen::MatrixXd& Q, int threads, bool clip) const {
-  if (Q.rows() != input.size())
-    throw ConfigError("model expects " + std::to_string(input.size()) + " joint values per configuration, got " +
+namespace {
+void check_configurations(const Model& m, const Eigen::MatrixXd& Q) {
+  if (Q.rows() != m.input.size())
+    throw ConfigError("model expects " + std::to_string(m.input.size()) + " joint values per configuration, got " +
                       std::to_string(Q.rows()));
+}
+
+// The correction (dt, dq) that takes pose `base` to `measured`.
+Vector7d correction(const Pose& base, const Pose& measured) {
+  Vector7d d;
+  d.head<3>() = measured.t - base.t;
+  d.tail<4>() = quaternion_from_rotation(base.R.transpose() * measured.R);
+  return d;
+}
+}  // namespace
+
+Eigen::MatrixXd Model::network_targets(const Eigen::MatrixXd& Q, const Eigen::MatrixXd& Y) const {
+  if (!base) return Y;
+  check_configurations(*this, Q);
+  Eigen::MatrixXd D(7, Y.cols());
+  for (Eigen::Index c = 0; c < Y.cols(); ++c) {
+    Pose measured;
+    measured.t = Y.col(c).head<3>();
+    measured.R = rotation_from_quaternion(Y.col(c).tail<4>());
+    D.col(c) = correction(base->forward(Q.col(c).data()), measured);
+  }
+  return D;
+}
+
+Eigen::MatrixXf Model::standardize_labels(const Eigen::MatrixXd& Q, const Eigen::MatrixXd& Y) const {
+  return output.apply(network_targets(Q, Y)).cast<float>();
+}
+
+Eigen::VectorXd Model::standardized_label(const double* q, const Vector7d& pose) const {
+  const Eigen::MatrixXd Q = Eigen::Map<const Eigen::VectorXd>(q, input.size());
+  return output.apply(network_targets(Q, pose)).col(0);
+}
+
+Eigen::MatrixXd Model::predict_poses(const Eigen::MatrixXd& Q, int threads, bool clip) const {
+  check_configurations(*this, Q);
   Eigen::MatrixXd P = output.invert(predict_standardized(standardize_inputs(Q), threads).cast<double>());
+  if (base) {
+    for (Eigen::Index c = 0; c < P.cols(); ++c) {
+      const Pose b = base->forward(Q.col(c).data());
+      Pose p;
+      p.t = b.t + P.col(c).head<3>();
+      p.R = b.R * rotation_from_quaternion(P.col(c).tail<4>().normalized());
+      P.col(c) = pose_vector(p);
+    }
+    return P;
+  }
   if (P.rows() == 7)
     for (Eigen::Index c = 0; c < P.cols(); ++c) normalize_pose_quaternion(P.col(c).data(), clip);
   return P;
 }
 
+Standardizer correction_standardizer(const Eigen::MatrixXd& D) {
+  if (D.rows() != 7 || D.cols() < 1) throw ConfigError("correction_standardizer: needs 7 × N corrections, N >= 1");
+  const double n = double(D.cols());
+  const double position = std::max(1e-3, std::sqrt(D.topRows(3).squaredNorm() / (3 * n)));      // [mm]
+  const double rotation = std::max(1e-6, std::sqrt(D.middleRows(4, 3).squaredNorm() / (3 * n)));
+  Standardizer s;
+  s.mean = Eigen::VectorXd::Zero(7);
+  s.mean[3] = 1;
+  s.std.resize(7);
+  s.std << position, position, position, 1, rotation, rotation, rotation;
+  return s;
+}
+
 namespace {
 
 constexpr char kMagic[8] = {'A', 'L', 'C', 'A', 'L', 'M', 'L', 'P'};
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;
 
 std::uint64_t fnv1a(std::string_view s) {
   std::uint64_t h = 1469598103934665603ULL;
@@ -107,6 +166,52 @@ Standardizer get_standardizer(Reader& r, std::uint32_t expected, const char* whi
   return s;
 }
 
+void put_chain(Writer& w, const DhChain& c) {
+  w.put(std::uint32_t(c.name().size()));
+  w.out += c.name();
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k) w.put(c.base().R(r, k));
+  for (int r = 0; r < 3; ++r) w.put(c.base().t[r]);
+  w.put(std::uint32_t(c.num_links()));
+  for (const DhLink& l : c.links()) {
+    w.put(l.a), w.put(l.d), w.put(l.alpha), w.put(l.offset);
+    w.put(std::uint8_t(l.fixed));
+    w.put(l.fixed_value), w.put(l.min), w.put(l.max);
+  }
+}
+
+DhChain get_chain(Reader& r) {
+  const auto name_size = r.get<std::uint32_t>("base robot name size");
+  r.need(name_size, 1, "the base robot name");
+  std::string name(r.data.substr(r.pos, name_size));
+  r.pos += name_size;
+  auto finite = [&](const char* what) {
+    const double v = r.get<double>(what);
+    if (!std::isfinite(v)) r.fail(std::string("base robot: non-finite ") + what);
+    return v;
+  };
+  Pose base;
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) base.R(i, k) = finite("base rotation");
+  for (int i = 0; i < 3; ++i) base.t[i] = finite("base translation");
+  if (!(base.R.transpose() * base.R).isIdentity(1e-9)) r.fail("base robot: the base rotation is not orthonormal");
+  const auto count = r.get<std::uint32_t>("base robot link count");
+  if (count < 1 || count > 1024) r.fail("base robot: link count " + std::to_string(count) + " is not in [1, 1024]");
+  std::vector<DhLink> links(count);
+  for (DhLink& l : links) {
+    l.a = finite("a"), l.d = finite("d"), l.alpha = finite("alpha"), l.offset = finite("offset");
+    const auto fixed = r.get<std::uint8_t>("fixed flag");
+    if (fixed > 1) r.fail("base robot: fixed flag " + std::to_string(fixed) + " is not 0 or 1");
+    l.fixed = fixed == 1;
+    l.fixed_value = finite("fixed value"), l.min = finite("min"), l.max = finite("max");
+  }
+  try {
+    return DhChain(std::move(links), base, name);
+  } catch (const ConfigError& e) {
+    r.fail(std::string("base robot: ") + e.what());
+  }
+}
+
 }  // namespace
 
 std::string serialize_model(const Model& m) {
@@ -123,6 +228,8 @@ std::string serialize_model(const Model& m) {
   for (Eigen::Index i = 0; i < m.net.num_params(); ++i) w.put(m.net.params()[i]);
   put_standardizer(w, m.input);
   put_standardizer(w, m.output);
+  w.put(std::uint8_t(m.base.has_value()));
+  if (m.base) put_chain(w, *m.base);
   w.put(fnv1a(w.out));
   return w.out;
 }
@@ -133,8 +240,8 @@ Model deserialize_model(std::string_view bytes, const std::string& source) {
     r.fail("not an alcal model file (wrong magic)");
   r.pos = 8;
   const auto version = r.get<std::uint32_t>("version");
-  if (version != kVersion)
-    r.fail("unknown model file version " + std::to_string(version) + " (this alcal reads version 1)");
+  if (version != 1 && version != kVersion)
+    r.fail("unknown model file version " + std::to_string(version) + " (this alcal reads versions 1 and 2)");
   const auto count = r.get<std::uint32_t>("layer count");
   if (count < 2 || count > 64) r.fail("layer count " + std::to_string(count) + " is not in [2, 64]");
   MlpConfig cfg;
@@ -160,11 +267,22 @@ Model deserialize_model(std::string_view bytes, const std::string& source) {
   if (!params.allFinite()) r.fail("non-finite network parameter");
   Standardizer in = get_standardizer(r, std::uint32_t(cfg.sizes.front()), "input");
   Standardizer out = get_standardizer(r, std::uint32_t(cfg.sizes.back()), "output");
+  std::optional<DhChain> base;
+  if (version >= 2) {
+    const auto hybrid = r.get<std::uint8_t>("hybrid flag");
+    if (hybrid > 1) r.fail("hybrid flag " + std::to_string(hybrid) + " is not 0 or 1");
+    if (hybrid) {
+      base = get_chain(r);
+      if (base->dof() != cfg.sizes.front() || cfg.sizes.back() != 7)
+        r.fail("the base robot has " + std::to_string(base->dof()) + " joints; the network takes " +
+               std::to_string(cfg.sizes.front()) + " inputs and must give 7 outputs");
+    }
+  }
   const std::size_t body = r.pos;
   const auto hash = r.get<std::uint64_t>("checksum");
   if (hash != fnv1a(bytes.substr(0, body))) r.fail("checksum mismatch: the file is corrupt");
   if (r.pos != bytes.size()) r.fail("unexpected bytes after the end of the model");
-  return Model{Mlp<float>(cfg, std::move(params)), std::move(in), std::move(out)};
+  return Model{Mlp<float>(cfg, std::move(params)), std::move(in), std::move(out), std::move(base)};
 }
 
 void save_model(const std::string& path, const Model& m) { write_file_atomically(path, serialize_model(m)); }

@@ -180,12 +180,9 @@ Selection select_from_pool(const SelectorOptions& o, Pool& pool, const Selection
       auto scaled = [&](const Eigen::VectorXd& q) -> Eigen::VectorXd {
         return o.input_scale.size() ? Eigen::VectorXd(q.cwiseProduct(o.input_scale)) : q;
       };
-      auto standardized_label = [&](const Eigen::VectorXd& pose) -> Eigen::VectorXd {
-        return in.model->output.apply(pose).col(0);
-      };
       Best next;
       for (Eigen::Index t = 0; t < nT; ++t) {
-        const Eigen::VectorXd y = igs ? standardized_label(in.labeled_Y->col(t)) : Eigen::VectorXd();
+        const Eigen::VectorXd y = igs ? in.model->standardized_label(in.labeled_Q->col(t).data(), in.labeled_Y->col(t)) : Eigen::VectorXd();
         next = scores.update(scaled(in.labeled_Q->col(t)), igs ? &y : nullptr);
       }
       if (igs) s.Y.resize(7, k);
@@ -206,7 +203,7 @@ Selection select_from_pool(const SelectorOptions& o, Pool& pool, const Selection
         if (igs) {
           const Vector7d pose = in.labeler->label(n, pool.candidates().col(n).data());
           s.Y.col(i) = pose;
-          const Eigen::VectorXd y = standardized_label(pose);
+          const Eigen::VectorXd y = in.model->standardized_label(pool.candidates().col(n).data(), pose);
           next = scores.update(scores.scaled_input(n), &y);
         } else {
           next = scores.update(scores.scaled_input(n), nullptr);

@@ -50,7 +50,7 @@ Selection synthesize_queries(const QueryOptions& o, const Eigen::VectorXd& lower
   References refs;
   if (in.labeled_Q)
     for (Eigen::Index t = 0; t < in.labeled_Q->cols(); ++t) {
-      const Eigen::VectorXd y = igs ? Eigen::VectorXd(in.model->output.apply(in.labeled_Y->col(t)).col(0)) : Eigen::VectorXd();
+      const Eigen::VectorXd y = igs ? in.model->standardized_label(in.labeled_Q->col(t).data(), in.labeled_Y->col(t)) : Eigen::VectorXd();
       refs.add(scaled(in.labeled_Q->col(t)), igs ? &y : nullptr);
     }
   Selection s;
@@ -123,7 +123,7 @@ Selection synthesize_queries(const QueryOptions& o, const Eigen::VectorXd& lower
     if (igs) {
       const Vector7d pose = in.labeler->label(-1, q.data());
       s.Y.col(i) = pose;
-      const Eigen::VectorXd y = in.model->output.apply(pose).col(0);
+      const Eigen::VectorXd y = in.model->standardized_label(q.data(), pose);
       refs.add(scaled(q), &y);
     } else if (o.method == Method::Gsx) {
       refs.add(scaled(q), nullptr);

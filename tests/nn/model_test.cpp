@@ -6,6 +6,7 @@
 #include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/kinematics/sampling.hpp"
+#include "alcal/kinematics/true_robot.hpp"
 #include "alcal/nn/model.hpp"
 #include "alcal/nn/trainer.hpp"
 #include "test_support.hpp"
@@ -109,7 +110,7 @@ TEST_CASE("corrupt model files give errors that say what is wrong") {
   CHECK(error_of("hello world, not a model") == "m.alm: not an alcal model file (wrong magic) (byte 0)");
   std::string v = good;
   v[8] = 7;
-  CHECK(error_of(v) == "m.alm: unknown model file version 7 (this alcal reads version 1) (byte 12)");
+  CHECK(error_of(v) == "m.alm: unknown model file version 7 (this alcal reads versions 1 and 2) (byte 12)");
   for (std::size_t cut : {std::size_t(10), std::size_t(30), good.size() / 2, good.size() - 1})
     CHECK(error_of(good.substr(0, cut)).find("truncated file") != std::string::npos);
   std::string flipped = good;
@@ -140,4 +141,80 @@ TEST_CASE("predict allocates nothing once its workspace is set up") {
   // The counter does count: a plain Eigen temporary allocates.
   Eigen::MatrixXf tmp = X * 2.0f;
   CHECK(g_allocations > after);
+}
+
+namespace {
+// A hybrid model on the iCub arm whose network is random (not zero).
+Model random_hybrid(std::uint64_t seed) {
+  const DhChain robot = default_robot();
+  Rng rng(seed);
+  const Eigen::MatrixXd Q = sample_configurations(robot, 50, rng);
+  Model m{Mlp<float>(MlpConfig{{7, 16, 7}}, rng), Standardizer::fit(Q), {}, robot};
+  m.output = correction_standardizer(Eigen::MatrixXd::Random(7, 20) * 0.01);
+  return m;
+}
+
+std::string with_checksum(std::string body) {  // the file format's FNV-1a trailer
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : body) h = (h ^ c) * 1099511628211ULL;
+  body.append(reinterpret_cast<const char*>(&h), 8);
+  return body;
+}
+}  // namespace
+
+TEST_CASE("a hybrid model's corrections compose with its base robot to the measured pose") {
+  const DhChain robot = default_robot();
+  PerturbationSigmas sigmas{2, 2, 1, 1};
+  Rng prng(5);
+  const DhChain truth = perturb(robot, sigmas, prng);
+  Model m = random_hybrid(6);
+  Rng rng(7);
+  const Eigen::MatrixXd Q = sample_configurations(robot, 40, rng);
+  const Eigen::MatrixXd Y = truth.forward_batch(Q), D = m.network_targets(Q, Y);
+  const Eigen::MatrixXd B = robot.forward_batch(Q);
+  for (Eigen::Index c = 0; c < Q.cols(); ++c) {
+    CHECK((D.col(c).head<3>() - (Y.col(c).head<3>() - B.col(c).head<3>())).norm() < 1e-12);
+    const Eigen::Matrix3d Rb = rotation_from_quaternion(B.col(c).tail<4>());
+    const Eigen::Matrix3d Rd = rotation_from_quaternion(D.col(c).tail<4>());
+    CHECK((Rb * Rd - rotation_from_quaternion(Y.col(c).tail<4>())).norm() < 1e-12);
+  }
+  // The base robot's own poses are the identity correction.
+  const Eigen::MatrixXd I = m.network_targets(Q, B);
+  CHECK(I.topRows(3).norm() < 1e-9);
+  CHECK((I.row(3).array() - 1).abs().maxCoeff() < 1e-12);
+  // A zero network output is the base robot; predictions compose with it.
+  m.net.params().setZero();
+  CHECK((m.predict_poses(Q) - B).cwiseAbs().maxCoeff() < 1e-9);
+  // The standardized label of iGS is the standardized correction.
+  CHECK((m.standardized_label(Q.col(3).data(), Y.col(3)) - m.output.apply(D.col(3))).norm() < 1e-12);
+}
+
+TEST_CASE("hybrid models round-trip through the file; version 1 files still load") {
+  const Model m = random_hybrid(8);
+  const std::string bytes = serialize_model(m);
+  const Model r = deserialize_model(bytes, "h.alm");
+  REQUIRE(r.base);
+  CHECK(serialize_model(r) == bytes);
+  Rng rng(9);
+  const Eigen::MatrixXd Q = sample_configurations(*m.base, 30, rng);
+  CHECK(r.predict_poses(Q) == m.predict_poses(Q));
+  // A version-1 file: version field 1, no hybrid flag.
+  Model plain = m;
+  plain.base.reset();
+  std::string v1 = serialize_model(plain);
+  v1.resize(v1.size() - 9);  // drop the checksum and the hybrid flag
+  const std::uint32_t one = 1;
+  std::memcpy(&v1[8], &one, 4);
+  const Model old = deserialize_model(with_checksum(v1), "old.alm");
+  CHECK(!old.base);
+  CHECK(old.predict_poses(Q) == plain.predict_poses(Q));
+  // A base robot whose joints do not match the network.
+  std::string bad = bytes.substr(0, bytes.size() - 8);
+  const std::size_t links_at = bad.size() - 10 * (7 * 8 + 1) - 4;
+  std::uint32_t links;
+  std::memcpy(&links, &bad[links_at], 4);
+  REQUIRE(links == 10);
+  bad[links_at + 4 + 3 * (7 * 8 + 1) + 4 * 8] = 1;  // link 3 (an arm joint) becomes fixed
+  CHECK_THROWS_WITH_AS(deserialize_model(with_checksum(bad), "b.alm"),
+                       doctest::Contains("b.alm: the base robot has 6 joints; the network takes 7 inputs"), FileError);
 }

@@ -4,6 +4,13 @@
 // configurations (pool or query mode), label them with the true robot, add them to the
 // training set, train on the whole training set and evaluate on a fixed test set of
 // random configurations of the true robot. Repetitions use seeds s, s+1, ...
+//
+// Model kinds (README, "Calibrating a realistic robot"):
+//   mlp    — the thesis: the network predicts the pose, pretrained on the nominal robot.
+//   hybrid — the network predicts the correction of a kinematic model's pose: the DH
+//            parameters identified from the measured poses so far (or the nominal robot);
+//            no pretraining (a zero network is the kinematic model).
+//   dh     — classical calibration: DH parameters identified from the measured poses.
 #include <functional>
 #include <limits>
 #include <string>
@@ -13,17 +20,28 @@
 #include "alcal/calib/preset.hpp"
 #include "alcal/calib/stopping.hpp"
 #include "alcal/kinematics/dh_chain.hpp"
+#include "alcal/kinematics/dh_identification.hpp"
 #include "alcal/kinematics/true_robot.hpp"
 #include "alcal/select/query_selector.hpp"
 
 namespace alcal {
 
+enum class ModelKind { Mlp, Hybrid, Dh };
+ModelKind model_kind_from_string(const std::string& name);  // "mlp", "hybrid", "dh"; throws ConfigError
+std::string to_string(ModelKind k);
+
 struct CalibrationConfig {
+  ModelKind model_kind = ModelKind::Mlp;
+  bool hybrid_on_nominal = false;   // hybrid: correct the nominal robot instead of the identified one
+  IdentificationOptions identification{.include_fixed_links = true};  // hybrid and dh
   Preset preset = preset_by_name("thesis");
   Method method = Method::Gsx;
   bool query_mode = false;          // query synthesis (DIRECT) instead of a pool
   Eigen::Index batch = 250;         // k: configurations measured per iteration
   int iterations = 5;
+  // Measured poses after each iteration (strictly increasing, e.g. 25, 50, 100, 250):
+  // when set, replaces batch and iterations (iteration i measures counts[i] - counts[i-1]).
+  std::vector<Eigen::Index> pose_counts;
   Eigen::Index pool_size = 20000;   // pool mode (thesis: 10000 or 20000)
   int repetitions = 1;
   std::uint64_t seed = 1;           // repetition r uses seed + r
@@ -42,6 +60,8 @@ struct CalibrationConfig {
   int threads = 1;                  // selectors, predictions and training steps (same results for any count)
 };
 void validate(const CalibrationConfig& c);  // throws ConfigError naming the field
+int iteration_count(const CalibrationConfig& c);
+Eigen::Index batch_size(const CalibrationConfig& c, int iteration);  // 1-based
 
 // One evaluated state: iteration 0 is the pretrained network.
 struct IterationRecord {

@@ -28,6 +28,10 @@ struct Preset {
   // samples (nominal robot), so a small T refines the pretrained map instead of
   // overwriting it. 0 = T only (the thesis).
   double replay_ratio = 0;
+  // Hybrid models: training of the correction network on the measured set after each
+  // batch, for at least residual_steps mini-batch steps (epochs follow from |T|).
+  TrainOptions residual;
+  long residual_steps = 3000;
 };
 
 // Overrides of a preset's sizes, for quick studies and tests (negative = keep).

@@ -21,6 +21,11 @@
 //   # route (bool: measure each batch along a short route), stopping rules max_poses,
 //   # target_mm, plateau_percent, plateau_batches, uncertainty_below, and mcd-diverse's
 //   # diverse_m and uncertainty_weight, movement_penalty
+//   # Realistic studies (README, "Calibrating a realistic robot"):
+//   # scenarios = ["scenarios/compliant.toml"] (relative to the grid file; instead of
+//   # robot, true_robot and noise), model_kinds = ["mlp", "hybrid", "dh"],
+//   # hybrid_base = "identified" | "nominal", and pose_counts = [25, 50, 100] (measured
+//   # poses after each iteration) instead of the [[batch]] tables
 #include <string>
 #include <vector>
 
@@ -51,6 +56,10 @@ struct ExperimentGrid {
   long diverse_m = 0;              // mcd-diverse candidates (0: 5·batch)
   double uncertainty_weight = 1.0; // mcd-diverse exponent
   double movement_penalty = 0;     // cost-sensitive selection λ
+  std::vector<std::string> scenarios;  // scenario file paths (resolved); empty: robot/true_robot/noise
+  std::vector<std::string> model_kinds{"mlp"};
+  bool hybrid_on_nominal = false;
+  std::vector<long> pose_counts;   // set: one schedule instead of the batches (Batch size 0)
 };
 
 // Throws ConfigError naming the file, line and field: unknown keys, an unknown method,
@@ -60,12 +69,15 @@ ExperimentGrid load_grid(const std::string& path);
 
 struct Cell {
   std::string method, mode;
-  long batch = 0, pool = 0;  // pool 0 in query mode
+  long batch = 0, pool = 0;  // pool 0 in query mode; batch 0: the grid's pose_counts
   int iterations = 0, rep = 0;
-  std::string id() const;    // file stem, e.g. "gsx_pool_b250_p20000_r3"
-  CellKey key() const { return {method, mode, batch, pool}; }
+  std::string scenario, scenario_name;  // path and file stem; empty: the grid's robot and true robot
+  std::string model = "mlp";
+  // File stem, e.g. "gsx_pool_b250_p20000_r3" or "compliant_hybrid_gsx_pool_b0_p20000_r3".
+  std::string id() const;
+  CellKey key() const { return {method, mode, batch, pool, scenario.empty() ? "none" : scenario_name, model}; }
 };
-// Every cell of the grid in a fixed order (mode, batch, pool, method, rep).
+// Every cell of the grid in a fixed order (scenario, model, mode, batch, pool, method, rep).
 std::vector<Cell> grid_cells(const ExperimentGrid& g);
 
 // One parsed row of a results table.

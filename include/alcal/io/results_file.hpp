@@ -1,5 +1,6 @@
 #pragma once
-// Tidy result tables: one row per (method, mode, batch, pool, rep, iteration), with
+// Tidy result tables: one row per (method, mode, batch, pool, rep, iteration, scenario,
+// model kind), with
 // numbers written to round-trip (%.17g) so that equal runs give equal bytes. Timings
 // go to a separate table: they differ from run to run.
 #include <string>
@@ -12,7 +13,9 @@ namespace alcal {
 // What identifies a calibration cell in the tables.
 struct CellKey {
   std::string method, mode;
-  long batch = 0, pool = 0;
+  long batch = 0, pool = 0;        // batch 0: a pose-count schedule (see n_train)
+  std::string scenario = "none";   // the scenario file's name (none: --true-robot or nominal)
+  std::string model = "mlp";       // model kind
 };
 
 std::string results_header();

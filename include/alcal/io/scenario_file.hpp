@@ -2,7 +2,7 @@
 // Scenario files: the robot a study calibrates, named in one place — the nominal
 // robot, the perturbation of its DH parameters, the non-geometric errors, the
 // measurement noise and the seed that draws them (data/scenarios/*.toml):
-//   name = "compliant"
+//   name = "compliant"                  # for display; tables name a scenario by its file stem
 //   robot = "../icub_right_arm.toml"    # optional, relative to this file (default: embedded)
 //   seed = 7
 //   [perturbation]   a_mm, d_mm, alpha_deg, offset_deg       (standard deviations)

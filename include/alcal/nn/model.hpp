@@ -2,16 +2,27 @@
 // A trained forward-kinematics model: the network and the input/output standardizers
 // (thesis §4.2.2), and its versioned binary file format.
 //
-// File format (little-endian), version 1:
+// Plain (the thesis): the network predicts the pose. Hybrid: the network predicts the
+// correction of a kinematic base model's pose (the nominal or a DH-identified robot),
+//   t = t_base(q) + dt(q),   R = R_base(q) · R(dq(q)),
+// with dt [mm, base frame] and dq a unit quaternion (body frame) as its 7 outputs, so
+// the network only learns what the kinematic model misses.
+//
+// File format (little-endian), version 2 (version 1 = the same without the base part):
 //   "ALCALMLP" | u32 version | u32 count, u32 sizes[count] | u8 activation, u8 pad[3],
 //   f64 dropout | u64 n, f32 params[n] | u32 d_in, f64 mean[d_in], f64 std[d_in] |
-//   u32 d_out, f64 mean[d_out], f64 std[d_out] | u64 FNV-1a hash of all bytes before it.
+//   u32 d_out, f64 mean[d_out], f64 std[d_out] | u8 hybrid, [base robot: u32 name size,
+//   name, f64 base R (row-major 3×3) and t, u32 links, per link f64 a, d, alpha, offset,
+//   u8 fixed, f64 fixed_value, min, max] |
+//   u64 FNV-1a hash of all bytes before it.
+#include <optional>
 #include <string>
 #include <string_view>
 
 #include <Eigen/Core>
 
 #include "alcal/data/standardizer.hpp"
+#include "alcal/kinematics/dh_chain.hpp"
 #include "alcal/nn/mlp.hpp"
 
 namespace alcal {
@@ -19,6 +30,14 @@ namespace alcal {
 struct Model {
   Mlp<float> net;
   Standardizer input, output;
+  std::optional<DhChain> base = std::nullopt;  // set: a hybrid model correcting this robot's poses
+
+  // What the network is trained to output for measured poses Y at configurations Q
+  // (7 × N raw): the poses, or (hybrid) their corrections from the base poses.
+  Eigen::MatrixXd network_targets(const Eigen::MatrixXd& Q, const Eigen::MatrixXd& Y) const;
+  // The same, standardized: training targets, and iGS's label distances.
+  Eigen::MatrixXf standardize_labels(const Eigen::MatrixXd& Q, const Eigen::MatrixXd& Y) const;
+  Eigen::VectorXd standardized_label(const double* q, const Vector7d& pose) const;
 
   // Standardized float inputs for configurations Q (dof × N, [rad]).
   Eigen::MatrixXf standardize_inputs(const Eigen::MatrixXd& Q) const;
@@ -27,9 +46,16 @@ struct Model {
   // fixed blocks of columns, so the bytes do not depend on `threads`.
   Eigen::MatrixXf predict_standardized(const Eigen::MatrixXf& X, int threads = 1) const;
   // Poses (7 × N: mm and a unit quaternion with qw >= 0) for configurations Q [rad].
-  // `clip` applies the thesis's rule (quaternion components > 1 set to 1) first.
+  // `clip` applies the thesis's rule (quaternion components > 1 set to 1) first (plain
+  // models only).
   Eigen::MatrixXd predict_poses(const Eigen::MatrixXd& Q, int threads = 1, bool clip = false) const;
 };
+
+// The output standardizer of a hybrid network from corrections D (7 × N, N >= 1):
+// zero mean, one scale for the three position components and one for the quaternion's
+// vector part (their rms, floored), qw fixed at mean 1 and std 1 — so a zero network
+// output is exactly the base model.
+Standardizer correction_standardizer(const Eigen::MatrixXd& D);
 
 std::string serialize_model(const Model& m);
 // Throws FileError naming `source` and what is wrong: magic, version, sizes, a
