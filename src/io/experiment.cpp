@@ -188,9 +188,12 @@ std::vector<Cell> grid_cells(const ExperimentGrid& g) {
         for (const auto& b : g.batches) {
           const std::vector<long> pools = mode == "pool" ? g.pools : std::vector<long>{0};
           for (long pool : pools)
-            for (const auto& method : g.methods)
+            for (const auto& method : g.methods) {
+              // DH identification has no network: only random and gsx select for it.
+              if (model == "dh" && method != "random" && method != "gsx") continue;
               for (int rep = 0; rep < g.repetitions; ++rep)
                 cells.push_back({method, mode, b.size, pool, b.iterations, rep, scenario, name, model});
+            }
         }
   }
   return cells;

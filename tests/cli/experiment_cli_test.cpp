@@ -123,3 +123,56 @@ TEST_CASE("bad grids and options give errors naming the field, and write no resu
   const auto u = run_cli("calibrate --preset best --out " + d.file("r.csv"));
   CHECK(u.output.find("unknown preset 'best'") != std::string::npos);
 }
+
+TEST_CASE("alcal calibrate --scenario runs every model kind and names scenario and model in the results") {
+  TempDir d("cli-scenario");
+  const std::string scenario = alcal::test::data_path("scenarios/compliant.toml");
+  for (const char* kind : {"mlp", "hybrid", "dh"}) {
+    CAPTURE(kind);
+    const std::string out = d.file(std::string(kind) + ".csv");
+    const auto r = run_cli("calibrate --scenario " + scenario + " --model-kind " + kind +
+                           " --method random --pose-counts 10,30 --pool-size 300 --pretrain-samples 200 --pretrain-epochs 1"
+                           " --train-epochs 1 --out " + out);
+    REQUIRE(r.status == 0);
+    CHECK(r.output.find("model " + std::string(kind) + ", scenario compliant") != std::string::npos);
+    const auto rows = alcal::parse_results(read_text(out), out);
+    REQUIRE(rows.size() == 3);
+    CHECK(rows[2].key.scenario == "compliant");
+    CHECK(rows[2].key.model == kind);
+    CHECK(rows[2].key.batch == 0);
+    CHECK(rows[2].record.n_train == 30);
+  }
+}
+
+TEST_CASE("alcal calibrate rejects conflicting or unknown realistic-robot options") {
+  TempDir d("cli-scenario-bad");
+  const std::string scenario = alcal::test::data_path("scenarios/compliant.toml"), out = d.file("r.csv");
+  using alcal::test::check_cli_fails;
+  check_cli_fails("calibrate --scenario " + scenario + " --noise-pos 1 --out " + out, "--noise-pos excludes --scenario", out);
+  check_cli_fails("calibrate --model-kind gp --out " + out, "unknown model kind 'gp' (valid: mlp, hybrid, dh)", out);
+  check_cli_fails("calibrate --model-kind dh --method mcd --out " + out, "--method = mcd; model kind dh has no network", out);
+  check_cli_fails("calibrate --pose-counts 20,10 --out " + out, "--pose-counts = 10; the counts must be >= 1 and strictly increasing", out);
+  check_cli_fails("calibrate --hybrid-base truth --out " + out, "--hybrid-base: unknown value 'truth'", out);
+  const std::string bad = d.file("bad.toml");
+  alcal::test::write_text(bad, "[errors]\nbacklash = 1\n");
+  check_cli_fails("calibrate --scenario " + bad + " --out " + out, "bad.toml:2: [errors]: unknown field 'backlash'", out);
+}
+
+TEST_CASE("a scenario grid runs scenario x model-kind cells, resumes and merges per scenario and model") {
+  TempDir d("cli-realistic");
+  const std::string grid = alcal::test::data_path("tiny_realistic_grid.toml");
+  REQUIRE(run_cli("experiment --config " + grid + " --out " + d.file("a")).status == 0);
+  CHECK(fs::exists(d.file("a/cells/compliant_hybrid_gsx_pool_b0_p500_r1.csv")));
+  CHECK(fs::exists(d.file("a/cells/compliant_dh_random_pool_b0_p500_r0.csv")));
+  REQUIRE(run_cli("merge " + d.file("a")).status == 0);
+  const std::string summary = read_text(d.file("a/summary.csv"));
+  CHECK(summary.find(",compliant,hybrid\n") != std::string::npos);
+  CHECK(summary.find(",compliant,dh\n") != std::string::npos);
+  CHECK(read_text(d.file("a/summary.md")).find("## scenario compliant, model dh, pool mode, pose-count schedule, pool 500") !=
+        std::string::npos);
+  // The same grid sharded in two gives the same bytes.
+  REQUIRE(run_cli("experiment --config " + grid + " --out " + d.file("b") + " --shard 1/2").status == 0);
+  REQUIRE(run_cli("experiment --config " + grid + " --out " + d.file("b") + " --shard 2/2").status == 0);
+  REQUIRE(run_cli("merge " + d.file("b")).status == 0);
+  CHECK(read_text(d.file("b/summary.csv")) == summary);
+}

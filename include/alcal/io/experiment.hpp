@@ -77,7 +77,8 @@ struct Cell {
   std::string id() const;
   CellKey key() const { return {method, mode, batch, pool, scenario.empty() ? "none" : scenario_name, model}; }
 };
-// Every cell of the grid in a fixed order (scenario, model, mode, batch, pool, method, rep).
+// Every cell of the grid in a fixed order (scenario, model, mode, batch, pool, method, rep);
+// model kind dh runs only with the methods that need no network (random, gsx).
 std::vector<Cell> grid_cells(const ExperimentGrid& g);
 
 // One parsed row of a results table.
