@@ -54,6 +54,9 @@ void validate(const CalibrationConfig& c) {
     fail("method", to_string(c.method), "model kind dh has no network to predict with or drop out of: use random or gsx");
   if (c.model_kind == ModelKind::Dh && c.stopping.uncertainty_below > 0)
     fail("uncertainty_below", std::to_string(c.stopping.uncertainty_below), "model kind dh has no MC-dropout uncertainty");
+  if (c.preset.calibrate_min_steps < 0)
+    fail("preset.calibrate_min_steps", std::to_string(c.preset.calibrate_min_steps), "must be >= 0");
+  if (!(c.preset.replay_ratio >= 0)) fail("preset.replay_ratio", std::to_string(c.preset.replay_ratio), "must be >= 0");
   if (c.preset.residual_steps < 1) fail("preset.residual_steps", std::to_string(c.preset.residual_steps), "must be >= 1");
   if (c.repetitions < 1) fail("repetitions", std::to_string(c.repetitions), "must be >= 1");
   if (c.test_size < 1) fail("test_size", std::to_string(c.test_size), "must be >= 1");
@@ -280,7 +283,10 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
         Eigen::MatrixXd XQ(TQ.rows(), TQ.cols() + replay), XY(7, TQ.cols() + replay);
         XQ << TQ, Qp.leftCols(replay);
         XY << TY, Yp.leftCols(replay);
-        train(model.net, adam, model.standardize_inputs(XQ), model.standardize_outputs(XY), calibrate, rt, on_epoch);
+        TrainOptions plain_options = calibrate;
+        const long steps_per_epoch = long((XQ.cols() + calibrate.batch_size - 1) / calibrate.batch_size);
+        plain_options.epochs = std::max<int>(calibrate.epochs, int((c.preset.calibrate_min_steps + steps_per_epoch - 1) / steps_per_epoch));
+        train(model.net, adam, model.standardize_inputs(XQ), model.standardize_outputs(XY), plain_options, rt, on_epoch);
       }
       rec.seconds_train = seconds_since(t0);
       report(it, 0, 0, "eval");

@@ -28,6 +28,8 @@ void apply(const PresetOverrides& o, Preset& p) {
   if (o.pretrain_samples >= 0) p.pretrain_samples = o.pretrain_samples;
   if (o.pretrain_epochs >= 0) p.pretrain.epochs = o.pretrain_epochs;
   if (o.train_epochs >= 0) p.calibrate.epochs = o.train_epochs;
+  if (o.replay_ratio >= 0) p.replay_ratio = o.replay_ratio;
+  if (o.train_steps >= 0) p.calibrate_min_steps = p.residual_steps = o.train_steps;
 }
 
 std::vector<std::string> preset_names() { return {"thesis", "thesis-as-reported", "default"}; }

@@ -105,6 +105,11 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
       ->check(CLI::Range(0, 1000000));
   c->add_option("--train-epochs", o->overrides.train_epochs, "override the preset's epochs after each batch")
       ->check(CLI::Range(0, 1000000));
+  c->add_option("--replay-ratio", o->overrides.replay_ratio,
+                "override the preset's replay of pretraining samples (x |T|; 0 for a robot that is not the nominal one)")
+      ->check(CLI::NonNegativeNumber);
+  c->add_option("--train-steps", o->overrides.train_steps, "at least this many mini-batch steps after each batch (mlp, hybrid)")
+      ->check(CLI::Range(1L, 100000000L));
   c->add_option("--threads", o->threads, "threads for selectors and predictions (results do not depend on it)")
       ->check(CLI::Range(1, 256));
   c->add_option("--out", o->out, "results CSV (timings go to <name>.timing.csv beside it)")->required();

@@ -46,7 +46,7 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
                                               "pretrain_samples", "pretrain_epochs", "train_epochs", "route",
                                               "max_poses", "target_mm", "plateau_percent", "plateau_batches",
                                               "uncertainty_below", "diverse_m", "uncertainty_weight", "movement_penalty",
-                                              "scenarios", "model_kinds", "hybrid_base", "pose_counts"};
+                                              "scenarios", "model_kinds", "hybrid_base", "pose_counts", "replay_ratio", "train_steps"};
   for (auto&& [k, v] : root)
     if (!known.count(std::string(k.str()))) r.fail(v, "unknown field '" + std::string(k.str()) + "'");
   ExperimentGrid g;
@@ -120,6 +120,8 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   g.overrides.pretrain_samples = r.integer<int>(root, "pretrain_samples", -1, 1);
   g.overrides.pretrain_epochs = r.integer<int>(root, "pretrain_epochs", -1, 0);
   g.overrides.train_epochs = r.integer<int>(root, "train_epochs", -1, 0);
+  g.overrides.replay_ratio = root.get("replay_ratio") ? r.number(root, "replay_ratio", 0) : -1;
+  g.overrides.train_steps = r.integer<long>(root, "train_steps", -1, 1);
   g.stopping.max_poses = r.integer<long>(root, "max_poses", 0, 0);
   g.stopping.target_mm = r.number(root, "target_mm", 0);
   g.stopping.plateau_percent = r.number(root, "plateau_percent", 0);

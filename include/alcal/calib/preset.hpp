@@ -28,6 +28,9 @@ struct Preset {
   // samples (nominal robot), so a small T refines the pretrained map instead of
   // overwriting it. 0 = T only (the thesis).
   double replay_ratio = 0;
+  // Plain networks train for at least this many mini-batch steps after each batch
+  // (more epochs when |T| is small); 0: calibrate.epochs as given.
+  long calibrate_min_steps = 0;
   // Hybrid models: training of the correction network on the measured set after each
   // batch, for at least residual_steps mini-batch steps (epochs follow from |T|).
   TrainOptions residual;
@@ -37,6 +40,8 @@ struct Preset {
 // Overrides of a preset's sizes, for quick studies and tests (negative = keep).
 struct PresetOverrides {
   int pretrain_samples = -1, pretrain_epochs = -1, train_epochs = -1;
+  double replay_ratio = -1;
+  long train_steps = -1;  // sets calibrate_min_steps and residual_steps
 };
 void apply(const PresetOverrides& o, Preset& p);
 

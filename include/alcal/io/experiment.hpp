@@ -17,7 +17,8 @@
 //   iterations = 5
 //   # optional: robot, true_robot (paths relative to the grid file), noise_pos [mm],
 //   # noise_rot [deg], normalize (bool), test_size, optimizer, threads,
-//   # pretrain_samples, pretrain_epochs, train_epochs (override the preset's sizes),
+//   # pretrain_samples, pretrain_epochs, train_epochs, replay_ratio, train_steps
+//   # (override the preset's sizes),
 //   # route (bool: measure each batch along a short route), stopping rules max_poses,
 //   # target_mm, plateau_percent, plateau_batches, uncertainty_below, and mcd-diverse's
 //   # diverse_m and uncertainty_weight, movement_penalty
