@@ -114,7 +114,7 @@ endif()
 
 # --- fuzz targets (clang): cmake -DCMAKE_CXX_COMPILER=clang++ -DALCAL_FUZZ=ON ... (tools/fuzz)
 if(ALCAL_FUZZ)
-  foreach(target csv robot grid model)
+  foreach(target csv robot grid model scenario)
     add_executable(fuzz_${target} tests/fuzz/fuzz_${target}.cpp)
     target_link_libraries(fuzz_${target} PRIVATE alcal_io)
     target_include_directories(fuzz_${target} PRIVATE tests/fuzz)

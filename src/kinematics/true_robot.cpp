@@ -63,14 +63,20 @@ Vector7d measure(const TrueRobot& robot, const double* q, ArmState& state, const
 }
 
 void validate(const NonGeometricErrors& e, int num_links) {
-  check_sigma(e.compliance_deg_per_nm, "compliance_deg_per_nm");
-  check_sigma(e.link_mass_kg_each, "link_mass_kg");
-  check_sigma(e.encoder_deg, "encoder_deg");
-  check_sigma(e.backlash_deg, "backlash_deg");
+  // Bounds far beyond any arm, so that a typo cannot make the joint angles overflow.
+  auto bounded = [](double v, const char* what, double max) {
+    check_sigma(v, what);
+    if (v > max) throw ConfigError(std::string(what) + " = " + std::to_string(v) + "; must be <= " + std::to_string(max));
+  };
+  bounded(e.compliance_deg_per_nm, "compliance_deg_per_nm", 10);
+  bounded(e.link_mass_kg_each, "link_mass_kg", 1000);
+  bounded(e.encoder_deg, "encoder_deg", 10);
+  bounded(e.backlash_deg, "backlash_deg", 10);
+  if (e.gravity.allFinite() && e.gravity.norm() > 1000) throw ConfigError("gravity: |g| must be <= 1000 m/s^2");
   if (!e.link_mass_kg.empty() && int(e.link_mass_kg.size()) != num_links)
     throw ConfigError("link_mass_kg has " + std::to_string(e.link_mass_kg.size()) + " values; the robot has " +
                       std::to_string(num_links) + " links");
-  for (double m : e.link_mass_kg) check_sigma(m, "link_mass_kg");
+  for (double m : e.link_mass_kg) bounded(m, "link_mass_kg", 1000);
   if (!e.gravity.allFinite()) throw ConfigError("gravity must be finite");
   if (e.encoder_harmonics < 1 || e.encoder_harmonics > 16)
     throw ConfigError("encoder_harmonics = " + std::to_string(e.encoder_harmonics) + "; must be in [1, 16]");

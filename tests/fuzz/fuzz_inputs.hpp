@@ -11,6 +11,7 @@
 #include "alcal/io/csv.hpp"
 #include "alcal/io/experiment.hpp"
 #include "alcal/io/robot_file.hpp"
+#include "alcal/io/scenario_file.hpp"
 #include "alcal/nn/model.hpp"
 
 namespace alcal::fuzz {
@@ -48,8 +49,22 @@ inline bool grid_input(const std::string& text) {
     const ExperimentGrid g = parse_grid(text, "fuzz.toml");
     // Bound the enumeration: a grid may legitimately name very many cells.
     if (double(g.methods.size()) * double(g.modes.size()) * double(g.batches.size()) * double(g.repetitions) *
-            double(std::max<std::size_t>(1, g.pools.size())) < 1e5)
+            double(std::max<std::size_t>(1, g.pools.size())) * double(std::max<std::size_t>(1, g.scenarios.size())) *
+            double(g.model_kinds.size()) < 1e5)
       (void)grid_cells(g);
+    return true;
+  } catch (const ConfigError&) {
+    return false;
+  }
+}
+
+inline bool scenario_input(const std::string& text) {
+  try {
+    const Scenario s = parse_scenario(text, "fuzz.toml", ".");
+    const TrueRobot truth = s.true_robot();
+    const Eigen::VectorXd q = (s.nominal.lower() + s.nominal.upper()) / 2;
+    ArmState state = truth.start_state();
+    (void)truth.move_to(q.data(), state);
     return true;
   } catch (const ConfigError&) {
     return false;

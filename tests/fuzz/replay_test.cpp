@@ -30,4 +30,5 @@ TEST_CASE("the fuzz corpora and regression inputs parse or fail cleanly") {
   CHECK(replay("robot", alcal::fuzz::robot_input) >= 2);
   CHECK(replay("grid", alcal::fuzz::grid_input) >= 3);
   CHECK(replay("model", alcal::fuzz::model_input) >= 2);
+  CHECK(replay("scenario", alcal::fuzz::scenario_input) >= 2);
 }
