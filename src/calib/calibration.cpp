@@ -57,6 +57,8 @@ void validate(const CalibrationConfig& c) {
   if (c.preset.calibrate_min_steps < 0)
     fail("preset.calibrate_min_steps", std::to_string(c.preset.calibrate_min_steps), "must be >= 0");
   if (!(c.preset.replay_ratio >= 0)) fail("preset.replay_ratio", std::to_string(c.preset.replay_ratio), "must be >= 0");
+  if (c.preset.residual_holdout < 0 || c.preset.residual_holdout == 1)
+    fail("preset.residual_holdout", std::to_string(c.preset.residual_holdout), "must be 0 (off) or >= 2");
   if (c.preset.residual_steps < 1) fail("preset.residual_steps", std::to_string(c.preset.residual_steps), "must be >= 1");
   if (c.repetitions < 1) fail("repetitions", std::to_string(c.repetitions), "must be >= 1");
   if (c.test_size < 1) fail("test_size", std::to_string(c.test_size), "must be >= 1");
@@ -276,7 +278,19 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
         const long steps_per_epoch = long((TQ.cols() + residual.batch_size - 1) / residual.batch_size);
         residual.epochs = int((c.preset.residual_steps + steps_per_epoch - 1) / steps_per_epoch);
         adam.reset();
-        train(model.net, adam, model.standardize_inputs(TQ), model.standardize_labels(TQ, TY), residual, rt, on_epoch);
+        const int k = c.preset.residual_holdout;
+        if (k > 0 && TQ.cols() >= 2 * k) {
+          std::vector<Eigen::Index> fit, check;
+          for (Eigen::Index j = 0; j < TQ.cols(); ++j) (j % k == k - 1 ? check : fit).push_back(j);
+          const Eigen::MatrixXd FQ = TQ(Eigen::all, fit), FY = TY(Eigen::all, fit);
+          const Eigen::MatrixXd CQ = TQ(Eigen::all, check), CY = TY(Eigen::all, check);
+          const Eigen::MatrixXf XC = model.standardize_inputs(CQ), YC = model.standardize_labels(CQ, CY);
+          residual.patience = residual.epochs;  // keep the best epoch, never stop early
+          train(model.net, adam, model.standardize_inputs(FQ), model.standardize_labels(FQ, FY), residual, rt, on_epoch,
+                &XC, &YC);
+        } else {
+          train(model.net, adam, model.standardize_inputs(TQ), model.standardize_labels(TQ, TY), residual, rt, on_epoch);
+        }
       } else if (plain) {
         if (c.preset.reset_optimizer_each_iteration) adam.reset();
         const Eigen::Index replay = std::min<Eigen::Index>(Qp.cols(), Eigen::Index(c.preset.replay_ratio * double(TQ.cols())));

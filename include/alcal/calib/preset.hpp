@@ -35,6 +35,11 @@ struct Preset {
   // batch, for at least residual_steps mini-batch steps (epochs follow from |T|).
   TrainOptions residual;
   long residual_steps = 3000;
+  // Every residual_holdout-th measured pose (>= 2 of them) validates the correction
+  // network instead of training it; the epoch of least validation loss is kept. With no
+  // correction to learn (a DH table suffices) this stops the network fitting the noise.
+  // 0: train on every pose for residual_steps.
+  int residual_holdout = 5;
 };
 
 // Overrides of a preset's sizes, for quick studies and tests (negative = keep).
