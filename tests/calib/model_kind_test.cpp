@@ -34,6 +34,14 @@ TEST_CASE("DH identification reaches the measurement noise on the geometric scen
   // measurement (mean norm of 3-D noise of 0.1 mm per axis: 0.16 mm).
   CHECK(recs[3].errors.position_mm < s.noise.position_mm);
   CHECK(recs[3].errors.geodesic_deg < s.noise.rotation_deg);
+  // With nothing beyond a DH table to learn, the hybrid's held-out poses keep its
+  // network from fitting the noise: it stays at the identified robot's accuracy.
+  const auto hybrid = run_calibration(realistic_config(ModelKind::Hybrid, Method::Random, s), s.nominal, s.true_robot());
+  CHECK(hybrid[3].errors.position_mm < s.noise.position_mm);
+  auto all_poses = realistic_config(ModelKind::Hybrid, Method::Random, s);
+  all_poses.preset.residual_holdout = 0;
+  const auto overfit = run_calibration(all_poses, s.nominal, s.true_robot());
+  CHECK(hybrid[3].errors.position_mm < overfit[3].errors.position_mm);
 }
 
 TEST_CASE("on the compliant scenario the hybrid model beats DH identification, which beats the plain MLP") {

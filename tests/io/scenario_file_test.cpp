@@ -34,6 +34,17 @@ TEST_CASE("the shipped scenarios load and name their robot in one place") {
   const Eigen::MatrixXd Q = sample_configurations(g.nominal, 20, rng);
   CHECK(g.true_robot().chain().forward_batch(Q) == c.true_robot().chain().forward_batch(Q));
   CHECK(g.true_robot().poses(Q) != c.true_robot().poses(Q));
+  // The backlash scenario is the compliant robot plus backlash: its poses differ by the
+  // dead band and depend on the direction each joint came from.
+  const Scenario b = load_scenario(test::data_path("scenarios/backlash.toml"));
+  CHECK(b.errors.backlash_deg == 0.05);
+  Eigen::MatrixXd up(Q.rows(), 3);
+  const Eigen::VectorXd lo = c.nominal.lower(), hi = c.nominal.upper();
+  for (int i = 0; i < 3; ++i) up.col(i) = lo + (hi - lo) * (0.6 + 0.1 * i);
+  const Eigen::MatrixXd pc = c.true_robot().poses(up), pb = b.true_robot().poses(up);
+  CHECK((pc - pb).topRows(3).cwiseAbs().maxCoeff() > 1e-6);
+  Eigen::MatrixXd down = up.rowwise().reverse();
+  CHECK((b.true_robot().poses(down).col(2) - pb.col(0)).norm() > 1e-6);  // the same command, reached downwards
 }
 
 TEST_CASE("a scenario's robot path is relative to the scenario file") {
