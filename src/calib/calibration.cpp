@@ -96,21 +96,6 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 // the selector's draws.
 enum Stream : std::uint64_t { kStandardizer = 1, kPretrain, kTest, kPool, kInit, kTrain, kSelect, kNoise };
 
-// A hybrid network starts as the zero correction: its output layer is zero.
-void zero_output_layer(Mlp<float>& net) {
-  const int last = net.num_layers() - 1;
-  auto& p = net.params();
-  p.segment(net.W(last).data() - p.data(), net.W(last).size()).setZero();
-  p.segment(net.b(last).data() - p.data(), net.b(last).size()).setZero();
-}
-
-// The corrections standardizer before any measurement: the identity correction.
-Standardizer identity_correction_standardizer() {
-  Eigen::MatrixXd D = Eigen::MatrixXd::Zero(7, 1);
-  D(3, 0) = 1;
-  return correction_standardizer(D);
-}
-
 }  // namespace
 
 std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const DhChain& nominal, const TrueRobot& truth,
@@ -141,11 +126,7 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
     const bool identify = c.model_kind == ModelKind::Dh || (hybrid && !c.hybrid_on_nominal);
     DhChain identified = nominal;  // dh: the model; hybrid: the base the network corrects
     bool corrections_scaled = false;
-    if (hybrid) {
-      model.base = nominal;
-      model.output = identity_correction_standardizer();
-      zero_output_layer(model.net);
-    }
+    if (hybrid) model = hybrid_model(std::move(model.net), std::move(model.input), nominal);
 
     // Pretraining on the nominal robot (thesis §4.2.3).
     Rng rp = stream(kPretrain);

@@ -1,11 +1,13 @@
-// alcal fk | sample | perturb
+// alcal fk | sample | perturb | identify
 #include <fmt/core.h>
 
 #include "alcal/core/error.hpp"
 #include "alcal/core/rng.hpp"
+#include "alcal/calib/metrics.hpp"
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/io/csv.hpp"
 #include "alcal/io/robot_file.hpp"
+#include "alcal/kinematics/dh_identification.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/kinematics/true_robot.hpp"
 #include "cli_common.hpp"
@@ -87,6 +89,36 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
                      const DhChain chain = load_robot_or_default(o->robot);
                      Rng rng(o->seed);
                      write_file_atomically(o->out, robot_to_toml(perturb(chain, o->s, rng)));
+                     return 0;
+                   }});
+  }
+  {
+    auto* c = app.add_subcommand("identify", "Classical calibration: identify DH parameters from measured poses (Levenberg-Marquardt)");
+    struct Opts {
+      std::string robot, labeled, out;
+      bool active_only = false;
+      IdentificationOptions id{.include_fixed_links = true};
+    };
+    auto o = std::make_shared<Opts>();
+    add_robot_option(c, o->robot, "nominal robot description (the starting point)");
+    c->add_option("--labeled", o->labeled, "measured poses CSV (q0..q6, x,y,z,qw,qx,qy,qz)")->required()->check(CLI::ExistingFile);
+    c->add_flag("--active-only", o->active_only, "identify the active links only (default: the fixed links too)");
+    c->add_option("--orientation-weight", o->id.orientation_weight, "weight of orientation residuals [per rad; 1 per mm]")
+        ->check(CLI::PositiveNumber)->capture_default_str();
+    c->add_option("--out", o->out, "identified robot TOML")->required();
+    out.push_back({c, [=] {
+                     const DhChain nominal = load_robot_or_default(o->robot);
+                     const Dataset d = read_dataset(o->labeled, nominal, {.require_labels = true});
+                     IdentificationOptions id = o->id;
+                     id.include_fixed_links = !o->active_only;
+                     const PoseErrors before = pose_errors(nominal.forward_batch(d.Q), d.Y);
+                     const IdentificationResult r = identify_dh(nominal, d.Q, d.Y, id);
+                     const PoseErrors after = pose_errors(r.chain.forward_batch(d.Q), d.Y);
+                     write_file_atomically(o->out, robot_to_toml(r.chain));
+                     fmt::print("identified {} of {} DH parameters (rank) from {} poses in {} iterations\n", r.rank,
+                                r.parameters, d.size(), r.iterations);
+                     fmt::print("on the measured poses: {:.3f} mm / {:.3f} deg before, {:.3f} mm / {:.3f} deg after; wrote {}\n",
+                                before.position_mm, before.geodesic_deg, after.position_mm, after.geodesic_deg, o->out);
                      return 0;
                    }});
   }

@@ -5,6 +5,7 @@
 #include "alcal/calib/preset.hpp"
 #include "alcal/core/error.hpp"
 #include "alcal/io/csv.hpp"
+#include "alcal/io/robot_file.hpp"
 #include "alcal/nn/model.hpp"
 #include "cli_common.hpp"
 
@@ -14,7 +15,7 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
   {
     auto* c = app.add_subcommand("train", "Train the network on a labeled set (continues from --model when given)");
     struct Opts {
-      std::string labeled, model, preset = "default", out, robot, validation;
+      std::string labeled, model, preset = "default", out, robot, validation, hybrid;
       std::uint64_t seed = 1;
       int epochs = -1, batch = -1, patience = 0;
       double lr = -1;
@@ -24,6 +25,10 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
     c->add_option("--labeled", o->labeled, "labeled set CSV (q0..q6, x,y,z,qw,qx,qy,qz)")->required()->check(CLI::ExistingFile);
     c->add_option("--model", o->model, "model to continue from (calibration settings); omitted: a new network (pretraining settings)")->check(CLI::ExistingFile);
     c->add_option("--preset", o->preset, "thesis | thesis-as-reported | default")->capture_default_str();
+    c->add_option("--hybrid", o->hybrid,
+                  "a new hybrid model correcting this robot's poses (e.g. from alcal identify; the preset's residual settings)")
+        ->check(CLI::ExistingFile)
+        ->excludes("--model");
     c->add_option("--epochs", o->epochs, "override the preset's epochs")->check(CLI::Range(0, 1000000));
     c->add_option("--batch", o->batch, "override the preset's mini-batch size")->check(CLI::Range(1, 1000000));
     c->add_option("--lr", o->lr, "override the preset's learning rate")->check(CLI::PositiveNumber);
@@ -37,13 +42,20 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
                      const Dataset data = read_dataset(o->labeled, robot, {.require_labels = true});
                      Rng rng(o->seed);
                      const bool fresh = o->model.empty();
-                     Model model = fresh ? Model{Mlp<float>(preset.network, rng), Standardizer::fit(data.Q),
-                                                 Standardizer::fit(data.Y)}
-                                         : load_model(o->model);
+                     Model model = !fresh ? load_model(o->model)
+                                   : o->hybrid.empty()
+                                       ? Model{Mlp<float>(preset.network, rng), Standardizer::fit(data.Q), Standardizer::fit(data.Y)}
+                                       : hybrid_model(Mlp<float>(preset.network, rng), Standardizer::fit(data.Q), load_robot(o->hybrid));
+                     if (!o->hybrid.empty()) model.output = correction_standardizer(model.network_targets(data.Q, data.Y));
                      if (model.net.input_size() != robot.dof())
                        throw ConfigError("--model " + o->model + " takes " + std::to_string(model.net.input_size()) +
                                          " joints, the robot has " + std::to_string(robot.dof()));
-                     TrainOptions t = fresh ? preset.pretrain : preset.calibrate;
+                     // A hybrid model's correction network trains for the preset's residual steps.
+                     TrainOptions t = model.base ? preset.residual : fresh ? preset.pretrain : preset.calibrate;
+                     if (model.base) {
+                       const long per_epoch = long((data.size() + t.batch_size - 1) / t.batch_size);
+                       t.epochs = int((preset.residual_steps + per_epoch - 1) / per_epoch);
+                     }
                      if (o->epochs >= 0) t.epochs = o->epochs;
                      if (o->batch > 0) t.batch_size = o->batch;
                      if (o->lr > 0) t.learning_rate = o->lr;
@@ -52,12 +64,12 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
                      if (!o->validation.empty()) {
                        const Dataset v = read_dataset(o->validation, robot, {.require_labels = true});
                        Xv = model.standardize_inputs(v.Q);
-                       Yv = model.standardize_outputs(v.Y);
+                       Yv = model.standardize_labels(v.Q, v.Y);
                      }
                      Adam<float> adam(model.net.num_params(), preset.adam);
                      Progress bar("train");
                      const auto report = train(model.net, adam, model.standardize_inputs(data.Q),
-                                               model.standardize_outputs(data.Y), t, rng,
+                                               model.standardize_labels(data.Q, data.Y), t, rng,
                                                [&](const EpochInfo& e) {
                                                  bar.update(double(e.epoch) / e.epochs,
                                                             fmt::format("epoch {}/{} loss {:.4f}", e.epoch, e.epochs, e.train_loss));

@@ -89,6 +89,19 @@ Eigen::MatrixXd Model::predict_poses(const Eigen::MatrixXd& Q, int threads, bool
   return P;
 }
 
+Model hybrid_model(Mlp<float> net, Standardizer input, DhChain base) {
+  if (net.output_size() != 7 || net.input_size() != base.dof())
+    throw ConfigError("hybrid_model: the network must map the robot's " + std::to_string(base.dof()) +
+                      " joints to 7 outputs");
+  const int last = net.num_layers() - 1;
+  auto& p = net.params();
+  p.segment(net.W(last).data() - p.data(), net.W(last).size()).setZero();
+  p.segment(net.b(last).data() - p.data(), net.b(last).size()).setZero();
+  Eigen::MatrixXd identity = Eigen::MatrixXd::Zero(7, 1);
+  identity(3, 0) = 1;
+  return Model{std::move(net), std::move(input), correction_standardizer(identity), std::move(base)};
+}
+
 Standardizer correction_standardizer(const Eigen::MatrixXd& D) {
   if (D.rows() != 7 || D.cols() < 1) throw ConfigError("correction_standardizer: needs 7 × N corrections, N >= 1");
   const double n = double(D.cols());

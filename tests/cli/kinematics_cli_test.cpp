@@ -67,3 +67,29 @@ TEST_CASE("alcal perturb writes a robot that sample --true-robot uses") {
   REQUIRE(run_cli("sample --n 5 --seed 1 --label --out " + d.file("n.csv")).status == 0);
   CHECK(alcal::test::read_text(d.file("t.csv")) != alcal::test::read_text(d.file("n.csv")));
 }
+
+TEST_CASE("alcal identify recovers a perturbed robot and train --hybrid builds on it") {
+  TempDir d("cli-identify");
+  REQUIRE(run_cli("perturb --seed 5 --sigma-a 1 --sigma-d 1 --sigma-alpha 0.5 --sigma-offset 0.5 --out " + d.file("t.toml")).status == 0);
+  REQUIRE(run_cli("sample --n 80 --seed 1 --label --true-robot " + d.file("t.toml") + " --out " + d.file("m.csv")).status == 0);
+  const auto r = run_cli("identify --labeled " + d.file("m.csv") + " --out " + d.file("id.toml"));
+  REQUIRE(r.status == 0);
+  CHECK(r.output.find("identified 32 of 40 DH parameters (rank) from 80 poses") != std::string::npos);
+  // On fresh configurations the identified robot's poses are the true robot's.
+  REQUIRE(run_cli("sample --n 200 --seed 2 --out " + d.file("q.csv")).status == 0);
+  REQUIRE(run_cli("fk --robot " + d.file("t.toml") + " --in " + d.file("q.csv") + " --out " + d.file("true.csv")).status == 0);
+  REQUIRE(run_cli("fk --robot " + d.file("id.toml") + " --in " + d.file("q.csv") + " --out " + d.file("id.csv")).status == 0);
+  const auto truth = alcal::read_csv(d.file("true.csv")), identified = alcal::read_csv(d.file("id.csv"));
+  CHECK((truth.values - identified.values).cwiseAbs().maxCoeff() < 1e-6);
+  // A hybrid model on the identified robot: nothing left to correct, so it stays accurate.
+  REQUIRE(run_cli("train --labeled " + d.file("m.csv") + " --hybrid " + d.file("id.toml") + " --epochs 20 --seed 3 --out " +
+                  d.file("h.alm")).status == 0);
+  const auto e = run_cli("eval --model " + d.file("h.alm") + " --test " + d.file("true.csv"));
+  REQUIRE(e.status == 0);
+  const double position = std::stod(e.output.substr(e.output.find("\n200,") + 5));
+  CHECK(position < 0.05);
+  check_cli_fails("train --labeled " + d.file("m.csv") + " --hybrid " + d.file("id.toml") + " --model " + d.file("h.alm") +
+                      " --seed 1 --out " + d.file("x.alm"),
+                  "--model excludes --hybrid", d.file("x.alm"));
+  check_cli_fails("identify --labeled " + d.file("q.csv") + " --out " + d.file("x.toml"), "q.csv", d.file("x.toml"));
+}

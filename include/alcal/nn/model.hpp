@@ -57,6 +57,11 @@ struct Model {
 // output is exactly the base model.
 Standardizer correction_standardizer(const Eigen::MatrixXd& D);
 
+// A hybrid model that is exactly its base robot until trained: `net`'s output layer is
+// zeroed and the corrections' scale is a placeholder (set it with
+// correction_standardizer once corrections are measured).
+Model hybrid_model(Mlp<float> net, Standardizer input, DhChain base);
+
 std::string serialize_model(const Model& m);
 // Throws FileError naming `source` and what is wrong: magic, version, sizes, a
 // truncated file, a bad checksum, non-finite values, trailing bytes.
