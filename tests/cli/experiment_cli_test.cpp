@@ -131,7 +131,7 @@ TEST_CASE("alcal calibrate --scenario runs every model kind and names scenario a
     CAPTURE(kind);
     const std::string out = d.file(std::string(kind) + ".csv");
     const auto r = run_cli("calibrate --scenario " + scenario + " --model-kind " + kind +
-                           " --method random --pose-counts 10,30 --pool-size 300 --pretrain-samples 200 --pretrain-epochs 1"
+                           " --method random --pose-counts 10,30 --pool-size 300 --pretrain-samples 200 --pretrain-epochs 1 --train-steps 50"
                            " --train-epochs 1 --out " + out);
     REQUIRE(r.status == 0);
     CHECK(r.output.find("model " + std::string(kind) + ", scenario compliant") != std::string::npos);
