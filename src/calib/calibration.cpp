@@ -126,7 +126,7 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
     const bool identify = c.model_kind == ModelKind::Dh || (hybrid && !c.hybrid_on_nominal);
     DhChain identified = nominal;  // dh: the model; hybrid: the base the network corrects
     bool corrections_scaled = false;
-    if (hybrid) model = hybrid_model(std::move(model.net), std::move(model.input), nominal);
+    if (hybrid) model = hybrid_model(c.preset.network, Qs, nominal, ri);
 
     // Pretraining on the nominal robot (thesis §4.2.3).
     Rng rp = stream(kPretrain);
@@ -185,8 +185,11 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
                                c.model_kind == ModelKind::Dh ? nullptr : &model, &labeler};
       Selection s;
       // The settings pool and query selectors share.
+      // A new hybrid network is the zero correction, without MC-dropout uncertainty:
+      // McD's first batch is random.
+      const bool no_uncertainty = hybrid && TQ.cols() == 0;
       auto common = [&](auto& opts) {
-        opts.method = c.method;
+        opts.method = no_uncertainty && (c.method == Method::Mcd || c.method == Method::McdDiverse) ? Method::Random : c.method;
         opts.input_scale = scale;
         opts.mc_passes = c.preset.mc_passes;
         opts.movement_penalty = c.movement_penalty;
@@ -258,7 +261,13 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
         residual.threads = c.threads;
         const long steps_per_epoch = long((TQ.cols() + residual.batch_size - 1) / residual.batch_size);
         residual.epochs = int((c.preset.residual_steps + steps_per_epoch - 1) / steps_per_epoch);
-        adam.reset();
+        // A new correction network each batch (the scale of the corrections kept): better
+        // than continuing from the last one (README, "Calibrating a realistic robot").
+        Rng fresh = stream(kInit).fork(std::uint64_t(it));
+        const Standardizer scale = model.output;
+        model = hybrid_model(c.preset.network, Qs, *model.base, fresh);
+        model.output = scale;
+        Adam<float> adam_h(model.net.num_params(), c.preset.adam);
         const int k = c.preset.residual_holdout;
         if (k > 0 && TQ.cols() >= 2 * k) {
           std::vector<Eigen::Index> fit, check;
@@ -267,10 +276,10 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
           const Eigen::MatrixXd CQ = TQ(Eigen::all, check), CY = TY(Eigen::all, check);
           const Eigen::MatrixXf XC = model.standardize_inputs(CQ), YC = model.standardize_labels(CQ, CY);
           residual.patience = residual.epochs;  // keep the best epoch, never stop early
-          train(model.net, adam, model.standardize_inputs(FQ), model.standardize_labels(FQ, FY), residual, rt, on_epoch,
+          train(model.net, adam_h, model.standardize_inputs(FQ), model.standardize_labels(FQ, FY), residual, rt, on_epoch,
                 &XC, &YC);
         } else {
-          train(model.net, adam, model.standardize_inputs(TQ), model.standardize_labels(TQ, TY), residual, rt, on_epoch);
+          train(model.net, adam_h, model.standardize_inputs(TQ), model.standardize_labels(TQ, TY), residual, rt, on_epoch);
         }
       } else if (plain) {
         if (c.preset.reset_optimizer_each_iteration) adam.reset();

@@ -45,10 +45,10 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
                      Model model = !fresh ? load_model(o->model)
                                    : o->hybrid.empty()
                                        ? Model{Mlp<float>(preset.network, rng), Standardizer::fit(data.Q), Standardizer::fit(data.Y)}
-                                       : hybrid_model(Mlp<float>(preset.network, rng), Standardizer::fit(data.Q), load_robot(o->hybrid));
+                                       : hybrid_model(preset.network, data.Q, load_robot(o->hybrid), rng);
                      if (!o->hybrid.empty()) model.output = correction_standardizer(model.network_targets(data.Q, data.Y));
-                     if (model.net.input_size() != robot.dof())
-                       throw ConfigError("--model " + o->model + " takes " + std::to_string(model.net.input_size()) +
+                     if (model.joints() != robot.dof())
+                       throw ConfigError("--model " + o->model + " takes " + std::to_string(model.joints()) +
                                          " joints, the robot has " + std::to_string(robot.dof()));
                      // A hybrid model's correction network trains for the preset's residual steps.
                      TrainOptions t = model.base ? preset.residual : fresh ? preset.pretrain : preset.calibrate;

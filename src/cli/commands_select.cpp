@@ -62,8 +62,8 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
     if (!o->labeled.empty()) T = read_dataset(o->labeled, robot, {.require_labels = true, .clamp = o->clamp});
     std::optional<Model> model;
     if (!o->model.empty()) model = load_model(o->model);
-    if (model && model->net.input_size() != robot.dof())
-      throw ConfigError("--model " + o->model + " takes " + std::to_string(model->net.input_size()) + " joints, the robot has " +
+    if (model && model->joints() != robot.dof())
+      throw ConfigError("--model " + o->model + " takes " + std::to_string(model->joints()) + " joints, the robot has " +
                         std::to_string(robot.dof()));
     Rng rng(o->seed);
     std::unique_ptr<Labeler> labeler;

@@ -12,7 +12,28 @@ namespace alcal {
 
 static_assert(std::endian::native == std::endian::little, "the model file writer assumes a little-endian host");
 
-Eigen::MatrixXf Model::standardize_inputs(const Eigen::MatrixXd& Q) const { return input.apply(Q).cast<float>(); }
+Eigen::MatrixXd Model::input_features(const Eigen::MatrixXd& Q) const {
+  if (features == InputFeatures::Angles) return Q;
+  Eigen::MatrixXd F(2 * Q.rows(), Q.cols());
+  F << Q.array().sin().matrix(), Q.array().cos().matrix();
+  return F;
+}
+
+void Model::standardized_input(const double* q, float* out) const {
+  const int n = joints();
+  for (int j = 0; j < n; ++j) {
+    if (features == InputFeatures::Angles) {
+      out[j] = float((q[j] - input.mean[j]) / input.std[j]);
+    } else {
+      out[j] = float((std::sin(q[j]) - input.mean[j]) / input.std[j]);
+      out[n + j] = float((std::cos(q[j]) - input.mean[n + j]) / input.std[n + j]);
+    }
+  }
+}
+
+Eigen::MatrixXf Model::standardize_inputs(const Eigen::MatrixXd& Q) const {
+  return input.apply(input_features(Q)).cast<float>();
+}
 Eigen::MatrixXf Model::standardize_outputs(const Eigen::MatrixXd& Y) const { return output.apply(Y).cast<float>(); }
 
 Eigen::MatrixXf Model::predict_standardized(const Eigen::MatrixXf& X, int threads) const {
@@ -35,8 +56,8 @@ Eigen::MatrixXf Model::predict_standardized(const Eigen::MatrixXf& X, int thread
 
 namespace {
 void check_configurations(const Model& m, const Eigen::MatrixXd& Q) {
-  if (Q.rows() != m.input.size())
-    throw ConfigError("model expects " + std::to_string(m.input.size()) + " joint values per configuration, got " +
+  if (Q.rows() != m.joints())
+    throw ConfigError("model expects " + std::to_string(m.joints()) + " joint values per configuration, got " +
                       std::to_string(Q.rows()));
 }
 
@@ -67,7 +88,7 @@ Eigen::MatrixXf Model::standardize_labels(const Eigen::MatrixXd& Q, const Eigen:
 }
 
 Eigen::VectorXd Model::standardized_label(const double* q, const Vector7d& pose) const {
-  const Eigen::MatrixXd Q = Eigen::Map<const Eigen::VectorXd>(q, input.size());
+  const Eigen::MatrixXd Q = Eigen::Map<const Eigen::VectorXd>(q, joints());
   return output.apply(network_targets(Q, pose)).col(0);
 }
 
@@ -89,17 +110,21 @@ Eigen::MatrixXd Model::predict_poses(const Eigen::MatrixXd& Q, int threads, bool
   return P;
 }
 
-Model hybrid_model(Mlp<float> net, Standardizer input, DhChain base) {
-  if (net.output_size() != 7 || net.input_size() != base.dof())
-    throw ConfigError("hybrid_model: the network must map the robot's " + std::to_string(base.dof()) +
-                      " joints to 7 outputs");
+Model hybrid_model(MlpConfig config, const Eigen::MatrixXd& Q, DhChain base, Rng& rng) {
+  if (config.sizes.size() < 2 || config.sizes.back() != 7)
+    throw ConfigError("hybrid_model: the network must have 7 outputs");
+  if (Q.rows() != base.dof()) throw ConfigError("hybrid_model: configurations and base robot differ in joints");
+  config.sizes.front() = 2 * base.dof();
+  Mlp<float> net(config, rng);
   const int last = net.num_layers() - 1;
   auto& p = net.params();
   p.segment(net.W(last).data() - p.data(), net.W(last).size()).setZero();
   p.segment(net.b(last).data() - p.data(), net.b(last).size()).setZero();
   Eigen::MatrixXd identity = Eigen::MatrixXd::Zero(7, 1);
   identity(3, 0) = 1;
-  return Model{std::move(net), std::move(input), correction_standardizer(identity), std::move(base)};
+  Model m{std::move(net), {}, correction_standardizer(identity), std::move(base), InputFeatures::SinCos};
+  m.input = Standardizer::fit(m.input_features(Q));
+  return m;
 }
 
 Standardizer correction_standardizer(const Eigen::MatrixXd& D) {
@@ -241,7 +266,7 @@ std::string serialize_model(const Model& m) {
   for (Eigen::Index i = 0; i < m.net.num_params(); ++i) w.put(m.net.params()[i]);
   put_standardizer(w, m.input);
   put_standardizer(w, m.output);
-  w.put(std::uint8_t(m.base.has_value()));
+  w.put(std::uint8_t((m.base.has_value() ? 1 : 0) | (m.features == InputFeatures::SinCos ? 2 : 0)));
   if (m.base) put_chain(w, *m.base);
   w.put(fnv1a(w.out));
   return w.out;
@@ -281,12 +306,18 @@ Model deserialize_model(std::string_view bytes, const std::string& source) {
   Standardizer in = get_standardizer(r, std::uint32_t(cfg.sizes.front()), "input");
   Standardizer out = get_standardizer(r, std::uint32_t(cfg.sizes.back()), "output");
   std::optional<DhChain> base;
+  InputFeatures features = InputFeatures::Angles;
   if (version >= 2) {
-    const auto hybrid = r.get<std::uint8_t>("hybrid flag");
-    if (hybrid > 1) r.fail("hybrid flag " + std::to_string(hybrid) + " is not 0 or 1");
-    if (hybrid) {
+    const auto flags = r.get<std::uint8_t>("flags");
+    if (flags > 3) r.fail("unknown flags " + std::to_string(flags));
+    if (flags & 2) {
+      features = InputFeatures::SinCos;
+      if (cfg.sizes.front() % 2) r.fail("sin/cos features need an even input size, not " + std::to_string(cfg.sizes.front()));
+    }
+    if (flags & 1) {
       base = get_chain(r);
-      if (base->dof() != cfg.sizes.front() || cfg.sizes.back() != 7)
+      const int inputs = base->dof() * (features == InputFeatures::SinCos ? 2 : 1);
+      if (inputs != cfg.sizes.front() || cfg.sizes.back() != 7)
         r.fail("the base robot has " + std::to_string(base->dof()) + " joints; the network takes " +
                std::to_string(cfg.sizes.front()) + " inputs and must give 7 outputs");
     }
@@ -295,7 +326,7 @@ Model deserialize_model(std::string_view bytes, const std::string& source) {
   const auto hash = r.get<std::uint64_t>("checksum");
   if (hash != fnv1a(bytes.substr(0, body))) r.fail("checksum mismatch: the file is corrupt");
   if (r.pos != bytes.size()) r.fail("unexpected bytes after the end of the model");
-  return Model{Mlp<float>(cfg, std::move(params)), std::move(in), std::move(out), std::move(base)};
+  return Model{Mlp<float>(cfg, std::move(params)), std::move(in), std::move(out), std::move(base), features};
 }
 
 void save_model(const std::string& path, const Model& m) { write_file_atomically(path, serialize_model(m)); }

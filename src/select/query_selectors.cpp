@@ -60,13 +60,12 @@ Selection synthesize_queries(const QueryOptions& o, const Eigen::VectorXd& lower
   const int T = o.mc_passes;
   std::optional<MlpWorkspace<float>> workspace;
   if (in.model) workspace.emplace(in.model->net, std::max(1, T));
-  Eigen::MatrixXf xin(dof, std::max(1, T));
+  Eigen::MatrixXf xin(in.model ? in.model->net.input_size() : dof, std::max(1, T));
   std::vector<std::uint64_t> pass_ids(std::size_t(std::max(1, T)));
   for (int t = 0; t < T; ++t) pass_ids[std::size_t(t)] = std::uint64_t(t);
   const std::uint64_t mc_key = o.method == Method::Mcd ? rng.key() : 0;
   auto standardized_input = [&](const Eigen::VectorXd& q, Eigen::Index col) {
-    for (Eigen::Index j = 0; j < dof; ++j)
-      xin(j, col) = float((q[j] - in.model->input.mean[j]) / in.model->input.std[j]);
+    in.model->standardized_input(q.data(), xin.col(col).data());
   };
   for (Eigen::Index i = 0; i < k; ++i) {
     Eigen::VectorXd q;

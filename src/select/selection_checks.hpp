@@ -22,8 +22,8 @@ inline void check_selection_inputs(Method method, const SelectionInputs& in, Eig
   }
   if (method == Method::Igs || method == Method::Mcd || method == Method::McdDiverse) {
     if (!in.model) throw ConfigError(to_string(method) + " needs a model (--model)");
-    if (in.model->net.input_size() != dof)
-      throw ConfigError("the model takes " + std::to_string(in.model->net.input_size()) + " joints, " + space +
+    if (in.model->joints() != dof)
+      throw ConfigError("the model takes " + std::to_string(in.model->joints()) + " joints, " + space +
                         " has " + std::to_string(dof));
   }
   if (method == Method::Igs && !in.labeler)

@@ -79,6 +79,21 @@ TEST_CASE("hybrid and DH runs are deterministic and do not depend on the thread 
   }
 }
 
+TEST_CASE("query-mode selectors synthesize poses for the hybrid model") {
+  const Scenario s = load_scenario(test::data_path("scenarios/compliant.toml"));
+  for (Method m : {Method::Igs, Method::Mcd}) {
+    auto c = realistic_config(ModelKind::Hybrid, m, s);
+    c.query_mode = true;
+    c.query_evaluations = 40;
+    c.pose_counts = {10, 20};
+    c.preset.residual_steps = 50;
+    const auto recs = run_calibration(c, s.nominal, s.true_robot());
+    REQUIRE(recs.size() == 3);
+    CHECK(recs[2].n_train == 20);
+    CHECK(recs[2].errors.position_mm < recs[0].errors.position_mm / 5);
+  }
+}
+
 TEST_CASE("model kind settings are checked") {
   const Scenario s = load_scenario(test::data_path("scenarios/geometric.toml"));
   auto c = realistic_config(ModelKind::Dh, Method::Igs, s);

@@ -218,3 +218,28 @@ TEST_CASE("hybrid models round-trip through the file; version 1 files still load
   CHECK_THROWS_WITH_AS(deserialize_model(with_checksum(bad), "b.alm"),
                        doctest::Contains("b.alm: the base robot has 6 joints; the network takes 7 inputs"), FileError);
 }
+
+TEST_CASE("sin/cos features: one configuration's input equals the batch's, and the file keeps them") {
+  const DhChain robot = default_robot();
+  Rng rng(10);
+  const Eigen::MatrixXd Q = sample_configurations(robot, 40, rng);
+  Model m = hybrid_model(MlpConfig{{7, 16, 7}}, Q, robot, rng);
+  CHECK(m.net.input_size() == 14);
+  CHECK(m.joints() == 7);
+  // Exactly the base robot until trained.
+  CHECK((m.predict_poses(Q) - robot.forward_batch(Q)).cwiseAbs().maxCoeff() < 1e-9);
+  m.net.params().setRandom();
+  const Eigen::MatrixXf X = m.standardize_inputs(Q);
+  Eigen::VectorXf one(14);
+  for (Eigen::Index c = 0; c < Q.cols(); ++c) {
+    m.standardized_input(Q.col(c).data(), one.data());
+    CHECK((one - X.col(c)).cwiseAbs().maxCoeff() < 1e-6f);
+    CHECK(std::abs(X(0, c) - float((std::sin(Q(0, c)) - m.input.mean[0]) / m.input.std[0])) < 1e-6f);
+    CHECK(std::abs(X(7, c) - float((std::cos(Q(0, c)) - m.input.mean[7]) / m.input.std[7])) < 1e-6f);
+  }
+  const Model r = deserialize_model(serialize_model(m), "s.alm");
+  CHECK(r.features == InputFeatures::SinCos);
+  CHECK(r.predict_poses(Q) == m.predict_poses(Q));
+  CHECK_THROWS_WITH_AS(m.predict_poses(Eigen::MatrixXd::Zero(14, 1)),
+                       "model expects 7 joint values per configuration, got 14", ConfigError);
+}

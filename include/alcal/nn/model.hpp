@@ -8,10 +8,14 @@
 // with dt [mm, base frame] and dq a unit quaternion (body frame) as its 7 outputs, so
 // the network only learns what the kinematic model misses.
 //
+// Input features: the joint angles (the thesis), or (sin q, cos q) — 2·dof inputs, in
+// which gravity torques and encoder harmonics are low-order products (hybrid models).
+//
 // File format (little-endian), version 2 (version 1 = the same without the base part):
 //   "ALCALMLP" | u32 version | u32 count, u32 sizes[count] | u8 activation, u8 pad[3],
 //   f64 dropout | u64 n, f32 params[n] | u32 d_in, f64 mean[d_in], f64 std[d_in] |
-//   u32 d_out, f64 mean[d_out], f64 std[d_out] | u8 hybrid, [base robot: u32 name size,
+//   u32 d_out, f64 mean[d_out], f64 std[d_out] | u8 flags (bit 0 hybrid, bit 1 sin/cos
+//   features) | [hybrid: base robot: u32 name size,
 //   name, f64 base R (row-major 3×3) and t, u32 links, per link f64 a, d, alpha, offset,
 //   u8 fixed, f64 fixed_value, min, max] |
 //   u64 FNV-1a hash of all bytes before it.
@@ -27,10 +31,19 @@
 
 namespace alcal {
 
+enum class InputFeatures : std::uint8_t { Angles = 0, SinCos = 1 };
+
 struct Model {
   Mlp<float> net;
-  Standardizer input, output;
+  Standardizer input, output;  // input: of the features
   std::optional<DhChain> base = std::nullopt;  // set: a hybrid model correcting this robot's poses
+  InputFeatures features = InputFeatures::Angles;
+
+  int joints() const { return features == InputFeatures::SinCos ? input.size() / 2 : input.size(); }
+  // The features of configurations Q (joints() × N [rad]), not standardized.
+  Eigen::MatrixXd input_features(const Eigen::MatrixXd& Q) const;
+  // The standardized network input of one configuration q into `out` (input.size() floats).
+  void standardized_input(const double* q, float* out) const;
 
   // What the network is trained to output for measured poses Y at configurations Q
   // (7 × N raw): the poses, or (hybrid) their corrections from the base poses.
@@ -39,7 +52,7 @@ struct Model {
   Eigen::MatrixXf standardize_labels(const Eigen::MatrixXd& Q, const Eigen::MatrixXd& Y) const;
   Eigen::VectorXd standardized_label(const double* q, const Vector7d& pose) const;
 
-  // Standardized float inputs for configurations Q (dof × N, [rad]).
+  // Standardized float network inputs for configurations Q (dof × N, [rad]).
   Eigen::MatrixXf standardize_inputs(const Eigen::MatrixXd& Q) const;
   Eigen::MatrixXf standardize_outputs(const Eigen::MatrixXd& Y) const;
   // Network outputs for standardized inputs (outputs × N), no dropout; OpenMP over
@@ -57,10 +70,11 @@ struct Model {
 // output is exactly the base model.
 Standardizer correction_standardizer(const Eigen::MatrixXd& D);
 
-// A hybrid model that is exactly its base robot until trained: `net`'s output layer is
-// zeroed and the corrections' scale is a placeholder (set it with
-// correction_standardizer once corrections are measured).
-Model hybrid_model(Mlp<float> net, Standardizer input, DhChain base);
+// A hybrid model with sin/cos features that is exactly its base robot until trained:
+// a new network of `config` (input size set to 2·dof) with its output layer zeroed, the
+// input standardizer fitted on the features of Q, and a placeholder corrections scale
+// (set it with correction_standardizer once corrections are measured).
+Model hybrid_model(MlpConfig config, const Eigen::MatrixXd& Q, DhChain base, Rng& rng);
 
 std::string serialize_model(const Model& m);
 // Throws FileError naming `source` and what is wrong: magic, version, sizes, a
