@@ -39,7 +39,8 @@ struct TomlReader {
     const toml::node* n = t.get(key);
     if (!n) return fallback;
     if (!(n->is_integer() || n->is_floating_point())) fail(*n, std::string("field '") + key + "' must be a number");
-    const double v = n->value<double>().value();
+    // An integer too large for an exact double has no value<double>(): convert it here.
+    const double v = n->is_integer() ? double(n->value<std::int64_t>().value()) : n->value<double>().value();
     if (!std::isfinite(v) || v < 0) fail(*n, std::string("field '") + key + "' must be finite and >= 0");
     return v;
   }

@@ -64,4 +64,8 @@ TEST_CASE("scenario file errors name the file, line and field") {
   CHECK(error_of("noise = 3\n") == "s.toml:1: 'noise' must be a table");
   CHECK(error_of("[noise]\nposition_mm = \"x\"\n") == "s.toml:2: field 'position_mm' must be a number");
   CHECK(error_of("seed = ").rfind("s.toml:1:", 0) == 0);
+  // An integer with no exact double (fuzzer find) is still a number.
+  CHECK(error_of("[errors]\ncompliance_deg_per_nm = 2222222222222222222\n") == "no error");
+  CHECK_THROWS_WITH_AS(parse_scenario("[errors]\ncompliance_deg_per_nm = 2222222222222222222\n", "s.toml", ".").true_robot(),
+                       doctest::Contains("compliance_deg_per_nm = 2222222222222222336.000000; must be <= 10"), ConfigError);
 }
