@@ -1,4 +1,6 @@
 // alcal fk | sample | perturb | identify
+#include <optional>
+
 #include <fmt/core.h>
 
 #include "alcal/core/error.hpp"
@@ -7,6 +9,7 @@
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/io/csv.hpp"
 #include "alcal/io/robot_file.hpp"
+#include "alcal/io/scenario_file.hpp"
 #include "alcal/kinematics/dh_identification.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/kinematics/true_robot.hpp"
@@ -36,7 +39,7 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
   {
     auto* c = app.add_subcommand("sample", "Uniform random configurations within the limits (optionally labeled)");
     struct Opts {
-      std::string robot, true_robot, out;
+      std::string robot, true_robot, scenario, out;
       long long n = 0;
       std::uint64_t seed = 1;
       bool label = false;
@@ -50,21 +53,35 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
     c->add_option("--true-robot", o->true_robot, "robot that produces the labels (default: --robot)")->check(CLI::ExistingFile);
     c->add_option("--noise-pos", o->noise.position_mm, "measurement noise on position, per axis [mm]")->check(CLI::NonNegativeNumber);
     c->add_option("--noise-rot", o->noise.rotation_deg, "measurement noise on orientation, per axis [deg]")->check(CLI::NonNegativeNumber);
+    c->add_option("--scenario", o->scenario,
+                  "label with a scenario's true robot and noise (visited in row order: backlash remembers it)")
+        ->check(CLI::ExistingFile)
+        ->excludes("--robot")
+        ->excludes("--true-robot")
+        ->excludes("--noise-pos")
+        ->excludes("--noise-rot");
     c->add_option("--out", o->out, "output CSV")->required();
     out.push_back({c, [=] {
-                     const DhChain chain = load_robot_or_default(o->robot);
+                     std::optional<Scenario> scenario;
+                     if (!o->scenario.empty()) scenario = load_scenario(o->scenario);
+                     const DhChain chain = scenario ? scenario->nominal : load_robot_or_default(o->robot);
                      Rng rng(o->seed);
                      Dataset d;
                      d.Q = sample_configurations(chain, o->n, rng);
                      if (o->label) {
-                       const DhChain labeler = o->true_robot.empty() ? chain : load_robot(o->true_robot);
-                       if (labeler.dof() != chain.dof())
-                         throw ConfigError("--true-robot " + o->true_robot + " has " + std::to_string(labeler.dof()) +
+                       const TrueRobot truth = scenario ? scenario->true_robot()
+                                               : o->true_robot.empty() ? TrueRobot(chain) : TrueRobot(load_robot(o->true_robot));
+                       if (truth.chain().dof() != chain.dof())
+                         throw ConfigError("--true-robot " + o->true_robot + " has " + std::to_string(truth.chain().dof()) +
                                            " joints, --robot has " + std::to_string(chain.dof()));
+                       const MeasurementNoise noise = scenario ? scenario->noise : o->noise;
                        Rng noise_rng = rng.fork(1);
-                       d.Y = measure_batch(labeler, d.Q, o->noise, noise_rng);
-                     } else if (!o->true_robot.empty() || o->noise.position_mm > 0 || o->noise.rotation_deg > 0) {
-                       throw ConfigError("--true-robot, --noise-pos and --noise-rot need --label");
+                       ArmState state = truth.start_state();
+                       d.Y.resize(7, d.Q.cols());
+                       for (Eigen::Index c = 0; c < d.Q.cols(); ++c) d.Y.col(c) = measure(truth, d.Q.col(c).data(), state, noise, noise_rng);
+                     } else if (!o->true_robot.empty() || !o->scenario.empty() || o->noise.position_mm > 0 ||
+                                o->noise.rotation_deg > 0) {
+                       throw ConfigError("--true-robot, --scenario, --noise-pos and --noise-rot need --label");
                      }
                      write_dataset(o->out, d);
                      return 0;

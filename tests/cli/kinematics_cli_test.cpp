@@ -93,3 +93,26 @@ TEST_CASE("alcal identify recovers a perturbed robot and train --hybrid builds o
                   "--model excludes --hybrid", d.file("x.alm"));
   check_cli_fails("identify --labeled " + d.file("q.csv") + " --out " + d.file("x.toml"), "q.csv", d.file("x.toml"));
 }
+
+TEST_CASE("alcal sample --scenario labels with the scenario's true robot and noise") {
+  TempDir d("cli-sample-scenario");
+  const std::string scenario = alcal::test::data_path("scenarios/compliant.toml");
+  REQUIRE(run_cli("sample --n 150 --seed 4 --label --scenario " + scenario + " --out " + d.file("a.csv")).status == 0);
+  REQUIRE(run_cli("sample --n 150 --seed 4 --label --scenario " + scenario + " --out " + d.file("b.csv")).status == 0);
+  CHECK(alcal::test::read_text(d.file("a.csv")) == alcal::test::read_text(d.file("b.csv")));
+  // The nominal robot is centimetres off; DH identification leaves the compliance and
+  // encoder errors (well above the 0.1 mm noise).
+  REQUIRE(run_cli("sample --n 150 --seed 4 --label --out " + d.file("nominal.csv")).status == 0);
+  const auto a = alcal::read_csv(d.file("a.csv")), nominal = alcal::read_csv(d.file("nominal.csv"));
+  CHECK((a.values.topRows(7) - nominal.values.topRows(7)).cwiseAbs().maxCoeff() < 1e-9);  // same configurations
+  CHECK((a.values.middleRows(7, 3) - nominal.values.middleRows(7, 3)).colwise().norm().mean() > 5.0);
+  const auto r = run_cli("identify --labeled " + d.file("a.csv") + " --out " + d.file("id.toml"));
+  REQUIRE(r.status == 0);
+  const auto after = r.output.find("after");
+  REQUIRE(after != std::string::npos);
+  const double residual = std::stod(r.output.substr(r.output.rfind(", ", after) + 2));
+  CHECK(residual > 0.3);
+  check_cli_fails("sample --n 5 --seed 1 --scenario " + scenario + " --out " + d.file("x.csv"), "need --label", d.file("x.csv"));
+  check_cli_fails("sample --n 5 --seed 1 --label --scenario " + scenario + " --noise-pos 1 --out " + d.file("x.csv"),
+                  "--noise-pos excludes --scenario", d.file("x.csv"));
+}
