@@ -259,8 +259,7 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
         }
         TrainOptions residual = c.preset.residual;
         residual.threads = c.threads;
-        const long steps_per_epoch = long((TQ.cols() + residual.batch_size - 1) / residual.batch_size);
-        residual.epochs = int((c.preset.residual_steps + steps_per_epoch - 1) / steps_per_epoch);
+        residual.epochs = epochs_for_steps(c.preset.residual_steps, long(TQ.cols()), residual.batch_size);
         // A new correction network each batch (the scale of the corrections kept): better
         // than continuing from the last one (README, "Calibrating a realistic robot").
         Rng fresh = stream(kInit).fork(std::uint64_t(it));
@@ -288,8 +287,8 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
         XQ << TQ, Qp.leftCols(replay);
         XY << TY, Yp.leftCols(replay);
         TrainOptions plain_options = calibrate;
-        const long steps_per_epoch = long((XQ.cols() + calibrate.batch_size - 1) / calibrate.batch_size);
-        plain_options.epochs = std::max<int>(calibrate.epochs, int((c.preset.calibrate_min_steps + steps_per_epoch - 1) / steps_per_epoch));
+        plain_options.epochs =
+            std::max(calibrate.epochs, epochs_for_steps(c.preset.calibrate_min_steps, long(XQ.cols()), calibrate.batch_size));
         train(model.net, adam, model.standardize_inputs(XQ), model.standardize_outputs(XY), plain_options, rt, on_epoch);
       }
       rec.seconds_train = seconds_since(t0);

@@ -1,7 +1,7 @@
 // alcal experiment | merge
 #include <chrono>
 #include <filesystem>
-#include <optional>
+#include <map>
 
 #include <fmt/core.h>
 
@@ -39,7 +39,8 @@ Shard parse_shard(const std::string& s) {
   return sh;
 }
 
-CalibrationConfig cell_config(const ExperimentGrid& g, const Cell& c) {
+// `noise`: the cell's scenario's, or the grid's.
+CalibrationConfig cell_config(const ExperimentGrid& g, const Cell& c, const MeasurementNoise& noise) {
   CalibrationConfig cfg;
   cfg.preset = preset_by_name(g.preset);
   apply(g.overrides, cfg.preset);
@@ -60,7 +61,7 @@ CalibrationConfig cell_config(const ExperimentGrid& g, const Cell& c) {
   cfg.diverse_candidates = g.diverse_m;
   cfg.uncertainty_weight = g.uncertainty_weight;
   cfg.movement_penalty = g.movement_penalty;
-  cfg.noise = c.scenario.empty() ? g.noise : load_scenario(c.scenario).noise;
+  cfg.noise = noise;
   cfg.threads = g.threads;
   cfg.model_kind = model_kind_from_string(c.model);
   cfg.hybrid_on_nominal = g.hybrid_on_nominal;
@@ -95,7 +96,12 @@ void register_experiment_commands(CLI::App& app, std::vector<Command>& out) {
       const DhChain grid_nominal = grid.robot.empty() ? default_robot() : load_robot(grid.robot);
       const TrueRobot grid_truth = grid.true_robot.empty() ? grid_nominal : load_robot(grid.true_robot);
       const auto cells = grid_cells(grid);
-      for (const auto& cell : cells) validate(cell_config(grid, cell));  // fail before any work
+      std::map<std::string, Scenario> scenarios;  // each file read once
+      for (const auto& path : grid.scenarios) scenarios.emplace(path, load_scenario(path));
+      auto config = [&](const Cell& cell) {
+        return cell_config(grid, cell, cell.scenario.empty() ? grid.noise : scenarios.at(cell.scenario).noise);
+      };
+      for (const auto& cell : cells) validate(config(cell));  // fail before any work
       fs::create_directories(fs::path(o->out) / "cells");
       const std::string text = read_file(o->config), copy = (fs::path(o->out) / "grid.toml").string();
       if (fs::exists(copy) && read_file(copy) != text)
@@ -112,10 +118,10 @@ void register_experiment_commands(CLI::App& app, std::vector<Command>& out) {
         ++done;
         if (fs::exists(cell_results(o->out, cell))) continue;
         const auto t0 = std::chrono::steady_clock::now();
-        std::optional<Scenario> scenario;
-        if (!cell.scenario.empty()) scenario = load_scenario(cell.scenario);
-        auto records = scenario ? run_calibration(cell_config(grid, cell), scenario->nominal, scenario->true_robot())
-                                : run_calibration(cell_config(grid, cell), grid_nominal, grid_truth);
+        auto records = cell.scenario.empty()
+                           ? run_calibration(config(cell), grid_nominal, grid_truth)
+                           : run_calibration(config(cell), scenarios.at(cell.scenario).nominal,
+                                             scenarios.at(cell.scenario).true_robot());
         for (auto& r : records) r.repetition = cell.rep;
         // Timing first: the results file is the mark of a finished cell.
         write_file_atomically(cell_timing(o->out, cell), timing_header() + timing_rows(cell.key(), records));

@@ -76,9 +76,7 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
                                            " joints, --robot has " + std::to_string(chain.dof()));
                        const MeasurementNoise noise = scenario ? scenario->noise : o->noise;
                        Rng noise_rng = rng.fork(1);
-                       ArmState state = truth.start_state();
-                       d.Y.resize(7, d.Q.cols());
-                       for (Eigen::Index c = 0; c < d.Q.cols(); ++c) d.Y.col(c) = measure(truth, d.Q.col(c).data(), state, noise, noise_rng);
+                       d.Y = measure_batch(truth, d.Q, noise, noise_rng);
                      } else if (!o->true_robot.empty() || !o->scenario.empty() || o->noise.position_mm > 0 ||
                                 o->noise.rotation_deg > 0) {
                        throw ConfigError("--true-robot, --scenario, --noise-pos and --noise-rot need --label");

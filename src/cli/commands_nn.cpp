@@ -52,10 +52,7 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
                                          " joints, the robot has " + std::to_string(robot.dof()));
                      // A hybrid model's correction network trains for the preset's residual steps.
                      TrainOptions t = model.base ? preset.residual : fresh ? preset.pretrain : preset.calibrate;
-                     if (model.base) {
-                       const long per_epoch = long((data.size() + t.batch_size - 1) / t.batch_size);
-                       t.epochs = int((preset.residual_steps + per_epoch - 1) / per_epoch);
-                     }
+                     if (model.base) t.epochs = epochs_for_steps(preset.residual_steps, long(data.size()), t.batch_size);
                      if (o->epochs >= 0) t.epochs = o->epochs;
                      if (o->batch > 0) t.batch_size = o->batch;
                      if (o->lr > 0) t.learning_rate = o->lr;

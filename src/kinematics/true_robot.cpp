@@ -146,12 +146,18 @@ Pose TrueRobot::move_to(const double* q, ArmState& state) const {
   return chain_.forward(a.data());
 }
 
+Eigen::MatrixXd measure_batch(const TrueRobot& robot, const Eigen::MatrixXd& Q, const MeasurementNoise& noise, Rng& rng) {
+  validate(noise);
+  ArmState state = robot.start_state();
+  Eigen::MatrixXd Y(7, Q.cols());
+  for (Eigen::Index c = 0; c < Q.cols(); ++c) Y.col(c) = measure(robot, Q.col(c).data(), state, noise, rng);
+  return Y;
+}
+
 Eigen::MatrixXd TrueRobot::poses(const Eigen::MatrixXd& Q, int threads) const {
   if (!errors_.any()) return chain_.forward_batch(Q, threads);
-  ArmState state = start_state();
-  Eigen::MatrixXd Y(7, Q.cols());
-  for (Eigen::Index c = 0; c < Q.cols(); ++c) Y.col(c) = pose_vector(move_to(Q.col(c).data(), state));
-  return Y;
+  Rng unused(0);  // no noise: no draws
+  return measure_batch(*this, Q, {}, unused);
 }
 
 TrueRobot make_true_robot(const DhChain& nominal, const PerturbationSigmas& sigmas, const NonGeometricErrors& errors,
@@ -161,12 +167,5 @@ TrueRobot make_true_robot(const DhChain& nominal, const PerturbationSigmas& sigm
   return TrueRobot(std::move(chain), errors, rng.fork(1));
 }
 
-Eigen::MatrixXd measure_batch(const DhChain& robot, const Eigen::MatrixXd& Q,
-                              const MeasurementNoise& noise, Rng& rng) {
-  validate(noise);
-  Eigen::MatrixXd Y(7, Q.cols());
-  for (Eigen::Index c = 0; c < Q.cols(); ++c) Y.col(c) = measure(robot, Q.col(c).data(), noise, rng);
-  return Y;
-}
 
 }  // namespace alcal

@@ -112,6 +112,12 @@ TrainReport train(Mlp<S>& net, Adam<S>& adam, const typename Mlp<S>::Matrix& X,
   return report;
 }
 
+int epochs_for_steps(long steps, long samples, int batch_size) {
+  if (steps <= 0) return 0;
+  const long per_epoch = std::max(1L, (samples + batch_size - 1) / batch_size);
+  return int((steps + per_epoch - 1) / per_epoch);
+}
+
 template TrainReport train<float>(Mlp<float>&, Adam<float>&, const Mlp<float>::Matrix&, const Mlp<float>::Matrix&,
                                   const TrainOptions&, Rng&, const EpochCallback&, const Mlp<float>::Matrix*,
                                   const Mlp<float>::Matrix*);

@@ -100,9 +100,9 @@ TrueRobot make_true_robot(const DhChain& nominal, const PerturbationSigmas& sigm
 // then position noise and a random small rotation R·exp([ω]×) with ω ~ N(0, σ²I).
 Vector7d measure(const DhChain& robot, const double* q, const MeasurementNoise& noise, Rng& rng);
 
-// Labels every column of Q (dof × N) with `measure`, in column order; 7 × N.
-Eigen::MatrixXd measure_batch(const DhChain& robot, const Eigen::MatrixXd& Q,
-                              const MeasurementNoise& noise, Rng& rng);
+// Labels every column of Q (dof × N) with `measure`, visited in column order from the
+// start state; 7 × N.
+Eigen::MatrixXd measure_batch(const TrueRobot& robot, const Eigen::MatrixXd& Q, const MeasurementNoise& noise, Rng& rng);
 
 // The same for a true robot moved to q from `state`; adds measurement noise to the pose.
 Vector7d measure(const TrueRobot& robot, const double* q, ArmState& state, const MeasurementNoise& noise, Rng& rng);

@@ -28,6 +28,10 @@ struct TrainOptions {
 };
 void validate(const TrainOptions& o);  // throws ConfigError
 
+// The fewest epochs over `samples` in mini-batches of `batch_size` that take at least
+// `steps` steps (0 for steps <= 0).
+int epochs_for_steps(long steps, long samples, int batch_size);
+
 struct EpochInfo {
   int epoch = 0, epochs = 0;   // 1-based epoch of `epochs`
   double train_loss = 0;       // mean mini-batch loss (with dropout when active)
