@@ -78,6 +78,8 @@ file(GLOB ALCAL_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
 add_library(alcal_io ${ALCAL_IO_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/embedded_robot.cpp)
 add_library(alcal::io ALIAS alcal_io)
 target_link_libraries(alcal_io PUBLIC alcal_core PRIVATE tomlplusplus::tomlplusplus)
+# Cell files record the version that wrote them (include/alcal/io/cell_file.hpp).
+target_compile_definitions(alcal_io PRIVATE ALCAL_VERSION_STRING="${PROJECT_VERSION}")
 alcal_warnings(alcal_io)
 
 # --- alcal_nlopt: NLopt's DIRECT behind our optimizer interface.
@@ -114,7 +116,7 @@ endif()
 
 # --- fuzz targets (clang): cmake -DCMAKE_CXX_COMPILER=clang++ -DALCAL_FUZZ=ON ... (tools/fuzz)
 if(ALCAL_FUZZ)
-  foreach(target csv robot grid model scenario)
+  foreach(target csv robot grid model scenario cell)
     add_executable(fuzz_${target} tests/fuzz/fuzz_${target}.cpp)
     target_link_libraries(fuzz_${target} PRIVATE alcal_io)
     target_include_directories(fuzz_${target} PRIVATE tests/fuzz)

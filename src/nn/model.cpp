@@ -1,6 +1,7 @@
 #include "alcal/nn/model.hpp"
 
 #include <bit>
+#include <type_traits>
 #include <cmath>
 #include <cstring>
 
@@ -9,8 +10,6 @@
 #include "alcal/kinematics/pose.hpp"
 
 namespace alcal {
-
-static_assert(std::endian::native == std::endian::little, "the model file writer assumes a little-endian host");
 
 Eigen::MatrixXd Model::input_features(const Eigen::MatrixXd& Q) const {
   if (features == InputFeatures::Angles) return Q;
@@ -151,13 +150,19 @@ std::uint64_t fnv1a(std::string_view s) {
   return h;
 }
 
+// The unsigned integer of T's size: values are written byte by byte, least significant
+// first, so that files are little-endian on every host.
+template <class T>
+using Bits = std::conditional_t<sizeof(T) == 1, std::uint8_t,
+                                std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>>;
+
 struct Writer {
   std::string out;
   template <class T>
   void put(T v) {
-    char b[sizeof(T)];
-    std::memcpy(b, &v, sizeof(T));
-    out.append(b, sizeof(T));
+    static_assert(sizeof(T) == 1 || sizeof(T) == 4 || sizeof(T) == 8);
+    auto bits = std::bit_cast<Bits<T>>(v);
+    for (std::size_t i = 0; i < sizeof(T); ++i, bits = Bits<T>(bits >> 8)) out += char(bits & 0xff);
   }
 };
 
@@ -171,10 +176,10 @@ struct Reader {
   template <class T>
   T get(const char* what) {
     if (data.size() - pos < sizeof(T)) fail(std::string("truncated file: cannot read ") + what);
-    T v;
-    std::memcpy(&v, data.data() + pos, sizeof(T));
+    Bits<T> bits = 0;
+    for (std::size_t i = sizeof(T); i-- > 0;) bits = Bits<T>((bits << 8) | Bits<T>(static_cast<unsigned char>(data[pos + i])));
     pos += sizeof(T);
-    return v;
+    return std::bit_cast<T>(bits);
   }
   void need(std::uint64_t count, std::size_t each, const char* what) {
     if (count > (data.size() - pos) / each) fail(std::string("truncated file: ") + what + " needs " +
@@ -278,6 +283,9 @@ Model deserialize_model(std::string_view bytes, const std::string& source) {
     r.fail("not an alcal model file (wrong magic)");
   r.pos = 8;
   const auto version = r.get<std::uint32_t>("version");
+  if (version != 1 && version != kVersion && (__builtin_bswap32(version) == 1 || __builtin_bswap32(version) == kVersion))
+    r.fail("the file is big-endian (version " + std::to_string(__builtin_bswap32(version)) +
+           " written in the other byte order); alcal model files are little-endian on every machine");
   if (version != 1 && version != kVersion)
     r.fail("unknown model file version " + std::to_string(version) + " (this alcal reads versions 1 and 2)");
   const auto count = r.get<std::uint32_t>("layer count");

@@ -9,6 +9,7 @@
 
 #include <doctest/doctest.h>
 
+#include "alcal/io/cell_file.hpp"
 #include "alcal/io/experiment.hpp"
 #include "test_support.hpp"
 
@@ -36,7 +37,8 @@ void check_cells_complete(const std::string& dir, bool allow_temporaries) {
     const bool temporary = name.find(".tmp.") != std::string::npos;
     CHECK((allow_temporaries || !temporary));
     if (temporary || name.ends_with(".timing.csv")) continue;
-    const auto rows = alcal::parse_results(read_text(e.path().string()), name);
+    const alcal::CellStamp stamp{alcal::grid_identity(read_text(dir + "/grid.toml")), e.path().stem().string()};
+    const auto rows = alcal::parse_results(alcal::open_cell_file(read_text(e.path().string()), stamp, name), name);
     CHECK(rows.size() == 3);  // iterations 0..2
   }
 }

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "alcal/core/error.hpp"
+#include "alcal/io/cell_file.hpp"
 #include "alcal/io/csv.hpp"
 #include "alcal/io/experiment.hpp"
 #include "alcal/io/robot_file.hpp"
@@ -76,6 +77,17 @@ inline bool model_input(const std::string& bytes) {
     const Model m = deserialize_model(bytes, "fuzz.alm");
     const Eigen::MatrixXd q = Eigen::MatrixXd::Zero(m.input.size(), 1);
     (void)m.predict_poses(q);
+    return true;
+  } catch (const FileError&) {
+    return false;
+  }
+}
+
+// A cell file of the stamp below: sealed, and its table a results table.
+inline bool cell_input(const std::string& bytes) {
+  try {
+    const std::string table = open_cell_file(bytes, {"00000000000000aa", "gsx_pool_b20_p300_r0", "fuzz"}, "fuzz.csv");
+    (void)parse_results(table, "fuzz.csv");
     return true;
   } catch (const FileError&) {
     return false;

@@ -31,4 +31,5 @@ TEST_CASE("the fuzz corpora and regression inputs parse or fail cleanly") {
   CHECK(replay("grid", alcal::fuzz::grid_input) >= 3);
   CHECK(replay("model", alcal::fuzz::model_input) >= 2);
   CHECK(replay("scenario", alcal::fuzz::scenario_input) >= 2);
+  CHECK(replay("cell", alcal::fuzz::cell_input) >= 2);
 }

@@ -111,6 +111,12 @@ TEST_CASE("corrupt model files give errors that say what is wrong") {
   std::string v = good;
   v[8] = 7;
   CHECK(error_of(v) == "m.alm: unknown model file version 7 (this alcal reads versions 1 and 2) (byte 12)");
+  std::string swapped = good;  // a writer of the other byte order
+  std::swap(swapped[8], swapped[11]);
+  std::swap(swapped[9], swapped[10]);
+  CHECK(error_of(swapped) ==
+        "m.alm: the file is big-endian (version 2 written in the other byte order); alcal model files are "
+        "little-endian on every machine (byte 12)");
   for (std::size_t cut : {std::size_t(10), std::size_t(30), good.size() / 2, good.size() - 1})
     CHECK(error_of(good.substr(0, cut)).find("truncated file") != std::string::npos);
   std::string flipped = good;
