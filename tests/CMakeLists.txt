@@ -18,3 +18,9 @@ include(doctest)
 doctest_discover_tests(alcal-tests)
 add_test(NAME "tools/experiment-parallel merges to the sequential summary"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_parallel_test.sh $<TARGET_FILE:alcal>)
+# A real one-node SLURM cluster (munge, slurmctld, slurmd) started by the test; exit 77
+# (skipped, with the reason printed) only where SLURM cannot start.
+add_test(NAME "tools/slurm/experiment.sbatch on a one-node SLURM cluster: scancel, resubmit, merge"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:alcal>)
+set_tests_properties("tools/slurm/experiment.sbatch on a one-node SLURM cluster: scancel, resubmit, merge"
+                     PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)
