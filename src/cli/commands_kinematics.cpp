@@ -37,17 +37,25 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
                    }});
   }
   {
-    auto* c = app.add_subcommand("sample", "Uniform random configurations within the limits (optionally labeled)");
+    auto* c = app.add_subcommand("sample",
+                                 "Uniform random configurations within the limits, or given ones "
+                                 "(--in), optionally labeled");
     struct Opts {
-      std::string robot, true_robot, scenario, out;
+      std::string robot, true_robot, scenario, in, out;
       long long n = 0;
       std::uint64_t seed = 1;
-      bool label = false;
+      bool label = false, noise_free = false;
       MeasurementNoise noise;
     };
     auto o = std::make_shared<Opts>();
     add_robot_option(c, o->robot);
-    c->add_option("--n", o->n, "number of configurations")->required()->check(CLI::Range(1LL, 100000000LL));
+    auto* n =
+        c->add_option("--n", o->n, "number of configurations")->check(CLI::Range(1LL, 100000000LL));
+    c->add_option(
+         "--in", o->in,
+         "label these configurations (CSV, q0..q6 [deg]) in row order instead of random ones")
+        ->check(CLI::ExistingFile)
+        ->excludes(n);
     c->add_option("--seed", o->seed, "random seed")->required();
     c->add_flag("--label", o->label, "append the measured pose (x,y,z,qw,qx,qy,qz) to each row");
     c->add_option("--true-robot", o->true_robot, "robot that produces the labels (default: --robot)")->check(CLI::ExistingFile);
@@ -60,21 +68,30 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
         ->excludes("--true-robot")
         ->excludes("--noise-pos")
         ->excludes("--noise-rot");
+    c->add_flag(
+        "--noise-free", o->noise_free,
+        "with --scenario: the exact poses of its true robot, without its noise (a test set)");
     c->add_option("--out", o->out, "output CSV")->required();
     out.push_back({c, [=] {
+                     if (o->n == 0 && o->in.empty()) throw ConfigError("--n or --in is required");
+                     if (o->noise_free && o->scenario.empty())
+                       throw ConfigError("--noise-free needs --scenario");
                      std::optional<Scenario> scenario;
                      if (!o->scenario.empty()) scenario = load_scenario(o->scenario);
                      const DhChain chain = scenario ? scenario->nominal : load_robot_or_default(o->robot);
                      Rng rng(o->seed);
                      Dataset d;
-                     d.Q = sample_configurations(chain, o->n, rng);
+                     d.Q = o->in.empty() ? sample_configurations(chain, o->n, rng)
+                                         : read_dataset(o->in, chain).Q;
                      if (o->label) {
                        const TrueRobot truth = scenario ? scenario->true_robot()
                                                : o->true_robot.empty() ? TrueRobot(chain) : TrueRobot(load_robot(o->true_robot));
                        if (truth.chain().dof() != chain.dof())
                          throw ConfigError("--true-robot " + o->true_robot + " has " + std::to_string(truth.chain().dof()) +
                                            " joints, --robot has " + std::to_string(chain.dof()));
-                       const MeasurementNoise noise = scenario ? scenario->noise : o->noise;
+                       const MeasurementNoise noise = o->noise_free ? MeasurementNoise{}
+                                                      : scenario    ? scenario->noise
+                                                                    : o->noise;
                        Rng noise_rng = rng.fork(1);
                        d.Y = measure_batch(truth, d.Q, noise, noise_rng);
                      } else if (!o->true_robot.empty() || !o->scenario.empty() || o->noise.position_mm > 0 ||

@@ -104,19 +104,26 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
                    }});
   }
   {
-    auto* c = app.add_subcommand("eval", "Errors of a model on a labeled test set");
+    auto* c = app.add_subcommand(
+        "eval", "Errors of a model, or of a robot description's kinematics, on a labeled test set");
     struct Opts {
       std::string model, test, robot;
     };
     auto o = std::make_shared<Opts>();
-    add_robot_option(c, o->robot, "robot description (for the joint limits)");
-    c->add_option("--model", o->model, "model file (.alm)")->required()->check(CLI::ExistingFile);
+    add_robot_option(c, o->robot,
+                     "robot description: the joint limits, and without --model the kinematics "
+                     "evaluated (e.g. from alcal identify)");
+    c->add_option("--model", o->model,
+                  "model file (.alm); omitted: the forward kinematics of --robot")
+        ->check(CLI::ExistingFile);
     c->add_option("--test", o->test, "labeled test set CSV")->required()->check(CLI::ExistingFile);
     out.push_back({c, [=] {
                      const DhChain robot = load_robot_or_default(o->robot);
-                     const Model model = load_model(o->model);
                      const Dataset d = read_dataset(o->test, robot, {.require_labels = true});
-                     const PoseErrors e = pose_errors(model.predict_poses(d.Q), d.Y);
+                     const Eigen::MatrixXd predicted =
+                         o->model.empty() ? robot.forward_batch(d.Q)
+                                          : load_model(o->model).predict_poses(d.Q);
+                     const PoseErrors e = pose_errors(predicted, d.Y);
                      fmt::print("samples,position_mm,angular_rad,geodesic_deg\n{},{:.6f},{:.6f},{:.6f}\n", d.size(),
                                 e.position_mm, e.angular_rad, e.geodesic_deg);
                      return 0;

@@ -1,8 +1,10 @@
-#include <filesystem>
-
 #include <doctest/doctest.h>
 
+#include <filesystem>
+
+#include "alcal/calib/metrics.hpp"
 #include "alcal/io/csv.hpp"
+#include "alcal/io/scenario_file.hpp"
 #include "test_support.hpp"
 
 using alcal::test::run_cli;
@@ -115,4 +117,42 @@ TEST_CASE("alcal sample --scenario labels with the scenario's true robot and noi
   check_cli_fails("sample --n 5 --seed 1 --scenario " + scenario + " --out " + d.file("x.csv"), "need --label", d.file("x.csv"));
   check_cli_fails("sample --n 5 --seed 1 --label --scenario " + scenario + " --noise-pos 1 --out " + d.file("x.csv"),
                   "--noise-pos excludes --scenario", d.file("x.csv"));
+}
+
+TEST_CASE(
+    "alcal sample --in measures given configurations, --noise-free exactly, and eval scores a "
+    "robot's kinematics") {
+  TempDir d("cli-sample-in");
+  const std::string scenario = alcal::test::data_path("scenarios/compliant.toml");
+  REQUIRE(run_cli("sample --n 60 --seed 5 --out " + d.file("q.csv")).status == 0);
+  REQUIRE(run_cli("sample --in " + d.file("q.csv") + " --seed 1 --label --scenario " + scenario +
+                  " --out " + d.file("noisy.csv"))
+              .status == 0);
+  REQUIRE(run_cli("sample --in " + d.file("q.csv") + " --seed 1 --label --noise-free --scenario " +
+                  scenario + " --out " + d.file("exact.csv"))
+              .status == 0);
+  const alcal::Scenario s = alcal::load_scenario(scenario);
+  const auto q = alcal::read_dataset(d.file("q.csv"), s.nominal);
+  const auto exact = alcal::read_dataset(d.file("exact.csv"), s.nominal),
+             noisy = alcal::read_dataset(d.file("noisy.csv"), s.nominal);
+  CHECK((exact.Q - q.Q).cwiseAbs().maxCoeff() < 1e-12);  // the given configurations, in their order
+  CHECK((exact.Y - s.true_robot().poses(q.Q)).cwiseAbs().maxCoeff() < 1e-9);
+  const double noise_mm = (noisy.Y.topRows(3) - exact.Y.topRows(3)).colwise().norm().mean();
+  CHECK(noise_mm > 0.05);  // 0.1 mm per axis: about 0.16 mm
+  CHECK(noise_mm < 0.4);
+
+  // Without --model, eval scores --robot's forward kinematics (here the nominal robot's).
+  const auto r = run_cli("eval --test " + d.file("exact.csv"));
+  REQUIRE(r.status == 0);
+  const alcal::PoseErrors want = alcal::pose_errors(s.nominal.forward_batch(q.Q), exact.Y);
+  const auto row = r.output.substr(r.output.find('\n') + 1);
+  CHECK(std::stod(row.substr(row.find(',') + 1)) ==
+        doctest::Approx(want.position_mm).epsilon(1e-5));
+  CHECK(want.position_mm > 5.0);
+
+  check_cli_fails("sample --seed 1 --out " + d.file("x.csv"), "--n or --in", d.file("x.csv"));
+  check_cli_fails("sample --n 5 --in " + d.file("q.csv") + " --seed 1 --out " + d.file("x.csv"),
+                  "excludes", d.file("x.csv"));
+  check_cli_fails("sample --n 5 --seed 1 --label --noise-free --out " + d.file("x.csv"),
+                  "--noise-free needs --scenario", d.file("x.csv"));
 }
