@@ -24,3 +24,12 @@ add_test(NAME "tools/slurm/experiment.sbatch on a one-node SLURM cluster: scance
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:alcal>)
 set_tests_properties("tools/slurm/experiment.sbatch on a one-node SLURM cluster: scancel, resubmit, merge"
                      PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)
+if(TARGET alcal)
+  add_test(NAME "docs/cli.md is what tools/gen-cli-docs makes of the current alcal --help"
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tools/gen-cli-docs $<TARGET_FILE:alcal> --check)
+  # The real-robot walkthrough (docs/real-robot.md) at a small size: every round must lower
+  # the hybrid model's error on the true robot, the last one 20 times below the nominal's.
+  add_test(NAME "tools/walkthrough: every round improves the calibrated model of the stand-in robot"
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tools/walkthrough --alcal $<TARGET_FILE:alcal> --rounds 25,25,50
+                   --pool 2000 --test 300 --out ${CMAKE_CURRENT_BINARY_DIR}/walkthrough --check 20)
+endif()
