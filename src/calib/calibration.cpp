@@ -261,7 +261,7 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
         residual.threads = c.threads;
         residual.epochs = epochs_for_steps(c.preset.residual_steps, long(TQ.cols()), residual.batch_size);
         // A new correction network each batch (the scale of the corrections kept): better
-        // than continuing from the last one (README, "Calibrating a realistic robot").
+        // than continuing from the last one (docs/model-kinds.md).
         Rng fresh = stream(kInit).fork(std::uint64_t(it));
         const Standardizer scale = model.output;
         model = hybrid_model(c.preset.network, Qs, *model.base, fresh);

@@ -38,8 +38,8 @@ Preset preset_by_name(const std::string& name) {
   Preset p = thesis();
   if (name == "thesis") return p;
   if (name == "thesis-as-reported") {
-    // ../shared/notes/thesis-protocol.md: lr 1e-3 / 1e-5 and dropout off in training
-    // give the thesis's reported level (about 11 mm -> 8.7 mm).
+    // The printed protocol with lr 1e-3 / 1e-5 and dropout off in training reaches the
+    // error level the thesis reports (docs/reproducing-the-thesis.md).
     p.name = name;
     p.pretrain.learning_rate = 1e-3;
     p.calibrate.learning_rate = 1e-5;
@@ -47,7 +47,7 @@ Preset preset_by_name(const std::string& name) {
     return p;
   }
   if (name == "default") {
-    // Ours (README, "The default preset"): simulation is free, so pretrain on many
+    // Ours (docs/model-kinds.md, "Presets"): simulation is free, so pretrain on many
     // nominal samples with a fast cosine-annealed Adam; calibrate by short fine-tuning
     // on the measured set plus a replay of pretraining samples, so that a few hundred
     // measurements refine the map instead of overwriting it. A light dropout (0.05,

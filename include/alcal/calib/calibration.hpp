@@ -5,7 +5,7 @@
 // training set, train on the whole training set and evaluate on a fixed test set of
 // random configurations of the true robot. Repetitions use seeds s, s+1, ...
 //
-// Model kinds (README, "Calibrating a realistic robot"):
+// Model kinds (docs/model-kinds.md):
 //   mlp    — the thesis: the network predicts the pose, pretrained on the nominal robot.
 //   hybrid — the network predicts the correction of a kinematic model's pose: the DH
 //            parameters identified from the measured poses so far (or the nominal robot);

@@ -3,7 +3,7 @@
 //   thesis              — every number printed in the thesis (Tables 4.3, 4.4, §4.2–4.5).
 //   thesis-as-reported  — the same protocol with the learning rates and no dropout in
 //                         training, which reproduce the error level the thesis reports
-//                         (see README, "The thesis presets").
+//                         (see docs/reproducing-the-thesis.md).
 //   default             — ours: chosen to beat the thesis on error and time.
 #include <string>
 #include <vector>

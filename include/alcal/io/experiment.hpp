@@ -22,7 +22,7 @@
 //   # route (bool: measure each batch along a short route), stopping rules max_poses,
 //   # target_mm, plateau_percent, plateau_batches, uncertainty_below, and mcd-diverse's
 //   # diverse_m and uncertainty_weight, movement_penalty
-//   # Realistic studies (README, "Calibrating a realistic robot"):
+//   # Realistic studies (docs/studies/realistic-robot.md):
 //   # scenarios = ["scenarios/compliant.toml"] (relative to the grid file; instead of
 //   # robot, true_robot and noise), model_kinds = ["mlp", "hybrid", "dh"],
 //   # hybrid_base = "identified" | "nominal", and pose_counts = [25, 50, 100] (measured

@@ -4,7 +4,7 @@
 // express, and measurement noise when labeling. All magnitudes default to zero, the
 // thesis's setting (labels from the nominal model).
 //
-// Non-geometric errors (README, "Calibrating a realistic robot"). Commanded angles q
+// Non-geometric errors (docs/model-kinds.md). Commanded angles q
 // (what the encoders report) become the angles the joints really have:
 //   q1_j = q_j + e_j(q_j) + b_j·s_j/2
 //   e_j(q) = sum_h A_jh · sin(h·q + phi_jh)           encoder error, h = 1..H
