@@ -14,3 +14,8 @@ if(ALCAL_BENCH_TORCH)
   target_sources(alcal-bench PRIVATE torch_peer.cpp)
   target_link_libraries(alcal-bench PRIVATE ${TORCH_LIBRARIES})
 endif()
+# Scale entries (pools of 10^7, DIRECT to 10^7 evaluations; minutes and GBs): their own
+# executable, one entry per process (tools/scale-bench), so the peak RSS is the entry's.
+add_executable(alcal-scale-bench scale.cpp)
+target_link_libraries(alcal-scale-bench PRIVATE alcal_io benchmark::benchmark_main)
+alcal_warnings(alcal-scale-bench)
