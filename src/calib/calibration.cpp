@@ -50,8 +50,27 @@ void validate(const CalibrationConfig& c) {
     if (c.batch < 1) fail("batch", std::to_string(c.batch), "must be >= 1");
     if (c.iterations < 1) fail("iterations", std::to_string(c.iterations), "must be >= 1");
   }
-  if (c.model_kind == ModelKind::Dh && c.method != Method::Random && c.method != Method::Gsx)
-    fail("method", to_string(c.method), "model kind dh has no network to predict with or drop out of: use random or gsx");
+  if (c.model_kind == ModelKind::Dh && c.method != Method::Random && c.method != Method::Gsx && !is_design_method(c.method))
+    fail("method", to_string(c.method),
+         "model kind dh has no network to predict with or drop out of: use random, gsx, maxdet or bait");
+  if (!is_design_method(c.method) && c.design.features != FeatureMap::Auto)
+    fail("design.features", to_string(c.design.features), "only maxdet and bait use features");
+  if (c.model_kind == ModelKind::Mlp && is_design_method(c.method)) {
+    if (c.design.features == FeatureMap::Jacobian)
+      fail("design.features", "jacobian", "model kind mlp has no DH model to linearize: use model kind dh or hybrid");
+    fail("method", to_string(c.method),
+         "its features (auto: jacobian) need a DH model, and model kind mlp has none: use model kind dh or hybrid");
+  }
+  if (c.model_kind == ModelKind::Hybrid && c.hybrid_on_nominal && is_design_method(c.method))
+    fail("method", to_string(c.method), "hybrid on the nominal base identifies no DH parameters to design for");
+  if (is_design_method(c.method)) {
+    try {
+      validate(c.design);
+    } catch (const ConfigError& e) {
+      const std::string msg = e.what();
+      throw ConfigError("design." + msg.substr(msg.find("::") + 2));
+    }
+  }
   if (c.model_kind == ModelKind::Dh && c.stopping.uncertainty_below > 0)
     fail("uncertainty_below", std::to_string(c.stopping.uncertainty_below), "model kind dh has no MC-dropout uncertainty");
   if (c.preset.calibrate_min_steps < 0)
@@ -182,7 +201,7 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
       report(it, 0, 0, "select");
       auto t0 = std::chrono::steady_clock::now();
       const SelectionInputs in{TQ.cols() ? &TQ : nullptr, TY.cols() ? &TY : nullptr,
-                               c.model_kind == ModelKind::Dh ? nullptr : &model, &labeler};
+                               c.model_kind == ModelKind::Dh ? nullptr : &model, &labeler, identify ? &identified : nullptr};
       Selection s;
       // The settings pool and query selectors share.
       // A new hybrid network is the zero correction, without MC-dropout uncertainty:
@@ -193,6 +212,9 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
         opts.input_scale = scale;
         opts.mc_passes = c.preset.mc_passes;
         opts.movement_penalty = c.movement_penalty;
+        opts.design = c.design;
+        if (c.noise.position_mm > 0) opts.design.jacobian.position_sigma_mm = c.noise.position_mm;
+        if (c.noise.rotation_deg > 0) opts.design.jacobian.rotation_sigma_rad = c.noise.rotation_deg * 3.14159265358979323846 / 180;
       };
       if (pool) {
         SelectorOptions so;
@@ -294,6 +316,15 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
       rec.seconds_train = seconds_since(t0);
       report(it, 0, 0, "eval");
       evaluate(rec);
+      if (c.model_kind == ModelKind::Dh) {
+        JacobianFeatureOptions jo;
+        if (c.noise.position_mm > 0) jo.position_sigma_mm = c.noise.position_mm;
+        if (c.noise.rotation_deg > 0) jo.rotation_sigma_rad = c.noise.rotation_deg * 3.14159265358979323846 / 180;
+        const Eigen::MatrixXd basis = Qtest.leftCols(std::min<Eigen::Index>(500, Qtest.cols()));
+        const LinearizedError p = predicted_position_error(JacobianFeatures(identified, basis, jo), TQ, Qtest, c.threads);
+        rec.predicted_mm = p.mean_position_mm;
+        rec.predicted_rms_mm = p.rms_position_mm;
+      }
       if (VQ.cols() > 0) {
         rec.validation_mm = pose_errors(predict(VQ), VY).position_mm;
         validation_history.push_back(rec.validation_mm);

@@ -22,6 +22,21 @@ std::string timing_path(const std::string& results) {
   return (p.parent_path() / (p.stem().string() + ".timing.csv")).string();
 }
 
+std::string linearized_path(const std::string& results) {
+  const std::filesystem::path p(results);
+  return (p.parent_path() / (p.stem().string() + ".linearized.csv")).string();
+}
+
+// Model kind dh: the measured test error beside the linearized identification's prediction.
+std::string linearized_table(const std::vector<IterationRecord>& records) {
+  std::string s = "rep,iteration,n_train,position_mm,predicted_mm,predicted_rms_mm\n";
+  for (const auto& r : records)
+    if (r.iteration > 0)
+      s += fmt::format("{},{},{},{:.17g},{:.17g},{:.17g}\n", r.repetition, r.iteration, r.n_train, r.errors.position_mm,
+                       r.predicted_mm, r.predicted_rms_mm);
+  return s;
+}
+
 void print_table(const std::vector<IterationRecord>& records) {
   fmt::print("{:>9} {:>8} {:>22} {:>22} {:>22} {:>12} {:>9}\n", "iteration", "n_train", "position [mm]", "angular [rad]",
              "geodesic [deg]", "travel [deg]", "time [s]");
@@ -37,10 +52,11 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
   auto* c = app.add_subcommand("calibrate", "Active-learning calibration of a simulated robot (thesis §4.5)");
   struct Opts {
     std::string preset = "default", method = "gsx", mode = "pool", robot, true_robot, optimizer = "direct", out;
-    std::string scenario, model_kind = "mlp", hybrid_base = "identified";
+    std::string scenario, model_kind = "mlp", hybrid_base = "identified", features = "auto";
     std::vector<long> pose_counts;
     long batch = 250, pool = 20000, evals = 2000, diverse_m = 0;
-    double uncertainty_weight = 1.0, movement_penalty = 0;
+    double uncertainty_weight = 1.0, movement_penalty = 0, design_ridge = 1e-3;
+    long bait_targets = 2000;
     int iterations = 5, reps = 1, threads = 1;
     double seconds = 0;
     std::uint64_t seed = 1;
@@ -51,7 +67,14 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
   };
   auto o = std::make_shared<Opts>();
   c->add_option("--preset", o->preset, "thesis | thesis-as-reported | default")->capture_default_str();
-  c->add_option("--method", o->method, "random | gsx | igs | mcd | mcd-diverse")->capture_default_str();
+  c->add_option("--method", o->method, "random | gsx | igs | mcd | mcd-diverse | maxdet | bait")->capture_default_str();
+  c->add_option("--features", o->features,
+                "maxdet, bait: feature map, auto | jacobian (the identified DH model's pose Jacobian; model kinds dh, hybrid)")
+      ->capture_default_str();
+  c->add_option("--ridge", o->design_ridge, "maxdet, bait: prior precision, relative to one candidate's information")
+      ->capture_default_str();
+  c->add_option("--bait-targets", o->bait_targets, "bait: pool points whose mean predicted variance it reduces (0: all)")
+      ->capture_default_str();
   c->add_option("--mode", o->mode, "pool | query")->capture_default_str();
   c->add_option("--batch", o->batch, "configurations measured per iteration (k)")->capture_default_str();
   c->add_option("--iterations", o->iterations, "iterations")->capture_default_str();
@@ -112,7 +135,10 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
       ->check(CLI::Range(1L, 100000000L));
   c->add_option("--threads", o->threads, "threads for selectors and predictions (results do not depend on it)")
       ->check(CLI::Range(1, 256));
-  c->add_option("--out", o->out, "results CSV (timings go to <name>.timing.csv beside it)")->required();
+  c->add_option("--out", o->out,
+                "results CSV (timings go to <name>.timing.csv beside it; model kind dh: the linearized prediction to "
+                "<name>.linearized.csv)")
+      ->required();
   out.push_back({c, [=] {
     CalibrationConfig cfg;
     cfg.preset = preset_by_name(o->preset);
@@ -139,6 +165,13 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
     cfg.diverse_candidates = o->diverse_m;
     cfg.uncertainty_weight = o->uncertainty_weight;
     cfg.movement_penalty = o->movement_penalty;
+    try {
+      cfg.design.features = feature_map_from_string(o->features);
+    } catch (const ConfigError& e) {
+      throw ConfigError(std::string("--features: ") + e.what());
+    }
+    cfg.design.ridge = o->design_ridge;
+    cfg.design.bait_targets = o->bait_targets;
     cfg.noise = o->noise;
     cfg.threads = o->threads;
     std::optional<Scenario> scenario;
@@ -149,7 +182,8 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
     auto rename = [](const std::string& m) {
       return m == "batch" ? "--batch" : m == "iterations" ? "--iterations" : m == "pool_size" ? "--pool-size"
            : m == "repetitions" ? "--reps" : m == "query_evaluations" ? "--evals" : m == "pose_counts" ? "--pose-counts"
-           : m == "method" ? "--method" : "";
+           : m == "method" ? "--method" : m == "design.ridge" ? "--ridge" : m == "design.features" ? "--features" : m == "design.bait_targets" ? "--bait-targets"
+           : "";
     };
     try {
       validate(cfg);
@@ -174,6 +208,7 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
                       scenario ? std::filesystem::path(o->scenario).stem().string() : "none", o->model_kind};
     write_file_atomically(o->out, results_header() + results_rows(key, records));
     write_file_atomically(timing_path(o->out), timing_header() + timing_rows(key, records));
+    if (cfg.model_kind == ModelKind::Dh) write_file_atomically(linearized_path(o->out), linearized_table(records));
     fmt::print("{} {} calibration, model {}{}, preset {}, {}, {} repetition(s); mean ± SEM on {} test poses:\n", o->method,
                o->mode, o->model_kind, scenario ? ", scenario " + scenario->name : "", o->preset,
                cfg.pose_counts.empty() ? fmt::format("batch {}", o->batch) : "pose-count schedule", o->reps, cfg.test_size);
@@ -184,7 +219,8 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
                    r.repetition, r.stopped_by, r.iteration, r.n_train,
                    std::isnan(r.validation_mm) ? "" : fmt::format(", held-out error {:.3f} mm", r.validation_mm),
                    r.errors.position_mm);
-    fmt::print("wrote {} and {}\n", o->out, timing_path(o->out));
+    fmt::print("wrote {} and {}{}\n", o->out, timing_path(o->out),
+               cfg.model_kind == ModelKind::Dh ? " (and the linearized prediction: " + linearized_path(o->out) + ")" : "");
     return 0;
   }});
   register_experiment_commands(app, out);

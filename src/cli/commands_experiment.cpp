@@ -67,6 +67,7 @@ CalibrationConfig cell_config(const ExperimentGrid& g, const Cell& c, const Meas
   cfg.threads = g.threads;
   cfg.model_kind = model_kind_from_string(c.model);
   cfg.hybrid_on_nominal = g.hybrid_on_nominal;
+  if (is_design_method(cfg.method)) cfg.design = g.design;  // the others take no features
   if (c.batch == 0) cfg.pose_counts.assign(g.pose_counts.begin(), g.pose_counts.end());
   return cfg;
 }

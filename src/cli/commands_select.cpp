@@ -17,7 +17,9 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
   auto* c = app.add_subcommand("select", "Choose the next configurations to measure (pool or query-synthesis mode)");
   struct Opts {
     std::string method = "gsx", mode = "pool", pool, labeled, model, labels, robot, true_robot, out;
-    std::string optimizer = "direct", order = "pick";
+    std::string optimizer = "direct", order = "pick", features = "auto";
+    double ridge = 1e-3;
+    long bait_targets = 2000;
     long k = 0, evals = 2000, diverse_m = 0;
     double uncertainty_weight = 1.0, movement_penalty = 0;
     double seconds = 0;
@@ -27,7 +29,14 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
     MeasurementNoise noise;
   };
   auto o = std::make_shared<Opts>();
-  c->add_option("--method", o->method, "random | gsx | igs | mcd | mcd-diverse")->capture_default_str();
+  c->add_option("--method", o->method, "random | gsx | igs | mcd | mcd-diverse | maxdet | bait")->capture_default_str();
+  c->add_option("--features", o->features,
+                "maxdet, bait: feature map, auto | jacobian (the pose Jacobian w.r.t. the identifiable DH parameters of --robot)")
+      ->capture_default_str();
+  c->add_option("--ridge", o->ridge, "maxdet, bait: prior precision, relative to one candidate's information")
+      ->capture_default_str();
+  c->add_option("--bait-targets", o->bait_targets, "bait: pool points whose mean predicted variance it reduces (0: all)")
+      ->capture_default_str();
   c->add_option("--diverse-m", o->diverse_m, "mcd-diverse: candidates (the m most uncertain; default 5k)")->check(CLI::NonNegativeNumber);
   c->add_option("--movement-penalty", o->movement_penalty, "cost-sensitive selection: utility - lambda * ||dq|| [per rad]")
       ->check(CLI::NonNegativeNumber);
@@ -55,6 +64,20 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
   c->add_option("--out", o->out, "picks CSV: index (pool mode), q0..q6 [deg], and for igs the labels obtained")->required();
   out.push_back({c, [=] {
     const Method method = method_from_string(o->method);
+    DesignSettings design;
+    try {
+      design.features = feature_map_from_string(o->features);
+    } catch (const ConfigError& e) {
+      throw ConfigError(std::string("--features: ") + e.what());
+    }
+    if (design.features != FeatureMap::Auto && !is_design_method(method))
+      throw ConfigError("--features " + o->features + ": only --method maxdet and bait use features");
+    if (!(o->ridge > 0)) throw ConfigError("--ridge " + std::to_string(o->ridge) + ": must be > 0");
+    if (o->bait_targets < 0) throw ConfigError("--bait-targets " + std::to_string(o->bait_targets) + ": must be >= 0");
+    design.ridge = o->ridge;
+    design.bait_targets = o->bait_targets;
+    if (o->noise.position_mm > 0) design.jacobian.position_sigma_mm = o->noise.position_mm;
+    if (o->noise.rotation_deg > 0) design.jacobian.rotation_sigma_rad = o->noise.rotation_deg * 3.14159265358979323846 / 180;
     if (o->mode != "pool" && o->mode != "query") throw ConfigError("--mode: unknown value '" + o->mode + "' (valid: pool, query)");
     const bool pool_mode = o->mode == "pool";
     const DhChain robot = load_robot_or_default(o->robot);
@@ -85,7 +108,9 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
       labeler = std::make_unique<SimulatedLabeler>(o->true_robot.empty() ? robot : load_robot(o->true_robot), o->noise,
                                                    rng.fork(1).key());
     }
-    const SelectionInputs in{T.size() ? &T.Q : nullptr, T.size() ? &T.Y : nullptr, model ? &*model : nullptr, labeler.get()};
+    // maxdet and bait linearize --robot: the current estimate (e.g. an identified robot).
+    const SelectionInputs in{T.size() ? &T.Q : nullptr, T.size() ? &T.Y : nullptr, model ? &*model : nullptr, labeler.get(),
+                             &robot};
     Eigen::VectorXd scale;
     if (o->normalize) scale = (robot.upper() - robot.lower()).cwiseInverse();
     Selection s;
@@ -98,12 +123,14 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
       so.diverse_candidates = o->diverse_m;
       so.uncertainty_weight = o->uncertainty_weight;
       so.movement_penalty = o->movement_penalty;
+      so.design = design;
       s = select_from_pool(so, pool, in, o->k, rng);
     } else {
       QueryOptions qo;
       qo.method = method;
       qo.input_scale = scale;
       qo.movement_penalty = o->movement_penalty;
+      qo.design = design;
       qo.minimizer = minimizer_by_name(o->optimizer, qo.direct.mode);
       if (o->seconds > 0) {
         qo.direct.max_evaluations = 0;

@@ -29,10 +29,10 @@ std::string num(double v) {
 }
 
 int method_rank(const std::string& m) {
-  static const char* order[] = {"random", "gsx", "igs", "mcd"};
-  for (int i = 0; i < 4; ++i)
+  static const char* order[] = {"random", "gsx", "igs", "mcd", "maxdet", "bait"};
+  for (int i = 0; i < 6; ++i)
     if (m == order[i]) return i;
-  return 4;
+  return 6;
 }
 
 }  // namespace
@@ -46,7 +46,8 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
                                               "pretrain_samples", "pretrain_epochs", "train_epochs", "route",
                                               "max_poses", "target_mm", "plateau_percent", "plateau_batches",
                                               "uncertainty_below", "diverse_m", "uncertainty_weight", "movement_penalty",
-                                              "scenarios", "model_kinds", "hybrid_base", "pose_counts", "replay_ratio", "train_steps"};
+                                              "scenarios", "model_kinds", "hybrid_base", "pose_counts", "replay_ratio", "train_steps",
+                                              "features", "ridge", "bait_targets"};
   for (auto&& [k, v] : root)
     if (!known.count(std::string(k.str()))) r.fail(v, "unknown field '" + std::string(k.str()) + "'");
   ExperimentGrid g;
@@ -171,6 +172,14 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   if (base != "identified" && base != "nominal")
     r.fail(*root.get("hybrid_base"), "field 'hybrid_base': unknown value '" + base + "' (valid: identified, nominal)");
   g.hybrid_on_nominal = base == "nominal";
+  if (const toml::node* n = root.get("features")) try {
+      g.design.features = feature_map_from_string(r.string(root, "features", "auto"));
+    } catch (const ConfigError& e) {
+      r.fail(*n, std::string("field 'features': ") + e.what());
+    }
+  g.design.ridge = r.number(root, "ridge", g.design.ridge);
+  if (!(g.design.ridge > 0)) r.fail(*root.get("ridge"), "field 'ridge' must be > 0");
+  g.design.bait_targets = r.integer<long>(root, "bait_targets", long(g.design.bait_targets), 0);
   return g;
 }
 
@@ -191,8 +200,11 @@ std::vector<Cell> grid_cells(const ExperimentGrid& g) {
           const std::vector<long> pools = mode == "pool" ? g.pools : std::vector<long>{0};
           for (long pool : pools)
             for (const auto& method : g.methods) {
-              // DH identification has no network: only random and gsx select for it.
-              if (model == "dh" && method != "random" && method != "gsx") continue;
+              // DH identification has no network: only random, gsx and the design selectors
+              // select for it; the plain MLP has no DH model for the design selectors.
+              const bool design = method == "maxdet" || method == "bait";
+              if (model == "dh" && method != "random" && method != "gsx" && !design) continue;
+              if (model == "mlp" && design) continue;
               for (int rep = 0; rep < g.repetitions; ++rep)
                 cells.push_back({method, mode, b.size, pool, b.iterations, rep, scenario, name, model});
             }

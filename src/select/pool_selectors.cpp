@@ -6,6 +6,7 @@
 #include "alcal/core/error.hpp"
 #include "alcal/nn/mc_dropout.hpp"
 #include "alcal/select/selector.hpp"
+#include "design_selection.hpp"
 #include "selection_checks.hpp"
 
 namespace alcal {
@@ -23,7 +24,9 @@ Method method_from_string(const std::string& s) {
   if (s == "igs") return Method::Igs;
   if (s == "mcd") return Method::Mcd;
   if (s == "mcd-diverse") return Method::McdDiverse;
-  throw ConfigError("unknown method '" + s + "' (valid: random, gsx, igs, mcd, mcd-diverse)");
+  if (s == "maxdet") return Method::MaxDet;
+  if (s == "bait") return Method::Bait;
+  throw ConfigError("unknown method '" + s + "' (valid: random, gsx, igs, mcd, mcd-diverse, maxdet, bait)");
 }
 
 std::string to_string(Method m) {
@@ -33,6 +36,8 @@ std::string to_string(Method m) {
     case Method::Igs: return "igs";
     case Method::Mcd: return "mcd";
     case Method::McdDiverse: return "mcd-diverse";
+    case Method::MaxDet: return "maxdet";
+    case Method::Bait: return "bait";
   }
   return "?";
 }
@@ -163,6 +168,10 @@ Selection select_from_pool(const SelectorOptions& o, Pool& pool, const Selection
   Selection s;
   const Eigen::Index nT = in.labeled_Q ? in.labeled_Q->cols() : 0;
   switch (o.method) {
+    case Method::MaxDet:
+    case Method::Bait:
+      s = select_by_design(o, pool, in, k, rng);
+      break;
     case Method::Random: {
       for (Eigen::Index i = 0; i < k; ++i) {
         const Eigen::Index n = nth_available(pool, Eigen::Index(rng.below(std::uint64_t(pool.available()))));

@@ -4,6 +4,7 @@
 
 #include "alcal/core/error.hpp"
 #include "alcal/select/query_selector.hpp"
+#include "design_selection.hpp"
 #include "selection_checks.hpp"
 
 namespace alcal {
@@ -43,6 +44,7 @@ Selection synthesize_queries(const QueryOptions& o, const Eigen::VectorXd& lower
   if (o.method == Method::McdDiverse)
     throw ConfigError("mcd-diverse is a pool-mode selector (query mode synthesizes one point at a time; use mcd)");
   const BoxMinimizer minimize = o.minimizer ? o.minimizer : BoxMinimizer(direct_minimize);
+  if (is_design_method(o.method)) return synthesize_by_design(o, minimize, lower, upper, in, k, rng);
   const bool igs = o.method == Method::Igs;
   auto scaled = [&](const Eigen::VectorXd& q) -> Eigen::VectorXd {
     return o.input_scale.size() ? Eigen::VectorXd(q.cwiseProduct(o.input_scale)) : q;

@@ -98,7 +98,7 @@ TEST_CASE("model kind settings are checked") {
   const Scenario s = load_scenario(test::data_path("scenarios/geometric.toml"));
   auto c = realistic_config(ModelKind::Dh, Method::Igs, s);
   CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
-                       "method = igs; model kind dh has no network to predict with or drop out of: use random or gsx",
+                       "method = igs; model kind dh has no network to predict with or drop out of: use random, gsx, maxdet or bait",
                        ConfigError);
   c = realistic_config(ModelKind::Hybrid, Method::Random, s);
   c.pose_counts = {10, 10};

@@ -184,7 +184,7 @@ TEST_CASE("selectors reject impossible requests with clear errors") {
                        "the labeled set has 6 joints, the pool 7", ConfigError);
   Pool empty(Eigen::MatrixXd(7, 0));
   CHECK_THROWS_WITH_AS(select_from_pool(o, empty, {}, 1, rng), "the pool is empty", ConfigError);
-  CHECK_THROWS_WITH_AS(method_from_string("best"), "unknown method 'best' (valid: random, gsx, igs, mcd, mcd-diverse)", ConfigError);
+  CHECK_THROWS_WITH_AS(method_from_string("best"), "unknown method 'best' (valid: random, gsx, igs, mcd, mcd-diverse, maxdet, bait)", ConfigError);
 }
 
 TEST_CASE("batch-diverse McD: m = k is McD's batch, m = N without uncertainty weight is GSx") {

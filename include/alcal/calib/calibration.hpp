@@ -54,6 +54,10 @@ struct CalibrationConfig {
   Eigen::Index diverse_candidates = 0;  // mcd-diverse: m (0: 5·batch)
   double uncertainty_weight = 1.0;      // mcd-diverse: w
   double movement_penalty = 0;          // cost-sensitive selection λ (SelectorOptions::movement_penalty)
+  // maxdet and bait: features and criterion settings. Their jacobian features linearize
+  // the identified DH model (dh; the base of hybrid) with rows weighted by 1/σ of `noise`
+  // (a zero σ: the scenarios' 0.1 mm and 0.05°).
+  DesignSettings design;
   bool route_batches = false;       // measure each batch along a short route (short_route), not in pick order
   MeasurementNoise noise;           // on the labels of the true robot
   StoppingRules stopping;           // optional early stops (iterations stays the maximum)
@@ -72,6 +76,10 @@ struct IterationRecord {
   double validation_mm = std::numeric_limits<double>::quiet_NaN();  // held-out measured poses (validation rules)
   double uncertainty = std::numeric_limits<double>::quiet_NaN();    // McD mean pool uncertainty (uncertainty rule)
   std::string stopped_by;  // the stopping rule that ended the repetition here, if any
+  // Model kind dh: the linearized identification's prediction of position_mm (and its
+  // rms) from the measured configurations alone (predicted_position_error).
+  double predicted_mm = std::numeric_limits<double>::quiet_NaN();
+  double predicted_rms_mm = std::numeric_limits<double>::quiet_NaN();
   double travel_deg = 0;  // joint travel Σ|Δq| [deg] measuring this batch, from the previous measured configuration
   double seconds_select = 0, seconds_label = 0, seconds_train = 0, seconds_eval = 0;
 };

@@ -27,6 +27,8 @@
 //   # robot, true_robot and noise), model_kinds = ["mlp", "hybrid", "dh"],
 //   # hybrid_base = "identified" | "nominal", and pose_counts = [25, 50, 100] (measured
 //   # poses after each iteration) instead of the [[batch]] tables
+//   # Design selectors (docs/selectors.md): features = "auto" | "jacobian", ridge,
+//   # bait_targets
 #include <string>
 #include <vector>
 
@@ -61,6 +63,7 @@ struct ExperimentGrid {
   std::vector<std::string> model_kinds{"mlp"};
   bool hybrid_on_nominal = false;
   std::vector<long> pose_counts;   // set: one schedule instead of the batches (Batch size 0)
+  DesignSettings design;           // maxdet, bait: features, ridge, bait_targets
 };
 
 // Throws ConfigError naming the file, line and field: unknown keys, an unknown method,
@@ -79,7 +82,8 @@ struct Cell {
   CellKey key() const { return {method, mode, batch, pool, scenario.empty() ? "none" : scenario_name, model}; }
 };
 // Every cell of the grid in a fixed order (scenario, model, mode, batch, pool, method, rep);
-// model kind dh runs only with the methods that need no network (random, gsx).
+// model kind dh runs only with the methods that need no network (random, gsx, maxdet,
+// bait); model kind mlp not with maxdet and bait (no DH model for their features).
 std::vector<Cell> grid_cells(const ExperimentGrid& g);
 
 // One parsed row of a results table.

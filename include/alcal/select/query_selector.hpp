@@ -7,6 +7,9 @@
 //   iGS    — u(θ) = min over T ∪ B of ||θ - θ_r|| · ||y_r - f(θ)||      (Eq. 3.40)
 //   McD    — u(θ) = summed std of T stochastic passes at θ, with the dropout masks
 //            fixed for that query, so DIRECT sees a deterministic function (Eq. 3.42).
+//   MaxDet, BAIT — u(θ) = the design gain of measuring θ next (greedy_design.hpp), on
+//            jacobian features at the current estimate; a seeded uniform sample of the box
+//            stands in for the pool (identifiable subspace, ridge scale, BAIT's target).
 // GSx and iGS pick the first point at random when T ∪ B is empty (thesis §4.3).
 #include <functional>
 
@@ -30,6 +33,7 @@ struct QueryOptions {
   Eigen::VectorXd input_scale;  // as SelectorOptions::input_scale
   int mc_passes = 25;
   double movement_penalty = 0;  // as SelectorOptions::movement_penalty
+  DesignSettings design;        // maxdet, bait
 };
 
 // Synthesizes k configurations in the box [lower, upper] (size dof, [rad]). iGS labels

@@ -11,6 +11,13 @@
 //            stochastic passes, computed once per batch.
 //   McD-diverse — a non-redundant McD batch (pool mode): the m most uncertain points,
 //            then farthest-point selection among them maximizing min-distance · u^w.
+//   MaxDet  — D-optimal design (greedy_design.hpp) on block features of the model: each
+//            pick maximizes log det of the information added to that of T ∪ B.
+//   BAIT    — I-optimal design: each pick most reduces the mean predicted variance over
+//            the pool (a seeded subsample of it).
+// Feature maps of MaxDet and BAIT: `jacobian` (jacobian_features.hpp), the pose Jacobian
+// with respect to the identifiable DH parameters at the current estimate
+// (SelectionInputs::kinematics), re-linearized at every call; `auto` picks it.
 // GSx and iGS keep each pool point's current minimum and update it with the newly
 // picked point only: O(N·d) time per pick and O(N) memory, never an N×N matrix.
 // Argmax ties go to the lowest pool index, so every thread count gives the same picks.
@@ -21,14 +28,31 @@
 
 #include "alcal/core/rng.hpp"
 #include "alcal/nn/model.hpp"
+#include "alcal/select/jacobian_features.hpp"
 #include "alcal/select/labeler.hpp"
 
 namespace alcal {
 
-enum class Method { Random, Gsx, Igs, Mcd, McdDiverse };
-// "random", "gsx", "igs", "mcd", "mcd-diverse"; throws ConfigError
+enum class Method { Random, Gsx, Igs, Mcd, McdDiverse, MaxDet, Bait };
+// "random", "gsx", "igs", "mcd", "mcd-diverse", "maxdet", "bait"; throws ConfigError
 Method method_from_string(const std::string& name);
 std::string to_string(Method m);
+// maxdet and bait: the selectors that value a pose by the information of its features.
+inline bool is_design_method(Method m) { return m == Method::MaxDet || m == Method::Bait; }
+
+// The features a design selector measures information in.
+enum class FeatureMap { Auto, Jacobian };
+FeatureMap feature_map_from_string(const std::string& name);  // "auto", "jacobian"; throws ConfigError
+std::string to_string(FeatureMap f);
+
+struct DesignSettings {
+  FeatureMap features = FeatureMap::Auto;
+  double ridge = 1e-3;               // relative prior precision (GreedyDesignOptions::ridge)
+  Eigen::Index bait_targets = 2000;  // pool points whose mean predicted variance BAIT reduces (0: all)
+  Eigen::Index basis_sample = 500;   // configurations that find the identifiable subspace
+  JacobianFeatureOptions jacobian;   // noise σ of the rows' weights
+};
+void validate(const DesignSettings& d);  // throws ConfigError naming the field
 
 struct SelectorOptions {
   Method method = Method::Random;
@@ -44,6 +68,7 @@ struct SelectorOptions {
   // q_previous|| [λ in utility units per rad], q_previous the last pick (or the last
   // measured configuration). 0: off (the thesis).
   double movement_penalty = 0;
+  DesignSettings design;  // maxdet, bait
   int threads = 1;
 };
 
@@ -71,12 +96,14 @@ struct Selection {
 };
 
 // What a selector may look at: the labeled set T (configurations dof × n, poses 7 × n),
-// the current model (iGS, McD) and the labeler (iGS labels each pick at once).
+// the current model (iGS, McD), the labeler (iGS labels each pick at once) and the
+// current kinematic estimate (maxdet and bait with jacobian features).
 struct SelectionInputs {
   const Eigen::MatrixXd* labeled_Q = nullptr;
   const Eigen::MatrixXd* labeled_Y = nullptr;
   const Model* model = nullptr;
   Labeler* labeler = nullptr;
+  const DhChain* kinematics = nullptr;
 };
 
 // Chooses k points of `pool` and marks them taken. Throws ConfigError when k exceeds

@@ -1,0 +1,187 @@
+#include "alcal/select/greedy_design.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "alcal/core/error.hpp"
+
+namespace alcal {
+
+namespace {
+
+// Fixed candidate chunks: the same products and sums for any thread count.
+constexpr Eigen::Index kChunk = 512;
+
+// Small k × k matrices without heap use for the usual block heights (pose rows, outputs).
+using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, 8, 8>;
+
+template <class Mat>
+double block_gain(DesignCriterion c, const Eigen::Ref<const Eigen::MatrixXd>& G,
+                  const Eigen::Ref<const Eigen::MatrixXd>& H) {
+  const Eigen::Index k = G.rows();
+  Mat M = G;
+  M.diagonal().array() += 1.0;
+  const Eigen::LLT<Mat> llt(M);
+  if (c == DesignCriterion::MaxDet) {
+    const auto& L = llt.matrixLLT();
+    double logdet = 0;
+    for (Eigen::Index r = 0; r < k; ++r) logdet += std::log(L(r, r));
+    return 2 * logdet;
+  }
+  const Mat X = llt.solve(Mat(H));
+  return X.trace();
+}
+
+double gain_of(DesignCriterion c, const Eigen::Ref<const Eigen::MatrixXd>& G,
+               const Eigen::Ref<const Eigen::MatrixXd>& H) {
+  return G.rows() <= 8 ? block_gain<Small>(c, G, H) : block_gain<Eigen::MatrixXd>(c, G, H);
+}
+
+Eigen::MatrixXd inverse_spd(const Eigen::MatrixXd& A) {
+  Eigen::MatrixXd P = A.llt().solve(Eigen::MatrixXd::Identity(A.rows(), A.cols()));
+  return 0.5 * (P + P.transpose());
+}
+
+}  // namespace
+
+void validate(const GreedyDesignOptions& o) {
+  if (!(o.ridge > 0) || !std::isfinite(o.ridge))
+    throw ConfigError("GreedyDesignOptions::ridge = " + std::to_string(o.ridge) + "; must be > 0");
+  if (o.threads < 1)
+    throw ConfigError("GreedyDesignOptions::threads = " + std::to_string(o.threads) +
+                      "; must be >= 1");
+}
+
+double absolute_ridge(const BlockFeatures& f, double relative) {
+  const double n = double(f.candidates()), p = double(f.dimension());
+  const double mean = n > 0 && p > 0 ? f.Phi.squaredNorm() / (n * p) : 0.0;
+  return relative * (mean > 0 ? mean : 1.0);
+}
+
+GreedyDesign::GreedyDesign(const GreedyDesignOptions& o, const BlockFeatures& f,
+                           const Eigen::MatrixXd& measured, const Eigen::MatrixXd& target)
+    : o_(o), F_(f), k_(f.rows_per_candidate), n_(f.candidates()), p_(f.dimension()) {
+  validate(o);
+  if (k_ < 1 || f.Phi.rows() != n_ * k_)
+    throw ConfigError("block features: " + std::to_string(f.Phi.rows()) +
+                      " rows are not a whole number of blocks of " + std::to_string(k_));
+  if (p_ == 0) throw ConfigError("block features: no columns");
+  if (measured.size() && measured.cols() != p_)
+    throw ConfigError("measured feature rows have " + std::to_string(measured.cols()) +
+                      " columns, the candidates " + std::to_string(p_));
+  if (o.criterion == DesignCriterion::Bait && (target.rows() != p_ || target.cols() != p_))
+    throw ConfigError("bait needs a " + std::to_string(p_) + " x " + std::to_string(p_) +
+                      " target second moment");
+  lambda_ = absolute_ridge(f, o.ridge);
+  Eigen::MatrixXd A = lambda_ * Eigen::MatrixXd::Identity(p_, p_);
+  if (measured.rows()) A.selfadjointView<Eigen::Lower>().rankUpdate(measured.transpose());
+  A = A.selfadjointView<Eigen::Lower>();
+  P_ = inverse_spd(A);
+  const bool bait = o.criterion == DesignCriterion::Bait;
+  if (bait) {
+    W_ = 0.5 * (target + target.transpose());
+    // W = R Rᵀ (semidefinite is fine): bait tracks Φ_i A⁻¹ R, one power of A⁻¹, whose
+    // downdates lose far less to cancellation than those of Φ_i A⁻¹ W A⁻¹ Φ_iᵀ would.
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(W_);
+    R_ = es.eigenvectors() * es.eigenvalues().cwiseMax(0).cwiseSqrt().asDiagonal();
+  }
+  G_.resize(k_, n_ * k_);
+  if (bait) E_.resize(n_ * k_, p_);
+  gains_.resize(n_);
+  const Eigen::MatrixXd PR = bait ? Eigen::MatrixXd(P_ * R_) : Eigen::MatrixXd();
+  const Eigen::Index chunks = (n_ + kChunk - 1) / kChunk;
+#pragma omp parallel for num_threads(o.threads) schedule(static) if (o.threads > 1)
+  for (Eigen::Index c = 0; c < chunks; ++c) {
+    const Eigen::Index lo = c * kChunk, hi = std::min(n_, lo + kChunk);
+    const auto rows = f.Phi.middleRows(lo * k_, (hi - lo) * k_);
+    const Eigen::MatrixXd T = rows * P_;
+    if (bait) E_.middleRows(lo * k_, (hi - lo) * k_).noalias() = rows * PR;
+    for (Eigen::Index i = lo; i < hi; ++i)
+      G_.middleCols(i * k_, k_) = T.middleRows((i - lo) * k_, k_) * f.block(i).transpose();
+    refresh_gains(lo, hi);
+  }
+}
+
+void GreedyDesign::refresh_gains(Eigen::Index lo, Eigen::Index hi) {
+  const bool bait = o_.criterion == DesignCriterion::Bait;
+  for (Eigen::Index i = lo; i < hi; ++i) {
+    auto G = G_.middleCols(i * k_, k_);
+    G = 0.5 * (G + G.transpose()).eval();  // the downdates keep it symmetric only up to rounding
+    if (bait) {
+      const auto Ei = E_.middleRows(i * k_, k_);
+      gains_[i] = gain_of(o_.criterion, G, Ei * Ei.transpose());
+    } else {
+      gains_[i] = gain_of(o_.criterion, G, G);
+    }
+  }
+}
+
+double GreedyDesign::gain_of_block(const Eigen::Ref<const Eigen::MatrixXd>& Phi) const {
+  const Eigen::MatrixXd T = Phi * P_;
+  const Eigen::MatrixXd G = T * Phi.transpose();
+  if (o_.criterion == DesignCriterion::MaxDet) return gain_of(o_.criterion, G, G);
+  const Eigen::MatrixXd H = T * W_ * T.transpose();
+  return gain_of(o_.criterion, 0.5 * (G + G.transpose()), 0.5 * (H + H.transpose()));
+}
+
+void GreedyDesign::add_block(const Eigen::Ref<const Eigen::MatrixXd>& Phi_j) {
+  if (Phi_j.rows() != k_ || Phi_j.cols() != p_)
+    throw ConfigError("GreedyDesign::add_block: expected a " + std::to_string(k_) + " x " +
+                      std::to_string(p_) + " block");
+  const bool bait = o_.criterion == DesignCriterion::Bait;
+  const Eigen::MatrixXd U = P_ * Phi_j.transpose();  // p × k
+  Eigen::MatrixXd M = Phi_j * U;
+  M = 0.5 * (M + M.transpose());
+  M.diagonal().array() += 1.0;
+  const Eigen::MatrixXd Minv = inverse_spd(M);
+  const Eigen::MatrixXd UR =
+      bait ? Eigen::MatrixXd(U.transpose() * R_) : Eigen::MatrixXd();  // k × p
+  const Eigen::Index chunks = (n_ + kChunk - 1) / kChunk;
+#pragma omp parallel for num_threads(o_.threads) schedule(static) if (o_.threads > 1)
+  for (Eigen::Index c = 0; c < chunks; ++c) {
+    const Eigen::Index lo = c * kChunk, hi = std::min(n_, lo + kChunk);
+    const auto rows = F_.Phi.middleRows(lo * k_, (hi - lo) * k_);
+    const Eigen::MatrixXd Z = rows * U;  // block i: Φ_i A⁻¹ Φ_jᵀ
+    const Eigen::MatrixXd ZM = Z * Minv;
+    for (Eigen::Index i = lo; i < hi; ++i)
+      G_.middleCols(i * k_, k_).noalias() -=
+          ZM.middleRows((i - lo) * k_, k_) * Z.middleRows((i - lo) * k_, k_).transpose();
+    if (bait) E_.middleRows(lo * k_, (hi - lo) * k_).noalias() -= ZM * UR;
+    refresh_gains(lo, hi);
+  }
+  P_.noalias() -= U * Minv * U.transpose();
+  P_ = 0.5 * (P_ + P_.transpose()).eval();
+}
+
+std::vector<Eigen::Index> greedy_picks(GreedyDesign& design, std::vector<std::uint8_t>& taken,
+                                       Eigen::Index picks, double penalty, const Eigen::MatrixXd* Q,
+                                       const Eigen::VectorXd* previous) {
+  const Eigen::Index n = design.gains().size();
+  if (Eigen::Index(taken.size()) != n)
+    throw ConfigError("greedy_picks: the mask has " + std::to_string(taken.size()) +
+                      " entries, the design " + std::to_string(n) + " candidates");
+  std::vector<Eigen::Index> out;
+  Eigen::VectorXd prev = previous ? *previous : Eigen::VectorXd();
+  for (Eigen::Index t = 0; t < picks; ++t) {
+    const bool penalized = penalty > 0 && Q && prev.size() == Q->rows();
+    Eigen::Index best = -1;
+    double best_value = -std::numeric_limits<double>::infinity();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (taken[std::size_t(i)]) continue;
+      const double v = design.gains()[i] - (penalized ? penalty * (Q->col(i) - prev).norm() : 0.0);
+      if (best < 0 || v > best_value) best = i, best_value = v;
+    }
+    if (best < 0)
+      throw ConfigError("greedy_picks: no candidate left for pick " + std::to_string(t + 1));
+    taken[std::size_t(best)] = 1;
+    out.push_back(best);
+    if (Q) prev = Q->col(best);
+    design.add(best);
+  }
+  return out;
+}
+
+}  // namespace alcal

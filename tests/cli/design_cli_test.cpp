@@ -1,0 +1,94 @@
+// maxdet and bait from the command line: alcal select, alcal calibrate, grids.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+
+#include "alcal/io/csv.hpp"
+#include "alcal/io/experiment.hpp"
+#include "test_support.hpp"
+
+using alcal::test::check_cli_fails;
+using alcal::test::read_text;
+using alcal::test::run_cli;
+using alcal::test::TempDir;
+
+TEST_CASE(
+    "alcal select runs maxdet and bait in pool and query mode, the same for 1 and 2 threads") {
+  TempDir d("cli-design");
+  REQUIRE(run_cli("sample --n 400 --seed 5 --out " + d.file("pool.csv")).status == 0);
+  REQUIRE(run_cli("sample --n 20 --seed 6 --label --out " + d.file("T.csv")).status == 0);
+  for (const char* method : {"maxdet", "bait"})
+    for (const char* mode : {"pool", "query"}) {
+      CAPTURE(method);
+      CAPTURE(mode);
+      std::string args = std::string("select --method ") + method + " --mode " + mode +
+                         " --k 5 --seed 2 --labeled " + d.file("T.csv") +
+                         " --evals 300 --features jacobian --noise-pos 0.1 --noise-rot 0.05";
+      if (std::string(mode) == "pool") args += " --pool " + d.file("pool.csv");
+      REQUIRE(run_cli(args + " --threads 1 --out " + d.file("a.csv")).status == 0);
+      REQUIRE(run_cli(args + " --threads 2 --out " + d.file("b.csv")).status == 0);
+      CHECK(read_text(d.file("a.csv")) == read_text(d.file("b.csv")));
+      CHECK(alcal::read_csv(d.file("a.csv")).values.cols() == 5);
+    }
+}
+
+TEST_CASE("design selector options that cannot work give errors naming the option, and no output") {
+  TempDir d("cli-design-bad");
+  REQUIRE(run_cli("sample --n 50 --seed 5 --out " + d.file("pool.csv")).status == 0);
+  const std::string pool = " --pool " + d.file("pool.csv"), out = d.file("o.csv");
+  check_cli_fails("select --method maxdet --k 3 --seed 1 --features grad" + pool + " --out " + out,
+                  "--features: unknown feature map 'grad' (valid: auto, jacobian)", out);
+  check_cli_fails("select --method gsx --k 3 --seed 1 --features jacobian" + pool + " --out " + out,
+                  "--features jacobian: only --method maxdet and bait use features", out);
+  check_cli_fails("select --method bait --k 3 --seed 1 --ridge 0" + pool + " --out " + out,
+                  "--ridge 0", out);
+  const std::string scenario = alcal::test::data_path("scenarios/geometric.toml");
+  check_cli_fails(
+      "calibrate --scenario " + scenario + " --model-kind mlp --method maxdet --out " + out,
+      "--method = maxdet; its features (auto: jacobian) need a DH model", out);
+  check_cli_fails("calibrate --scenario " + scenario +
+                      " --model-kind mlp --method bait --features jacobian --out " + out,
+                  "--features = jacobian; model kind mlp has no DH model to linearize", out);
+  check_cli_fails(
+      "calibrate --scenario " + scenario + " --model-kind dh --method bait --ridge -1 --out " + out,
+      "--ridge = -1.000000; must be > 0", out);
+  const std::string grid = d.file("g.toml");
+  alcal::test::write_text(
+      grid,
+      "methods = [\"maxdet\"]\nmodes = [\"pool\"]\npools = [100]\npose_counts = [10]\n"
+      "features = \"grad\"\n");
+  check_cli_fails("experiment --config " + grid + " --out " + d.file("e"),
+                  "field 'features': unknown feature map 'grad'", d.file("e/grid.toml"));
+}
+
+TEST_CASE(
+    "alcal calibrate with model kind dh writes the linearized prediction beside the measured "
+    "error") {
+  TempDir d("cli-design-calib");
+  const std::string scenario = alcal::test::data_path("scenarios/geometric.toml"),
+                    out = d.file("r.csv");
+  const auto r = run_cli("calibrate --scenario " + scenario +
+                         " --model-kind dh --method maxdet --pose-counts 15,30 "
+                         "--pool-size 500 --reps 2 --out " +
+                         out);
+  REQUIRE(r.status == 0);
+  const auto t = alcal::read_csv(d.file("r.linearized.csv"));
+  REQUIRE(t.header == std::vector<std::string>{"rep", "iteration", "n_train", "position_mm",
+                                               "predicted_mm", "predicted_rms_mm"});
+  REQUIRE(t.values.cols() == 4);  // 2 repetitions x 2 iterations
+  for (Eigen::Index c = 0; c < 4; ++c) {
+    CHECK(t.values(3, c) == doctest::Approx(t.values(4, c)).epsilon(0.5));  // measured vs predicted
+    CHECK(t.values(4, c) < t.values(5, c));  // the mean norm is below the rms
+  }
+  // The grid runs the design selectors for dh and hybrid, never for the plain MLP.
+  alcal::ExperimentGrid g;
+  g.methods = {"random", "maxdet", "bait"};
+  g.modes = {"pool"};
+  g.pools = {100};
+  g.batches = {{10, 1}};
+  g.model_kinds = {"mlp", "hybrid", "dh"};
+  std::vector<std::string> ids;
+  for (const auto& c : alcal::grid_cells(g)) ids.push_back(c.model + ":" + c.method);
+  CHECK(ids == std::vector<std::string>{"mlp:random", "hybrid:random", "hybrid:maxdet",
+                                        "hybrid:bait", "dh:random", "dh:maxdet", "dh:bait"});
+}
