@@ -2,7 +2,7 @@ find_package(doctest REQUIRED)
 find_package(orocos_kdl REQUIRED)
 file(GLOB_RECURSE ALCAL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 # fuzz/fuzz_*.cpp are libFuzzer mains (ALCAL_FUZZ); fuzz/replay_test.cpp runs here.
-add_executable(alcal-tests test_main.cpp test_support.cpp ${ALCAL_TEST_SOURCES})
+add_executable(alcal-tests test_main.cpp test_support.cpp allocation_counter.cpp ${ALCAL_TEST_SOURCES})
 target_link_libraries(alcal-tests PRIVATE alcal_io doctest::doctest ${orocos_kdl_LIBRARIES})
 target_include_directories(alcal-tests PRIVATE ${orocos_kdl_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz)
 if(ALCAL_NLOPT)

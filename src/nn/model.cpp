@@ -91,21 +91,51 @@ Eigen::VectorXd Model::standardized_label(const double* q, const Vector7d& pose)
   return output.apply(network_targets(Q, pose)).col(0);
 }
 
+PoseWorkspace::PoseWorkspace(const Model& m, Eigen::Index capacity)
+    : net_(m.net, capacity),
+      inputs_(m.net.input_size(), capacity),
+      outputs_(m.net.output_size(), capacity) {}
+
+void Model::predict_poses(const double* Q, Eigen::Index n, double* P, PoseWorkspace& ws,
+                          bool clip) const {
+  ALCAL_ASSERT(n <= ws.capacity());
+  const Eigen::Index outputs = net.output_size();
+  for (Eigen::Index c = 0; c < n; ++c)
+    standardized_input(Q + c * joints(), ws.inputs_.col(c).data());
+  net.predict(ws.inputs_.data(), n, ws.outputs_.data(), ws.net_);
+  for (Eigen::Index c = 0; c < n; ++c) {
+    double* p = P + c * outputs;
+    for (Eigen::Index i = 0; i < outputs; ++i)
+      p[i] = double(ws.outputs_(i, c)) * output.std[i] + output.mean[i];
+    if (base) {
+      const Pose b = base->forward(Q + c * joints());
+      const Eigen::Map<const Eigen::Vector4d> dq(p + 3);
+      Pose pose;
+      pose.t = b.t + Eigen::Map<const Eigen::Vector3d>(p);
+      pose.R = b.R * rotation_from_quaternion(dq.normalized());
+      Eigen::Map<Vector7d>{p} = pose_vector(pose);
+    } else if (outputs == 7) {
+      normalize_pose_quaternion(p, clip);
+    }
+  }
+}
+
 Eigen::MatrixXd Model::predict_poses(const Eigen::MatrixXd& Q, int threads, bool clip) const {
   check_configurations(*this, Q);
-  Eigen::MatrixXd P = output.invert(predict_standardized(standardize_inputs(Q), threads).cast<double>());
-  if (base) {
-    for (Eigen::Index c = 0; c < P.cols(); ++c) {
-      const Pose b = base->forward(Q.col(c).data());
-      Pose p;
-      p.t = b.t + P.col(c).head<3>();
-      p.R = b.R * rotation_from_quaternion(P.col(c).tail<4>().normalized());
-      P.col(c) = pose_vector(p);
+  const Eigen::Index N = Q.cols();
+  Eigen::MatrixXd P(net.output_size(), N);
+  constexpr Eigen::Index block = 256;
+  const Eigen::Index blocks = (N + block - 1) / block;
+  (void)threads;  // unused without OpenMP
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+    PoseWorkspace ws(*this, std::min(block, N));
+#pragma omp for schedule(static)
+    for (Eigen::Index b = 0; b < blocks; ++b) {
+      const Eigen::Index c0 = b * block, n = std::min(block, N - c0);
+      predict_poses(Q.col(c0).data(), n, P.col(c0).data(), ws, clip);
     }
-    return P;
   }
-  if (P.rows() == 7)
-    for (Eigen::Index c = 0; c < P.cols(); ++c) normalize_pose_quaternion(P.col(c).data(), clip);
   return P;
 }
 

@@ -13,38 +13,6 @@
 
 using namespace alcal;
 
-// Counting allocations for the allocation-free test. Normally the executable interposes
-// malloc (glibc allows it) and forwards to glibc's allocator; under AddressSanitizer,
-// which owns malloc, the sanitizer's allocation hook counts instead.
-namespace {
-thread_local long g_allocations = 0;
-}
-#ifdef ALCAL_SANITIZED
-extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*)(const volatile void*, std::size_t),
-                                                        void (*)(const volatile void*));
-namespace {
-void count_malloc(const volatile void*, std::size_t) { ++g_allocations; }
-void ignore_free(const volatile void*) {}
-const int g_hooks = __sanitizer_install_malloc_and_free_hooks(count_malloc, ignore_free);
-}  // namespace
-#else
-extern "C" void* __libc_malloc(std::size_t);
-extern "C" void* __libc_calloc(std::size_t, std::size_t);
-extern "C" void* __libc_realloc(void*, std::size_t);
-extern "C" void* malloc(std::size_t n) {
-  ++g_allocations;
-  return __libc_malloc(n);
-}
-extern "C" void* calloc(std::size_t a, std::size_t b) {
-  ++g_allocations;
-  return __libc_calloc(a, b);
-}
-extern "C" void* realloc(void* p, std::size_t n) {
-  ++g_allocations;
-  return __libc_realloc(p, n);
-}
-#endif
-
 namespace {
 // A model trained on `n` random iCub samples (no dropout in training, Adam 1e-3).
 Model trained_model(int n, int epochs, std::uint64_t seed) {
@@ -128,25 +96,6 @@ TEST_CASE("corrupt model files give errors that say what is wrong") {
   std::memcpy(&huge[16], &big, 4);  // first layer size
   CHECK(error_of(huge).find("layer size 1073741824 is not in [1, 65536]") != std::string::npos);
   CHECK_THROWS_WITH_AS(load_model("/nonexistent/m.alm"), doctest::Contains("/nonexistent/m.alm: cannot open"), FileError);
-}
-
-TEST_CASE("predict allocates nothing once its workspace is set up") {
-  Rng rng(2);
-  const Mlp<float> net(MlpConfig{}, rng);
-  MlpWorkspace<float> ws(net, 64);
-  Eigen::MatrixXf X = Eigen::MatrixXf::Random(7, 64), Y(7, 64);
-  float in[7] = {0.1f, 0.2f, 0.3f, 0.4f, 0.5f, 0.6f, 0.7f}, out[7];
-  net.predict(X.data(), 64, Y.data(), ws);  // warm-up
-  const long before = g_allocations;
-  for (int i = 0; i < 10; ++i) {
-    net.predict(in, 1, out, ws);
-    net.predict(X.data(), 64, Y.data(), ws);
-  }
-  const long after = g_allocations;
-  CHECK(after == before);
-  // The counter does count: a plain Eigen temporary allocates.
-  Eigen::MatrixXf tmp = X * 2.0f;
-  CHECK(g_allocations > after);
 }
 
 namespace {

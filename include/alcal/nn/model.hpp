@@ -33,6 +33,22 @@ namespace alcal {
 
 enum class InputFeatures : std::uint8_t { Angles = 0, SinCos = 1 };
 
+struct Model;
+
+// Scratch space of allocation-free pose predictions, for up to `capacity`
+// configurations a call; allocated once (the network's activations and the
+// standardized inputs and outputs).
+class PoseWorkspace {
+ public:
+  PoseWorkspace(const Model& m, Eigen::Index capacity);
+  Eigen::Index capacity() const { return net_.capacity(); }
+
+ private:
+  friend struct Model;
+  MlpWorkspace<float> net_;
+  Eigen::MatrixXf inputs_, outputs_;
+};
+
 struct Model {
   Mlp<float> net;
   Standardizer input, output;  // input: of the features
@@ -62,6 +78,14 @@ struct Model {
   // `clip` applies the thesis's rule (quaternion components > 1 set to 1) first (plain
   // models only).
   Eigen::MatrixXd predict_poses(const Eigen::MatrixXd& Q, int threads = 1, bool clip = false) const;
+  // The same for the n <= ws.capacity() configurations at Q (joints() × n, column-major)
+  // into P (network outputs × n), without touching the heap: the path of predict_poses
+  // and of an embedded controller's loop.
+  void predict_poses(const double* Q, Eigen::Index n, double* P, PoseWorkspace& ws,
+                     bool clip = false) const;
+  void predict_pose(const double* q, double* pose, PoseWorkspace& ws, bool clip = false) const {
+    predict_poses(q, 1, pose, ws, clip);
+  }
 };
 
 // The output standardizer of a hybrid network from corrections D (7 × N, N >= 1):
