@@ -50,7 +50,7 @@ endif()
 
 # --- alcal_core: kinematics, nn, select, opt, calib. Needs only Eigen (OpenMP optional).
 file(GLOB ALCAL_CORE_SOURCES CONFIGURE_DEPENDS
-  src/core/*.cpp src/kinematics/*.cpp src/nn/*.cpp src/select/*.cpp src/opt/*.cpp src/calib/*.cpp)
+  src/core/*.cpp src/kinematics/*.cpp src/nn/*.cpp src/select/*.cpp src/opt/*.cpp src/calib/*.cpp src/export/*.cpp)
 add_library(alcal_core ${ALCAL_CORE_SOURCES})
 add_library(alcal::core ALIAS alcal_core)
 target_include_directories(alcal_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -10,6 +10,7 @@ if(ALCAL_NLOPT)
 endif()
 target_compile_definitions(alcal-tests PRIVATE
   ALCAL_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+  ALCAL_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   ALCAL_CLI_PATH="$<$<TARGET_EXISTS:alcal>:$<TARGET_FILE:alcal>>")
 alcal_warnings(alcal-tests)
 # The suite functions must round as in the reference runs (no FMA contraction).

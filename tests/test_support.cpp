@@ -13,7 +13,11 @@ namespace alcal::test {
 int TempDir::getpid_wrapper() { return static_cast<int>(::getpid()); }
 
 RunResult run_cli(const std::string& args, const std::string& env) {
-  const std::string cmd = env + " '" + std::string(ALCAL_CLI_PATH) + "' " + args + " 2>&1";
+  return run_shell(env + " '" + std::string(ALCAL_CLI_PATH) + "' " + args);
+}
+
+RunResult run_shell(const std::string& command) {
+  const std::string cmd = command + " 2>&1";
   RunResult r{-1, ""};
   FILE* p = ::popen(cmd.c_str(), "r");
   if (!p) return r;

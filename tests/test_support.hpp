@@ -41,6 +41,8 @@ struct RunResult {
   std::string output;
 };
 RunResult run_cli(const std::string& args, const std::string& env = "");
+// Runs a shell command; returns its exit status and the combined stdout+stderr.
+RunResult run_shell(const std::string& command);
 
 // Runs a command that must fail: a non-zero exit, `expected` in its output, and no
 // file at `out_file` afterwards.

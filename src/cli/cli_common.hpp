@@ -47,5 +47,6 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out);
 void register_nn_commands(CLI::App& app, std::vector<Command>& out);
 void register_select_commands(CLI::App& app, std::vector<Command>& out);
 void register_calib_commands(CLI::App& app, std::vector<Command>& out);
+void register_export_commands(CLI::App& app, std::vector<Command>& out);
 
 }  // namespace alcal::cli

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   alcal::cli::register_nn_commands(app, commands);
   alcal::cli::register_select_commands(app, commands);
   alcal::cli::register_calib_commands(app, commands);
+  alcal::cli::register_export_commands(app, commands);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
