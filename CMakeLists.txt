@@ -10,6 +10,7 @@ endif()
 
 option(ALCAL_OPENMP "Parallel selectors and batched kernels with OpenMP" ON)
 option(ALCAL_NATIVE "Compile for this machine's instruction set (-march=native)" ON)
+option(ALCAL_BUILD_IO "Build the file layer alcal_io (CSV, robot TOML, grids; needs toml++)" ON)
 option(ALCAL_BUILD_CLI "Build the alcal command-line tool (CLI11, fmt, toml++)" ON)
 option(ALCAL_BUILD_TESTS "Build the doctest suite" ON)
 option(ALCAL_BUILD_BENCH "Build the Google Benchmark runner" ON)
@@ -71,16 +72,36 @@ target_compile_options(alcal_core PRIVATE -fno-math-errno -ffp-contract=off)
 alcal_warnings(alcal_core)
 
 # --- alcal_io: files (CSV, robot TOML, experiment grids), atomic writes. toml++.
-find_package(tomlplusplus 3 REQUIRED)
-file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/icub_right_arm.toml ALCAL_EMBEDDED_ROBOT)
-configure_file(src/io/embedded_robot.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_robot.cpp @ONLY)
-file(GLOB ALCAL_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
-add_library(alcal_io ${ALCAL_IO_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/embedded_robot.cpp)
-add_library(alcal::io ALIAS alcal_io)
-target_link_libraries(alcal_io PUBLIC alcal_core PRIVATE tomlplusplus::tomlplusplus)
-# Cell files record the version that wrote them (include/alcal/io/cell_file.hpp).
-target_compile_definitions(alcal_io PRIVATE ALCAL_VERSION_STRING="${PROJECT_VERSION}")
-alcal_warnings(alcal_io)
+# Without it (ALCAL_BUILD_IO=OFF) only alcal_core is built: all a controller needs.
+if(NOT ALCAL_BUILD_IO AND (ALCAL_BUILD_CLI OR ALCAL_BUILD_TESTS OR ALCAL_BUILD_BENCH OR ALCAL_FUZZ))
+  message(FATAL_ERROR "ALCAL_BUILD_IO=OFF builds the core library only: also set ALCAL_BUILD_CLI, "
+                      "ALCAL_BUILD_TESTS and ALCAL_BUILD_BENCH to OFF")
+endif()
+if(ALCAL_BUILD_IO)
+  if(CMAKE_CROSSCOMPILING)
+    # Debian's toml++ package holds a library for the build machine only; its headers
+    # work header-only, which is how a cross build uses them. A directory holding just
+    # them keeps the build machine's /usr/include off the cross compiler's path.
+    find_path(ALCAL_TOMLPP_DIR toml++/toml.h REQUIRED)
+    file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/host-headers)
+    file(CREATE_LINK ${ALCAL_TOMLPP_DIR}/toml++ ${PROJECT_BINARY_DIR}/host-headers/toml++ SYMBOLIC)
+    add_library(alcal_tomlplusplus INTERFACE)
+    target_include_directories(alcal_tomlplusplus SYSTEM INTERFACE ${PROJECT_BINARY_DIR}/host-headers)
+    target_compile_definitions(alcal_tomlplusplus INTERFACE TOML_HEADER_ONLY=1)
+    add_library(tomlplusplus::tomlplusplus ALIAS alcal_tomlplusplus)
+  else()
+    find_package(tomlplusplus 3 REQUIRED)
+  endif()
+  file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/icub_right_arm.toml ALCAL_EMBEDDED_ROBOT)
+  configure_file(src/io/embedded_robot.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_robot.cpp @ONLY)
+  file(GLOB ALCAL_IO_SOURCES CONFIGURE_DEPENDS src/io/*.cpp)
+  add_library(alcal_io ${ALCAL_IO_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/embedded_robot.cpp)
+  add_library(alcal::io ALIAS alcal_io)
+  target_link_libraries(alcal_io PUBLIC alcal_core PRIVATE tomlplusplus::tomlplusplus)
+  # Cell files record the version that wrote them (include/alcal/io/cell_file.hpp).
+  target_compile_definitions(alcal_io PRIVATE ALCAL_VERSION_STRING="${PROJECT_VERSION}")
+  alcal_warnings(alcal_io)
+endif()
 
 # --- alcal_nlopt: NLopt's DIRECT behind our optimizer interface.
 if(ALCAL_NLOPT)

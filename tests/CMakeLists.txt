@@ -1,10 +1,30 @@
+# The external references (orocos-kdl's FK, NLopt's DIRECT, the CLI, the host's C
+# compilers) are optional so that the suite also cross-builds for ARM (tools/cross-test):
+# without them the test cases that compare against them are left out.
+option(ALCAL_TEST_KDL "FK tests against orocos-kdl" ON)
 find_package(doctest REQUIRED)
-find_package(orocos_kdl REQUIRED)
 file(GLOB_RECURSE ALCAL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+if(NOT ALCAL_BUILD_CLI)  # the CLI's tests and the C export's (they run alcal export)
+  list(FILTER ALCAL_TEST_SOURCES EXCLUDE REGEX "/tests/(cli|export)/")
+endif()
 # fuzz/fuzz_*.cpp are libFuzzer mains (ALCAL_FUZZ); fuzz/replay_test.cpp runs here.
 add_executable(alcal-tests test_main.cpp test_support.cpp allocation_counter.cpp ${ALCAL_TEST_SOURCES})
-target_link_libraries(alcal-tests PRIVATE alcal_io doctest::doctest ${orocos_kdl_LIBRARIES})
-target_include_directories(alcal-tests PRIVATE ${orocos_kdl_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz)
+target_include_directories(alcal-tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz)
+if(CMAKE_CROSSCOMPILING)
+  # doctest is header-only: its directory alone, not the build machine's /usr/include.
+  find_path(ALCAL_DOCTEST_DIR doctest/doctest.h REQUIRED)
+  file(CREATE_LINK ${ALCAL_DOCTEST_DIR}/doctest ${PROJECT_BINARY_DIR}/host-headers/doctest SYMBOLIC)
+  target_include_directories(alcal-tests SYSTEM PRIVATE ${PROJECT_BINARY_DIR}/host-headers)
+  target_link_libraries(alcal-tests PRIVATE alcal_io)
+else()
+  target_link_libraries(alcal-tests PRIVATE alcal_io doctest::doctest)
+endif()
+if(ALCAL_TEST_KDL)
+  find_package(orocos_kdl REQUIRED)
+  target_link_libraries(alcal-tests PRIVATE ${orocos_kdl_LIBRARIES})
+  target_include_directories(alcal-tests PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+  target_compile_definitions(alcal-tests PRIVATE ALCAL_HAVE_KDL=1)
+endif()
 if(ALCAL_NLOPT)
   target_link_libraries(alcal-tests PRIVATE alcal_nlopt NLopt::nlopt)
 endif()
@@ -17,14 +37,16 @@ alcal_warnings(alcal-tests)
 target_compile_options(alcal-tests PRIVATE -ffp-contract=off)
 include(doctest)
 doctest_discover_tests(alcal-tests)
-add_test(NAME "tools/experiment-parallel merges to the sequential summary"
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_parallel_test.sh $<TARGET_FILE:alcal>)
-# A real one-node SLURM cluster (munge, slurmctld, slurmd) started by the test; exit 77
-# (skipped, with the reason printed) only where SLURM cannot start.
-add_test(NAME "tools/slurm/experiment.sbatch on a one-node SLURM cluster: scancel, resubmit, merge"
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:alcal>)
-set_tests_properties("tools/slurm/experiment.sbatch on a one-node SLURM cluster: scancel, resubmit, merge"
-                     PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)
+if(ALCAL_BUILD_CLI)
+  add_test(NAME "tools/experiment-parallel merges to the sequential summary"
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_parallel_test.sh $<TARGET_FILE:alcal>)
+  # A real one-node SLURM cluster (munge, slurmctld, slurmd) started by the test; exit 77
+  # (skipped, with the reason printed) only where SLURM cannot start.
+  add_test(NAME "tools/slurm/experiment.sbatch on a one-node SLURM cluster: scancel, resubmit, merge"
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:alcal>)
+  set_tests_properties("tools/slurm/experiment.sbatch on a one-node SLURM cluster: scancel, resubmit, merge"
+                       PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)
+endif()
 if(TARGET alcal)
   add_test(NAME "docs/cli.md is what tools/gen-cli-docs makes of the current alcal --help"
            COMMAND bash ${PROJECT_SOURCE_DIR}/tools/gen-cli-docs $<TARGET_FILE:alcal> --check)

@@ -1,8 +1,10 @@
 #include <cmath>
 
 #include <doctest/doctest.h>
+#ifdef ALCAL_HAVE_KDL  // not in cross builds (tools/cross-test): no KDL for the target
 #include <kdl/chain.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
+#endif
 
 #include "alcal/io/robot_file.hpp"
 #include "alcal/kinematics/sampling.hpp"
@@ -13,6 +15,7 @@ using namespace alcal;
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
+#ifdef ALCAL_HAVE_KDL
 // The same chain built independently from KDL's DH segments.
 KDL::Chain kdl_chain(const DhChain& c) {
   KDL::Chain k;
@@ -51,8 +54,10 @@ void check_against_kdl(const DhChain& chain, int n) {
   CHECK(max_pos <= 1e-9);
   CHECK(max_rot <= 1e-12);
 }
+#endif
 }  // namespace
 
+#ifdef ALCAL_HAVE_KDL
 TEST_CASE("iCub FK agrees with orocos-kdl on 2000 random configurations") {
   check_against_kdl(load_robot(test::data_path("icub_right_arm.toml")), 2000);
 }
@@ -60,6 +65,7 @@ TEST_CASE("iCub FK agrees with orocos-kdl on 2000 random configurations") {
 TEST_CASE("iCub root-frame FK agrees with orocos-kdl on 2000 random configurations") {
   check_against_kdl(load_robot(test::data_path("icub_right_arm_root.toml")), 2000);
 }
+#endif
 
 TEST_CASE("embedded default robot equals data/icub_right_arm.toml") {
   const DhChain a = default_robot(), b = load_robot(test::data_path("icub_right_arm.toml"));

@@ -6,7 +6,9 @@
 #include "alcal/core/error.hpp"
 #include "alcal/core/rng.hpp"
 #include "alcal/opt/direct.hpp"
+#ifdef ALCAL_HAVE_NLOPT  // not in cross builds (tools/cross-test)
 #include "alcal/opt/nlopt_direct.hpp"
+#endif
 #include "opt/test_functions.hpp"
 
 using namespace alcal;
@@ -37,12 +39,14 @@ DirectOptions until_target(DirectMode mode, const suite::TestFunction& t) {
   return o;
 }
 
+#ifdef ALCAL_HAVE_NLOPT
 // A 7-D multimodal objective on the iCub joint box (radians), for the 7-D comparison.
 double wavy7(const Eigen::VectorXd& x) {
   double s = 0;
   for (int i = 0; i < 7; ++i) s += std::sin(3 * x[i] + i) * std::cos(x[(i + 1) % 7]) + 0.1 * x[i] * x[i];
   return s;
 }
+#endif
 
 }  // namespace
 
@@ -66,6 +70,7 @@ TEST_CASE("DIRECT needs exactly the published evaluation counts on the standard 
   }
 }
 
+#ifdef ALCAL_HAVE_NLOPT
 TEST_CASE("the first 3000 points equal NLopt's ORIG_DIRECT and ORIG_DIRECT_L on the suite and a 7-D box") {
   auto functions = suite::all();
   functions.push_back({"wavy7", Eigen::VectorXd(7), Eigen::VectorXd(7), 0, wavy7});
@@ -87,6 +92,7 @@ TEST_CASE("the first 3000 points equal NLopt's ORIG_DIRECT and ORIG_DIRECT_L on 
       CHECK(same == 3000);
     }
 }
+#endif
 
 TEST_CASE("the first division samples the center, then c +- e_i/3 in every dimension") {
   for (int n : {1, 2, 5, 9}) {

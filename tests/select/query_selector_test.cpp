@@ -6,7 +6,9 @@
 #include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/kinematics/sampling.hpp"
+#ifdef ALCAL_HAVE_NLOPT  // not in cross builds (tools/cross-test)
 #include "alcal/opt/nlopt_direct.hpp"
+#endif
 #include "alcal/select/query_selector.hpp"
 
 using namespace alcal;
@@ -62,6 +64,7 @@ TEST_CASE("query-synthesis batches: every method, our DIRECT or NLopt's, in the 
       CHECK(runs[0].Q.col(1) != runs[0].Q.col(2));
     }
     if (m == Method::Igs) CHECK((runs[0].Y - robot.forward_batch(runs[0].Q)).cwiseAbs().maxCoeff() < 1e-9);
+#ifdef ALCAL_HAVE_NLOPT
     // NLopt's ORIG_DIRECT as the backend gives the same picks on a budget it meets exactly
     // (it checks its budget at the end of an iteration; ours stops inside).
     if (m == Method::Gsx) {
@@ -83,6 +86,7 @@ TEST_CASE("query-synthesis batches: every method, our DIRECT or NLopt's, in the 
       // NLopt maps its best point back with another rounding: equal to the last bits.
       CHECK((a.Q - b.Q).cwiseAbs().maxCoeff() < 1e-12);
     }
+#endif
   }
 }
 
