@@ -1,13 +1,13 @@
 #include <cmath>
 
 #include <doctest/doctest.h>
-#ifdef ALCAL_HAVE_KDL  // not in cross builds (tools/cross-test): no KDL for the target
-#include <kdl/chain.hpp>
-#include <kdl/chainfksolverpos_recursive.hpp>
-#endif
 
+#include "alcal/io/csv.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/kinematics/sampling.hpp"
+#ifdef ALCAL_HAVE_KDL  // not in cross builds (tools/cross-test): no KDL for the target
+#include "kinematics/kdl_reference.hpp"
+#endif
 #include "test_support.hpp"
 
 using namespace alcal;
@@ -15,44 +15,29 @@ using namespace alcal;
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
-#ifdef ALCAL_HAVE_KDL
-// The same chain built independently from KDL's DH segments.
-KDL::Chain kdl_chain(const DhChain& c) {
-  KDL::Chain k;
-  const Pose& B = c.base();
-  k.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::None),
-                            KDL::Frame(KDL::Rotation(B.R(0, 0), B.R(0, 1), B.R(0, 2), B.R(1, 0), B.R(1, 1),
-                                                     B.R(1, 2), B.R(2, 0), B.R(2, 1), B.R(2, 2)),
-                                       KDL::Vector(B.t[0], B.t[1], B.t[2]))));
-  for (const DhLink& l : c.links()) {
-    if (l.fixed)
-      k.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::None), KDL::Frame::DH(l.a, l.alpha, l.d, l.offset + l.fixed_value)));
-    else
-      k.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::RotZ), KDL::Frame::DH(l.a, l.alpha, l.d, l.offset)));
+struct PoseDistance {
+  double position_mm = 0, rotation = 0;  // rotation: 1 - |cos| of half the angle
+};
+PoseDistance max_distance(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
+  PoseDistance d;
+  for (Eigen::Index c = 0; c < A.cols(); ++c) {
+    d.position_mm = std::max(d.position_mm, (A.col(c).head<3>() - B.col(c).head<3>()).norm());
+    d.rotation = std::max(d.rotation, 1 - std::abs(A.col(c).tail<4>().dot(B.col(c).tail<4>().normalized())));
   }
-  return k;
+  return d;
 }
 
+const char* const kStoredReference = "reference/icub_fk_kdl.csv";
+
+#ifdef ALCAL_HAVE_KDL
 void check_against_kdl(const DhChain& chain, int n) {
-  KDL::Chain k = kdl_chain(chain);
-  KDL::ChainFkSolverPos_recursive solver(k);
   Rng rng(2024);
   const Eigen::MatrixXd Q = sample_configurations(chain, n, rng);
-  const Eigen::MatrixXd Y = chain.forward_batch(Q, 2);
-  double max_pos = 0, max_rot = 0;
-  for (int c = 0; c < n; ++c) {
-    KDL::JntArray q(chain.dof());
-    for (int j = 0; j < chain.dof(); ++j) q(j) = Q(j, c);
-    KDL::Frame f;
-    REQUIRE(solver.JntToCart(q, f) >= 0);
-    double x, y, z, w;
-    f.M.GetQuaternion(x, y, z, w);
-    Eigen::Vector4d qk(w, x, y, z);
-    max_pos = std::max(max_pos, (Eigen::Vector3d(f.p.x(), f.p.y(), f.p.z()) - Y.col(c).head<3>()).norm());
-    max_rot = std::max(max_rot, 1 - std::abs(qk.normalized().dot(Y.col(c).tail<4>())));
-  }
-  CHECK(max_pos <= 1e-9);
-  CHECK(max_rot <= 1e-12);
+  Eigen::MatrixXd K;
+  REQUIRE(test::kdl_poses(chain, Q, K));
+  const PoseDistance d = max_distance(chain.forward_batch(Q, 2), K);
+  CHECK(d.position_mm <= 1e-9);
+  CHECK(d.rotation <= 1e-12);
 }
 #endif
 }  // namespace
@@ -64,6 +49,30 @@ TEST_CASE("iCub FK agrees with orocos-kdl on 2000 random configurations") {
 
 TEST_CASE("iCub root-frame FK agrees with orocos-kdl on 2000 random configurations") {
   check_against_kdl(load_robot(test::data_path("icub_right_arm_root.toml")), 2000);
+}
+#endif
+
+// The stored poses carry KDL's reference to the builds without KDL (ARM under QEMU).
+TEST_CASE("iCub FK equals orocos-kdl's poses stored in data/reference/icub_fk_kdl.csv") {
+  const DhChain robot = load_robot(test::data_path("icub_right_arm.toml"));
+  const Dataset d = read_dataset(test::data_path(kStoredReference), robot, {.require_labels = true});
+  REQUIRE(d.size() == 200);
+  const PoseDistance e = max_distance(robot.forward_batch(d.Q), d.Y);
+  CHECK(e.position_mm <= 1e-9);
+  CHECK(e.rotation <= 1e-12);
+}
+
+#ifdef ALCAL_HAVE_KDL
+TEST_CASE("the poses stored in data/reference/icub_fk_kdl.csv are orocos-kdl's (tools/make-fk-reference)") {
+  const DhChain robot = load_robot(test::data_path("icub_right_arm.toml"));
+  const Dataset d = read_dataset(test::data_path(kStoredReference), robot, {.require_labels = true});
+  Eigen::MatrixXd K;
+  REQUIRE(test::kdl_poses(robot, d.Q, K));
+  // The file keeps the angles in degrees: read back, they differ from KDL's inputs in
+  // the last bits.
+  const PoseDistance e = max_distance(K, d.Y);
+  CHECK(e.position_mm <= 1e-10);
+  CHECK(e.rotation <= 1e-14);
 }
 #endif
 
