@@ -60,3 +60,7 @@ if(TARGET alcal)
            COMMAND bash ${PROJECT_SOURCE_DIR}/tools/walkthrough --alcal $<TARGET_FILE:alcal> --rounds 25,25,50
                    --pool 2000 --test 300 --out ${CMAKE_CURRENT_BINARY_DIR}/walkthrough --check 20)
 endif()
+# Digests of the library's results, to compare the bytes of machines (tools/cross-test).
+add_executable(alcal-digests EXCLUDE_FROM_ALL embedded/result_digests.cpp)
+target_link_libraries(alcal-digests PRIVATE alcal_io)
+alcal_warnings(alcal-digests)
