@@ -45,11 +45,12 @@ if(ALCAL_BUILD_CLI)
   add_test(NAME "tools/experiment-parallel merges to the sequential summary"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_parallel_test.sh $<TARGET_FILE:alcal>)
   # A real one-node SLURM cluster (munge, slurmctld, slurmd) started by the test; exit 77
-  # (skipped, with the reason printed) only where SLURM cannot start.
+  # (skipped, with the reason printed) only where SLURM cannot start. About 20-35 s in
+  # Release; its ASan run on a loaded machine took over 170 s, hence the timeout.
   add_test(NAME "tools/slurm/experiment.sbatch on a one-node SLURM cluster: scancel, resubmit, merge"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:alcal>)
   set_tests_properties("tools/slurm/experiment.sbatch on a one-node SLURM cluster: scancel, resubmit, merge"
-                       PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)
+                       PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()
 if(TARGET alcal)
   add_test(NAME "docs/cli.md is what tools/gen-cli-docs makes of the current alcal --help"
