@@ -1,0 +1,346 @@
+// alcal.Robot, alcal.TrueRobot, alcal.Scenario, alcal.Identification, alcal.pose_errors
+#include <filesystem>
+
+#include "alcal/calib/metrics.hpp"
+#include "alcal/core/atomic_file.hpp"
+#include "alcal/core/error.hpp"
+#include "alcal/core/rng.hpp"
+#include "alcal/io/robot_file.hpp"
+#include "alcal/kinematics/dh_identification.hpp"
+#include "alcal/kinematics/sampling.hpp"
+#include "alcal/kinematics/true_robot.hpp"
+#include "bindings.hpp"
+#include "convert.hpp"
+
+namespace alcal::python {
+
+using namespace pybind11::literals;
+
+DhChain load_robot_any(const std::string& path) { return load_robot(path); }
+
+namespace {
+
+py::array limits_deg(const Eigen::VectorXd& v) {
+  Eigen::MatrixXd m = v / kRadPerDeg;
+  return to_rows(std::move(m), true);
+}
+
+py::list links_of(const DhChain& c) {
+  py::list out;
+  for (const DhLink& l : c.links()) {
+    py::dict d("a"_a = l.a, "d"_a = l.d, "alpha"_a = l.alpha / kRadPerDeg,
+               "offset"_a = l.offset / kRadPerDeg, "fixed"_a = l.fixed);
+    if (l.fixed)
+      d["value"] = l.fixed_value / kRadPerDeg;
+    else {
+      d["min"] = l.min / kRadPerDeg;
+      d["max"] = l.max / kRadPerDeg;
+    }
+    out.append(d);
+  }
+  return out;
+}
+
+py::array base_matrix(const DhChain& c) {
+  Eigen::MatrixXd T = Eigen::MatrixXd::Identity(4, 4);
+  T.topLeftCorner<3, 3>() = c.base().R;
+  T.topRightCorner<3, 1>() = c.base().t;
+  Eigen::MatrixXd rows = T.transpose();  // (4, 4) C order: row i of T
+  return to_rows(std::move(rows));
+}
+
+py::array fk(const DhChain& c, py::object q, bool clamp, int threads) {
+  if (threads < 1 || threads > 256)
+    throw py::value_error("threads: must be in [1, 256], got " + std::to_string(threads));
+  Columns in = read_angles(q, c, "q", clamp);
+  Eigen::MatrixXd Y;
+  {
+    py::gil_scoped_release nogil;
+    Y = c.forward_batch(in.values, threads);
+  }
+  return to_rows(std::move(Y), in.single);
+}
+
+py::array sample(const DhChain& c, long long n, std::uint64_t seed) {
+  if (n < 1) throw py::value_error("n: must be at least 1, got " + std::to_string(n));
+  Eigen::MatrixXd Q;
+  {
+    py::gil_scoped_release nogil;
+    Rng rng(seed);
+    Q = sample_configurations(c, n, rng) /
+        kRadPerDeg;  // as the CSV writer turns radians into degrees
+  }
+  return to_rows(std::move(Q));
+}
+
+DhChain perturb_robot(const DhChain& c, std::uint64_t seed, double a, double d, double alpha,
+                      double offset) {
+  const PerturbationSigmas s{a, d, alpha, offset};
+  validate(s);
+  Rng rng(seed);
+  return perturb(c, s, rng);
+}
+
+IdentificationResult identify(const DhChain& c, py::object q, py::object poses, bool active_only,
+                              double orientation_weight) {
+  if (!(orientation_weight > 0) || !std::isfinite(orientation_weight))
+    throw py::value_error("orientation_weight: must be a positive number, got " +
+                          std::to_string(orientation_weight));
+  const Columns Q = read_angles(q, c, "q"), Y = read_poses(poses, "poses");
+  if (Q.values.cols() != Y.values.cols())
+    throw py::value_error("q has " + std::to_string(Q.values.cols()) + " rows but poses has " +
+                          std::to_string(Y.values.cols()));
+  IdentificationOptions o{.include_fixed_links = !active_only};
+  o.orientation_weight = orientation_weight;
+  py::gil_scoped_release nogil;
+  return identify_dh(c, Q.values, Y.values, o);
+}
+
+py::array measure_poses(const TrueRobot& robot, py::object q, std::uint64_t seed,
+                        MeasurementNoise noise, bool clamp) {
+  validate(noise);
+  Columns in = read_angles(q, robot.chain(), "q", clamp);
+  Eigen::MatrixXd Y;
+  {
+    py::gil_scoped_release nogil;
+    // The noise stream of `alcal sample --label --seed S`: fork 1 of the seed's stream.
+    Rng noise_rng = Rng(seed).fork(1);
+    Y = measure_batch(robot, in.values, noise, noise_rng);
+  }
+  return to_rows(std::move(Y), in.single);
+}
+
+// `alcal sample --label`: configurations drawn within `limits`' joint limits, labeled (from
+// their radians) by the true robot in row order with noise from fork 1 of the seed's stream.
+py::tuple sample_labeled(const TrueRobot& robot, const DhChain& limits, long long n,
+                         std::uint64_t seed, MeasurementNoise noise) {
+  if (n < 1) throw py::value_error("n: must be at least 1, got " + std::to_string(n));
+  validate(noise);
+  Eigen::MatrixXd Q, Y;
+  {
+    py::gil_scoped_release nogil;
+    Rng rng(seed);
+    Q = sample_configurations(limits, n, rng);
+    Rng noise_rng = rng.fork(1);
+    Y = measure_batch(robot, Q, noise, noise_rng);
+    Q /= kRadPerDeg;
+  }
+  return py::make_tuple(to_rows(std::move(Q)), to_rows(std::move(Y)));
+}
+
+py::dict errors_dict(const PoseErrors& e) {
+  return py::dict("position_mm"_a = e.position_mm, "angular_rad"_a = e.angular_rad,
+                  "geodesic_deg"_a = e.geodesic_deg);
+}
+
+}  // namespace
+
+void bind_kinematics(py::module_& m) {
+  py::class_<DhChain>(m, "Robot",
+                      R"(A serial robot arm: a chain of Denavit-Hartenberg links with joint limits.
+
+Angles are in degrees and lengths in millimetres, as in robot files and on the
+command line. Configurations are arrays of shape (N, dof) (or (dof,) for one),
+poses arrays of shape (N, 7): x, y, z [mm], qw, qx, qy, qz (unit quaternion, qw >= 0).
+A Robot is immutable.)")
+      .def_static(
+          "from_file", &load_robot_any, "path"_a,
+          "Loads a robot description (TOML, as `alcal --robot FILE`). OSError/ValueError name the "
+          "file, line and field at fault.")
+      .def_static(
+          "from_toml",
+          [](const std::string& text, const std::string& source) {
+            return parse_robot(text, source);
+          },
+          "text"_a, "source"_a = "<string>",
+          "Parses a robot description from TOML text; `source` names it in errors.")
+      .def_static(
+          "icub_right_arm", &default_robot,
+          "The embedded iCub right arm (the CLI's default robot; data/icub_right_arm.toml).")
+      .def_property_readonly("name", &DhChain::name, "The robot's name.")
+      .def_property_readonly("dof", &DhChain::dof, "Number of active joints.")
+      .def_property_readonly("num_links", &DhChain::num_links, "Number of links, active and fixed.")
+      .def_property_readonly(
+          "lower", [](const DhChain& c) { return limits_deg(c.lower()); },
+          "Lower joint limits [deg], shape (dof,).")
+      .def_property_readonly(
+          "upper", [](const DhChain& c) { return limits_deg(c.upper()); },
+          "Upper joint limits [deg], shape (dof,).")
+      .def_property_readonly(
+          "links", &links_of,
+          "The DH table: one dict per link (a, d [mm]; alpha, offset [deg]; fixed; "
+          "value [deg] of a fixed link or min, max [deg] of a joint).")
+      .def_property_readonly("base", &base_matrix,
+                             "The fixed base transform, a 4x4 array (translation in mm).")
+      .def("to_toml", &robot_to_toml, "The robot description as TOML text (%.17g: it round-trips).")
+      .def(
+          "save",
+          [](const DhChain& c, const std::string& path) {
+            write_file_atomically(path, robot_to_toml(c));
+          },
+          "path"_a, "Writes the robot description (TOML) atomically.")
+      .def("fk", &fk, "q"_a, py::kw_only(), "clamp"_a = false, "threads"_a = 1,
+           R"(Forward kinematics (as `alcal fk`).
+
+q: joint angles [deg], shape (N, dof) or (dof,).
+clamp: clamp angles outside the limits instead of raising ValueError.
+threads: threads over configurations (the result does not depend on it).
+Returns the end-effector poses, shape (N, 7) or (7,): x, y, z [mm], qw, qx, qy, qz.)")
+      .def("sample", &sample, "n"_a, py::kw_only(), "seed"_a,
+           R"(n configurations drawn uniformly within the joint limits [deg], shape (n, dof).
+
+The same rows as `alcal sample --n N --seed S`.)")
+      .def("perturb", &perturb_robot, py::kw_only(), "seed"_a, "sigma_a"_a = 0.0, "sigma_d"_a = 0.0,
+           "sigma_alpha"_a = 0.0, "sigma_offset"_a = 0.0,
+           R"(A true robot for simulation: every link's a, d [mm], alpha, offset [deg] plus seeded
+Gaussian errors of these standard deviations (as `alcal perturb`).)")
+      .def(
+          "identify", &identify, "q"_a, "poses"_a, py::kw_only(), "active_only"_a = false,
+          "orientation_weight"_a = 100.0,
+          R"(Classical calibration: the DH parameters that explain measured poses (as `alcal identify`).
+
+Starts from this robot and runs Levenberg-Marquardt on position and orientation residuals.
+q: measured configurations [deg] (N, dof); poses: their measured poses (N, 7).
+active_only: identify the active links only (default: the fixed links too).
+orientation_weight: weight of orientation residuals per rad (positions weigh 1 per mm).
+Returns an Identification (the identified robot, rank, residuals).)")
+      .def("__repr__", [](const DhChain& c) {
+        return "<alcal.Robot '" + c.name() + "': " + std::to_string(c.dof()) + " joints, " +
+               std::to_string(c.num_links()) + " links>";
+      });
+
+  py::class_<IdentificationResult>(m, "Identification",
+                                   "The result of Robot.identify: the identified robot, the rank "
+                                   "of the identified parameters and the residuals.")
+      .def_readonly("robot", &IdentificationResult::chain, "The identified robot.")
+      .def_readonly("rank", &IdentificationResult::rank, "Identifiable parameter combinations.")
+      .def_readonly("parameters", &IdentificationResult::parameters, "DH parameters identified.")
+      .def_readonly("iterations", &IdentificationResult::iterations,
+                    "Levenberg-Marquardt iterations run.")
+      .def_readonly("rms_position_mm", &IdentificationResult::rms_position_mm,
+                    "RMS position residual after identification [mm].")
+      .def_readonly("rms_orientation_rad", &IdentificationResult::rms_orientation_rad,
+                    "RMS orientation residual after identification [rad].")
+      .def("__repr__", [](const IdentificationResult& r) {
+        return "<alcal.Identification: rank " + std::to_string(r.rank) + " of " +
+               std::to_string(r.parameters) + ", rms " + std::to_string(r.rms_position_mm) + " mm>";
+      });
+
+  py::class_<TrueRobot>(m, "TrueRobot",
+                        R"(The robot that is measured in a simulation: a DH chain plus
+drawn non-geometric errors (joint compliance, encoder harmonics, backlash). A Robot
+can be passed wherever a TrueRobot is expected (geometric errors only).)")
+      .def(py::init<DhChain>(), "robot"_a,
+           "A true robot with the geometric errors of `robot` only.")
+      .def_property_readonly("robot", &TrueRobot::chain, "The true DH chain.")
+      .def_property_readonly(
+          "has_nongeometric_errors", [](const TrueRobot& t) { return t.errors().any(); },
+          "Whether compliance, encoder or backlash errors are drawn.")
+      .def(
+          "measure",
+          [](const TrueRobot& t, py::object q, std::uint64_t seed, double noise_pos,
+             double noise_rot, bool clamp) {
+            return measure_poses(t, q, seed, {noise_pos, noise_rot}, clamp);
+          },
+          "q"_a, py::kw_only(), "seed"_a = 1, "noise_pos"_a = 0.0, "noise_rot"_a = 0.0,
+          "clamp"_a = false,
+          R"(Measured poses (N, 7) of configurations q [deg], visited in row order from the start
+state (backlash remembers the order), with Gaussian noise: noise_pos [mm] per axis,
+noise_rot [deg] per axis of a small rotation, drawn from the stream `seed`.)")
+      .def(
+          "sample",
+          [](const TrueRobot& t, long long n, std::uint64_t seed, double noise_pos,
+             double noise_rot) {
+            return sample_labeled(t, t.chain(), n, seed, {noise_pos, noise_rot});
+          },
+          "n"_a, py::kw_only(), "seed"_a, "noise_pos"_a = 0.0, "noise_rot"_a = 0.0,
+          R"(A labeled set as `alcal sample --label --true-robot FILE --seed SEED`: n configurations
+[deg] (n, dof) drawn within the joint limits and their measured poses (n, 7), returned
+as a (q, poses) tuple. The poses are measured at the drawn radians, so they are the CLI's
+bits (measure(q) starts from the degrees).)")
+      .def(
+          "poses",
+          [](const TrueRobot& t, py::object q, bool clamp, int threads) {
+            Columns in = read_angles(q, t.chain(), "q", clamp);
+            Eigen::MatrixXd Y;
+            {
+              py::gil_scoped_release nogil;
+              Y = t.poses(in.values, threads);
+            }
+            return to_rows(std::move(Y), in.single);
+          },
+          "q"_a, py::kw_only(), "clamp"_a = false, "threads"_a = 1,
+          "Noise-free true poses (N, 7) of configurations q [deg], visited in row order.")
+      .def("__repr__", [](const TrueRobot& t) {
+        return "<alcal.TrueRobot '" + t.chain().name() + "'" +
+               (t.errors().any() ? std::string(" with non-geometric errors>") : std::string(">"));
+      });
+  py::implicitly_convertible<DhChain, TrueRobot>();
+
+  py::class_<ScenarioHandle>(m, "Scenario",
+                             R"(A scenario file (data/scenarios/*.toml): the nominal robot, the
+perturbation of its DH parameters, non-geometric errors, measurement noise and the seed
+that draws them, as `alcal calibrate --scenario FILE`.)")
+      .def_static(
+          "from_file",
+          [](const std::string& path) {
+            return ScenarioHandle{load_scenario(path), std::filesystem::path(path).stem().string()};
+          },
+          "path"_a, "Loads a scenario file; errors name the file, line and field.")
+      .def_property_readonly(
+          "name", [](const ScenarioHandle& s) { return s.scenario.name; },
+          "The scenario's display name.")
+      .def_property_readonly(
+          "stem", [](const ScenarioHandle& s) { return s.stem; },
+          "The file stem that names it in result tables.")
+      .def_property_readonly(
+          "nominal", [](const ScenarioHandle& s) { return s.scenario.nominal; },
+          "The nominal robot.")
+      .def_property_readonly(
+          "seed", [](const ScenarioHandle& s) { return s.scenario.seed; },
+          "The seed that draws the true robot.")
+      .def_property_readonly(
+          "noise_pos", [](const ScenarioHandle& s) { return s.scenario.noise.position_mm; },
+          "Measurement noise on position [mm].")
+      .def_property_readonly(
+          "noise_rot", [](const ScenarioHandle& s) { return s.scenario.noise.rotation_deg; },
+          "Measurement noise on orientation [deg].")
+      .def(
+          "true_robot", [](const ScenarioHandle& s) { return s.scenario.true_robot(); },
+          "The true robot: the nominal robot perturbed and its non-geometric errors drawn.")
+      .def(
+          "measure",
+          [](const ScenarioHandle& s, py::object q, std::uint64_t seed, bool clamp) {
+            return measure_poses(s.scenario.true_robot(), q, seed, s.scenario.noise, clamp);
+          },
+          "q"_a, py::kw_only(), "seed"_a = 1, "clamp"_a = false,
+          R"(Measured poses (N, 7) of configurations q [deg] on the true robot with the scenario's
+noise.)")
+      .def(
+          "sample",
+          [](const ScenarioHandle& s, long long n, std::uint64_t seed) {
+            return sample_labeled(s.scenario.true_robot(), s.scenario.nominal, n, seed,
+                                  s.scenario.noise);
+          },
+          "n"_a, py::kw_only(), "seed"_a,
+          R"(A labeled set as `alcal sample --scenario FILE --label --seed SEED`: n configurations
+[deg] of the nominal robot and their poses measured on the true robot with the
+scenario's noise, a (q (n, dof), poses (n, 7)) tuple.)")
+      .def("__repr__",
+           [](const ScenarioHandle& s) { return "<alcal.Scenario '" + s.scenario.name + "'>"; });
+
+  m.def(
+      "pose_errors",
+      [](py::object predicted, py::object truth) {
+        const Columns P = read_poses(predicted, "predicted"), T = read_poses(truth, "truth");
+        if (P.values.cols() != T.values.cols())
+          throw py::value_error("predicted has " + std::to_string(P.values.cols()) +
+                                " rows but truth has " + std::to_string(T.values.cols()));
+        return errors_dict(pose_errors(P.values, T.values));
+      },
+      "predicted"_a, "truth"_a,
+      R"(Mean pose errors of predicted against true poses, both (N, 7) (thesis section 4.4):
+{'position_mm', 'angular_rad' (mean arccos|q.q'|), 'geodesic_deg' (mean rotation angle)}.)");
+}
+
+}  // namespace alcal::python

@@ -1,0 +1,229 @@
+// alcal.select (pool mode) and alcal.query (query synthesis), as `alcal select`.
+#include <memory>
+#include <optional>
+
+#include "alcal/core/error.hpp"
+#include "alcal/io/robot_file.hpp"
+#include "alcal/select/query_selector.hpp"
+#include "alcal/select/route.hpp"
+#include "bindings.hpp"
+#include "convert.hpp"
+#ifdef ALCAL_HAVE_NLOPT
+#include "alcal/opt/nlopt_direct.hpp"
+#endif
+
+namespace alcal::python {
+
+using namespace pybind11::literals;
+
+namespace {
+
+// What both modes share: the robot, the measured set T, the model and the labeler.
+struct Request {
+  std::optional<DhChain> robot_storage;
+  const DhChain* robot = nullptr;
+  Columns TQ, TY;
+  const Model* model = nullptr;
+  std::unique_ptr<Labeler> labeler;
+  Eigen::VectorXd scale;
+  SelectionInputs inputs() const {
+    const bool have = TQ.values.cols() > 0;
+    return {have ? &TQ.values : nullptr, have ? &TY.values : nullptr, model, labeler.get()};
+  }
+};
+
+void prepare(Request& r, const std::optional<DhChain>& robot, py::object measured,
+             const Model* model, bool normalize, bool clamp, int threads) {
+  if (threads < 1 || threads > 256)
+    throw py::value_error("threads: must be in [1, 256], got " + std::to_string(threads));
+  if (robot)
+    r.robot = &*robot;
+  else
+    r.robot = &r.robot_storage.emplace(default_robot());
+  if (!measured.is_none()) {
+    const auto pair = setting_cast<py::tuple>(measured, "measured", "a (q, poses) tuple");
+    if (pair.size() != 2) throw py::value_error("measured: expected a (q, poses) tuple");
+    r.TQ = read_angles(pair[0], *r.robot, "measured q", clamp);
+    r.TY = read_poses(pair[1], "measured poses");
+    if (r.TQ.values.cols() != r.TY.values.cols())
+      throw py::value_error("measured: q has " + std::to_string(r.TQ.values.cols()) +
+                            " rows but poses has " + std::to_string(r.TY.values.cols()));
+  }
+  r.model = model;
+  if (model && model->joints() != r.robot->dof())
+    throw py::value_error("model takes " + std::to_string(model->joints()) +
+                          " joints, the robot has " + std::to_string(r.robot->dof()));
+  if (normalize) r.scale = (r.robot->upper() - r.robot->lower()).cwiseInverse();
+}
+
+void simulated_labeler(Request& r, const std::optional<TrueRobot>& true_robot, double noise_pos,
+                       double noise_rot, const Rng& rng) {
+  const MeasurementNoise noise{noise_pos, noise_rot};
+  validate(noise);
+  r.labeler = std::make_unique<SimulatedLabeler>(true_robot ? *true_robot : TrueRobot(*r.robot),
+                                                 noise, rng.fork(1).key());
+}
+
+// The row order of the picks: pick order, or a short route from the last measured configuration.
+std::vector<Eigen::Index> visiting_order(const std::string& order, const Selection& s,
+                                         const Request& r) {
+  if (order != "pick" && order != "route")
+    throw ConfigError("order: unknown value '" + order + "' (valid: pick, route)");
+  const Eigen::Index n = r.TQ.values.cols();
+  const Eigen::VectorXd last = n ? Eigen::VectorXd(r.TQ.values.col(n - 1)) : Eigen::VectorXd();
+  std::vector<Eigen::Index> out =
+      order == "route" ? short_route(s.Q, n ? &last : nullptr) : std::vector<Eigen::Index>{};
+  if (out.empty())
+    for (Eigen::Index c = 0; c < s.Q.cols(); ++c) out.push_back(c);
+  return out;
+}
+
+void check_k(long long k) {
+  if (k < 1)
+    throw py::value_error("k: the batch size must be at least 1, got " + std::to_string(k));
+}
+
+py::array_t<std::int64_t> select(const std::string& method_name, py::object pool_array, long long k,
+                                 py::object measured, const Model* model, std::uint64_t seed,
+                                 const std::optional<DhChain>& robot, py::object labels,
+                                 const std::optional<TrueRobot>& true_robot, double noise_pos,
+                                 double noise_rot, bool normalize, long long diverse_m,
+                                 double uncertainty_weight, double movement_penalty, int threads,
+                                 bool clamp, const std::string& order) {
+  const Method method =
+      method_from_string(method_name);  // new engine methods pass straight through
+  check_k(k);
+  if (diverse_m < 0) throw py::value_error("diverse_m: must be >= 0");
+  if (!(uncertainty_weight >= 0)) throw py::value_error("uncertainty_weight: must be >= 0");
+  if (!(movement_penalty >= 0)) throw py::value_error("movement_penalty: must be >= 0");
+  Request r;
+  prepare(r, robot, measured, model, normalize, clamp, threads);
+  Columns pool = read_angles(pool_array, *r.robot, "pool", clamp);
+  Rng rng(seed);
+  if (!labels.is_none()) {
+    Columns L = read_poses(labels, "labels");
+    if (L.values.cols() != pool.values.cols())
+      throw py::value_error("labels: " + std::to_string(L.values.cols()) + " poses for a pool of " +
+                            std::to_string(pool.values.cols()) +
+                            " configurations (one per pool row)");
+    if (true_robot) throw py::value_error("labels and true_robot both label the picks: give one");
+    r.labeler = std::make_unique<TableLabeler>(std::move(L.values));
+  } else {
+    simulated_labeler(r, true_robot, noise_pos, noise_rot, rng);
+  }
+  SelectorOptions so;
+  so.method = method;
+  so.input_scale = r.scale;
+  so.threads = threads;
+  so.diverse_candidates = diverse_m;
+  so.uncertainty_weight = uncertainty_weight;
+  so.movement_penalty = movement_penalty;
+  Selection s;
+  {
+    py::gil_scoped_release nogil;
+    Pool p(std::move(pool.values));
+    s = select_from_pool(so, p, r.inputs(), k, rng);
+  }
+  std::vector<Eigen::Index> picks;
+  for (Eigen::Index c : visiting_order(order, s, r)) picks.push_back(s.indices[std::size_t(c)]);
+  return to_indices(picks);
+}
+
+py::array query(const std::string& method_name, long long k, py::object measured,
+                const Model* model, std::uint64_t seed, const std::optional<DhChain>& robot,
+                const std::optional<TrueRobot>& true_robot, double noise_pos, double noise_rot,
+                bool normalize, double movement_penalty, long long evals, double seconds,
+                const std::string& optimizer, bool clamp, const std::string& order) {
+  const Method method = method_from_string(method_name);
+  check_k(k);
+  if (evals < 1) throw py::value_error("evals: must be at least 1");
+  if (!(seconds >= 0)) throw py::value_error("seconds: must be >= 0");
+  if (!(movement_penalty >= 0)) throw py::value_error("movement_penalty: must be >= 0");
+  Request r;
+  prepare(r, robot, measured, model, normalize, clamp, 1);
+  Rng rng(seed);
+  simulated_labeler(r, true_robot, noise_pos, noise_rot, rng);
+  QueryOptions qo;
+  qo.method = method;
+  qo.input_scale = r.scale;
+  qo.movement_penalty = movement_penalty;
+  qo.minimizer = minimizer_named(optimizer, qo.direct.mode);
+  if (seconds > 0) {
+    qo.direct.max_evaluations = 0;
+    qo.direct.max_seconds = seconds;
+  } else {
+    qo.direct.max_evaluations = evals;
+  }
+  Selection s;
+  {
+    py::gil_scoped_release nogil;
+    s = synthesize_queries(qo, r.robot->lower(), r.robot->upper(), r.inputs(), k, rng);
+  }
+  const std::vector<Eigen::Index> rows = visiting_order(order, s, r);
+  const double kDegPerRad = 180.0 / 3.14159265358979323846;  // as `alcal select` writes picks
+  Eigen::MatrixXd Q(s.Q.rows(), s.Q.cols());
+  for (Eigen::Index c = 0; c < s.Q.cols(); ++c)
+    Q.col(c) = s.Q.col(rows[std::size_t(c)]) * kDegPerRad;
+  return to_rows(std::move(Q));
+}
+
+}  // namespace
+
+BoxMinimizer minimizer_named(const std::string& name, DirectMode& mode) {
+  const bool nlopt = name.starts_with("nlopt-orig-");
+  const std::string variant = nlopt ? name.substr(11) : name;
+  if (variant != "direct" && variant != "direct-l")
+    throw ConfigError("optimizer: unknown value '" + name +
+                      "' (valid: direct, direct-l, nlopt-orig-direct, nlopt-orig-direct-l)");
+  mode = variant == "direct" ? DirectMode::Jones : DirectMode::LocallyBiased;
+  if (!nlopt) return direct_minimize;
+#ifdef ALCAL_HAVE_NLOPT
+  return nlopt_direct_minimize;
+#else
+  throw ConfigError("optimizer " + name + ": this alcal was built without NLopt");
+#endif
+}
+
+void bind_select(py::module_& m) {
+  m.def(
+      "select", &select, "method"_a, "pool"_a, "k"_a, py::kw_only(), "measured"_a = py::none(),
+      "model"_a = py::none(), "seed"_a = 1, "robot"_a = py::none(), "labels"_a = py::none(),
+      "true_robot"_a = py::none(), "noise_pos"_a = 0.0, "noise_rot"_a = 0.0, "normalize"_a = false,
+      "diverse_m"_a = 0, "uncertainty_weight"_a = 1.0, "movement_penalty"_a = 0.0, "threads"_a = 1,
+      "clamp"_a = false, "order"_a = "pick",
+      R"(Pool-based active learning: the k pool rows to measure next (as `alcal select --mode pool`).
+
+method: a selector name of the engine: 'random', 'gsx' (greedy sampling on the inputs),
+  'igs' (improved greedy sampling: inputs and outputs), 'mcd' (Monte-Carlo dropout),
+  'mcd-diverse' (a non-redundant McD batch); ValueError lists the valid names.
+pool: candidate configurations [deg], shape (N, dof).
+k: batch size (at most N).
+measured: the labeled set T measured so far, a (q (n, dof) [deg], poses (n, 7)) tuple.
+model: the current Model (igs, mcd, mcd-diverse need one).
+seed: the selector's random stream (the CLI's --seed).
+robot: joint limits and dof (default: the embedded iCub arm).
+labels: measured poses (N, 7) of every pool row: iGS's labeler. Otherwise iGS labels its
+  picks by simulation with true_robot (default: robot) and noise_pos [mm] / noise_rot [deg].
+normalize: distances on joints scaled by their range (default: raw radians, the thesis).
+diverse_m, uncertainty_weight: mcd-diverse's candidates m (0: 5k) and exponent w.
+movement_penalty: cost-sensitive selection, utility - lambda * ||dq|| [per rad].
+threads: the picks do not depend on it.
+order: 'pick' (selection order) or 'route' (a short route from the last measured row).
+Returns the picked pool row indices, shape (k,), int64 - the CLI's index column.)");
+
+  m.def("query", &query, "method"_a, "k"_a, py::kw_only(), "measured"_a = py::none(),
+        "model"_a = py::none(), "seed"_a = 1, "robot"_a = py::none(), "true_robot"_a = py::none(),
+        "noise_pos"_a = 0.0, "noise_rot"_a = 0.0, "normalize"_a = false, "movement_penalty"_a = 0.0,
+        "evals"_a = 2000, "seconds"_a = 0.0, "optimizer"_a = "direct", "clamp"_a = false,
+        "order"_a = "pick",
+        R"(Query-synthesis active learning: k new configurations [deg], shape (k, dof), each
+maximizing the selector's utility over the whole joint box with DIRECT
+(as `alcal select --mode query`).
+
+method, measured, model, seed, robot, true_robot, noise_pos, noise_rot, normalize,
+movement_penalty, order: as for select.
+evals: DIRECT evaluations per pick (reproducible); seconds > 0: a time budget instead.
+optimizer: 'direct', 'direct-l', 'nlopt-orig-direct' or 'nlopt-orig-direct-l'.)");
+}
+
+}  // namespace alcal::python

@@ -1,0 +1,32 @@
+#pragma once
+// The parts of the Python module alcal, one function per area; module.cpp calls them in order.
+#include <pybind11/pybind11.h>
+
+#include <string>
+
+#include "alcal/io/scenario_file.hpp"
+#include "alcal/select/query_selector.hpp"
+
+namespace alcal::python {
+
+namespace py = pybind11;
+
+// A scenario and the file stem that names it in result tables (as `alcal calibrate --scenario`).
+struct ScenarioHandle {
+  Scenario scenario;
+  std::string stem;
+};
+
+// Loads a robot description by its extension (TOML; URDF where the engine reads it).
+DhChain load_robot_any(const std::string& path);
+
+// The DIRECT backend named `name` (direct, direct-l, nlopt-orig-direct, nlopt-orig-direct-l); sets
+// `mode`.
+BoxMinimizer minimizer_named(const std::string& name, DirectMode& mode);
+
+void bind_kinematics(py::module_& m);  // Robot, TrueRobot, Scenario, Identification, pose_errors
+void bind_model(py::module_& m);       // Model, train, presets
+void bind_select(py::module_& m);      // select, query
+void bind_calibrate(py::module_& m);   // _calibrate (alcal.calibrate wraps it)
+
+}  // namespace alcal::python
