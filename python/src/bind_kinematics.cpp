@@ -246,7 +246,8 @@ can be passed wherever a TrueRobot is expected (geometric errors only).)")
           "clamp"_a = false,
           R"(Measured poses (N, 7) of configurations q [deg], visited in row order from the start
 state (backlash remembers the order), with Gaussian noise: noise_pos [mm] per axis,
-noise_rot [deg] per axis of a small rotation, drawn from the stream `seed`.)")
+noise_rot [deg] per axis of a small rotation, drawn from the stream `seed`: the poses
+`alcal sample --in FILE --label --seed SEED` writes.)")
       .def(
           "sample",
           [](const TrueRobot& t, long long n, std::uint64_t seed, double noise_pos,
@@ -315,7 +316,7 @@ that draws them, as `alcal calibrate --scenario FILE`.)")
           },
           "q"_a, py::kw_only(), "seed"_a = 1, "clamp"_a = false,
           R"(Measured poses (N, 7) of configurations q [deg] on the true robot with the scenario's
-noise.)")
+noise, as `alcal sample --in FILE --scenario S --label --seed SEED`.)")
       .def(
           "sample",
           [](const ScenarioHandle& s, long long n, std::uint64_t seed) {

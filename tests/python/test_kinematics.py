@@ -89,6 +89,20 @@ def test_sample_labels_as_cli_sample_label_with_noise(cli, robot, tmp_path):
                     np.hstack([q, poses])) == (tmp_path / "l.csv").read_text()
 
 
+def test_measure_labels_as_cli_sample_in_label(cli, robot, data_dir, tmp_path):
+    robot.perturb(seed=5, sigma_d=0.5, sigma_alpha=0.1).save(str(tmp_path / "true.toml"))
+    true = alcal.TrueRobot(alcal.Robot.from_file(str(tmp_path / "true.toml")))
+    q = robot.sample(25, seed=8)
+    write_configs(tmp_path / "q.csv", q)
+    cli("sample", "--in", tmp_path / "q.csv", "--seed", 3, "--label", "--true-robot", tmp_path / "true.toml",
+        "--noise-pos", 0.2, "--noise-rot", 0.1, "--out", tmp_path / "l.csv")
+    assert dataset_text(q, true.measure(q, seed=3, noise_pos=0.2, noise_rot=0.1)) == (tmp_path / "l.csv").read_text()
+    scenario = alcal.Scenario.from_file(str(data_dir / "scenarios" / "compliant.toml"))
+    cli("sample", "--in", tmp_path / "q.csv", "--seed", 4, "--label", "--scenario",
+        data_dir / "scenarios" / "compliant.toml", "--out", tmp_path / "s.csv")
+    assert dataset_text(q, scenario.measure(q, seed=4)) == (tmp_path / "s.csv").read_text()
+
+
 def test_measure_adds_the_noise_it_is_asked_for(robot):
     true = alcal.TrueRobot(robot.perturb(seed=4, sigma_a=0.5))
     q = robot.sample(4000, seed=3)
