@@ -63,7 +63,8 @@ def calibrate(settings=None, *, progress=None, as_frame=None, **kwargs):
       seconds, optimizer, normalize, route, diverse_m, uncertainty_weight,
       movement_penalty, max_poses, target_mm, plateau, plateau_batches,
       uncertainty_below, pretrain_samples, pretrain_epochs, train_epochs,
-      replay_ratio, train_steps. An unknown name raises ValueError listing them.
+      replay_ratio, train_steps, features, ridge, bait_targets. An unknown name
+      raises ValueError listing them.
     progress: called with a dict (repetition, repetitions, iteration, iterations,
       epoch, epochs, stage) as the run goes on; an exception it raises, or Ctrl-C,
       stops the run.
@@ -73,7 +74,8 @@ def calibrate(settings=None, *, progress=None, as_frame=None, **kwargs):
     Returns one row per (repetition, iteration), iteration 0 being the pretrained
     model: the columns of the CLI's results file (method, mode, batch, pool, rep,
     iteration, n_train, position_mm, angular_rad, geodesic_deg, travel_deg,
-    validation_mm, uncertainty, stopped_by, scenario, model) and of its timing file
+    validation_mm, uncertainty, stopped_by, scenario, model), the dh model's linearized
+    prediction (predicted_mm, predicted_rms_mm) and the timing file's columns
     (select_s, label_s, train_s, eval_s).
     """
     merged = dict(settings or {})

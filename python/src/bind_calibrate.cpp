@@ -163,6 +163,14 @@ py::dict calibrate(const py::dict& settings, py::object progress) {
   if (cfg.diverse_candidates < 0) throw py::value_error("diverse_m: must be >= 0");
   cfg.uncertainty_weight = s.non_negative("uncertainty_weight", 1.0);
   cfg.movement_penalty = s.non_negative("movement_penalty");
+  try {
+    cfg.design.features =
+        feature_map_from_string(s.value<std::string>("features", "auto", "'auto' or 'jacobian'"));
+  } catch (const ConfigError& e) {
+    throw ConfigError(std::string("features: ") + e.what());
+  }
+  cfg.design.ridge = s.value<double>("ridge", 1e-3, "a number");
+  cfg.design.bait_targets = s.value<long>("bait_targets", 2000, "an integer");
   cfg.noise = {s.non_negative("noise_pos"), s.non_negative("noise_rot")};
   cfg.threads = s.value<int>("threads", 1, "an integer");
   if (cfg.threads < 1 || cfg.threads > 256) throw py::value_error("threads: must be in [1, 256]");
@@ -259,6 +267,8 @@ py::dict calibrate(const py::dict& settings, py::object progress) {
   out["stopped_by"] = texts([](const IterationRecord& r) { return r.stopped_by; });
   out["scenario"] = texts([&](const IterationRecord&) { return key_scenario; });
   out["model"] = texts([&](const IterationRecord&) { return model_kind; });
+  out["predicted_mm"] = reals([](const IterationRecord& r) { return r.predicted_mm; });
+  out["predicted_rms_mm"] = reals([](const IterationRecord& r) { return r.predicted_rms_mm; });
   out["select_s"] = reals([](const IterationRecord& r) { return r.seconds_select; });
   out["label_s"] = reals([](const IterationRecord& r) { return r.seconds_label; });
   out["train_s"] = reals([](const IterationRecord& r) { return r.seconds_train; });

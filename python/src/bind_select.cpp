@@ -28,7 +28,8 @@ struct Request {
   Eigen::VectorXd scale;
   SelectionInputs inputs() const {
     const bool have = TQ.values.cols() > 0;
-    return {have ? &TQ.values : nullptr, have ? &TY.values : nullptr, model, labeler.get()};
+    // maxdet and bait linearize the robot: the current estimate (e.g. an identified robot).
+    return {have ? &TQ.values : nullptr, have ? &TY.values : nullptr, model, labeler.get(), robot};
   }
 };
 
@@ -78,6 +79,28 @@ std::vector<Eigen::Index> visiting_order(const std::string& order, const Selecti
   return out;
 }
 
+// maxdet and bait, as `alcal select`: the feature map, ridge, BAIT's targets, and the
+// Jacobian rows weighted by the simulated noise when one is given.
+DesignSettings design_settings(Method method, const std::string& features, double ridge,
+                               long long bait_targets, double noise_pos, double noise_rot) {
+  DesignSettings d;
+  try {
+    d.features = feature_map_from_string(features);
+  } catch (const ConfigError& e) {
+    throw ConfigError(std::string("features: ") + e.what());
+  }
+  if (d.features != FeatureMap::Auto && !is_design_method(method))
+    throw ConfigError("features " + features + ": only the methods maxdet and bait use features");
+  if (!(ridge > 0)) throw ConfigError("ridge " + std::to_string(ridge) + ": must be > 0");
+  if (bait_targets < 0)
+    throw ConfigError("bait_targets " + std::to_string(bait_targets) + ": must be >= 0");
+  d.ridge = ridge;
+  d.bait_targets = bait_targets;
+  if (noise_pos > 0) d.jacobian.position_sigma_mm = noise_pos;
+  if (noise_rot > 0) d.jacobian.rotation_sigma_rad = noise_rot * 3.14159265358979323846 / 180;
+  return d;
+}
+
 void check_k(long long k) {
   if (k < 1)
     throw py::value_error("k: the batch size must be at least 1, got " + std::to_string(k));
@@ -89,9 +112,12 @@ py::array_t<std::int64_t> select(const std::string& method_name, py::object pool
                                  const std::optional<TrueRobot>& true_robot, double noise_pos,
                                  double noise_rot, bool normalize, long long diverse_m,
                                  double uncertainty_weight, double movement_penalty, int threads,
-                                 bool clamp, const std::string& order) {
-  const Method method =
-      method_from_string(method_name);  // new engine methods pass straight through
+                                 bool clamp, const std::string& order, const std::string& features,
+                                 double ridge, long long bait_targets) {
+  // New engine methods pass straight through the engine's parser.
+  const Method method = method_from_string(method_name);
+  const DesignSettings design =
+      design_settings(method, features, ridge, bait_targets, noise_pos, noise_rot);
   check_k(k);
   if (diverse_m < 0) throw py::value_error("diverse_m: must be >= 0");
   if (!(uncertainty_weight >= 0)) throw py::value_error("uncertainty_weight: must be >= 0");
@@ -118,6 +144,7 @@ py::array_t<std::int64_t> select(const std::string& method_name, py::object pool
   so.diverse_candidates = diverse_m;
   so.uncertainty_weight = uncertainty_weight;
   so.movement_penalty = movement_penalty;
+  so.design = design;
   Selection s;
   {
     py::gil_scoped_release nogil;
@@ -133,8 +160,11 @@ py::array query(const std::string& method_name, long long k, py::object measured
                 const Model* model, std::uint64_t seed, const std::optional<DhChain>& robot,
                 const std::optional<TrueRobot>& true_robot, double noise_pos, double noise_rot,
                 bool normalize, double movement_penalty, long long evals, double seconds,
-                const std::string& optimizer, bool clamp, const std::string& order) {
+                const std::string& optimizer, bool clamp, const std::string& order,
+                const std::string& features, double ridge, long long bait_targets) {
   const Method method = method_from_string(method_name);
+  const DesignSettings design =
+      design_settings(method, features, ridge, bait_targets, noise_pos, noise_rot);
   check_k(k);
   if (evals < 1) throw py::value_error("evals: must be at least 1");
   if (!(seconds >= 0)) throw py::value_error("seconds: must be >= 0");
@@ -147,6 +177,7 @@ py::array query(const std::string& method_name, long long k, py::object measured
   qo.method = method;
   qo.input_scale = r.scale;
   qo.movement_penalty = movement_penalty;
+  qo.design = design;
   qo.minimizer = minimizer_named(optimizer, qo.direct.mode);
   if (seconds > 0) {
     qo.direct.max_evaluations = 0;
@@ -190,12 +221,14 @@ void bind_select(py::module_& m) {
       "model"_a = py::none(), "seed"_a = 1, "robot"_a = py::none(), "labels"_a = py::none(),
       "true_robot"_a = py::none(), "noise_pos"_a = 0.0, "noise_rot"_a = 0.0, "normalize"_a = false,
       "diverse_m"_a = 0, "uncertainty_weight"_a = 1.0, "movement_penalty"_a = 0.0, "threads"_a = 1,
-      "clamp"_a = false, "order"_a = "pick",
+      "clamp"_a = false, "order"_a = "pick", "features"_a = "auto", "ridge"_a = 1e-3,
+      "bait_targets"_a = 2000,
       R"(Pool-based active learning: the k pool rows to measure next (as `alcal select --mode pool`).
 
 method: a selector name of the engine: 'random', 'gsx' (greedy sampling on the inputs),
   'igs' (improved greedy sampling: inputs and outputs), 'mcd' (Monte-Carlo dropout),
-  'mcd-diverse' (a non-redundant McD batch); ValueError lists the valid names.
+  'mcd-diverse' (a non-redundant McD batch), 'maxdet' (D-optimal), 'bait' (I-optimal), and
+  whatever else the engine's parser accepts; ValueError lists the valid names.
 pool: candidate configurations [deg], shape (N, dof).
 k: batch size (at most N).
 measured: the labeled set T measured so far, a (q (n, dof) [deg], poses (n, 7)) tuple.
@@ -209,19 +242,21 @@ diverse_m, uncertainty_weight: mcd-diverse's candidates m (0: 5k) and exponent w
 movement_penalty: cost-sensitive selection, utility - lambda * ||dq|| [per rad].
 threads: the picks do not depend on it.
 order: 'pick' (selection order) or 'route' (a short route from the last measured row).
+features, ridge, bait_targets: maxdet and bait's feature map ('auto' or 'jacobian': the pose
+  Jacobian of `robot`, the current estimate), prior precision and BAIT's target points.
 Returns the picked pool row indices, shape (k,), int64 - the CLI's index column.)");
 
   m.def("query", &query, "method"_a, "k"_a, py::kw_only(), "measured"_a = py::none(),
         "model"_a = py::none(), "seed"_a = 1, "robot"_a = py::none(), "true_robot"_a = py::none(),
         "noise_pos"_a = 0.0, "noise_rot"_a = 0.0, "normalize"_a = false, "movement_penalty"_a = 0.0,
         "evals"_a = 2000, "seconds"_a = 0.0, "optimizer"_a = "direct", "clamp"_a = false,
-        "order"_a = "pick",
+        "order"_a = "pick", "features"_a = "auto", "ridge"_a = 1e-3, "bait_targets"_a = 2000,
         R"(Query-synthesis active learning: k new configurations [deg], shape (k, dof), each
 maximizing the selector's utility over the whole joint box with DIRECT
 (as `alcal select --mode query`).
 
 method, measured, model, seed, robot, true_robot, noise_pos, noise_rot, normalize,
-movement_penalty, order: as for select.
+movement_penalty, order, features, ridge, bait_targets: as for select.
 evals: DIRECT evaluations per pick (reproducible); seconds > 0: a time budget instead.
 optimizer: 'direct', 'direct-l', 'nlopt-orig-direct' or 'nlopt-orig-direct-l'.)");
 }

@@ -6,7 +6,7 @@ import pytest
 import alcal
 from conftest import RAD_PER_DEG, g17, read_csv, write_configs, write_labeled
 
-METHODS = ["random", "gsx", "igs", "mcd", "mcd-diverse"]
+METHODS = ["random", "gsx", "igs", "mcd", "mcd-diverse", "maxdet", "bait"]
 
 
 @pytest.fixture(scope="module")
