@@ -105,6 +105,12 @@ if(ALCAL_BUILD_IO)
   target_link_libraries(alcal_io PUBLIC alcal_core PRIVATE tomlplusplus::tomlplusplus)
   # Cell files record the version that wrote them (include/alcal/io/cell_file.hpp).
   target_compile_definitions(alcal_io PRIVATE ALCAL_VERSION_STRING="${PROJECT_VERSION}")
+  # URDF robots: urdfdom builds the model (console_bridge carries its messages), tinyxml2
+  # gives line numbers for errors and rewrites joint origins in the calibrated file.
+  find_package(urdfdom REQUIRED)
+  find_package(tinyxml2 REQUIRED)
+  target_link_libraries(alcal_io PRIVATE urdfdom::urdfdom_model tinyxml2::tinyxml2 ${console_bridge_LIBRARIES})
+  target_include_directories(alcal_io SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
   alcal_warnings(alcal_io)
 endif()
 

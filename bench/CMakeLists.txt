@@ -6,6 +6,7 @@ if(ALCAL_NLOPT)
   target_link_libraries(alcal-bench PRIVATE alcal_nlopt NLopt::nlopt)
 endif()
 alcal_warnings(alcal-bench)
+target_compile_definitions(alcal-bench PRIVATE ALCAL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 target_compile_options(alcal-bench PRIVATE -ffp-contract=off)
 if(ALCAL_BENCH_TORCH)
   # Debian's libtorch-dev (LibTorch 1.13); install libopenblas0-openmp beside it, or

@@ -1,6 +1,7 @@
 #include <benchmark/benchmark.h>
 
 #include "alcal/io/robot_file.hpp"
+#include "alcal/io/urdf_robot.hpp"
 #include "alcal/kinematics/sampling.hpp"
 
 using namespace alcal;
@@ -20,6 +21,40 @@ static void BM_ForwardKinematics(benchmark::State& state) {
 }
 BENCHMARK(BM_ForwardKinematics);
 
+// The same arm as a general serial chain (origin links: each joint a fixed origin, then
+// Rz; the torso folded in, the hand frame a tool link), as read from its URDF. Beside
+// BM_ForwardKinematics: the ratio of the two is the cost of the general form.
+static void BM_ForwardKinematicsOriginForm(benchmark::State& state) {
+  const SerialChain chain = origin_form(default_robot());
+  Rng rng(1);
+  const Eigen::MatrixXd Q = sample_configurations(chain, 1024, rng);
+  Eigen::Index i = 0;
+  for (auto _ : state) {
+    Vector7d p = pose_vector(chain.forward(Q.col(i).data()));
+    benchmark::DoNotOptimize(p);
+    i = (i + 1) & 1023;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_ForwardKinematicsOriginForm);
+
+// The Franka Panda from data/franka_panda.urdf (7 joints with rpy origins, tool link).
+static void BM_ForwardKinematicsPandaUrdf(benchmark::State& state) {
+  const SerialChain chain = load_urdf(std::string(ALCAL_DATA_DIR) + "/franka_panda.urdf",
+                                      {"panda_link0", "panda_hand_tcp"})
+                                .chain;
+  Rng rng(1);
+  const Eigen::MatrixXd Q = sample_configurations(chain, 1024, rng);
+  Eigen::Index i = 0;
+  for (auto _ : state) {
+    Vector7d p = pose_vector(chain.forward(Q.col(i).data()));
+    benchmark::DoNotOptimize(p);
+    i = (i + 1) & 1023;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_ForwardKinematicsPandaUrdf);
+
 // Batched FK over N configurations with T threads: items = poses.
 static void BM_ForwardKinematicsBatch(benchmark::State& state) {
   const DhChain chain = default_robot();
@@ -31,4 +66,8 @@ static void BM_ForwardKinematicsBatch(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
-BENCHMARK(BM_ForwardKinematicsBatch)->ArgNames({"n", "threads"})->Args({20000, 1})->Args({20000, 2})->UseRealTime();
+BENCHMARK(BM_ForwardKinematicsBatch)
+    ->ArgNames({"n", "threads"})
+    ->Args({20000, 1})
+    ->Args({20000, 2})
+    ->UseRealTime();

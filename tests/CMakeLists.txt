@@ -7,6 +7,9 @@ file(GLOB_RECURSE ALCAL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DI
 if(NOT ALCAL_BUILD_CLI)  # the CLI's tests and the C export's (they run alcal export)
   list(FILTER ALCAL_TEST_SOURCES EXCLUDE REGEX "/tests/(cli|export)/")
 endif()
+if(NOT ALCAL_TEST_KDL)  # the URDF reader's tests compare with KDL chains from kdl_parser
+  list(FILTER ALCAL_TEST_SOURCES EXCLUDE REGEX "/tests/io/urdf_")
+endif()
 # fuzz/fuzz_*.cpp are libFuzzer mains (ALCAL_FUZZ); fuzz/replay_test.cpp runs here.
 add_executable(alcal-tests test_main.cpp test_support.cpp allocation_counter.cpp ${ALCAL_TEST_SOURCES})
 target_include_directories(alcal-tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz)
@@ -24,6 +27,12 @@ if(ALCAL_TEST_KDL)
   target_link_libraries(alcal-tests PRIVATE ${orocos_kdl_LIBRARIES})
   target_include_directories(alcal-tests PRIVATE ${orocos_kdl_INCLUDE_DIRS})
   target_compile_definitions(alcal-tests PRIVATE ALCAL_HAVE_KDL=1)
+  # kdl_parser builds KDL chains from the same URDF files (the URDF tests' reference). Its
+  # CMake package drags in ROS's ament tooling, so the library is found directly.
+  find_library(KDL_PARSER_LIBRARY kdl_parser REQUIRED)
+  find_path(KDL_PARSER_INCLUDE_DIR kdl_parser/kdl_parser.hpp REQUIRED)
+  target_link_libraries(alcal-tests PRIVATE ${KDL_PARSER_LIBRARY})
+  target_include_directories(alcal-tests PRIVATE ${KDL_PARSER_INCLUDE_DIR})
   # Writes data/reference/icub_fk_kdl.csv (tools/make-fk-reference).
   add_executable(alcal-kdl-reference EXCLUDE_FROM_ALL kinematics/kdl_reference_main.cpp)
   target_link_libraries(alcal-kdl-reference PRIVATE alcal_io ${orocos_kdl_LIBRARIES})

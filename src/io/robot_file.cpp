@@ -130,6 +130,8 @@ DhChain load_robot(const std::string& path) { return parse_robot(read_file(path)
 DhChain default_robot() { return parse_robot(default_robot_toml(), "<embedded icub_right_arm>"); }
 
 std::string robot_to_toml(const DhChain& chain) {
+  if (!chain.all_dh())
+    throw ConfigError("robot '" + chain.name() + "' has URDF joints, which a DH robot file cannot hold; write it as URDF");
   auto num = [](double v) {
     char b[40];
     std::snprintf(b, sizeof b, "%.17g", v);

@@ -1,38 +1,64 @@
 #include "alcal/kinematics/dh_identification.hpp"
 
-#include <cmath>
-
+#include <Eigen/Geometry>
 #include <Eigen/SVD>
+#include <cmath>
 
 #include "alcal/core/error.hpp"
 
 namespace alcal {
 
-std::vector<DhParameter> identified_parameters(const DhChain& chain, const IdentificationOptions& o) {
+std::vector<DhParameter> identified_parameters(const DhChain& chain,
+                                               const IdentificationOptions& o) {
   std::vector<DhParameter> p;
-  for (int i = 0; i < chain.num_links(); ++i)
-    if (!chain.links()[std::size_t(i)].fixed || o.include_fixed_links)
+  for (int i = 0; i < chain.num_links(); ++i) {
+    const DhLink& l = chain.links()[std::size_t(i)];
+    if (l.shape == LinkShape::origin) {
+      if (!l.fixed) p.push_back({i, 3});
+      for (int k = kOriginTranslationX; k < kOriginRotationX + 3; ++k) p.push_back({i, k});
+    } else if (!l.fixed || o.include_fixed_links) {
       for (int k = 0; k < 4; ++k) p.push_back({i, k});
+    }
+  }
   return p;
 }
 
-Eigen::MatrixXd pose_jacobian(const DhChain& chain, const double* q, const std::vector<DhParameter>& params) {
+Eigen::MatrixXd pose_jacobian(const DhChain& chain, const double* q,
+                              const std::vector<DhParameter>& params) {
   FkWorkspace ws(chain);
   chain.forward_frames(q, ws);
   const Eigen::Vector3d p_end = ws.frames.back().t;
   Eigen::MatrixXd J = Eigen::MatrixXd::Zero(6, Eigen::Index(params.size()));
   for (std::size_t c = 0; c < params.size(); ++c) {
     const int i = params[c].link;
+    const DhLink& l = chain.links()[std::size_t(i)];
+    if (l.shape == LinkShape::origin) {
+      // The joint frame before the motion; the origin's parameters act in it.
+      const Pose A = ws.frames[std::size_t(i)].compose(l.origin);
+      const int kind = params[c].kind;
+      const Eigen::Vector3d w = kind == 3
+                                    ? Eigen::Vector3d(A.R * l.axis)
+                                    : Eigen::Vector3d(A.R.col((kind - kOriginTranslationX) % 3));
+      if ((kind == 3 && l.prismatic) || (kind >= kOriginTranslationX && kind < kOriginRotationX))
+        J.col(Eigen::Index(c)).head<3>() = w;  // a translation along w
+      else
+        J.col(Eigen::Index(c)) << w.cross(p_end - A.t), w;  // a rotation about w through A's origin
+      continue;
+    }
     const Pose& before = ws.frames[std::size_t(i)];     // frame i-1: z is the joint axis
     const Pose& after = ws.frames[std::size_t(i) + 1];  // frame i: x is the common normal
     const Eigen::Vector3d z = before.R.col(2), x = after.R.col(0);
     switch (params[c].kind) {
-      case 0: J.col(Eigen::Index(c)).head<3>() = x; break;                        // a: along x_i
-      case 1: J.col(Eigen::Index(c)).head<3>() = z; break;                        // d: along z_{i-1}
-      case 2:                                                                     // alpha: about x_i at o_i
+      case 0:
+        J.col(Eigen::Index(c)).head<3>() = x;
+        break;  // a: along x_i
+      case 1:
+        J.col(Eigen::Index(c)).head<3>() = z;
+        break;  // d: along z_{i-1}
+      case 2:   // alpha: about x_i at o_i
         J.col(Eigen::Index(c)) << x.cross(p_end - after.t), x;
         break;
-      default:                                                                    // offset: about z_{i-1} at o_{i-1}
+      default:  // offset: about z_{i-1} at o_{i-1}
         J.col(Eigen::Index(c)) << z.cross(p_end - before.t), z;
         break;
     }
@@ -42,12 +68,34 @@ Eigen::MatrixXd pose_jacobian(const DhChain& chain, const double* q, const std::
 
 namespace {
 
-DhChain with_parameters(const DhChain& base, const std::vector<DhParameter>& params, const Eigen::VectorXd& delta) {
+// The nominal chain with the DH parameters and joint offsets moved by `total`; origin
+// parameters are a local change, so they compose onto the current chain's origins with
+// `step` (total = the sum of the accepted steps + step).
+DhChain with_parameters(const DhChain& base, const DhChain& current,
+                        const std::vector<DhParameter>& params, const Eigen::VectorXd& total,
+                        const Eigen::VectorXd& step) {
   std::vector<DhLink> links = base.links();
+  std::vector<Eigen::Matrix<double, 6, 1>> origin_step(links.size(),
+                                                       Eigen::Matrix<double, 6, 1>::Zero());
   for (std::size_t c = 0; c < params.size(); ++c) {
     DhLink& l = links[std::size_t(params[c].link)];
+    if (params[c].kind >= kOriginTranslationX) {
+      origin_step[std::size_t(params[c].link)][params[c].kind - kOriginTranslationX] =
+          step[Eigen::Index(c)];
+      continue;
+    }
     double* field[4] = {&l.a, &l.d, &l.alpha, &l.offset};
-    *field[params[c].kind] += delta[Eigen::Index(c)];
+    *field[params[c].kind] += total[Eigen::Index(c)];
+  }
+  for (std::size_t i = 0; i < links.size(); ++i) {
+    if (links[i].shape != LinkShape::origin) continue;
+    const Eigen::Vector3d r = origin_step[i].tail<3>();
+    Pose d;
+    d.t = origin_step[i].head<3>();
+    if (r.norm() > 0) d.R = Eigen::AngleAxisd(r.norm(), r / r.norm()).toRotationMatrix();
+    links[i].origin = current.links()[i].origin.compose(d);
+    // Keep the rotation orthonormal over many small steps.
+    links[i].origin.R = Eigen::Quaterniond(links[i].origin.R).normalized().toRotationMatrix();
   }
   return DhChain(std::move(links), base.base(), base.name());
 }
@@ -73,8 +121,8 @@ Eigen::VectorXd residuals(const DhChain& chain, const Eigen::MatrixXd& Q, const 
 
 }  // namespace
 
-IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& Q, const Eigen::MatrixXd& Y,
-                                 const IdentificationOptions& o) {
+IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& Q,
+                                 const Eigen::MatrixXd& Y, const IdentificationOptions& o) {
   if (Q.rows() != nominal.dof() || Y.rows() != 7 || Y.cols() != Q.cols() || Q.cols() == 0)
     throw ConfigError("identify_dh: expected configurations (" + std::to_string(nominal.dof()) +
                       " x N) and poses (7 x N) of equal N > 0");
@@ -108,7 +156,7 @@ IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& 
       }
     out.rank = rank;
     const Eigen::VectorXd step = svd.matrixV() * coef;
-    const DhChain trial = with_parameters(nominal, params, total + step);
+    const DhChain trial = with_parameters(nominal, current, params, total + step, step);
     const Eigen::VectorXd r_trial = residuals(trial, Q, Y, o);
     out.iterations = it + 1;
     if (r_trial.squaredNorm() <= r.squaredNorm()) {

@@ -31,6 +31,16 @@ DhChain perturb(const DhChain& nominal, const PerturbationSigmas& s, Rng& rng) {
   validate(s);
   std::vector<DhLink> links = nominal.links();
   for (DhLink& l : links) {
+    if (l.shape == LinkShape::origin) {
+      Pose d;
+      d.t = {s.a_mm * rng.normal(), s.a_mm * rng.normal(), s.d_mm * rng.normal()};
+      Eigen::Vector3d r;
+      for (int k = 0; k < 3; ++k) r[k] = s.alpha_deg * kDeg * rng.normal();
+      if (r.norm() > 0) d.R = Eigen::AngleAxisd(r.norm(), r / r.norm()).toRotationMatrix();
+      l.origin = l.origin.compose(d);
+      if (!l.fixed) l.offset += (l.prismatic ? s.d_mm : s.offset_deg * kDeg) * rng.normal();
+      continue;
+    }
     l.a += s.a_mm * rng.normal();
     l.d += s.d_mm * rng.normal();
     l.alpha += s.alpha_deg * kDeg * rng.normal();
@@ -113,8 +123,9 @@ Eigen::VectorXd TrueRobot::load_torques(const double* q) const {
   const int n = chain_.dof(), L = chain_.num_links();
   Eigen::VectorXd tau(n);
   for (int j = 0; j < n; ++j) {
-    const int i = chain_.active_link(j);  // joint i turns about z of frames[i]
-    const Eigen::Vector3d z = ws.frames[std::size_t(i)].R.col(2), o = ws.frames[std::size_t(i)].t;
+    const int i = chain_.active_link(j);
+    Eigen::Vector3d z, o;
+    chain_.joint_axis(i, ws, z, o);
     Eigen::Vector3d moment = Eigen::Vector3d::Zero();
     for (int k = i; k < L; ++k)
       moment += ((ws.frames[std::size_t(k + 1)].t - o) * 1e-3).cross(mass_[std::size_t(k)] * errors_.gravity);

@@ -240,6 +240,9 @@ Standardizer get_standardizer(Reader& r, std::uint32_t expected, const char* whi
 }
 
 void put_chain(Writer& w, const DhChain& c) {
+  if (!c.all_dh())
+    throw ConfigError("hybrid model: its base robot '" + c.name() +
+                      "' has URDF joints, which the model file cannot hold yet (DH robots only)");
   w.put(std::uint32_t(c.name().size()));
   w.out += c.name();
   for (int r = 0; r < 3; ++r)

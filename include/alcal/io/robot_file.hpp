@@ -22,7 +22,8 @@ DhChain load_robot(const std::string& path);
 DhChain default_robot();
 const char* default_robot_toml();
 
-// Writes a chain back as a robot description (%.17g, so it round-trips).
+// Writes a chain of DH links back as a robot description (%.17g, so it round-trips);
+// throws ConfigError for a chain with origin links (from URDF).
 std::string robot_to_toml(const DhChain& chain);
 
 }  // namespace alcal

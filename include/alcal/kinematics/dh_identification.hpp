@@ -1,11 +1,11 @@
 #pragma once
-// Classical kinematic calibration: identify corrections of the DH parameters from
+// Classical kinematic calibration: identify corrections of the DH parameters (or, for
+// chains read from URDF, of every joint origin's 6 parameters and the joint offset) from
 // measured poses by Levenberg–Marquardt on position and orientation residuals, with the
 // analytic pose Jacobian. Unidentifiable parameter combinations (e.g. a link offset that
 // the next joint's offset can absorb) are handled by a truncated SVD; the rank is reported.
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "alcal/kinematics/dh_chain.hpp"
 
@@ -15,35 +15,43 @@ namespace alcal {
 // default), optionally of the fixed links too.
 struct IdentificationOptions {
   bool include_fixed_links = false;
-  double position_weight = 1.0;      // per mm
-  double orientation_weight = 100.0; // per rad (1 mrad weighs like 0.1 mm)
+  double position_weight = 1.0;       // per mm
+  double orientation_weight = 100.0;  // per rad (1 mrad weighs like 0.1 mm)
   int max_iterations = 50;
-  double tolerance = 1e-12;          // stop when the step's norm falls below this
-  double singular_cutoff = 1e-9;     // singular values below cutoff·σ_max are dropped
+  double tolerance = 1e-12;       // stop when the step's norm falls below this
+  double singular_cutoff = 1e-9;  // singular values below cutoff·σ_max are dropped
 };
 
 struct IdentificationResult {
-  DhChain chain;          // the identified robot
-  int rank = 0;           // identifiable combinations among the parameters
+  DhChain chain;  // the identified robot
+  int rank = 0;   // identifiable combinations among the parameters
   int parameters = 0;
   int iterations = 0;
-  double rms_position_mm = 0;    // residuals after identification
+  double rms_position_mm = 0;  // residuals after identification
   double rms_orientation_rad = 0;
 };
 
-// Indices (link, kind 0..3 = a, d, alpha, offset) of the identified parameters.
+// Indices (link, kind) of the identified parameters. DH links: kind 0..3 = a, d, alpha,
+// offset. Origin links (URDF joints): kind 3 = the joint offset (active links only) and
+// 4..9 = a small change of the origin in its own frame, origin ← origin·(Exp(r), t):
+// 4..6 = t_x, t_y, t_z [mm], 7..9 = r_x, r_y, r_z [rad]. Origin links always identify
+// their origin (a tool link too); `include_fixed_links` is about fixed DH links.
 struct DhParameter {
   int link, kind;
 };
-std::vector<DhParameter> identified_parameters(const DhChain& chain, const IdentificationOptions& o);
+constexpr int kOriginTranslationX = 4, kOriginRotationX = 7;
+std::vector<DhParameter> identified_parameters(const DhChain& chain,
+                                               const IdentificationOptions& o);
 
 // The 6 × P Jacobian of the end-effector pose at q (position [mm] rows 0–2, rotation
 // [rad] rows 3–5, world frame) with respect to `params` (a, d [mm]; alpha, offset [rad]).
-Eigen::MatrixXd pose_jacobian(const DhChain& chain, const double* q, const std::vector<DhParameter>& params);
+Eigen::MatrixXd pose_jacobian(const DhChain& chain, const double* q,
+                              const std::vector<DhParameter>& params);
 
 // Identifies from measured poses Y (7 × N: x,y,z,qw,qx,qy,qz) at configurations Q
 // (dof × N [rad]), starting from `nominal`.
-IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& Q, const Eigen::MatrixXd& Y,
+IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& Q,
+                                 const Eigen::MatrixXd& Y,
                                  const IdentificationOptions& options = {});
 
 }  // namespace alcal

@@ -33,7 +33,9 @@ void validate(const PerturbationSigmas& s);  // throws ConfigError on negative /
 
 // A copy of `nominal` with every link's a, d, alpha and offset perturbed (fixed
 // links too: the torso is part of the real chain). Draw order: link by link, a, d,
-// alpha, offset.
+// alpha, offset. An origin link (URDF) instead gets origin ← origin·(Exp(r), t) with
+// t_x, t_y ~ a_mm, t_z ~ d_mm, each r_k ~ alpha_deg, then (active links) its joint
+// offset ~ offset_deg (a prismatic joint's ~ d_mm), drawn in that order.
 DhChain perturb(const DhChain& nominal, const PerturbationSigmas& sigmas, Rng& rng);
 
 struct MeasurementNoise {
