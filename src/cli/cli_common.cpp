@@ -1,11 +1,10 @@
 #include "cli_common.hpp"
 
+#include <fmt/core.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
-
-#include <fmt/core.h>
 
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
@@ -27,8 +26,49 @@ void add_robot_option(CLI::App* app, std::string& path, const char* what) {
       ->check(CLI::ExistingFile);
 }
 
-DhChain load_robot_or_default(const std::string& path) {
-  return path.empty() ? default_robot() : load_robot(path);
+DhChain load_robot_or_default(const std::string& path) { return load_robot_file(path, {}).chain; }
+
+void add_robot_option(CLI::App* app, RobotOption& robot, const char* what) {
+  add_robot_option(app, robot.path, what);
+  app->add_option("--base", robot.base,
+                  "URDF robots: the chain's base link (default: the root link)");
+  app->add_option("--tip", robot.tip,
+                  "URDF robots: the chain's tip link (default: the only leaf below the base)");
+}
+
+DhChain load_robot_or_default(const RobotOption& robot) {
+  return load_robot_file(robot.path, robot).chain;
+}
+
+namespace {
+bool is_urdf(const std::string& path) { return path.size() >= 5 && path.compare(path.size() - 5, 5, ".urdf") == 0; }
+}  // namespace
+
+LoadedRobot load_robot_file(const std::string& path, const RobotOption& links) {
+  const bool urdf = is_urdf(path);
+  if (!urdf && (!links.base.empty() || !links.tip.empty()))
+    throw ConfigError(
+        "--base and --tip choose the chain of a URDF robot (a .urdf file); " +
+        (path.empty() ? std::string("no --robot given") : "--robot " + path + " is not one"));
+  if (path.empty()) return {default_robot(), std::nullopt};
+  if (!urdf) return {load_robot(path), std::nullopt};
+  UrdfRobot r = load_urdf(path, {.base_link = links.base, .tip_link = links.tip});
+  // The CSV files hold joint angles in degrees; a prismatic joint's value would be misread.
+  for (std::size_t k = 0; k < r.joints.size(); ++k)
+    if (r.chain.links()[k].prismatic)
+      throw ConfigError("--robot " + path + ": joint '" + r.joints[k].back() +
+                        "' is prismatic; the command line handles revolute and continuous joints (the CSV files "
+                        "hold angles)");
+  DhChain chain = r.chain;
+  return {std::move(chain), std::move(r)};
+}
+
+std::string robot_file_text(const LoadedRobot& from, const DhChain& chain, const std::string& out_path) {
+  if (!is_urdf(out_path)) return robot_to_toml(chain);
+  if (!from.urdf)
+    throw ConfigError("--out " + out_path + ": a URDF is written into the URDF file the robot came from; --robot is " +
+                      "a DH table");
+  return urdf_with_chain(*from.urdf, chain);
 }
 
 BoxMinimizer minimizer_by_name(const std::string& name, DirectMode& mode) {
@@ -42,7 +82,8 @@ BoxMinimizer minimizer_by_name(const std::string& name, DirectMode& mode) {
 #ifdef ALCAL_HAVE_NLOPT
   return nlopt_direct_minimize;
 #else
-  throw ConfigError("--optimizer " + name + ": this alcal was built without NLopt (-DALCAL_NLOPT=OFF)");
+  throw ConfigError("--optimizer " + name +
+                    ": this alcal was built without NLopt (-DALCAL_NLOPT=OFF)");
 #endif
 }
 

@@ -1,11 +1,12 @@
 #pragma once
 // Shared pieces of the CLI subcommands: robot loading, output, progress.
+#include <CLI/CLI.hpp>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
-#include <CLI/CLI.hpp>
-
+#include "alcal/io/urdf_robot.hpp"
 #include "alcal/kinematics/dh_chain.hpp"
 #include "alcal/select/query_selector.hpp"
 
@@ -19,8 +20,29 @@ struct Command {
 };
 
 // Adds --robot FILE (default: the embedded iCub right arm).
-void add_robot_option(CLI::App* app, std::string& path, const char* what = "robot description (TOML)");
+void add_robot_option(CLI::App* app, std::string& path,
+                      const char* what = "robot description (TOML)");
 DhChain load_robot_or_default(const std::string& path);
+
+// --robot FILE (a TOML DH table, or a URDF file by its .urdf extension) with --base LINK
+// and --tip LINK choosing the URDF chain (default: the root link and the only leaf).
+struct RobotOption {
+  std::string path, base, tip;
+};
+void add_robot_option(CLI::App* app, RobotOption& robot,
+                      const char* what = "robot description (TOML or URDF)");
+DhChain load_robot_or_default(const RobotOption& robot);
+
+// A robot file as read: the chain, and for a URDF file the file itself (to write back).
+struct LoadedRobot {
+  DhChain chain;
+  std::optional<UrdfRobot> urdf;
+};
+// `path` read with the --base/--tip of `links` when it is a URDF file; empty: the embedded arm.
+LoadedRobot load_robot_file(const std::string& path, const RobotOption& links);
+// `chain` as the robot file `out_path` names by its extension: a .urdf is `from`'s URDF
+// with its joint origins rewritten, anything else a TOML DH table.
+std::string robot_file_text(const LoadedRobot& from, const DhChain& chain, const std::string& out_path);
 
 // The DIRECT backend named on the command line (--optimizer); sets `mode`.
 // direct | direct-l (ours), nlopt-orig-direct | nlopt-orig-direct-l (NLopt's).

@@ -51,7 +51,8 @@ void print_table(const std::vector<IterationRecord>& records) {
 void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
   auto* c = app.add_subcommand("calibrate", "Active-learning calibration of a simulated robot (thesis §4.5)");
   struct Opts {
-    std::string preset = "default", method = "gsx", mode = "pool", robot, true_robot, optimizer = "direct", out;
+    std::string preset = "default", method = "gsx", mode = "pool", true_robot, optimizer = "direct", out;
+    RobotOption robot;
     std::string scenario, model_kind = "mlp", hybrid_base = "identified", features = "auto";
     std::vector<long> pose_counts;
     long batch = 250, pool = 20000, evals = 2000, diverse_m = 0;
@@ -193,7 +194,7 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
       throw ConfigError(opt.empty() ? msg : opt + msg.substr(field.size()));
     }
     const DhChain nominal = scenario ? scenario->nominal : load_robot_or_default(o->robot);
-    const TrueRobot truth = scenario ? scenario->true_robot() : o->true_robot.empty() ? nominal : load_robot(o->true_robot);
+    const TrueRobot truth = scenario ? scenario->true_robot() : o->true_robot.empty() ? nominal : load_robot_file(o->true_robot, o->robot).chain;
     Progress bar("calibrate");
     const auto records = run_calibration(cfg, nominal, truth, [&](const CalibrationProgress& p) {
       const double per_rep = 1.0 / p.repetitions, per_it = per_rep / (p.iterations + 1);

@@ -20,7 +20,7 @@ namespace alcal::cli {
 void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
   {
     auto* c = app.add_subcommand("fk", "Forward kinematics: poses of the configurations in a CSV file");
-    auto robot = std::make_shared<std::string>();
+    auto robot = std::make_shared<RobotOption>();
     auto in = std::make_shared<std::string>();
     auto outp = std::make_shared<std::string>();
     auto clamp = std::make_shared<bool>(false);
@@ -41,7 +41,8 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
                                  "Uniform random configurations within the limits, or given ones "
                                  "(--in), optionally labeled");
     struct Opts {
-      std::string robot, true_robot, scenario, in, out;
+      RobotOption robot;
+      std::string true_robot, scenario, in, out;
       long long n = 0;
       std::uint64_t seed = 1;
       bool label = false, noise_free = false;
@@ -85,7 +86,7 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
                                          : read_dataset(o->in, chain).Q;
                      if (o->label) {
                        const TrueRobot truth = scenario ? scenario->true_robot()
-                                               : o->true_robot.empty() ? TrueRobot(chain) : TrueRobot(load_robot(o->true_robot));
+                                               : o->true_robot.empty() ? TrueRobot(chain) : TrueRobot(load_robot_file(o->true_robot, o->robot).chain);
                        if (truth.chain().dof() != chain.dof())
                          throw ConfigError("--true-robot " + o->true_robot + " has " + std::to_string(truth.chain().dof()) +
                                            " joints, --robot has " + std::to_string(chain.dof()));
@@ -103,31 +104,33 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
                    }});
   }
   {
-    auto* c = app.add_subcommand("perturb", "Write a true robot: the nominal DH parameters with seeded Gaussian errors");
+    auto* c = app.add_subcommand("perturb", "Write a true robot: the nominal DH parameters (URDF: joint origins) with seeded Gaussian errors");
     struct Opts {
-      std::string robot, out;
+      RobotOption robot;
+      std::string out;
       std::uint64_t seed = 1;
       PerturbationSigmas s;
     };
     auto o = std::make_shared<Opts>();
-    add_robot_option(c, o->robot, "nominal robot description (TOML)");
+    add_robot_option(c, o->robot, "nominal robot description (TOML or URDF)");
     c->add_option("--seed", o->seed, "random seed")->required();
     c->add_option("--sigma-a", o->s.a_mm, "std of each link's a [mm]")->check(CLI::NonNegativeNumber);
     c->add_option("--sigma-d", o->s.d_mm, "std of each link's d [mm]")->check(CLI::NonNegativeNumber);
     c->add_option("--sigma-alpha", o->s.alpha_deg, "std of each link's alpha [deg]")->check(CLI::NonNegativeNumber);
     c->add_option("--sigma-offset", o->s.offset_deg, "std of each link's theta offset [deg]")->check(CLI::NonNegativeNumber);
-    c->add_option("--out", o->out, "output robot TOML")->required();
+    c->add_option("--out", o->out, "output robot: a .urdf (--robot's URDF, joint origins rewritten) or TOML")->required();
     out.push_back({c, [=] {
-                     const DhChain chain = load_robot_or_default(o->robot);
+                     const LoadedRobot robot = load_robot_file(o->robot.path, o->robot);
                      Rng rng(o->seed);
-                     write_file_atomically(o->out, robot_to_toml(perturb(chain, o->s, rng)));
+                     write_file_atomically(o->out, robot_file_text(robot, perturb(robot.chain, o->s, rng), o->out));
                      return 0;
                    }});
   }
   {
     auto* c = app.add_subcommand("identify", "Classical calibration: identify DH parameters from measured poses (Levenberg-Marquardt)");
     struct Opts {
-      std::string robot, labeled, out;
+      RobotOption robot;
+      std::string labeled, out;
       bool active_only = false;
       IdentificationOptions id{.include_fixed_links = true};
     };
@@ -137,18 +140,19 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
     c->add_flag("--active-only", o->active_only, "identify the active links only (default: the fixed links too)");
     c->add_option("--orientation-weight", o->id.orientation_weight, "weight of orientation residuals [per rad; 1 per mm]")
         ->check(CLI::PositiveNumber)->capture_default_str();
-    c->add_option("--out", o->out, "identified robot TOML")->required();
+    c->add_option("--out", o->out, "identified robot: a .urdf (--robot's URDF, joint origins rewritten) or TOML")->required();
     out.push_back({c, [=] {
-                     const DhChain nominal = load_robot_or_default(o->robot);
+                     const LoadedRobot robot = load_robot_file(o->robot.path, o->robot);
+                     const DhChain& nominal = robot.chain;
                      const Dataset d = read_dataset(o->labeled, nominal, {.require_labels = true});
                      IdentificationOptions id = o->id;
                      id.include_fixed_links = !o->active_only;
                      const PoseErrors before = pose_errors(nominal.forward_batch(d.Q), d.Y);
                      const IdentificationResult r = identify_dh(nominal, d.Q, d.Y, id);
                      const PoseErrors after = pose_errors(r.chain.forward_batch(d.Q), d.Y);
-                     write_file_atomically(o->out, robot_to_toml(r.chain));
-                     fmt::print("identified {} of {} DH parameters (rank) from {} poses in {} iterations\n", r.rank,
-                                r.parameters, d.size(), r.iterations);
+                     write_file_atomically(o->out, robot_file_text(robot, r.chain, o->out));
+                     fmt::print("identified {} of {} {} parameters (rank) from {} poses in {} iterations\n", r.rank,
+                                r.parameters, nominal.all_dh() ? "DH" : "joint origin and offset", d.size(), r.iterations);
                      fmt::print("on the measured poses: {:.3f} mm / {:.3f} deg before, {:.3f} mm / {:.3f} deg after; wrote {}\n",
                                 before.position_mm, before.geodesic_deg, after.position_mm, after.geodesic_deg, o->out);
                      return 0;

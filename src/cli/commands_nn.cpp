@@ -15,7 +15,8 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
   {
     auto* c = app.add_subcommand("train", "Train the network on a labeled set (continues from --model when given)");
     struct Opts {
-      std::string labeled, model, preset = "default", out, robot, validation, hybrid;
+      std::string labeled, model, preset = "default", out, validation, hybrid;
+      RobotOption robot;
       std::uint64_t seed = 1;
       int epochs = -1, batch = -1, patience = 0;
       double lr = -1;
@@ -83,7 +84,8 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
   {
     auto* c = app.add_subcommand("predict", "Predicted poses of the configurations in a CSV file");
     struct Opts {
-      std::string model, in, out, robot;
+      std::string model, in, out;
+      RobotOption robot;
       bool clip = false;
       int threads = 1;
     };
@@ -107,7 +109,8 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
     auto* c = app.add_subcommand(
         "eval", "Errors of a model, or of a robot description's kinematics, on a labeled test set");
     struct Opts {
-      std::string model, test, robot;
+      std::string model, test;
+      RobotOption robot;
     };
     auto o = std::make_shared<Opts>();
     add_robot_option(c, o->robot,

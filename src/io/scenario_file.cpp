@@ -7,6 +7,7 @@
 
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/io/robot_file.hpp"
+#include "alcal/io/urdf_robot.hpp"
 
 namespace alcal {
 
@@ -29,15 +30,22 @@ const toml::table* section(const TomlReader& r, const toml::table& root, const c
 Scenario parse_scenario(const std::string& text, const std::string& source, const std::string& directory) {
   const toml::table root = parse_toml(text, source);
   const TomlReader r{source};
-  static const std::set<std::string> known = {"name", "robot", "seed", "perturbation", "errors", "noise"};
+  static const std::set<std::string> known = {"name",      "robot",        "base_link", "tip_link",
+                                              "seed",      "perturbation", "errors",    "noise"};
   for (auto&& [k, v] : root)
     if (!known.count(std::string(k.str()))) r.fail(v, "unknown field '" + std::string(k.str()) + "'");
   const std::string robot = r.string(root, "robot", "");
+  // A URDF robot's chain: base_link and tip_link (defaults: the root and the only leaf).
+  const UrdfOptions links{.base_link = r.string(root, "base_link", ""), .tip_link = r.string(root, "tip_link", "")};
+  const bool urdf = robot.size() >= 5 && robot.compare(robot.size() - 5, 5, ".urdf") == 0;
+  if (!urdf && (root.get("base_link") || root.get("tip_link")))
+    r.fail(*(root.get("base_link") ? root.get("base_link") : root.get("tip_link")),
+           "base_link and tip_link choose the chain of a URDF robot; 'robot' is not a .urdf file");
   DhChain nominal = default_robot();
   if (!robot.empty()) {
     const std::filesystem::path p = std::filesystem::path(robot).is_absolute() ? std::filesystem::path(robot) : std::filesystem::path(directory) / robot;
     try {
-      nominal = load_robot(p.string());
+      nominal = urdf ? load_urdf(p.string(), links).chain : load_robot(p.string());
     } catch (const std::exception& e) {
       r.fail(*root.get("robot"), std::string("field 'robot': ") + e.what());
     }
