@@ -18,9 +18,9 @@ if(CMAKE_CROSSCOMPILING)
   find_path(ALCAL_DOCTEST_DIR doctest/doctest.h REQUIRED)
   file(CREATE_LINK ${ALCAL_DOCTEST_DIR}/doctest ${PROJECT_BINARY_DIR}/host-headers/doctest SYMBOLIC)
   target_include_directories(alcal-tests SYSTEM PRIVATE ${PROJECT_BINARY_DIR}/host-headers)
-  target_link_libraries(alcal-tests PRIVATE alcal_io)
+  target_link_libraries(alcal-tests PRIVATE alcal_io alcal_export)
 else()
-  target_link_libraries(alcal-tests PRIVATE alcal_io doctest::doctest)
+  target_link_libraries(alcal-tests PRIVATE alcal_io alcal_export doctest::doctest)
 endif()
 if(ALCAL_TEST_KDL)
   find_package(orocos_kdl REQUIRED)
@@ -37,6 +37,7 @@ if(ALCAL_TEST_KDL)
   add_executable(alcal-kdl-reference EXCLUDE_FROM_ALL kinematics/kdl_reference_main.cpp)
   target_link_libraries(alcal-kdl-reference PRIVATE alcal_io ${orocos_kdl_LIBRARIES})
   target_include_directories(alcal-kdl-reference PRIVATE ${orocos_kdl_INCLUDE_DIRS} ${CMAKE_CURRENT_SOURCE_DIR})
+  alcal_eigen_settings(alcal-kdl-reference)
 endif()
 if(ALCAL_NLOPT)
   target_link_libraries(alcal-tests PRIVATE alcal_nlopt NLopt::nlopt)
@@ -45,6 +46,7 @@ target_compile_definitions(alcal-tests PRIVATE
   ALCAL_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
   ALCAL_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   ALCAL_CLI_PATH="$<$<TARGET_EXISTS:alcal>:$<TARGET_FILE:alcal>>")
+alcal_eigen_settings(alcal-tests)
 alcal_warnings(alcal-tests)
 # The suite functions must round as in the reference runs (no FMA contraction).
 target_compile_options(alcal-tests PRIVATE -ffp-contract=off)
@@ -73,4 +75,14 @@ endif()
 # Digests of the library's results, to compare the bytes of machines (tools/cross-test).
 add_executable(alcal-digests EXCLUDE_FROM_ALL embedded/result_digests.cpp)
 target_link_libraries(alcal-digests PRIVATE alcal_io)
+alcal_eigen_settings(alcal-digests)
 alcal_warnings(alcal-digests)
+# The installed package works for a project outside the tree (a sanitized build would
+# need the consumer linked with the sanitizer runtime too; the packaging is the same).
+if(NOT ALCAL_SANITIZE)
+  add_test(NAME "installed package: a find_package(alcal) consumer computes the CLI's poses"
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${PROJECT_BINARY_DIR} $<TARGET_FILE:alcal>)
+endif()
+# The layering check fails on a wrong-way include (a scratch tree with one).
+add_test(NAME "layering check rejects a wrong-way include"
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers_test.sh ${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake)

@@ -5,7 +5,7 @@
 #include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/nn/mc_dropout.hpp"
-#include "alcal/nn/model.hpp"
+#include "alcal/model/model.hpp"
 #include "alcal/nn/trainer.hpp"
 #include "bindings.hpp"
 #include "convert.hpp"

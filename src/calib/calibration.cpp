@@ -7,7 +7,7 @@
 
 #include "alcal/core/error.hpp"
 #include "alcal/kinematics/sampling.hpp"
-#include "alcal/nn/model.hpp"
+#include "alcal/model/model.hpp"
 #include "alcal/nn/mc_dropout.hpp"
 #include "alcal/select/route.hpp"
 

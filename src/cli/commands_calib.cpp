@@ -55,7 +55,7 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
     RobotOption robot;
     std::string scenario, model_kind = "mlp", hybrid_base = "identified", features = "auto";
     std::vector<long> pose_counts;
-    long batch = 250, pool = 20000, evals = 2000, diverse_m = 0;
+    long batch = 250, pool = 20000, evals = kQueryEvaluations, diverse_m = 0;
     double uncertainty_weight = 1.0, movement_penalty = 0, design_ridge = 1e-3;
     long bait_targets = 2000;
     int iterations = 5, reps = 1, threads = 1;

@@ -4,7 +4,7 @@
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
 #include "alcal/export/c_header.hpp"
-#include "alcal/nn/model.hpp"
+#include "alcal/model/model.hpp"
 #include "cli_common.hpp"
 
 namespace alcal::cli {

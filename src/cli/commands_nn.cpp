@@ -6,7 +6,7 @@
 #include "alcal/core/error.hpp"
 #include "alcal/io/csv.hpp"
 #include "alcal/io/robot_file.hpp"
-#include "alcal/nn/model.hpp"
+#include "alcal/model/model.hpp"
 #include "cli_common.hpp"
 
 namespace alcal::cli {

@@ -20,7 +20,7 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
     std::string optimizer = "direct", order = "pick", features = "auto";
     double ridge = 1e-3;
     long bait_targets = 2000;
-    long k = 0, evals = 2000, diverse_m = 0;
+    long k = 0, evals = kQueryEvaluations, diverse_m = 0;
     double uncertainty_weight = 1.0, movement_penalty = 0;
     double seconds = 0;
     std::uint64_t seed = 1;
@@ -85,6 +85,7 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
     if (!o->labeled.empty()) T = read_dataset(o->labeled, robot, {.require_labels = true, .clamp = o->clamp});
     std::optional<Model> model;
     if (!o->model.empty()) model = load_model(o->model);
+    if (needs_model(method) && !model) throw ConfigError(o->method + " needs a model (--model)");
     if (model && model->joints() != robot.dof())
       throw ConfigError("--model " + o->model + " takes " + std::to_string(model->joints()) + " joints, the robot has " +
                         std::to_string(robot.dof()));

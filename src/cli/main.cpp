@@ -5,12 +5,13 @@
 
 #include <fmt/core.h>
 
+#include "alcal/version.hpp"
 #include "cli_common.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"alcal: active-learning self-calibration of robot arms (MLP + GSx/iGS/McD + DIRECT)"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "alcal 0.1.0");
+  app.set_version_flag("--version", "alcal " ALCAL_VERSION);
   std::vector<alcal::cli::Command> commands;
   alcal::cli::register_kinematics_commands(app, commands);
   alcal::cli::register_nn_commands(app, commands);

@@ -6,10 +6,7 @@
 #include <sstream>
 
 #include "alcal/core/error.hpp"
-
-#ifndef ALCAL_VERSION_STRING
-#error "ALCAL_VERSION_STRING (the project version) must be defined by the build"
-#endif
+#include "alcal/version.hpp"
 
 namespace alcal {
 
@@ -38,7 +35,7 @@ long count_rows(const std::string& table) {
 
 }  // namespace
 
-const char* alcal_version() { return ALCAL_VERSION_STRING; }
+const char* alcal_version() { return ALCAL_VERSION; }
 
 std::string grid_identity(const std::string& text) { return hex(fnv1a(text)); }
 

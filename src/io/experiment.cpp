@@ -115,7 +115,7 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   g.repetitions = r.integer<int>(root, "repetitions", 1, 1);
   g.threads = r.integer<int>(root, "threads", 1, 1);
   g.seed = r.integer<std::uint64_t>(root, "seed", 1, 0);
-  g.query_evaluations = r.integer<long>(root, "query_evaluations", 2000, 1);
+  g.query_evaluations = r.integer<long>(root, "query_evaluations", kQueryEvaluations, 1);
   g.test_size = r.integer<long>(root, "test_size", 1000, 1);
   g.query_seconds = r.number(root, "query_seconds", 0);
   g.overrides.pretrain_samples = r.integer<int>(root, "pretrain_samples", -1, 1);

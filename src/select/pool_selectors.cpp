@@ -42,6 +42,8 @@ std::string to_string(Method m) {
   return "?";
 }
 
+bool needs_model(Method m) { return m == Method::Igs || m == Method::Mcd || m == Method::McdDiverse; }
+
 Pool::Pool(Eigen::MatrixXd candidates)
     : Q_(std::move(candidates)), taken_(std::size_t(Q_.cols()), 0), available_(Q_.cols()) {}
 

@@ -20,8 +20,8 @@ inline void check_selection_inputs(Method method, const SelectionInputs& in, Eig
     if (!in.labeled_Y || in.labeled_Y->cols() != in.labeled_Q->cols())
       throw ConfigError("the labeled set needs a pose for every configuration");
   }
-  if (method == Method::Igs || method == Method::Mcd || method == Method::McdDiverse) {
-    if (!in.model) throw ConfigError(to_string(method) + " needs a model (--model)");
+  if (needs_model(method)) {
+    if (!in.model) throw ConfigError(to_string(method) + " needs a model (SelectionInputs::model)");
     if (in.model->joints() != dof)
       throw ConfigError("the model takes " + std::to_string(in.model->joints()) + " joints, " + space +
                         " has " + std::to_string(dof));
@@ -30,7 +30,7 @@ inline void check_selection_inputs(Method method, const SelectionInputs& in, Eig
     throw ConfigError("the kinematic model has " + std::to_string(in.kinematics->dof()) + " joints, " + space +
                       " " + std::to_string(dof));
   if (method == Method::Igs && !in.labeler)
-    throw ConfigError("igs labels each pick at once and needs a labeler (--labels, --robot or --true-robot)");
+    throw ConfigError("igs labels each pick at once and needs a labeler (SelectionInputs::labeler)");
 }
 
 }  // namespace alcal

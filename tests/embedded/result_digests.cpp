@@ -11,7 +11,7 @@
 #include "alcal/kinematics/dh_identification.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/kinematics/true_robot.hpp"
-#include "alcal/nn/model.hpp"
+#include "alcal/model/model.hpp"
 #include "alcal/nn/trainer.hpp"
 #include "alcal/opt/direct.hpp"
 #include "alcal/select/selector.hpp"

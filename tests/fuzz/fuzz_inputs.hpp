@@ -13,7 +13,7 @@
 #include "alcal/io/experiment.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/io/scenario_file.hpp"
-#include "alcal/nn/model.hpp"
+#include "alcal/model/model.hpp"
 
 namespace alcal::fuzz {
 

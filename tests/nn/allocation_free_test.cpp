@@ -5,7 +5,7 @@
 
 #include "alcal/io/robot_file.hpp"
 #include "alcal/kinematics/sampling.hpp"
-#include "alcal/nn/model.hpp"
+#include "alcal/model/model.hpp"
 #include "allocation_counter.hpp"
 
 using namespace alcal;

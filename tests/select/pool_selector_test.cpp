@@ -173,7 +173,7 @@ TEST_CASE("selectors reject impossible requests with clear errors") {
   o.method = Method::Gsx;
   CHECK_THROWS_WITH_AS(select_from_pool(o, pool, {}, 11, rng), "batch size k = 11 is larger than the pool (10 points available)", ConfigError);
   o.method = Method::Mcd;
-  CHECK_THROWS_WITH_AS(select_from_pool(o, pool, {}, 2, rng), "mcd needs a model (--model)", ConfigError);
+  CHECK_THROWS_WITH_AS(select_from_pool(o, pool, {}, 2, rng), "mcd needs a model (SelectionInputs::model)", ConfigError);
   const Model model = small_model(rng);
   o.method = Method::Igs;
   CHECK_THROWS_WITH_AS(select_from_pool(o, pool, {nullptr, nullptr, &model, nullptr}, 2, rng),

@@ -95,7 +95,7 @@ TEST_CASE("query synthesis rejects missing models and labelers") {
   Rng rng(1);
   QueryOptions o;
   o.method = Method::Mcd;
-  CHECK_THROWS_WITH_AS(synthesize_queries(o, robot.lower(), robot.upper(), {}, 2, rng), "mcd needs a model (--model)", ConfigError);
+  CHECK_THROWS_WITH_AS(synthesize_queries(o, robot.lower(), robot.upper(), {}, 2, rng), "mcd needs a model (SelectionInputs::model)", ConfigError);
   o.method = Method::Gsx;
   CHECK_THROWS_WITH_AS(synthesize_queries(o, robot.lower(), robot.upper(), {}, 0, rng), "batch size k = 0; must be >= 1", ConfigError);
 }

@@ -46,7 +46,7 @@ struct CalibrationConfig {
   int repetitions = 1;
   std::uint64_t seed = 1;           // repetition r uses seed + r
   Eigen::Index test_size = 1000;    // thesis §4.4
-  long query_evaluations = 2000;    // DIRECT budget per synthesized pick
+  long query_evaluations = kQueryEvaluations;  // DIRECT budget per synthesized pick
   double query_seconds = 0;         // > 0: a time budget instead (the thesis: 1 s)
   BoxMinimizer minimizer;           // empty: our DIRECT
   DirectMode direct_mode = DirectMode::Jones;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "alcal/nn/adam.hpp"
+#include "alcal/nn/mc_dropout.hpp"
 #include "alcal/nn/mlp.hpp"
 #include "alcal/nn/trainer.hpp"
 
@@ -22,7 +23,7 @@ struct Preset {
   int pretrain_samples = 3000;      // thesis §4.2.3
   TrainOptions pretrain;            // thesis Table 4.4: 200 epochs, batch 25, lr 1e-5
   TrainOptions calibrate;           // thesis Table 4.3: 1500 epochs, batch 10, lr 1e-7
-  int mc_passes = 25;               // thesis §4.3
+  int mc_passes = kMcPasses;
   bool reset_optimizer_each_iteration = false;  // keep Adam's moments across iterations
   // Calibration trains on the measured set T plus replay_ratio·|T| of the pretraining
   // samples (nominal robot), so a small T refines the pretrained map instead of

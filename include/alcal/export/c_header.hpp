@@ -13,7 +13,7 @@
 // rounding: about 1e-4 mm and 1e-6 rad on the iCub arm.
 #include <string>
 
-#include "alcal/nn/model.hpp"
+#include "alcal/model/model.hpp"
 
 namespace alcal {
 

@@ -48,7 +48,7 @@ struct ExperimentGrid {
   std::vector<Batch> batches;
   int repetitions = 1, threads = 1;
   std::uint64_t seed = 1;
-  long query_evaluations = 2000, test_size = 1000;
+  long query_evaluations = kQueryEvaluations, test_size = 1000;
   double query_seconds = 0;
   std::string robot, true_robot;  // empty: the embedded iCub right arm
   MeasurementNoise noise;

@@ -11,8 +11,11 @@
 
 namespace alcal {
 
+// McD's number of stochastic passes T (thesis §4.3): the one default of every T.
+inline constexpr int kMcPasses = 25;
+
 struct McDropoutOptions {
-  int passes = 25;          // T (thesis §4.3)
+  int passes = kMcPasses;  // T
   std::uint64_t key = 0;    // dropout stream
   int threads = 1;
 };

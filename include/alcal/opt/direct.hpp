@@ -26,11 +26,15 @@ enum class StopReason {
 };
 std::string to_string(StopReason why);
 
+// DIRECT's evaluation budget for one synthesized query: reproducible, where the thesis
+// stopped after 1 s of wall time. The one default of every query-mode budget.
+inline constexpr long kQueryEvaluations = 2000;
+
 struct DirectOptions {
   DirectMode mode = DirectMode::Jones;
   double epsilon = 1e-4;          // Jones's relative epsilon (Eq. 4.9)
   double epsilon_abs = 0;         // absolute floor: f_j - K d_j <= min(f_min - eps|f_min|, f_min - eps_abs)
-  long max_evaluations = 2000;    // <= 0: no limit
+  long max_evaluations = kQueryEvaluations;  // <= 0: no limit
   long max_iterations = 0;        // <= 0: no limit
   double max_seconds = 0;         // <= 0: no limit (not reproducible: prefer evaluations)
   double target_value = -std::numeric_limits<double>::infinity();  // stop once best f <= this

@@ -24,14 +24,10 @@ using BoxMinimizer = std::function<DirectResult(const Objective&, const Eigen::V
 
 struct QueryOptions {
   Method method = Method::Gsx;
-  DirectOptions direct = [] {
-    DirectOptions d;
-    d.max_evaluations = 2000;  // per pick; reproducible (the thesis stopped after 1 s)
-    return d;
-  }();
+  DirectOptions direct;  // max_evaluations per pick
   BoxMinimizer minimizer;       // empty: direct_minimize
   Eigen::VectorXd input_scale;  // as SelectorOptions::input_scale
-  int mc_passes = 25;
+  int mc_passes = kMcPasses;
   double movement_penalty = 0;  // as SelectorOptions::movement_penalty
   DesignSettings design;        // maxdet, bait
 };

@@ -27,7 +27,8 @@
 #include <Eigen/Core>
 
 #include "alcal/core/rng.hpp"
-#include "alcal/nn/model.hpp"
+#include "alcal/model/model.hpp"
+#include "alcal/nn/mc_dropout.hpp"
 #include "alcal/select/jacobian_features.hpp"
 #include "alcal/select/labeler.hpp"
 
@@ -53,13 +54,15 @@ struct DesignSettings {
   JacobianFeatureOptions jacobian;   // noise σ of the rows' weights
 };
 void validate(const DesignSettings& d);  // throws ConfigError naming the field
+// Whether a method reads the current model (predictions or MC-dropout passes).
+bool needs_model(Method m);
 
 struct SelectorOptions {
   Method method = Method::Random;
   // Per-joint factor applied to input differences before distances: empty = raw joint
   // radians (the thesis); 1/(max - min) normalizes each joint by its range.
   Eigen::VectorXd input_scale;
-  int mc_passes = 25;  // McD's T (thesis §4.3)
+  int mc_passes = kMcPasses;  // McD's T
   // McD-diverse: candidates m (0: 5·k) and the uncertainty exponent w. m = k gives McD's
   // batch; m = pool size with w = 0 gives GSx.
   Eigen::Index diverse_candidates = 0;

@@ -7,7 +7,7 @@
 #include "alcal/io/robot_file.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/kinematics/true_robot.hpp"
-#include "alcal/nn/model.hpp"
+#include "alcal/model/model.hpp"
 #include "alcal/nn/trainer.hpp"
 #include "test_support.hpp"
 

@@ -1,4 +1,4 @@
-#include "alcal/nn/model.hpp"
+#include "alcal/model/model.hpp"
 
 #include <bit>
 #include <type_traits>

@@ -1,0 +1,90 @@
+# Helpers that define alcal's targets: one library per area, the layering check,
+# the warning and Eigen settings shared by every target of ours.
+
+# Warnings for our own code; Eigen's headers come in as system headers (Eigen3::Eigen
+# is an imported target), so its internals are not ours to warn about.
+function(alcal_warnings target)
+  target_compile_options(${target} PRIVATE $<BUILD_INTERFACE:-Wall -Wextra -Wpedantic>)
+  if(ALCAL_WERROR)
+    target_compile_options(${target} PRIVATE $<BUILD_INTERFACE:-Werror>)
+  endif()
+  # GCC 12's middle end reports two false positives inside its own AVX-512 intrinsics
+  # once Eigen's packets are inlined into our loops, attributed to avx512fintrin.h:
+  # maybe-uninitialized on `__m512d __Y = __Y` (GCC PR 105593, fixed in 13) and
+  # array-bounds for a full packet load of a partial 7-vector. Off for that compiler only.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized -Wno-array-bounds)
+  endif()
+  if(NOT ALCAL_OPENMP)  # the OpenMP pragmas are meant to be ignored then
+    target_compile_options(${target} PRIVATE -Wno-unknown-pragmas)
+  endif()
+endfunction()
+
+# How our code uses Eigen, for our own targets only (a consumer of the installed
+# library keeps its own Eigen settings):
+# - no hidden threads: Eigen must not parallelize its products behind our back (our
+#   OpenMP loops decide, and their results must not depend on the thread count);
+# - the GEMM packing buffers of our layer sizes go on the stack, so predict() allocates nothing.
+function(alcal_eigen_settings target)
+  target_compile_definitions(${target} PRIVATE EIGEN_DONT_PARALLELIZE EIGEN_STACK_ALLOCATION_LIMIT=1048576)
+endfunction()
+
+set_property(GLOBAL PROPERTY ALCAL_AREA_GRAPH "")
+set_property(GLOBAL PROPERTY ALCAL_LIBRARY_TARGETS "")
+
+# alcal_area(NAME [DEPS area...] [AREA folder] [SOURCES file...] [EXTRA_SOURCES file...]
+#            [EXCLUDE file...])
+# The library alcal_NAME (alias alcal::NAME) from src/<folder>/*.cpp (folder = NAME
+# unless AREA says otherwise), linked PUBLIC to the libraries of its DEPS.
+function(alcal_area name)
+  cmake_parse_arguments(PARSE_ARGV 1 A "" "AREA" "DEPS;SOURCES;EXTRA_SOURCES;EXCLUDE")
+  if(NOT A_AREA)
+    set(A_AREA ${name})
+  endif()
+  if(NOT A_SOURCES)
+    file(GLOB A_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${A_AREA}/*.cpp)
+    foreach(excluded IN LISTS A_EXCLUDE)
+      list(FILTER A_SOURCES EXCLUDE REGEX "/${excluded}$")
+    endforeach()
+  endif()
+  add_library(alcal_${name} ${A_SOURCES} ${A_EXTRA_SOURCES})
+  add_library(alcal::${name} ALIAS alcal_${name})
+  set_target_properties(alcal_${name} PROPERTIES EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON)
+  target_include_directories(alcal_${name} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+    $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_compile_features(alcal_${name} PUBLIC cxx_std_20)
+  if(A_DEPS)
+    list(TRANSFORM A_DEPS PREPEND alcal_ OUTPUT_VARIABLE dep_targets)
+    target_link_libraries(alcal_${name} PUBLIC ${dep_targets})
+  else()  # the root of the graph brings Eigen (and OpenMP) to every area
+    target_link_libraries(alcal_${name} PUBLIC Eigen3::Eigen)
+    if(ALCAL_OPENMP)
+      target_link_libraries(alcal_${name} PUBLIC OpenMP::OpenMP_CXX)
+      target_compile_definitions(alcal_${name} PUBLIC ALCAL_HAVE_OPENMP=1)
+    endif()
+  endif()
+  alcal_eigen_settings(alcal_${name})
+  # -fno-math-errno lets GCC vectorize sqrt in plain loops (Adam); nothing of ours reads
+  # errno from math. -ffp-contract=off: no silent FMA contraction, so scalar arithmetic
+  # (DIRECT's hull tests, the bookkeeping of every selector) rounds the same on every
+  # machine and as in the reference implementations.
+  target_compile_options(alcal_${name} PRIVATE -fno-math-errno -ffp-contract=off)
+  alcal_warnings(alcal_${name})
+  add_dependencies(alcal_${name} alcal_layers)
+  string(REPLACE ";" "+" deps "${A_DEPS}")
+  set_property(GLOBAL APPEND PROPERTY ALCAL_AREA_GRAPH "${A_AREA}:${deps}")
+  set_property(GLOBAL APPEND PROPERTY ALCAL_LIBRARY_TARGETS alcal_${name})
+endfunction()
+
+# The build step that fails on a wrong-way include (cmake/CheckLayers.cmake).
+function(alcal_layers_check)
+  get_property(graph GLOBAL PROPERTY ALCAL_AREA_GRAPH)
+  string(REPLACE ";" "|" graph "${graph}")
+  add_custom_target(alcal_layers
+    COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} "-DGRAPH=${graph}"
+            -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake
+    COMMENT "Checking that every include follows the area graph"
+    VERBATIM)
+endfunction()

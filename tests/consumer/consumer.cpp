@@ -1,0 +1,28 @@
+// Uses an installed alcal: reads configurations (degrees, CSV) for the embedded iCub
+// arm and prints their poses, as `alcal fk` would; the test compares the two outputs.
+#include <cstdio>
+#include <exception>
+
+#include "alcal/calib/metrics.hpp"
+#include "alcal/io/csv.hpp"
+#include "alcal/io/robot_file.hpp"
+#include "alcal/version.hpp"
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: consumer configs.csv (alcal %s)\n", ALCAL_VERSION);
+    return 2;
+  }
+  try {
+    const alcal::DhChain robot = alcal::default_robot();
+    const alcal::Dataset configs = alcal::read_dataset(argv[1], robot);
+    const Eigen::MatrixXd poses = robot.forward_batch(configs.Q);
+    std::fputs(alcal::format_csv(alcal::pose_columns(), poses).c_str(), stdout);
+    // A pose compared with itself has no error: the calib target links and runs.
+    const alcal::PoseErrors self = alcal::pose_errors(poses, poses);
+    return self.position_mm == 0 ? 0 : 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "consumer: %s\n", e.what());
+    return 1;
+  }
+}
