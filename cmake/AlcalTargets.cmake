@@ -8,12 +8,13 @@ function(alcal_warnings target)
   if(ALCAL_WERROR)
     target_compile_options(${target} PRIVATE $<BUILD_INTERFACE:-Werror>)
   endif()
-  # GCC 12's middle end reports two false positives inside its own AVX-512 intrinsics
-  # once Eigen's packets are inlined into our loops, attributed to avx512fintrin.h:
-  # maybe-uninitialized on `__m512d __Y = __Y` (GCC PR 105593, fixed in 13) and
-  # array-bounds for a full packet load of a partial 7-vector. Off for that compiler only.
+  # GCC 12's middle end reports false positives inside its own headers once they are
+  # inlined into our code: maybe-uninitialized on `__m512d __Y = __Y` in avx512fintrin.h
+  # (GCC PR 105593, fixed in 13), array-bounds for Eigen's masked packet load of a
+  # 7-vector, and restrict inside std::string's operator+ (GCC PR 105329). Off for that
+  # compiler only.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-    target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized -Wno-array-bounds)
+    target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized -Wno-array-bounds -Wno-restrict)
   endif()
   if(NOT ALCAL_OPENMP)  # the OpenMP pragmas are meant to be ignored then
     target_compile_options(${target} PRIVATE -Wno-unknown-pragmas)

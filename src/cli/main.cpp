@@ -8,7 +8,9 @@
 #include "alcal/version.hpp"
 #include "cli_common.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int run_cli(int argc, char** argv) {
   CLI::App app{"alcal: active-learning self-calibration of robot arms (MLP + GSx/iGS/McD + DIRECT)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "alcal " ALCAL_VERSION);
@@ -30,6 +32,20 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
     fmt::print(stderr, "alcal: error: {}\n", e.what());
     return 1;
+  }
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Anything that escapes (building the option tree, printing) still ends in a message.
+  try {
+    return run_cli(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "alcal: error: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "alcal: error: unknown failure\n");
   }
   return 1;
 }
