@@ -61,6 +61,11 @@ function(alcal_area name)
     target_link_libraries(alcal_${name} PUBLIC ${dep_targets})
   else()  # the root of the graph brings Eigen (and OpenMP) to every area
     target_link_libraries(alcal_${name} PUBLIC Eigen3::Eigen)
+    # Eigen's fixed-size types are laid out by the instruction set (64-byte alignment
+    # with AVX-512): a project using the installed library must compile for the same one.
+    if(ALCAL_NATIVE)
+      target_compile_options(alcal_${name} INTERFACE $<INSTALL_INTERFACE:-march=native>)
+    endif()
     if(ALCAL_OPENMP)
       target_link_libraries(alcal_${name} PUBLIC OpenMP::OpenMP_CXX)
       target_compile_definitions(alcal_${name} PUBLIC ALCAL_HAVE_OPENMP=1)

@@ -1,5 +1,5 @@
 // Uses an installed alcal: reads configurations (degrees, CSV) for the embedded iCub
-// arm and prints their poses, as `alcal fk` would; the test compares the two outputs.
+// arm and prints them with their poses, as `alcal fk` does; the test compares the two outputs.
 #include <cstdio>
 #include <exception>
 
@@ -15,11 +15,11 @@ int main(int argc, char** argv) {
   }
   try {
     const alcal::DhChain robot = alcal::default_robot();
-    const alcal::Dataset configs = alcal::read_dataset(argv[1], robot);
-    const Eigen::MatrixXd poses = robot.forward_batch(configs.Q);
-    std::fputs(alcal::format_csv(alcal::pose_columns(), poses).c_str(), stdout);
+    alcal::Dataset data = alcal::read_dataset(argv[1], robot);
+    data.Y = robot.forward_batch(data.Q);
+    std::fputs(alcal::format_dataset(data).c_str(), stdout);
     // A pose compared with itself has no error: the calib target links and runs.
-    const alcal::PoseErrors self = alcal::pose_errors(poses, poses);
+    const alcal::PoseErrors self = alcal::pose_errors(data.Y, data.Y);
     return self.position_mm == 0 ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "consumer: %s\n", e.what());
