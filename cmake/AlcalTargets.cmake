@@ -30,6 +30,8 @@ function(alcal_eigen_settings target)
   target_compile_definitions(${target} PRIVATE EIGEN_DONT_PARALLELIZE EIGEN_STACK_ALLOCATION_LIMIT=1048576)
 endfunction()
 
+include(GNUInstallDirs)  # CMAKE_INSTALL_INCLUDEDIR, in the areas' install interface
+
 set_property(GLOBAL PROPERTY ALCAL_AREA_GRAPH "")
 set_property(GLOBAL PROPERTY ALCAL_LIBRARY_TARGETS "")
 
