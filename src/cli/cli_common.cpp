@@ -40,35 +40,21 @@ DhChain load_robot_or_default(const RobotOption& robot) {
   return load_robot_file(robot.path, robot).chain;
 }
 
-namespace {
-bool is_urdf(const std::string& path) { return path.size() >= 5 && path.compare(path.size() - 5, 5, ".urdf") == 0; }
-}  // namespace
-
-LoadedRobot load_robot_file(const std::string& path, const RobotOption& links) {
-  const bool urdf = is_urdf(path);
-  if (!urdf && (!links.base.empty() || !links.tip.empty()))
+RobotSource load_robot_file(const std::string& path, const RobotOption& links) {
+  // The library names the fields; here the flags (which a user of the CLI typed).
+  if (!is_urdf_file(path) && (!links.base.empty() || !links.tip.empty()))
     throw ConfigError(
         "--base and --tip choose the chain of a URDF robot (a .urdf file); " +
         (path.empty() ? std::string("no --robot given") : "--robot " + path + " is not one"));
-  if (path.empty()) return {default_robot(), std::nullopt};
-  if (!urdf) return {load_robot(path), std::nullopt};
-  UrdfRobot r = load_urdf(path, {.base_link = links.base, .tip_link = links.tip});
-  // The CSV files hold joint angles in degrees; a prismatic joint's value would be misread.
-  for (std::size_t k = 0; k < r.joints.size(); ++k)
-    if (r.chain.links()[k].prismatic)
-      throw ConfigError("--robot " + path + ": joint '" + r.joints[k].back() +
-                        "' is prismatic; the command line handles revolute and continuous joints (the CSV files "
-                        "hold angles)");
-  DhChain chain = r.chain;
-  return {std::move(chain), std::move(r)};
+  return load_robot_source(path, {.base_link = links.base, .tip_link = links.tip});
 }
 
-std::string robot_file_text(const LoadedRobot& from, const DhChain& chain, const std::string& out_path) {
-  if (!is_urdf(out_path)) return robot_to_toml(chain);
-  if (!from.urdf)
-    throw ConfigError("--out " + out_path + ": a URDF is written into the URDF file the robot came from; --robot is " +
-                      "a DH table");
-  return urdf_with_chain(*from.urdf, chain);
+Dataset read_clampable_dataset(const std::string& path, const DhChain& chain, const ReadOptions& opt) {
+  try {
+    return read_dataset(path, chain, opt);
+  } catch (const AngleOutsideLimits& e) {
+    throw AngleOutsideLimits(std::string(e.what()) + " (use --clamp to accept)");
+  }
 }
 
 BoxMinimizer minimizer_by_name(const std::string& name, DirectMode& mode) {

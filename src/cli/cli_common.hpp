@@ -6,7 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "alcal/io/urdf_robot.hpp"
+#include "alcal/io/csv.hpp"
+#include "alcal/io/robot_source.hpp"
 #include "alcal/kinematics/dh_chain.hpp"
 #include "alcal/select/query_selector.hpp"
 
@@ -33,16 +34,11 @@ void add_robot_option(CLI::App* app, RobotOption& robot,
                       const char* what = "robot description (TOML or URDF)");
 DhChain load_robot_or_default(const RobotOption& robot);
 
-// A robot file as read: the chain, and for a URDF file the file itself (to write back).
-struct LoadedRobot {
-  DhChain chain;
-  std::optional<UrdfRobot> urdf;
-};
-// `path` read with the --base/--tip of `links` when it is a URDF file; empty: the embedded arm.
-LoadedRobot load_robot_file(const std::string& path, const RobotOption& links);
-// `chain` as the robot file `out_path` names by its extension: a .urdf is `from`'s URDF
-// with its joint origins rewritten, anything else a TOML DH table.
-std::string robot_file_text(const LoadedRobot& from, const DhChain& chain, const std::string& out_path);
+// `path` (load_robot_source) with the chain --base/--tip of `links` choose; empty: the embedded arm.
+RobotSource load_robot_file(const std::string& path, const RobotOption& links);
+
+// read_dataset for a command that has --clamp: an angle outside the limits says how to accept it.
+Dataset read_clampable_dataset(const std::string& path, const DhChain& chain, const ReadOptions& opt);
 
 // The DIRECT backend named on the command line (--optimizer); sets `mode`.
 // direct | direct-l (ours), nlopt-orig-direct | nlopt-orig-direct-l (NLopt's).

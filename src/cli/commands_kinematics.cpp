@@ -30,7 +30,7 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
     c->add_flag("--clamp", *clamp, "clamp angles outside the limits instead of rejecting them");
     out.push_back({c, [=] {
                      const DhChain chain = load_robot_or_default(*robot);
-                     Dataset d = read_dataset(*in, chain, {.require_labels = false, .clamp = *clamp});
+                     Dataset d = read_clampable_dataset(*in, chain, {.require_labels = false, .clamp = *clamp});
                      d.Y = chain.forward_batch(d.Q);
                      write_output(*outp, format_dataset(d));
                      return 0;
@@ -120,9 +120,9 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
     c->add_option("--sigma-offset", o->s.offset_deg, "std of each link's theta offset [deg]")->check(CLI::NonNegativeNumber);
     c->add_option("--out", o->out, "output robot: a .urdf (--robot's URDF, joint origins rewritten) or TOML")->required();
     out.push_back({c, [=] {
-                     const LoadedRobot robot = load_robot_file(o->robot.path, o->robot);
+                     const RobotSource robot = load_robot_file(o->robot.path, o->robot);
                      Rng rng(o->seed);
-                     write_file_atomically(o->out, robot_file_text(robot, perturb(robot.chain, o->s, rng), o->out));
+                     write_file_atomically(o->out, robot_source_text(robot, perturb(robot.chain, o->s, rng), o->out));
                      return 0;
                    }});
   }
@@ -142,7 +142,7 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
         ->check(CLI::PositiveNumber)->capture_default_str();
     c->add_option("--out", o->out, "identified robot: a .urdf (--robot's URDF, joint origins rewritten) or TOML")->required();
     out.push_back({c, [=] {
-                     const LoadedRobot robot = load_robot_file(o->robot.path, o->robot);
+                     const RobotSource robot = load_robot_file(o->robot.path, o->robot);
                      const DhChain& nominal = robot.chain;
                      const Dataset d = read_dataset(o->labeled, nominal, {.require_labels = true});
                      IdentificationOptions id = o->id;
@@ -150,7 +150,7 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
                      const PoseErrors before = pose_errors(nominal.forward_batch(d.Q), d.Y);
                      const IdentificationResult r = identify_dh(nominal, d.Q, d.Y, id);
                      const PoseErrors after = pose_errors(r.chain.forward_batch(d.Q), d.Y);
-                     write_file_atomically(o->out, robot_file_text(robot, r.chain, o->out));
+                     write_file_atomically(o->out, robot_source_text(robot, r.chain, o->out));
                      fmt::print("identified {} of {} {} parameters (rank) from {} poses in {} iterations\n", r.rank,
                                 r.parameters, nominal.all_dh() ? "DH" : "joint origin and offset", d.size(), r.iterations);
                      fmt::print("on the measured poses: {:.3f} mm / {:.3f} deg before, {:.3f} mm / {:.3f} deg after; wrote {}\n",

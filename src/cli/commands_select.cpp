@@ -82,7 +82,7 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
     const bool pool_mode = o->mode == "pool";
     const DhChain robot = load_robot_or_default(o->robot);
     Dataset T;
-    if (!o->labeled.empty()) T = read_dataset(o->labeled, robot, {.require_labels = true, .clamp = o->clamp});
+    if (!o->labeled.empty()) T = read_clampable_dataset(o->labeled, robot, {.require_labels = true, .clamp = o->clamp});
     std::optional<Model> model;
     if (!o->model.empty()) model = load_model(o->model);
     if (needs_model(method) && !model) throw ConfigError(o->method + " needs a model (--model)");
@@ -94,19 +94,19 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
     Dataset pool_data;
     if (pool_mode) {
       if (o->pool.empty()) throw ConfigError("--mode pool needs --pool");
-      pool_data = read_dataset(o->pool, robot, {.clamp = o->clamp});
+      pool_data = read_clampable_dataset(o->pool, robot, {.clamp = o->clamp});
     } else if (!o->pool.empty()) {
       throw ConfigError("--pool is for --mode pool; query mode synthesizes configurations in the joint box");
     }
     if (!o->labels.empty()) {
       if (!pool_mode) throw ConfigError("--labels labels pool rows; it needs --mode pool");
-      const Dataset L = read_dataset(o->labels, robot, {.require_labels = true, .clamp = o->clamp});
+      const Dataset L = read_clampable_dataset(o->labels, robot, {.require_labels = true, .clamp = o->clamp});
       if (L.size() != pool_data.size() || (L.Q - pool_data.Q).cwiseAbs().maxCoeff() > 1e-9)
         throw ConfigError("--labels " + o->labels + " does not match the pool " + o->pool +
                           " (it must list the same configurations in the same order)");
       labeler = std::make_unique<TableLabeler>(L.Y);
     } else {
-      labeler = std::make_unique<SimulatedLabeler>(o->true_robot.empty() ? robot : load_robot(o->true_robot), o->noise,
+      labeler = std::make_unique<SimulatedLabeler>(o->true_robot.empty() ? robot : load_robot_file(o->true_robot, {}).chain, o->noise,
                                                    rng.fork(1).key());
     }
     // maxdet and bait linearize --robot: the current estimate (e.g. an identified robot).

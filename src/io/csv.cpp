@@ -140,9 +140,9 @@ Dataset parse_dataset(const std::string& text, const std::string& path, const Dh
         continue;
       }
       char msg[160];
-      std::snprintf(msg, sizeof msg, "column 'q%d': angle %.6g deg outside the limits [%.6g, %.6g] (use --clamp to accept)",
-                    j, t.values(j, c), lo / kDeg, hi / kDeg);
-      throw FileError(where(path, t.lines[c], j + 1) + msg);
+      std::snprintf(msg, sizeof msg, "column 'q%d': angle %.6g deg outside the limits [%.6g, %.6g]", j,
+                    t.values(j, c), lo / kDeg, hi / kDeg);
+      throw AngleOutsideLimits(where(path, t.lines[c], j + 1) + msg);
     }
   }
   if (want.size() == std::size_t(dof + 7)) d.Y = t.values.middleRows(dof, 7);

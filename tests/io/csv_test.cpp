@@ -31,8 +31,11 @@ TEST_CASE("CSV reader errors name the file, line and column") {
   CHECK(error_of(kHeader + "0,10,abc,20,0,-10,0\n") == "in.csv:2:3: column 'q2': not a number: 'abc'");
   CHECK(error_of(kHeader + "0,10,0,nan,0,-10,0\n") == "in.csv:2:4: column 'q3': not a finite number: 'nan'");
   CHECK(error_of(kHeader + "0,10,0,20,inf,-10,0\n") == "in.csv:2:5: column 'q4': not a finite number: 'inf'");
-  CHECK(error_of(kHeader + "0,10,0,20,0,-10,50\n") ==
-        "in.csv:2:7: column 'q6': angle 50 deg outside the limits [-19.8, 39.6] (use --clamp to accept)");
+  CHECK(error_of(kHeader + "0,10,0,20,0,-10,50\n") == "in.csv:2:7: column 'q6': angle 50 deg outside the limits [-19.8, 39.6]");
+  // Its own type, so that a front end with a clamp option can say how to accept the angle.
+  test::TempDir dir("csv-limits");
+  test::write_text(dir.file("in.csv"), kHeader + "0,10,0,20,0,-10,50\n");
+  CHECK_THROWS_AS(read_dataset(dir.file("in.csv"), default_robot()), AngleOutsideLimits);
   CHECK(error_of("q0,q1,q2,q3,q4,q5,qq\n0,10,0,20,0,-10,0\n") == "in.csv:1:7: expected column 'q6', found 'qq'");
   CHECK(error_of(kHeader + "0,10,0,20,0,-10,0\n", {.require_labels = true}).starts_with("in.csv:1: a labeled set needs the 14 columns"));
 }

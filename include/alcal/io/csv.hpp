@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include "alcal/core/error.hpp"
 #include "alcal/kinematics/dh_chain.hpp"
 
 namespace alcal {
@@ -32,6 +33,12 @@ struct Dataset {
   Eigen::MatrixXd Y;  // empty (0 × 0) for an unlabeled set
   Eigen::Index size() const { return Q.cols(); }
   bool labeled() const { return Y.cols() == Q.cols() && Y.rows() == 7; }
+};
+
+// An angle outside the joint limits (a FileError naming file:line:column); callers that
+// offer ReadOptions::clamp to their users can catch it to say how to accept such angles.
+struct AngleOutsideLimits : FileError {
+  using FileError::FileError;
 };
 
 struct ReadOptions {
