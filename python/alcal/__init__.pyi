@@ -13,10 +13,10 @@ IndexArray = npt.NDArray[np.int64]
 Measured = tuple[ArrayLike, ArrayLike]
 
 class Robot:
-    """A serial robot arm: a chain of Denavit-Hartenberg links with joint limits."""
+    """A serial robot arm: a chain of links with joint limits (DH links from TOML, URDF joints)."""
     @staticmethod
-    def from_file(path: str) -> Robot:
-        """Loads a robot description (TOML)."""
+    def from_file(path: str, *, base: str | None = None, tip: str | None = None) -> Robot:
+        """Loads a robot file: TOML, or URDF (.urdf) with the chain from link `base` to link `tip`."""
     @staticmethod
     def from_toml(text: str, source: str = "<string>") -> Robot:
         """Parses a robot description from TOML text."""
@@ -36,7 +36,8 @@ class Robot:
     def upper(self) -> FloatArray:
         """Upper joint limits [deg], shape (dof,)."""
     @property
-    def links(self) -> list[dict[str, Any]]: ...
+    def links(self) -> list[dict[str, Any]]:
+        """One dict per link: shape 'dh' (a, d, alpha) or 'origin' (xyz, rpy, axis), limits."""
     @property
     def base(self) -> FloatArray:
         """The fixed base transform, 4x4 (mm)."""

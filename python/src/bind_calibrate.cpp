@@ -29,6 +29,8 @@ const std::set<std::string>& setting_names() {
                                               "seed",
                                               "robot",
                                               "true_robot",
+                                              "base",
+                                              "tip",
                                               "noise_pos",
                                               "noise_rot",
                                               "scenario",
@@ -95,9 +97,17 @@ class Settings {
   std::map<std::string, py::object> values_;
 };
 
+// A robot file path with the URDF chain the settings base and tip choose (as --base, --tip).
+DhChain robot_file_setting(const Settings& s, const std::string& path) {
+  const auto link = [&](const char* key) {
+    return s.has(key) ? std::optional(s.value<std::string>(key, "", "a link name")) : std::nullopt;
+  };
+  return robot_from_file(path, link("base"), link("tip"));
+}
+
 DhChain robot_setting(const Settings& s, const std::string& key) {
   const py::object v = s.get(key);
-  if (py::isinstance<py::str>(v)) return load_robot_any(v.cast<std::string>());
+  if (py::isinstance<py::str>(v)) return robot_file_setting(s, v.cast<std::string>());
   return setting_cast<DhChain>(v, key, "a Robot or a robot file path");
 }
 
@@ -177,7 +187,7 @@ py::dict calibrate(const py::dict& settings, py::object progress) {
 
   std::optional<ScenarioHandle> scenario;
   if (s.has("scenario")) {
-    for (const char* k : {"robot", "true_robot", "noise_pos", "noise_rot"})
+    for (const char* k : {"robot", "true_robot", "base", "tip", "noise_pos", "noise_rot"})
       if (s.has(k))
         throw py::value_error(std::string("scenario excludes ") + k + " (the scenario names them)");
     const py::object v = s.get("scenario");
@@ -198,6 +208,8 @@ py::dict calibrate(const py::dict& settings, py::object progress) {
                                                            : "";
     throw ConfigError(key.empty() ? msg : key + msg.substr(field.size()));
   }
+  if ((s.has("base") || s.has("tip")) && !(s.has("robot") && py::isinstance<py::str>(s.get("robot"))))
+    throw py::value_error("base and tip choose the chain of a URDF robot; robot is not a .urdf file path");
   const DhChain nominal = scenario         ? scenario->scenario.nominal
                           : s.has("robot") ? robot_setting(s, "robot")
                                            : default_robot();
@@ -207,7 +219,7 @@ py::dict calibrate(const py::dict& settings, py::object progress) {
   else if (s.has("true_robot")) {
     const py::object v = s.get("true_robot");
     if (py::isinstance<py::str>(v))
-      truth = TrueRobot(load_robot_any(v.cast<std::string>()));
+      truth = TrueRobot(robot_file_setting(s, v.cast<std::string>()));
     else
       truth = setting_cast<TrueRobot>(v, "true_robot", "a TrueRobot, a Robot or a robot file path");
   } else {

@@ -6,6 +6,7 @@
 #include "alcal/core/error.hpp"
 #include "alcal/core/rng.hpp"
 #include "alcal/io/robot_file.hpp"
+#include "alcal/io/robot_source.hpp"
 #include "alcal/kinematics/dh_identification.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/kinematics/true_robot.hpp"
@@ -16,7 +17,16 @@ namespace alcal::python {
 
 using namespace pybind11::literals;
 
-DhChain load_robot_any(const std::string& path) { return load_robot(path); }
+DhChain robot_from_file(const std::string& path, const std::optional<std::string>& base,
+                        const std::optional<std::string>& tip) {
+  if (path.empty())  // the library's empty path is the embedded arm; here it is a mistake
+    throw py::value_error("path: empty (Robot.icub_right_arm() is the embedded arm)");
+  if (!is_urdf_file(path) && (base || tip))
+    throw ConfigError("base and tip choose the chain of a URDF robot (a .urdf file); " + path +
+                      " is not one");
+  return load_robot_source(path, {.base_link = base.value_or(""), .tip_link = tip.value_or("")})
+      .chain;
+}
 
 namespace {
 
@@ -25,16 +35,29 @@ py::array limits_deg(const Eigen::VectorXd& v) {
   return to_rows(std::move(m), true);
 }
 
+py::list vector_list(const Eigen::Vector3d& v, double scale = 1) {
+  return py::cast(std::vector<double>{v[0] * scale, v[1] * scale, v[2] * scale});
+}
+
 py::list links_of(const DhChain& c) {
   py::list out;
   for (const DhLink& l : c.links()) {
-    py::dict d("a"_a = l.a, "d"_a = l.d, "alpha"_a = l.alpha / kRadPerDeg,
-               "offset"_a = l.offset / kRadPerDeg, "fixed"_a = l.fixed);
+    py::dict d;
+    if (l.shape == LinkShape::dh) {
+      d = py::dict("shape"_a = "dh", "a"_a = l.a, "d"_a = l.d, "alpha"_a = l.alpha / kRadPerDeg);
+    } else {  // a URDF joint: its origin (xyz [mm], rpy [deg]) and motion
+      d = py::dict("shape"_a = "origin", "xyz"_a = vector_list(l.origin.t),
+                   "rpy"_a = vector_list(rpy_from_rotation(l.origin.R), 1 / kRadPerDeg),
+                   "axis"_a = vector_list(l.axis), "prismatic"_a = l.prismatic);
+    }
+    const double unit = l.prismatic ? 1 : kRadPerDeg;  // a prismatic joint's values are mm
+    d["offset"] = l.offset / unit;
+    d["fixed"] = l.fixed;
     if (l.fixed)
-      d["value"] = l.fixed_value / kRadPerDeg;
+      d["value"] = l.fixed_value / unit;
     else {
-      d["min"] = l.min / kRadPerDeg;
-      d["max"] = l.max / kRadPerDeg;
+      d["min"] = l.min / unit;
+      d["max"] = l.max / unit;
     }
     out.append(d);
   }
@@ -137,16 +160,22 @@ py::dict errors_dict(const PoseErrors& e) {
 
 void bind_kinematics(py::module_& m) {
   py::class_<DhChain>(m, "Robot",
-                      R"(A serial robot arm: a chain of Denavit-Hartenberg links with joint limits.
+                      R"(A serial robot arm: a chain of links with joint limits, Denavit-Hartenberg links
+from a TOML robot file or the joints of a URDF file's chain.
 
 Angles are in degrees and lengths in millimetres, as in robot files and on the
 command line. Configurations are arrays of shape (N, dof) (or (dof,) for one),
 poses arrays of shape (N, 7): x, y, z [mm], qw, qx, qy, qz (unit quaternion, qw >= 0).
 A Robot is immutable.)")
-      .def_static(
-          "from_file", &load_robot_any, "path"_a,
-          "Loads a robot description (TOML, as `alcal --robot FILE`). OSError/ValueError name the "
-          "file, line and field at fault.")
+      .def_static("from_file", &robot_from_file, "path"_a, py::kw_only(), "base"_a = py::none(),
+                  "tip"_a = py::none(),
+                  R"(Loads a robot file by its extension, as `alcal --robot FILE --base LINK --tip LINK`.
+
+path: a TOML DH table, or a URDF file (.urdf) whose chain runs from the link `base`
+  (default: the root link) to the link `tip` (default: the only leaf below the base).
+  Revolute and continuous joints only (configurations are angles).
+OSError: a file that cannot be read; ValueError: a malformed file, a missing or
+misplaced link, a prismatic joint (the message names the file, line, link or field).)")
       .def_static(
           "from_toml",
           [](const std::string& text, const std::string& source) {
@@ -168,8 +197,9 @@ A Robot is immutable.)")
           "Upper joint limits [deg], shape (dof,).")
       .def_property_readonly(
           "links", &links_of,
-          "The DH table: one dict per link (a, d [mm]; alpha, offset [deg]; fixed; "
-          "value [deg] of a fixed link or min, max [deg] of a joint).")
+          "The links, one dict each: shape 'dh' (a TOML robot: a, d [mm], alpha [deg]) or "
+          "'origin' (a URDF joint: xyz [mm] and rpy [deg] of its origin, axis, prismatic); "
+          "offset [deg]; fixed; value [deg] of a fixed link or min, max [deg] of a joint.")
       .def_property_readonly("base", &base_matrix,
                              "The fixed base transform, a 4x4 array (translation in mm).")
       .def("to_toml", &robot_to_toml, "The robot description as TOML text (%.17g: it round-trips).")

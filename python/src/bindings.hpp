@@ -2,6 +2,7 @@
 // The parts of the Python module alcal, one function per area; module.cpp calls them in order.
 #include <pybind11/pybind11.h>
 
+#include <optional>
 #include <string>
 
 #include "alcal/io/scenario_file.hpp"
@@ -17,8 +18,10 @@ struct ScenarioHandle {
   std::string stem;
 };
 
-// Loads a robot description by its extension (TOML; URDF where the engine reads it).
-DhChain load_robot_any(const std::string& path);
+// A robot file by its extension (load_robot_source: TOML, or URDF with the chain from the link
+// `base` to the link `tip`); errors name these keywords.
+DhChain robot_from_file(const std::string& path, const std::optional<std::string>& base,
+                        const std::optional<std::string>& tip);
 
 // The DIRECT backend named `name` (direct, direct-l, nlopt-orig-direct, nlopt-orig-direct-l); sets
 // `mode`.

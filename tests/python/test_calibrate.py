@@ -1,5 +1,6 @@
 """alcal.calibrate runs the engine's loop: its records are the CLI's results file, byte for byte."""
 
+import sys
 import threading
 
 import numpy as np
@@ -94,13 +95,22 @@ def test_long_calls_release_the_gil(robot):
     assert len(result["r"]["rep"]) == 3
 
 
-def test_the_records_become_a_dataframe_when_pandas_is_there():
-    r = alcal.calibrate(method="random", **QUICK)
-    try:
-        import pandas
-    except ImportError:
-        assert isinstance(r, dict)
-        with pytest.raises(ImportError):
-            alcal.calibrate(method="random", as_frame=True, **QUICK)
-    else:
-        assert isinstance(r, pandas.DataFrame) and list(r["n_train"]) == [0, 8, 16]
+def test_the_records_are_a_dataframe_with_pandas_and_a_dict_of_arrays_without(monkeypatch):
+    import pandas  # tools/install-deps installs python3-pandas
+
+    frame = alcal.calibrate(method="random", **QUICK)
+    columns = alcal.calibrate(method="random", as_frame=False, **QUICK)
+    assert isinstance(frame, pandas.DataFrame) and isinstance(columns, dict)
+    assert list(frame.columns) == list(columns) and len(frame) == 3
+    for name, values in columns.items():
+        assert isinstance(values, np.ndarray), name
+        if not name.endswith("_s"):  # the timings differ from run to run
+            np.testing.assert_array_equal(frame[name].to_numpy(), values, err_msg=name)  # NaN == NaN here
+    assert frame["n_train"].dtype == np.int64 and frame["position_mm"].dtype == np.float64
+    assert frame["method"].tolist() == ["random"] * 3 and results_text(frame) == results_text(columns)
+    # Without pandas (an import of it fails): the dict by default, ImportError when a frame is asked for.
+    monkeypatch.setitem(sys.modules, "pandas", None)
+    without = alcal.calibrate(method="random", **QUICK)
+    assert isinstance(without, dict) and results_text(without) == results_text(columns)
+    with pytest.raises(ImportError):
+        alcal.calibrate(method="random", as_frame=True, **QUICK)
