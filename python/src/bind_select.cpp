@@ -33,6 +33,12 @@ struct Request {
   }
 };
 
+// The engine's check, said with the keyword (the engine names SelectionInputs::model).
+void check_model(Method method, const Model* model) {
+  if (needs_model(method) && !model)
+    throw py::value_error(to_string(method) + " needs a model (model=)");
+}
+
 void prepare(Request& r, const std::optional<DhChain>& robot, py::object measured,
              const Model* model, bool normalize, bool clamp, int threads) {
   if (threads < 1 || threads > 256)
@@ -145,6 +151,7 @@ py::array_t<std::int64_t> select(const std::string& method_name, py::object pool
   so.uncertainty_weight = uncertainty_weight;
   so.movement_penalty = movement_penalty;
   so.design = design;
+  check_model(method, model);
   Selection s;
   {
     py::gil_scoped_release nogil;
@@ -185,6 +192,7 @@ py::array query(const std::string& method_name, long long k, py::object measured
   } else {
     qo.direct.max_evaluations = evals;
   }
+  check_model(method, model);
   Selection s;
   {
     py::gil_scoped_release nogil;

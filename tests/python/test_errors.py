@@ -39,8 +39,11 @@ def test_selector_errors_carry_the_engines_message(robot, pool):
         alcal.select("best", pool, 5)
     with pytest.raises(ValueError, match="batch size k = 51 is larger than the pool"):
         alcal.select("gsx", pool, 51)
-    with pytest.raises(ValueError, match="mcd needs a model"):
+    # The keyword, not the engine's field name.
+    with pytest.raises(ValueError, match=r"^mcd needs a model \(model=\)$"):
         alcal.select("mcd", pool, 5)
+    with pytest.raises(ValueError, match=r"^igs needs a model \(model=\)$"):
+        alcal.query("igs", 2)
     with pytest.raises(ValueError, match="k: the batch size must be at least 1"):
         alcal.select("gsx", pool, 0)
     with pytest.raises(ValueError, match="order: unknown value 'zigzag'"):
