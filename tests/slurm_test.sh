@@ -15,21 +15,44 @@ done
 
 tmp=$(mktemp -d /tmp/alcal-slurm.XXXXXX)
 chmod 755 "$tmp"
+# stop_cluster DIR: ends every process this test started for the cluster under DIR: the
+# daemons (by their pid files) and whatever slurmd started (slurmstepd, the job steps),
+# found by the SLURM_CONF=DIR/slurm.conf in their environment; TERM, then KILL.
+stop_cluster() {
+  local dir=$1 signal pids env pid
+  for signal in TERM KILL; do
+    pids=$(cat "$dir"/slurmd.pid "$dir"/slurmctld.pid "$dir"/munged.pid 2>/dev/null)
+    for env in $(grep -lzxF "SLURM_CONF=$dir/slurm.conf" /proc/[0-9]*/environ 2>/dev/null); do
+      pid=${env#/proc/} pid=${pid%/environ}
+      [ "$pid" = $$ ] || [ "$pid" = "$BASHPID" ] || pids+=" $pid"
+    done
+    [ -n "${pids// /}" ] || return 0
+    kill -"$signal" $pids 2>/dev/null
+    [ "$signal" = TERM ] && sleep 1
+  done
+}
 cleanup() {
   status=$?
-  for pidfile in "$tmp"/slurmd.pid "$tmp"/slurmctld.pid "$tmp"/munged.pid; do
-    [ -s "$pidfile" ] && kill "$(cat "$pidfile")" 2>/dev/null
-  done
-  sleep 1
-  for pidfile in "$tmp"/slurmd.pid "$tmp"/slurmctld.pid "$tmp"/munged.pid; do
-    [ -s "$pidfile" ] && kill -9 "$(cat "$pidfile")" 2>/dev/null
-  done
+  trap - EXIT INT TERM
+  [ -n "${watchdog:-}" ] && kill "$watchdog" 2>/dev/null
+  stop_cluster "$tmp"
   if [ $status -ne 0 ] && [ $status -ne 77 ]; then
     for f in "$tmp"/*.log "$tmp"/jobs/*.log; do [ -f "$f" ] && { echo "--- $f"; tail -n 30 "$f"; }; done
   fi
   rm -rf "$tmp"
+  exit $status
 }
+# Interrupted or terminated (ctest's timeout, ^C), the test still stops its cluster.
 trap cleanup EXIT
+trap 'exit 130' INT
+trap 'exit 143' TERM
+# A SIGKILL runs no trap: a watchdog outside this process tree (setsid, reparented to
+# init, its output detached so ctest does not wait for it) stops the cluster once this
+# shell is gone.
+watchdog=$( (env -u SLURM_CONF setsid bash -c "$(declare -f stop_cluster)
+  while kill -0 $$ 2>/dev/null; do sleep 1; done
+  stop_cluster '$tmp'
+  rm -rf '$tmp'" </dev/null >/dev/null 2>&1 & echo $!))
 fail() { echo "slurm test FAILED: $*"; exit 1; }
 
 # munge: a private key and socket.
@@ -89,8 +112,11 @@ echo "slurm test: one-node cluster up on $host (ports $port, $((port + 1)))"
 sed 's/^repetitions = 2$/repetitions = 6/' "$root/data/tiny_grid.toml" >"$tmp/grid.toml"
 grep -q '^repetitions = 6$' "$tmp/grid.toml" || fail "data/tiny_grid.toml no longer sets repetitions = 2"
 cells=48
-# The reference: one sequential run.
-"$alcal" experiment --config "$tmp/grid.toml" --out "$tmp/seq" >"$tmp/seq.log" 2>&1 || fail "sequential run"
+# The reference: one sequential run. In the background with `wait`: a trapped signal
+# interrupts `wait` at once but waits for a foreground command to finish (the run then
+# ends in stop_cluster, which finds it by its SLURM_CONF).
+"$alcal" experiment --config "$tmp/grid.toml" --out "$tmp/seq" >"$tmp/seq.log" 2>&1 &
+wait $! || fail "sequential run"
 "$alcal" merge "$tmp/seq" >>"$tmp/seq.log" 2>&1 || fail "sequential merge"
 
 shards=4
