@@ -86,6 +86,7 @@ BENCHMARK(BM_ScaleGsx)
     ->Args({10000000, 100, 2})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1)
+    ->MeasureProcessCPUTime()
     ->UseRealTime();
 BENCHMARK(BM_ScaleIgs)
     ->ArgNames({"pool", "k", "threads"})
@@ -93,6 +94,7 @@ BENCHMARK(BM_ScaleIgs)
     ->Args({10000000, 100, 2})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1)
+    ->MeasureProcessCPUTime()
     ->UseRealTime();
 BENCHMARK(BM_ScaleMcd)
     ->ArgNames({"pool", "k", "threads"})
@@ -100,9 +102,12 @@ BENCHMARK(BM_ScaleMcd)
     ->Args({1000000, 100, 2})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1)
+    ->MeasureProcessCPUTime()
     ->UseRealTime();
 
 // DIRECT to 10^5..10^7 evaluations: time per evaluation and peak memory (its rectangles).
+// The process's CPU time is reported too (MeasureProcessCPUTime): on a shared machine the
+// wall time per evaluation follows the load, the CPU time follows the code.
 static void BM_ScaleDirect(benchmark::State& state) {
   const double before = peak_rss_mb();
   DirectOptions o;
@@ -126,4 +131,5 @@ BENCHMARK(BM_ScaleDirect)
     ->Arg(10000000)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1)
+    ->MeasureProcessCPUTime()
     ->UseRealTime();

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <memory>
 #include <queue>
 #include <vector>
 
@@ -12,11 +14,16 @@ namespace alcal {
 
 std::string to_string(StopReason why) {
   switch (why) {
-    case StopReason::EvaluationBudget: return "evaluation budget";
-    case StopReason::IterationBudget: return "iteration budget";
-    case StopReason::TimeBudget: return "time budget";
-    case StopReason::TargetReached: return "target value reached";
-    case StopReason::NoRectangleLeft: return "no rectangle left to divide";
+    case StopReason::EvaluationBudget:
+      return "evaluation budget";
+    case StopReason::IterationBudget:
+      return "iteration budget";
+    case StopReason::TimeBudget:
+      return "time budget";
+    case StopReason::TargetReached:
+      return "target value reached";
+    case StopReason::NoRectangleLeft:
+      return "no rectangle left to divide";
   }
   return "?";
 }
@@ -25,12 +32,16 @@ void validate(const DirectOptions& o) {
   if (!(o.epsilon >= 0 && std::isfinite(o.epsilon)))
     throw ConfigError("DirectOptions::epsilon = " + std::to_string(o.epsilon) + "; must be >= 0");
   if (!(o.epsilon_abs >= 0 && std::isfinite(o.epsilon_abs)))
-    throw ConfigError("DirectOptions::epsilon_abs = " + std::to_string(o.epsilon_abs) + "; must be >= 0");
+    throw ConfigError("DirectOptions::epsilon_abs = " + std::to_string(o.epsilon_abs) +
+                      "; must be >= 0");
   if (!(o.max_seconds >= 0))
-    throw ConfigError("DirectOptions::max_seconds = " + std::to_string(o.max_seconds) + "; must be >= 0");
+    throw ConfigError("DirectOptions::max_seconds = " + std::to_string(o.max_seconds) +
+                      "; must be >= 0");
   if (o.max_evaluations <= 0 && o.max_iterations <= 0 && o.max_seconds <= 0 &&
       o.target_value == -std::numeric_limits<double>::infinity())
-    throw ConfigError("DirectOptions: no stopping rule (set max_evaluations, max_iterations, max_seconds or target_value)");
+    throw ConfigError(
+        "DirectOptions: no stopping rule (set max_evaluations, max_iterations, max_seconds or "
+        "target_value)");
 }
 
 namespace {
@@ -54,10 +65,42 @@ struct Stop {
   StopReason why;
 };
 
+// Append-only rows of `width` values, in blocks of 2^14 rows. Growing never moves what is
+// stored, unlike a vector, whose doublings copy the whole store into a second allocation
+// beside the first: at 10^7 rectangles those copies and the page faults of the fresh
+// memory took half of DIRECT's time, and more the longer it ran (docs/experiments.md).
+template <class T>
+class RowBlocks {
+ public:
+  explicit RowBlocks(int width) : width_(width) {}
+  T* row(long r) { return blocks_[std::size_t(r >> kShift)].get() + (r & kMask) * width_; }
+  long append(const T* values) {
+    if ((size_ & kMask) == 0) blocks_.emplace_back(new T[std::size_t(kRows * width_)]);
+    std::copy(values, values + width_, row(size_));
+    return size_++;
+  }
+  long size() const { return size_; }
+
+ private:
+  static constexpr int kShift = 14;
+  static constexpr long kRows = 1L << kShift, kMask = kRows - 1;
+  std::vector<std::unique_ptr<T[]>> blocks_;
+  long size_ = 0;
+  long width_;
+};
+
 class Direct {
  public:
-  Direct(const Objective& f, const Eigen::VectorXd& lower, const Eigen::VectorXd& upper, const DirectOptions& o)
-      : f_(f), o_(o), n_(static_cast<int>(lower.size())), x_(n_), c1_(n_), c2_(n_) {
+  Direct(const Objective& f, const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
+         const DirectOptions& o)
+      : f_(f),
+        o_(o),
+        n_(static_cast<int>(lower.size())),
+        x_(n_),
+        c1_(n_),
+        c2_(n_),
+        centers_(n_),
+        sides_(n_) {
     for (int i = 0; i < n_; ++i) {
       c1_[i] = upper[i] - lower[i];
       c2_[i] = lower[i] / c1_[i];
@@ -77,7 +120,8 @@ class Direct {
       initialize();
       iterations_ = 1;
       while (true) {
-        if (o_.max_iterations > 0 && iterations_ >= o_.max_iterations) throw Stop{StopReason::IterationBudget};
+        if (o_.max_iterations > 0 && iterations_ >= o_.max_iterations)
+          throw Stop{StopReason::IterationBudget};
         if (!iterate()) throw Stop{StopReason::NoRectangleLeft};
         ++iterations_;
         if (best_f_ <= o_.target_value) throw Stop{StopReason::TargetReached};
@@ -93,13 +137,16 @@ class Direct {
       for (int i = 0; i < n_; ++i) r.x[i] = (center(best_rect_)[i] + c2_[i]) * c1_[i];
     else
       r.x = (Eigen::Map<const Eigen::VectorXd>(c1_.data(), n_).array() *
-             (0.5 + Eigen::Map<const Eigen::VectorXd>(c2_.data(), n_).array())).matrix();
+             (0.5 + Eigen::Map<const Eigen::VectorXd>(c2_.data(), n_).array()))
+                .matrix();
     return r;
   }
 
  private:
-  double* center(long r) { return centers_.data() + r * n_; }
-  std::uint8_t* sides(long r) { return sides_.data() + r * n_; }
+  double* center(long r) { return centers_.row(r); }
+  std::uint8_t* sides(long r) { return sides_.row(r); }
+  double& f_value(long r) { return *f_values_.row(r); }
+  char& feasible(long r) { return *feasible_.row(r); }
 
   int min_side(long r) {
     const std::uint8_t* s = sides(r);
@@ -119,20 +166,22 @@ class Direct {
   }
 
   long new_rect(const double* c, const std::uint8_t* s) {
-    const long r = static_cast<long>(f_values_.size());
-    centers_.insert(centers_.end(), c, c + n_);
-    sides_.insert(sides_.end(), s, s + n_);
-    f_values_.push_back(0);
-    feasible_.push_back(0);
-    return r;
+    const double f = 0;
+    const char ok = 0;
+    f_values_.append(&f);
+    feasible_.append(&ok);
+    sides_.append(s);
+    return centers_.append(c);
   }
 
   // Evaluates rectangle r's center; the budget and the clock are checked before each
   // evaluation, so a run stops at exactly max_evaluations.
   void evaluate(long r) {
-    if (o_.max_evaluations > 0 && evals_ >= o_.max_evaluations) throw Stop{StopReason::EvaluationBudget};
+    if (o_.max_evaluations > 0 && evals_ >= o_.max_evaluations)
+      throw Stop{StopReason::EvaluationBudget};
     if (o_.max_seconds > 0 &&
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count() >= o_.max_seconds)
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count() >=
+            o_.max_seconds)
       throw Stop{StopReason::TimeBudget};
     const double* c = center(r);
     for (int i = 0; i < n_; ++i) x_[i] = (c[i] + c2_[i]) * c1_[i];
@@ -140,8 +189,8 @@ class Direct {
     ++evals_;
     // NaN and ±Inf: the point is infeasible; it sorts last and never enters the hull.
     const bool ok = std::isfinite(v);
-    f_values_[std::size_t(r)] = ok ? v : std::numeric_limits<double>::infinity();
-    feasible_[std::size_t(r)] = ok;
+    f_value(r) = ok ? v : std::numeric_limits<double>::infinity();
+    feasible(r) = ok;
     if (ok && v < best_f_) {
       best_f_ = v;
       best_rect_ = r;
@@ -153,14 +202,14 @@ class Direct {
     if (g >= int(groups_.size())) groups_.resize(std::size_t(g) + 1);
     return groups_[std::size_t(g)];
   }
-  void insert(long r) { group_for(r).push({f_values_[std::size_t(r)], seq_++, r}); }
+  void insert(long r) { group_for(r).push({f_value(r), seq_++, r}); }
 
   // The pair (c+δe_i, c-δe_i) of one dimension, as DIRECT 2.0's DIRInsertList orders it:
   // each after the rectangles of equal value, except that when c+δe_i becomes the new
   // head and c-δe_i ties the old head, c-δe_i goes before the old head.
   void insert_pair(long plus, long minus) {
     Group& q = group_for(plus);
-    const double fp = f_values_[std::size_t(plus)], fm = f_values_[std::size_t(minus)];
+    const double fp = f_value(plus), fm = f_value(minus);
     const bool before_head = !q.empty() && fm >= fp && fp < q.top().f && fm == q.top().f;
     insert(plus);
     if (before_head)
@@ -180,13 +229,10 @@ class Direct {
       if (sides(r)[i] == k) dims.push_back(i);
     std::vector<long>& made = made_;
     made.clear();
-    // Copies: new_rect may reallocate the storage that center(r) points into.
-    c_tmp_.assign(center(r), center(r) + n_);
-    s_tmp_.assign(sides(r), sides(r) + n_);
     for (int i : dims) {
       for (double sign : {1.0, -1.0}) {
-        const long p = new_rect(c_tmp_.data(), s_tmp_.data());
-        center(p)[i] = c_tmp_[std::size_t(i)] + sign * delta;
+        const long p = new_rect(center(r), sides(r));  // rows never move: r's stay valid
+        center(p)[i] = center(r)[i] + sign * delta;
         made.push_back(p);
       }
     }
@@ -194,8 +240,8 @@ class Direct {
     order_.resize(dims.size());
     for (std::size_t a = 0; a < dims.size(); ++a) order_[a] = a;
     std::stable_sort(order_.begin(), order_.end(), [&](std::size_t a, std::size_t b) {
-      return std::min(f_values_[std::size_t(made[2 * a])], f_values_[std::size_t(made[2 * a + 1])]) <
-             std::min(f_values_[std::size_t(made[2 * b])], f_values_[std::size_t(made[2 * b + 1])]);
+      return std::min(f_value(made[2 * a]), f_value(made[2 * a + 1])) <
+             std::min(f_value(made[2 * b]), f_value(made[2 * b + 1]));
     });
     // The dimension of rank t shrinks the center and the pairs of rank >= t.
     for (std::size_t t = 0; t < order_.size(); ++t) {
@@ -235,23 +281,26 @@ class Direct {
     } else {
       feasible_heads_.clear();
       for (const Head& h : heads_)
-        if (feasible_[std::size_t(h.entry.rect)]) feasible_heads_.push_back(h);
+        if (feasible(h.entry.rect)) feasible_heads_.push_back(h);
       const auto& H = feasible_heads_;
       std::vector<char>& keep = keep_;
       keep.assign(H.size(), 1);
-      const double threshold = std::min(best_f_ - o_.epsilon * std::fabs(best_f_), best_f_ - o_.epsilon_abs);
+      const double threshold =
+          std::min(best_f_ - o_.epsilon * std::fabs(best_f_), best_f_ - o_.epsilon_abs);
       for (int j = int(H.size()) - 1; j >= 0; --j) {
         const double fj = H[std::size_t(j)].entry.f, dj = size_of_group(H[std::size_t(j)].group);
         double k_up = HUGE_VAL, k_low = 0;
         bool reject = false;
         for (int i = 0; i < j && !reject; ++i) {  // larger rectangles
-          const double slope = (H[std::size_t(i)].entry.f - fj) / (size_of_group(H[std::size_t(i)].group) - dj);
+          const double slope =
+              (H[std::size_t(i)].entry.f - fj) / (size_of_group(H[std::size_t(i)].group) - dj);
           if (slope <= 0) reject = true;
           k_up = std::min(k_up, slope);
         }
         for (int i = j + 1; i < int(H.size()) && !reject; ++i) {  // smaller ones that survived
           if (!keep[std::size_t(i)]) continue;
-          const double slope = (H[std::size_t(i)].entry.f - fj) / (size_of_group(H[std::size_t(i)].group) - dj);
+          const double slope =
+              (H[std::size_t(i)].entry.f - fj) / (size_of_group(H[std::size_t(i)].group) - dj);
           if (slope <= 0) reject = true;
           k_low = std::max(k_low, slope);
         }
@@ -293,11 +342,10 @@ class Direct {
   int n_;
   Eigen::VectorXd x_;
   std::vector<double> c1_, c2_, third_, pow3_, half_diag_;
-  std::vector<double> centers_, c_tmp_;
-  std::vector<std::uint8_t> s_tmp_;
-  std::vector<std::uint8_t> sides_;
-  std::vector<double> f_values_;
-  std::vector<char> feasible_;
+  RowBlocks<double> centers_;
+  RowBlocks<std::uint8_t> sides_;
+  RowBlocks<double> f_values_{1};
+  RowBlocks<char> feasible_{1};
   std::vector<Group> groups_;
   std::vector<Head> heads_, feasible_heads_;
   std::vector<Entry> chosen_;
@@ -312,14 +360,15 @@ class Direct {
 
 }  // namespace
 
-DirectResult direct_minimize(const Objective& f, const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
-                             const DirectOptions& options) {
+DirectResult direct_minimize(const Objective& f, const Eigen::VectorXd& lower,
+                             const Eigen::VectorXd& upper, const DirectOptions& options) {
   validate(options);
   if (lower.size() != upper.size() || lower.size() == 0)
     throw ConfigError("direct_minimize: lower and upper bounds must have the same, non-zero size");
   for (Eigen::Index i = 0; i < lower.size(); ++i)
     if (!(lower[i] < upper[i]) || !std::isfinite(lower[i]) || !std::isfinite(upper[i]))
-      throw ConfigError("direct_minimize: bound " + std::to_string(i) + ": need finite lower < upper");
+      throw ConfigError("direct_minimize: bound " + std::to_string(i) +
+                        ": need finite lower < upper");
   return Direct(f, lower, upper, options).run();
 }
 
