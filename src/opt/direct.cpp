@@ -75,7 +75,8 @@ class RowBlocks {
   explicit RowBlocks(int width) : width_(width) {}
   T* row(long r) { return blocks_[std::size_t(r >> kShift)].get() + (r & kMask) * width_; }
   long append(const T* values) {
-    if ((size_ & kMask) == 0) blocks_.emplace_back(new T[std::size_t(kRows * width_)]);
+    if ((size_ & kMask) == 0)  // uninitialized: a row is written before it is read
+      blocks_.push_back(std::make_unique_for_overwrite<T[]>(std::size_t(kRows * width_)));
     std::copy(values, values + width_, row(size_));
     return size_++;
   }
@@ -222,7 +223,7 @@ class Direct {
   // trisects in increasing order of w_i = min(f+, f-), stably; inserts the pieces.
   void divide(long r) {
     const int k = min_side(r);
-    const double delta = third_[std::size_t(k + 1)];
+    const double delta = third_[std::size_t(k) + 1];
     std::vector<int>& dims = dims_;
     dims.clear();
     for (int i = 0; i < n_; ++i)
