@@ -1,6 +1,6 @@
 # Type stubs of the alcal package (the pybind11 extension alcal._alcal and alcal.calibrate).
 # Angles in degrees, lengths in millimetres; configurations (N, dof), poses (N, 7).
-from typing import Any, Callable, Mapping, Sequence, overload
+from typing import Any, Callable, Literal, Mapping, Sequence, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -42,7 +42,10 @@ class Robot:
     def base(self) -> FloatArray:
         """The fixed base transform, 4x4 (mm)."""
     def to_toml(self) -> str: ...
-    def save(self, path: str) -> None: ...
+    def to_urdf(self, urdf: str, *, base: str | None = None, tip: str | None = None) -> str:
+        """The URDF file `urdf` with its chain's joint origins rewritten to this robot."""
+    def save(self, path: str, *, urdf: str | None = None, base: str | None = None, tip: str | None = None) -> None:
+        """Writes a TOML DH table, or for a .urdf path the file `urdf` rewritten (to_urdf)."""
     def fk(self, q: ArrayLike, *, clamp: bool = False, threads: int = 1) -> FloatArray:
         """End-effector poses (N, 7) (or (7,)) of joint angles q [deg] (N, dof) (or (dof,))."""
     def sample(self, n: int, *, seed: int) -> FloatArray:
@@ -160,8 +163,15 @@ def query(method: str, k: int, *, measured: Measured | None = None, model: Model
           features: str = "auto", ridge: float = 1e-3, bait_targets: int = 2000) -> FloatArray:
     """k configurations [deg] synthesized with DIRECT (query-synthesis active learning)."""
 
+@overload
+def calibrate(settings: Mapping[str, Any] | None = None, *,
+              progress: Callable[[dict[str, Any]], object] | None = None, as_frame: Literal[False],
+              **kwargs: Any) -> dict[str, np.ndarray]:
+    """The records as a dict of NumPy arrays (one per column)."""
+@overload
 def calibrate(settings: Mapping[str, Any] | None = None, *,
               progress: Callable[[dict[str, Any]], object] | None = None, as_frame: bool | None = None,
               **kwargs: Any) -> Any:
     """An active-learning calibration (as `alcal calibrate`): one row per (repetition, iteration),
-    a pandas DataFrame when pandas is installed, else a dict of NumPy arrays."""
+    a pandas DataFrame when pandas is installed, else a dict of NumPy arrays. Settings as the
+    CLI's options without dashes; base and tip choose URDF chains (--base, --tip)."""

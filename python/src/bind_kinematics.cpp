@@ -17,18 +17,31 @@ namespace alcal::python {
 
 using namespace pybind11::literals;
 
-DhChain robot_from_file(const std::string& path, const std::optional<std::string>& base,
-                        const std::optional<std::string>& tip) {
+namespace {
+RobotSource robot_from_source(const std::string& path, const std::optional<std::string>& base,
+                              const std::optional<std::string>& tip) {
   if (path.empty())  // the library's empty path is the embedded arm; here it is a mistake
     throw py::value_error("path: empty (Robot.icub_right_arm() is the embedded arm)");
   if (!is_urdf_file(path) && (base || tip))
     throw ConfigError("base and tip choose the chain of a URDF robot (a .urdf file); " + path +
                       " is not one");
-  return load_robot_source(path, {.base_link = base.value_or(""), .tip_link = tip.value_or("")})
-      .chain;
+  return load_robot_source(path, {.base_link = base.value_or(""), .tip_link = tip.value_or("")});
+}
+}  // namespace
+
+DhChain robot_from_file(const std::string& path, const std::optional<std::string>& base,
+                        const std::optional<std::string>& tip) {
+  return robot_from_source(path, base, tip).chain;
 }
 
 namespace {
+
+// `chain` written into the URDF file `urdf` whose chain (base, tip) it was made from.
+std::string urdf_text(const DhChain& chain, const std::string& urdf,
+                      const std::optional<std::string>& base, const std::optional<std::string>& tip) {
+  if (!is_urdf_file(urdf)) throw py::value_error("urdf: " + urdf + " is not a .urdf file");
+  return robot_source_text(robot_from_source(urdf, base, tip), chain, urdf);
+}
 
 py::array limits_deg(const Eigen::VectorXd& v) {
   Eigen::MatrixXd m = v / kRadPerDeg;
@@ -204,11 +217,26 @@ misplaced link, a prismatic joint (the message names the file, line, link or fie
                              "The fixed base transform, a 4x4 array (translation in mm).")
       .def("to_toml", &robot_to_toml, "The robot description as TOML text (%.17g: it round-trips).")
       .def(
+          "to_urdf", &urdf_text, "urdf"_a, py::kw_only(), "base"_a = py::none(), "tip"_a = py::none(),
+          R"(The URDF file `urdf` with the joint origins of its chain (base, tip as in from_file)
+rewritten to this robot's kinematics (a robot with that chain's links, e.g. identified
+from it); everything else in the file is kept. Numbers in %.17g: it reads back to this robot.)")
+      .def(
           "save",
-          [](const DhChain& c, const std::string& path) {
-            write_file_atomically(path, robot_to_toml(c));
+          [](const DhChain& c, const std::string& path, const std::optional<std::string>& urdf,
+             const std::optional<std::string>& base, const std::optional<std::string>& tip) {
+            if (is_urdf_file(path) && !urdf)
+              throw py::value_error(
+                  path +
+                  ": a URDF robot is written into the URDF file its chain came from: give urdf=");
+            if (!is_urdf_file(path) && (urdf || base || tip))
+              throw py::value_error(path + ": urdf, base and tip are for a .urdf path");
+            write_file_atomically(path, urdf ? urdf_text(c, *urdf, base, tip) : robot_to_toml(c));
           },
-          "path"_a, "Writes the robot description (TOML) atomically.")
+          "path"_a, py::kw_only(), "urdf"_a = py::none(), "base"_a = py::none(),
+          "tip"_a = py::none(),
+          R"(Writes the robot file atomically, as `alcal identify --out PATH`: a TOML DH table, or for
+a .urdf path the file `urdf` rewritten with this robot's joint origins (to_urdf).)")
       .def("fk", &fk, "q"_a, py::kw_only(), "clamp"_a = false, "threads"_a = 1,
            R"(Forward kinematics (as `alcal fk`).
 

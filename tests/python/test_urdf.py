@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import alcal
-from conftest import csv_text, dataset_text, write_configs
+from conftest import csv_text, dataset_text, write_configs, write_labeled
 from test_calibrate import CLI_QUICK, QUICK, results_text
 
 TIP = "panda_hand_tcp"
@@ -153,3 +153,25 @@ def test_a_urdf_calibration_gives_the_cli_results_file(cli, panda_path, tmp_path
                         as_frame=False, **QUICK)
     assert results_text(r) == (tmp_path / "r.csv").read_text()
     assert r["n_train"].tolist() == [0, 8, 16]
+
+
+def test_an_identified_urdf_robot_is_written_into_its_file_as_the_cli_writes_it(cli, panda, panda_path, tmp_path):
+    cli("perturb", "--robot", panda_path, "--tip", TIP, "--seed", 6, "--sigma-a", 0.5, "--sigma-offset", 0.2,
+        "--out", tmp_path / "true.urdf")
+    true = alcal.Robot.from_file(str(tmp_path / "true.urdf"), tip=TIP)
+    q = panda.sample(40, seed=2)
+    poses = true.fk(q)
+    write_labeled(tmp_path / "l.csv", q, poses)
+    cli("identify", "--robot", panda_path, "--tip", TIP, "--labeled", tmp_path / "l.csv", "--out", tmp_path / "id.urdf")
+    identified = panda.identify(q, poses).robot
+    identified.save(str(tmp_path / "py.urdf"), urdf=panda_path, tip=TIP)
+    assert (tmp_path / "py.urdf").read_text() == (tmp_path / "id.urdf").read_text()
+    assert identified.to_urdf(panda_path, tip=TIP) == (tmp_path / "id.urdf").read_text()
+    # The file reads back to a robot that explains the measured poses (independent of the CLI).
+    back = alcal.Robot.from_file(str(tmp_path / "py.urdf"), tip=TIP)
+    assert np.abs(back.fk(q)[:, :3] - poses[:, :3]).max() < 1e-6
+    with pytest.raises(ValueError, match="give urdf="):
+        identified.save(str(tmp_path / "x.urdf"))
+    with pytest.raises(ValueError, match="URDF joints, which a DH robot file cannot hold"):
+        identified.save(str(tmp_path / "x.toml"))
+    assert not (tmp_path / "x.urdf").exists() and not (tmp_path / "x.toml").exists()
