@@ -11,7 +11,8 @@ if(NOT ALCAL_TEST_KDL)  # the URDF reader's tests compare with KDL chains from k
   list(FILTER ALCAL_TEST_SOURCES EXCLUDE REGEX "/tests/io/urdf_")
 endif()
 # fuzz/fuzz_*.cpp are libFuzzer mains (ALCAL_FUZZ); fuzz/replay_test.cpp runs here.
-add_executable(alcal-tests test_main.cpp test_support.cpp allocation_counter.cpp ${ALCAL_TEST_SOURCES})
+add_executable(alcal-tests test_main.cpp test_support.cpp allocation_counter.cpp embedded/result_digests.cpp
+               ${ALCAL_TEST_SOURCES})
 target_include_directories(alcal-tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz)
 if(CMAKE_CROSSCOMPILING)
   # doctest is header-only: its directory alone, not the build machine's /usr/include.
@@ -73,13 +74,16 @@ if(TARGET alcal)
                    --pool 2000 --test 300 --out ${CMAKE_CURRENT_BINARY_DIR}/walkthrough --check 20)
 endif()
 # Digests of the library's results, to compare the bytes of machines (tools/cross-test).
-add_executable(alcal-digests EXCLUDE_FROM_ALL embedded/result_digests.cpp)
+add_executable(alcal-digests EXCLUDE_FROM_ALL embedded/digests_main.cpp embedded/result_digests.cpp)
+target_include_directories(alcal-digests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(alcal-digests PRIVATE alcal_io)
 alcal_eigen_settings(alcal-digests)
+# The suite's rounding (see above): the digests test and this program must agree.
+target_compile_options(alcal-digests PRIVATE -ffp-contract=off)
 alcal_warnings(alcal-digests)
 # The installed package works for a project outside the tree (a sanitized build would
 # need the consumer linked with the sanitizer runtime too; the packaging is the same).
-if(NOT ALCAL_SANITIZE)
+if(NOT ALCAL_SANITIZE AND TARGET alcal)  # not in cross builds: no CLI there
   add_test(NAME "installed package: a find_package(alcal) consumer computes the CLI's poses"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${PROJECT_BINARY_DIR} $<TARGET_FILE:alcal>)
 endif()
