@@ -28,6 +28,7 @@ option(ALCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitize
 option(ALCAL_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 option(ALCAL_WERROR "Treat warnings in alcal's own code as errors (CI turns it on)" OFF)
 option(ALCAL_PYTHON "Build the Python module alcal (pybind11, NumPy)" OFF)
+option(ALCAL_URDF "URDF robots in alcal_io (urdfdom, tinyxml2); OFF where the target has no urdfdom" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 if(ALCAL_OPENMP)
@@ -87,14 +88,23 @@ if(ALCAL_BUILD_IO)
   endif()
   file(READ ${PROJECT_SOURCE_DIR}/data/icub_right_arm.toml ALCAL_EMBEDDED_ROBOT)
   configure_file(src/io/embedded_robot.cpp.in ${PROJECT_BINARY_DIR}/embedded_robot.cpp @ONLY)
-  alcal_area(io DEPS calib EXTRA_SOURCES ${PROJECT_BINARY_DIR}/embedded_robot.cpp)
+  # Without URDF support (ALCAL_URDF=OFF), URDF robots are an error naming the file.
+  if(ALCAL_URDF)
+    set(ALCAL_IO_EXCLUDE urdf_unavailable.cpp)
+  else()
+    set(ALCAL_IO_EXCLUDE urdf_robot.cpp)
+  endif()
+  alcal_area(io DEPS calib EXTRA_SOURCES ${PROJECT_BINARY_DIR}/embedded_robot.cpp EXCLUDE ${ALCAL_IO_EXCLUDE})
   target_link_libraries(alcal_io PRIVATE tomlplusplus::tomlplusplus)
-  # URDF robots: urdfdom builds the model (console_bridge carries its messages), tinyxml2
-  # gives line numbers for errors and rewrites joint origins in the calibrated file.
-  find_package(urdfdom REQUIRED)
-  find_package(tinyxml2 REQUIRED)
-  target_link_libraries(alcal_io PRIVATE urdfdom::urdfdom_model tinyxml2::tinyxml2 ${console_bridge_LIBRARIES})
-  target_include_directories(alcal_io SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
+  if(ALCAL_URDF)
+    # URDF robots: urdfdom builds the model (console_bridge carries its messages), tinyxml2
+    # gives line numbers for errors and rewrites joint origins in the calibrated file.
+    find_package(urdfdom REQUIRED)
+    find_package(tinyxml2 REQUIRED)
+    target_link_libraries(alcal_io PRIVATE urdfdom::urdfdom_model tinyxml2::tinyxml2 ${console_bridge_LIBRARIES})
+    target_include_directories(alcal_io SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
+    target_compile_definitions(alcal_io PUBLIC ALCAL_HAVE_URDF=1)
+  endif()
 endif()
 
 # NLopt's DIRECT behind our optimizer interface (its header is opt/nlopt_direct.hpp).
