@@ -10,8 +10,8 @@
 #ifndef ALCAL_HAVE_URDF
 TEST_CASE("without urdfdom a URDF robot is an error naming the file, and TOML robots load") {
   const std::string urdf = alcal::test::data_path("icub_right_arm.urdf");
-  CHECK_THROWS_WITH_AS(alcal::load_robot_source(urdf),
-                       doctest::Contains(urdf + ": this build of alcal reads no URDF robots"),
+  const std::string message = urdf + ": this build of alcal reads no URDF robots";
+  CHECK_THROWS_WITH_AS(alcal::load_robot_source(urdf), doctest::Contains(message.c_str()),
                        alcal::ConfigError);
   CHECK(alcal::load_robot_source(alcal::test::data_path("icub_right_arm.toml")).chain.dof() == 7);
 }
