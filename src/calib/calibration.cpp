@@ -5,10 +5,13 @@
 #include <map>
 #include <optional>
 
+#include "alcal/calib/measured_set.hpp"
+#include "alcal/calib/model_strategy.hpp"
 #include "alcal/core/error.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/model/model.hpp"
 #include "alcal/nn/mc_dropout.hpp"
+#include "alcal/select/batch.hpp"
 #include "alcal/select/route.hpp"
 
 namespace alcal {
@@ -115,7 +118,40 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 // the selector's draws.
 enum Stream : std::uint64_t { kStandardizer = 1, kPretrain, kTest, kPool, kInit, kTrain, kSelect, kNoise };
 
+// The selection settings pool and query selectors share.
+template <class Options>
+void set_common(Options& o, const CalibrationConfig& c, Method method, const Eigen::VectorXd& scale) {
+  o.method = method;
+  o.input_scale = scale;
+  o.mc_passes = c.preset.mc_passes;
+  o.movement_penalty = c.movement_penalty;
+  o.design = c.design;
+  if (c.noise.position_mm > 0) o.design.jacobian.position_sigma_mm = c.noise.position_mm;
+  if (c.noise.rotation_deg > 0) o.design.jacobian.rotation_sigma_rad = c.noise.rotation_deg * 3.14159265358979323846 / 180;
+}
+
 }  // namespace
+
+Selection select_batch(const CalibrationConfig& c, const DhChain& nominal, std::optional<Pool>& pool,
+                       const SelectionInputs& in, Method method, Eigen::Index batch, Rng& rng) {
+  Eigen::VectorXd scale;
+  if (c.normalize_inputs) scale = (nominal.upper() - nominal.lower()).cwiseInverse();
+  if (pool) {
+    SelectorOptions so;
+    set_common(so, c, method, scale);
+    so.threads = c.threads;
+    so.diverse_candidates = c.diverse_candidates;
+    so.uncertainty_weight = c.uncertainty_weight;
+    return select_from_pool(so, *pool, in, batch, rng);
+  }
+  QueryOptions qo;
+  set_common(qo, c, method, scale);
+  qo.minimizer = c.minimizer;
+  qo.direct.mode = c.direct_mode;
+  qo.direct.max_evaluations = c.query_seconds > 0 ? 0 : c.query_evaluations;
+  qo.direct.max_seconds = c.query_seconds;
+  return synthesize_queries(qo, nominal.lower(), nominal.upper(), in, batch, rng);
+}
 
 std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const DhChain& nominal, const TrueRobot& truth,
                                              const CalibrationCallback& progress) {
@@ -127,48 +163,32 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
     throw ConfigError("preset network sizes do not match the robot: input must be " + std::to_string(nominal.dof()) +
                       " and output 7");
   std::vector<IterationRecord> out;
-  TrainOptions pretrain = c.preset.pretrain, calibrate = c.preset.calibrate;
-  pretrain.threads = calibrate.threads = c.threads;
+  const int iterations = iteration_count(c);
   for (int rep = 0; rep < c.repetitions; ++rep) {
     const Rng root(c.seed + std::uint64_t(rep));
     auto stream = [&](Stream s) { return root.fork(s); };
     auto report = [&](int it, int epoch, int epochs, const char* stage) {
-      if (progress) progress({rep, c.repetitions, it, iteration_count(c), epoch, epochs, stage});
+      if (progress) progress({rep, c.repetitions, it, iterations, epoch, epochs, stage});
     };
 
-    // Standardizers from random labeled samples of the nominal robot (thesis §4.2.2).
+    // The model kind's strategy; standardizers from random samples of the nominal robot
+    // (thesis §4.2.2), pretraining on the nominal robot (thesis §4.2.3).
     Rng rs = stream(kStandardizer);
     const Eigen::MatrixXd Qs = sample_configurations(nominal, c.preset.standardizer_samples, rs);
-    Rng ri = stream(kInit);
-    Model model{Mlp<float>(c.preset.network, ri), Standardizer::fit(Qs), Standardizer::fit(nominal.forward_batch(Qs))};
-    const bool plain = c.model_kind == ModelKind::Mlp, hybrid = c.model_kind == ModelKind::Hybrid;
-    const bool identify = c.model_kind == ModelKind::Dh || (hybrid && !c.hybrid_on_nominal);
-    DhChain identified = nominal;  // dh: the model; hybrid: the base the network corrects
-    bool corrections_scaled = false;
-    if (hybrid) model = hybrid_model(c.preset.network, Qs, nominal, ri);
-
-    // Pretraining on the nominal robot (thesis §4.2.3).
+    const auto strategy = make_model_strategy({c, nominal, Qs, stream(kInit), stream(kTrain)});
     Rng rp = stream(kPretrain);
     const Eigen::MatrixXd Qp = sample_configurations(nominal, c.preset.pretrain_samples, rp);
-    const Eigen::MatrixXd Yp = nominal.forward_batch(Qp, c.threads);
-    Rng rt = stream(kTrain);
     const auto t_pretrain = std::chrono::steady_clock::now();
-    if (plain) {  // hybrid and dh start from the kinematic model itself
-      Adam<float> adam(model.net.num_params(), c.preset.adam);
-      train(model.net, adam, model.standardize_inputs(Qp), model.standardize_outputs(Yp),
-            pretrain, rt, [&](const EpochInfo& e) { report(0, e.epoch, e.epochs, "pretrain"); });
-    }
+    strategy->pretrain(Qp, nominal.forward_batch(Qp, c.threads),
+                       [&](const EpochInfo& e) { report(0, e.epoch, e.epochs, "pretrain"); });
 
     // The fixed test set: noise-free poses of the true robot (the error to the real hand).
     Rng rtest = stream(kTest);
     const Eigen::MatrixXd Qtest = sample_configurations(nominal, c.test_size, rtest);
     const Eigen::MatrixXd Ytest = truth.poses(Qtest, c.threads);
-    auto predict = [&](const Eigen::MatrixXd& Q) {
-      return c.model_kind == ModelKind::Dh ? identified.forward_batch(Q, c.threads) : model.predict_poses(Q, c.threads);
-    };
     auto evaluate = [&](IterationRecord& rec) {
       const auto t0 = std::chrono::steady_clock::now();
-      rec.errors = pose_errors(predict(Qtest), Ytest);
+      rec.errors = pose_errors(strategy->predict(Qtest), Ytest);
       rec.seconds_eval = seconds_since(t0);
     };
     IterationRecord pre;
@@ -182,159 +202,56 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
     if (!c.query_mode) pool.emplace(sample_configurations(nominal, c.pool_size, rpool));
     SimulatedLabeler labeler(truth, c.noise, stream(kNoise).key());
     Rng rsel = stream(kSelect);
-    Eigen::MatrixXd TQ(nominal.dof(), 0), TY(7, 0);
-    Eigen::MatrixXd VQ(nominal.dof(), 0), VY(7, 0);  // held-out measured poses (validation rules)
+    MeasuredSet measured(nominal.dof(), c.stopping);
     std::vector<double> validation_history;
-    long measured = 0;
-    Adam<float> adam(model.net.num_params(), c.preset.adam);
-    Eigen::VectorXd scale;
-    if (c.normalize_inputs) scale = (nominal.upper() - nominal.lower()).cwiseInverse();
 
-    const int iterations = iteration_count(c);
     for (int it = 1; it <= iterations; ++it) {
       const Eigen::Index wanted = batch_size(c, it);
-      const Eigen::Index batch =
-          c.stopping.max_poses > 0 ? std::min<Eigen::Index>(wanted, c.stopping.max_poses - measured) : wanted;
+      const Eigen::Index batch = c.stopping.max_poses > 0
+                                     ? std::min<Eigen::Index>(wanted, c.stopping.max_poses - measured.count())
+                                     : wanted;
       IterationRecord rec;
       rec.repetition = rep;
       rec.iteration = it;
       report(it, 0, 0, "select");
       auto t0 = std::chrono::steady_clock::now();
-      const SelectionInputs in{TQ.cols() ? &TQ : nullptr, TY.cols() ? &TY : nullptr,
-                               c.model_kind == ModelKind::Dh ? nullptr : &model, &labeler, identify ? &identified : nullptr};
-      Selection s;
-      // The settings pool and query selectors share.
-      // A new hybrid network is the zero correction, without MC-dropout uncertainty:
-      // McD's first batch is random.
-      const bool no_uncertainty = hybrid && TQ.cols() == 0;
-      auto common = [&](auto& opts) {
-        opts.method = no_uncertainty && (c.method == Method::Mcd || c.method == Method::McdDiverse) ? Method::Random : c.method;
-        opts.input_scale = scale;
-        opts.mc_passes = c.preset.mc_passes;
-        opts.movement_penalty = c.movement_penalty;
-        opts.design = c.design;
-        if (c.noise.position_mm > 0) opts.design.jacobian.position_sigma_mm = c.noise.position_mm;
-        if (c.noise.rotation_deg > 0) opts.design.jacobian.rotation_sigma_rad = c.noise.rotation_deg * 3.14159265358979323846 / 180;
-      };
-      if (pool) {
-        SelectorOptions so;
-        common(so);
-        so.threads = c.threads;
-        so.diverse_candidates = c.diverse_candidates;
-        so.uncertainty_weight = c.uncertainty_weight;
-        s = select_from_pool(so, *pool, in, batch, rsel);
-      } else {
-        QueryOptions qo;
-        common(qo);
-        qo.minimizer = c.minimizer;
-        qo.direct.mode = c.direct_mode;
-        qo.direct.max_evaluations = c.query_seconds > 0 ? 0 : c.query_evaluations;
-        qo.direct.max_seconds = c.query_seconds;
-        s = synthesize_queries(qo, nominal.lower(), nominal.upper(), in, batch, rsel);
-      }
-      // The measurement order: pick order, or a short route from the last measured pose.
-      const Eigen::VectorXd last = TQ.cols() ? Eigen::VectorXd(TQ.col(TQ.cols() - 1)) : Eigen::VectorXd();
-      const Eigen::VectorXd* from = TQ.cols() ? &last : nullptr;
-      if (c.route_batches) {
-        const auto order = short_route(s.Q, from);
-        Selection r = s;
-        for (std::size_t j = 0; j < order.size(); ++j) {
-          r.indices[j] = s.indices[std::size_t(order[j])];
-          r.Q.col(Eigen::Index(j)) = s.Q.col(order[j]);
-          if (s.Y.cols() == s.Q.cols()) r.Y.col(Eigen::Index(j)) = s.Y.col(order[j]);
-        }
-        s = std::move(r);
-      }
-      rec.travel_deg = joint_travel(s.Q, {}, from) * 180.0 / 3.14159265358979323846;
+      const Eigen::MatrixXd& TQ = measured.train_q();
+      const Eigen::MatrixXd& TY = measured.train_y();
+      const SelectionInputs in{TQ.cols() ? &TQ : nullptr, TY.cols() ? &TY : nullptr, strategy->network(), &labeler,
+                               strategy->identified()};
+      const bool mcd = c.method == Method::Mcd || c.method == Method::McdDiverse;
+      const Method method = mcd && !strategy->has_uncertainty(TQ.cols()) ? Method::Random : c.method;
+      Selection s = select_batch(c, nominal, pool, in, method, batch, rsel);
+      const Eigen::VectorXd last = measured.last();
+      if (c.route_batches) s = along_short_route(std::move(s), last.size() ? &last : nullptr);
+      rec.travel_deg = joint_travel(s.Q, {}, last.size() ? &last : nullptr) * 180.0 / 3.14159265358979323846;
       rec.seconds_select = seconds_since(t0);
 
-      // iGS labeled its picks while selecting (each label enters the next distance).
       report(it, 0, 0, "label");
       t0 = std::chrono::steady_clock::now();
-      if (s.Y.cols() != s.Q.cols()) {
-        s.Y.resize(7, s.Q.cols());
-        for (Eigen::Index j = 0; j < s.Q.cols(); ++j) s.Y.col(j) = labeler.label(s.indices[std::size_t(j)], s.Q.col(j).data());
-      }
+      label_selection(s, labeler);
       rec.seconds_label = seconds_since(t0);
-      // Every validation_every-th measured pose is held out when a validation rule is on.
-      for (Eigen::Index j = 0; j < s.Q.cols(); ++j) {
-        const bool held_out = c.stopping.needs_validation() && (measured + 1) % c.stopping.validation_every == 0;
-        Eigen::MatrixXd& Q = held_out ? VQ : TQ;
-        Eigen::MatrixXd& Y = held_out ? VY : TY;
-        Q.conservativeResize(Eigen::NoChange, Q.cols() + 1);
-        Q.col(Q.cols() - 1) = s.Q.col(j);
-        Y.conservativeResize(Eigen::NoChange, Y.cols() + 1);
-        Y.col(Y.cols() - 1) = s.Y.col(j);
-        ++measured;
-      }
+      measured.add(s.Q, s.Y);
       rec.n_train = TQ.cols();
 
-      // Train on the whole training set (thesis §4.5).
+      // Fit to the whole training set (thesis §4.5).
       t0 = std::chrono::steady_clock::now();
-      auto on_epoch = [&](const EpochInfo& e) { report(it, e.epoch, e.epochs, "train"); };
-      if (identify) identified = identify_dh(nominal, TQ, TY, c.identification).chain;
-      if (hybrid) {
-        if (identify) model.base = identified;
-        if (!corrections_scaled) {  // the first measurements set the scale of the corrections
-          model.output = correction_standardizer(model.network_targets(TQ, TY));
-          corrections_scaled = true;
-        }
-        TrainOptions residual = c.preset.residual;
-        residual.threads = c.threads;
-        residual.epochs = epochs_for_steps(c.preset.residual_steps, long(TQ.cols()), residual.batch_size);
-        // A new correction network each batch (the scale of the corrections kept): better
-        // than continuing from the last one (docs/model-kinds.md).
-        Rng fresh = stream(kInit).fork(std::uint64_t(it));
-        const Standardizer scale = model.output;
-        model = hybrid_model(c.preset.network, Qs, *model.base, fresh);
-        model.output = scale;
-        Adam<float> adam_h(model.net.num_params(), c.preset.adam);
-        const int k = c.preset.residual_holdout;
-        if (k > 0 && TQ.cols() >= 2 * k) {
-          std::vector<Eigen::Index> fit, check;
-          for (Eigen::Index j = 0; j < TQ.cols(); ++j) (j % k == k - 1 ? check : fit).push_back(j);
-          const Eigen::MatrixXd FQ = TQ(Eigen::all, fit), FY = TY(Eigen::all, fit);
-          const Eigen::MatrixXd CQ = TQ(Eigen::all, check), CY = TY(Eigen::all, check);
-          const Eigen::MatrixXf XC = model.standardize_inputs(CQ), YC = model.standardize_labels(CQ, CY);
-          residual.patience = residual.epochs;  // keep the best epoch, never stop early
-          train(model.net, adam_h, model.standardize_inputs(FQ), model.standardize_labels(FQ, FY), residual, rt, on_epoch,
-                &XC, &YC);
-        } else {
-          train(model.net, adam_h, model.standardize_inputs(TQ), model.standardize_labels(TQ, TY), residual, rt, on_epoch);
-        }
-      } else if (plain) {
-        if (c.preset.reset_optimizer_each_iteration) adam.reset();
-        const Eigen::Index replay = std::min<Eigen::Index>(Qp.cols(), Eigen::Index(c.preset.replay_ratio * double(TQ.cols())));
-        Eigen::MatrixXd XQ(TQ.rows(), TQ.cols() + replay), XY(7, TQ.cols() + replay);
-        XQ << TQ, Qp.leftCols(replay);
-        XY << TY, Yp.leftCols(replay);
-        TrainOptions plain_options = calibrate;
-        plain_options.epochs =
-            std::max(calibrate.epochs, epochs_for_steps(c.preset.calibrate_min_steps, long(XQ.cols()), calibrate.batch_size));
-        train(model.net, adam, model.standardize_inputs(XQ), model.standardize_outputs(XY), plain_options, rt, on_epoch);
-      }
+      strategy->fit(TQ, TY, it, [&](const EpochInfo& e) { report(it, e.epoch, e.epochs, "train"); });
       rec.seconds_train = seconds_since(t0);
       report(it, 0, 0, "eval");
       evaluate(rec);
-      if (c.model_kind == ModelKind::Dh) {
-        JacobianFeatureOptions jo;
-        if (c.noise.position_mm > 0) jo.position_sigma_mm = c.noise.position_mm;
-        if (c.noise.rotation_deg > 0) jo.rotation_sigma_rad = c.noise.rotation_deg * 3.14159265358979323846 / 180;
-        const Eigen::MatrixXd basis = Qtest.leftCols(std::min<Eigen::Index>(500, Qtest.cols()));
-        const LinearizedError p = predicted_position_error(JacobianFeatures(identified, basis, jo), TQ, Qtest, c.threads);
-        rec.predicted_mm = p.mean_position_mm;
-        rec.predicted_rms_mm = p.rms_position_mm;
-      }
-      if (VQ.cols() > 0) {
-        rec.validation_mm = pose_errors(predict(VQ), VY).position_mm;
+      strategy->annotate(rec, TQ, Qtest);
+      if (measured.held_out_q().cols() > 0) {
+        rec.validation_mm = pose_errors(strategy->predict(measured.held_out_q()), measured.held_out_y()).position_mm;
         validation_history.push_back(rec.validation_mm);
       }
       if (c.stopping.uncertainty_below > 0) {
+        const Model& model = *strategy->network();  // validate: model kind dh has no uncertainty rule
         const Eigen::MatrixXd& U = pool ? pool->candidates() : Qtest;  // query mode: the test configurations
         McDropoutOptions mo{c.preset.mc_passes, counter_hash(c.seed, std::uint64_t(rep), std::uint64_t(it), 7), c.threads};
         rec.uncertainty = double(mc_dropout_uncertainty(model.net, model.standardize_inputs(U), mo).mean());
       }
-      rec.stopped_by = stopping_rule(c.stopping, measured, validation_history, rec.uncertainty);
+      rec.stopped_by = stopping_rule(c.stopping, measured.count(), validation_history, rec.uncertainty);
       out.push_back(rec);
       if (!rec.stopped_by.empty()) break;
     }

@@ -2,6 +2,7 @@
 #include <fmt/core.h>
 
 #include "alcal/calib/metrics.hpp"
+#include "alcal/calib/model_strategy.hpp"
 #include "alcal/calib/preset.hpp"
 #include "alcal/core/error.hpp"
 #include "alcal/io/csv.hpp"
@@ -58,21 +59,28 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
                      if (o->batch > 0) t.batch_size = o->batch;
                      if (o->lr > 0) t.learning_rate = o->lr;
                      t.patience = o->patience;
-                     Eigen::MatrixXf Xv, Yv;
-                     if (!o->validation.empty()) {
-                       const Dataset v = read_dataset(o->validation, robot, {.require_labels = true});
-                       Xv = model.standardize_inputs(v.Q);
-                       Yv = model.standardize_labels(v.Q, v.Y);
-                     }
+                     Dataset v;
+                     if (!o->validation.empty()) v = read_dataset(o->validation, robot, {.require_labels = true});
                      Adam<float> adam(model.net.num_params(), preset.adam);
                      Progress bar("train");
-                     const auto report = train(model.net, adam, model.standardize_inputs(data.Q),
-                                               model.standardize_labels(data.Q, data.Y), t, rng,
-                                               [&](const EpochInfo& e) {
-                                                 bar.update(double(e.epoch) / e.epochs,
-                                                            fmt::format("epoch {}/{} loss {:.4f}", e.epoch, e.epochs, e.train_loss));
-                                               },
-                                               Xv.size() ? &Xv : nullptr, Yv.size() ? &Yv : nullptr);
+                     const auto on_epoch = [&](const EpochInfo& e) {
+                       bar.update(double(e.epoch) / e.epochs,
+                                  fmt::format("epoch {}/{} loss {:.4f}", e.epoch, e.epochs, e.train_loss));
+                     };
+                     TrainReport report;
+                     if (model.base) {  // the correction network trains as in calibrate's hybrid model kind
+                       const bool validated = v.size() > 0;
+                       report = train_correction(model, adam, data.Q, data.Y, t, validated ? 0 : preset.residual_holdout,
+                                                 rng, on_epoch, validated ? &v.Q : nullptr, validated ? &v.Y : nullptr);
+                     } else {
+                       Eigen::MatrixXf Xv, Yv;
+                       if (v.size()) {
+                         Xv = model.standardize_inputs(v.Q);
+                         Yv = model.standardize_labels(v.Q, v.Y);
+                       }
+                       report = train(model.net, adam, model.standardize_inputs(data.Q), model.standardize_labels(data.Q, data.Y),
+                                      t, rng, on_epoch, v.size() ? &Xv : nullptr, v.size() ? &Yv : nullptr);
+                     }
                      bar.done();
                      save_model(o->out, model);
                      fmt::print("trained {} epochs on {} samples (final training loss {:.5f}{}); wrote {}\n",

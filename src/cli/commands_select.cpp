@@ -7,8 +7,8 @@
 #include "alcal/core/error.hpp"
 #include "alcal/io/csv.hpp"
 #include "alcal/io/robot_file.hpp"
+#include "alcal/select/batch.hpp"
 #include "alcal/select/query_selector.hpp"
-#include "alcal/select/route.hpp"
 #include "cli_common.hpp"
 
 namespace alcal::cli {
@@ -142,11 +142,10 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
       s = synthesize_queries(qo, robot.lower(), robot.upper(), in, o->k, rng);
     }
     if (o->order != "pick" && o->order != "route") throw ConfigError("--order: unknown value '" + o->order + "' (valid: pick, route)");
-    const Eigen::VectorXd last = T.size() ? Eigen::VectorXd(T.Q.col(T.size() - 1)) : Eigen::VectorXd();
-    std::vector<Eigen::Index> order = o->order == "route" ? short_route(s.Q, T.size() ? &last : nullptr)
-                                                          : std::vector<Eigen::Index>{};
-    if (order.empty())
-      for (Eigen::Index c = 0; c < s.Q.cols(); ++c) order.push_back(c);
+    if (o->order == "route") {
+      const Eigen::VectorXd last = T.size() ? Eigen::VectorXd(T.Q.col(T.size() - 1)) : Eigen::VectorXd();
+      s = along_short_route(std::move(s), T.size() ? &last : nullptr);
+    }
     const double kDeg = 180.0 / 3.14159265358979323846;
     std::vector<std::string> header;
     if (pool_mode) header.push_back("index");
@@ -156,11 +155,10 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
       for (auto& h : pose_columns()) header.push_back(h);
     Eigen::MatrixXd values(Eigen::Index(header.size()), s.Q.cols());
     for (Eigen::Index c = 0; c < s.Q.cols(); ++c) {
-      const Eigen::Index src = order[std::size_t(c)];
       Eigen::Index r = 0;
-      if (pool_mode) values(r++, c) = double(s.indices[std::size_t(src)]);
-      values.block(r, c, robot.dof(), 1) = s.Q.col(src) * kDeg;
-      if (with_labels) values.block(r + robot.dof(), c, 7, 1) = s.Y.col(src);
+      if (pool_mode) values(r++, c) = double(s.indices[std::size_t(c)]);
+      values.block(r, c, robot.dof(), 1) = s.Q.col(c) * kDeg;
+      if (with_labels) values.block(r + robot.dof(), c, 7, 1) = s.Y.col(c);
     }
     write_output(o->out, format_csv(header, values));
     return 0;

@@ -13,6 +13,7 @@
 //   dh     — classical calibration: DH parameters identified from the measured poses.
 #include <functional>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -95,6 +96,12 @@ using CalibrationCallback = std::function<void(const CalibrationProgress&)>;
 // labels the calibration batches and the test set.
 std::vector<IterationRecord> run_calibration(const CalibrationConfig& config, const DhChain& nominal,
                                              const TrueRobot& truth, const CalibrationCallback& progress = {});
+
+// One batch of `batch` configurations chosen by `method` with the selection settings of
+// `c`: from the pool in pool mode (pool set; the picks are marked taken), synthesized in the
+// nominal joint box otherwise.
+Selection select_batch(const CalibrationConfig& c, const DhChain& nominal, std::optional<Pool>& pool,
+                       const SelectionInputs& in, Method method, Eigen::Index batch, Rng& rng);
 
 // Mean and standard error of the mean over repetitions, per iteration.
 struct IterationSummary {
