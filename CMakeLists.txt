@@ -115,6 +115,15 @@ if(ALCAL_NLOPT)
   target_compile_definitions(alcal_nlopt PUBLIC ALCAL_HAVE_NLOPT=1)
 endif()
 
+# --- experiment: running grids into directories (shards, resume, claims) and merging
+# them; the DIRECT backends by name (NLopt's when built with it).
+if(ALCAL_BUILD_IO)
+  alcal_area(experiment DEPS io)
+  if(ALCAL_NLOPT)
+    target_link_libraries(alcal_experiment PUBLIC alcal_nlopt)
+  endif()
+endif()
+
 alcal_layers_check()
 
 # --- the CLI
@@ -123,7 +132,7 @@ if(ALCAL_BUILD_CLI)
   find_package(fmt REQUIRED)
   file(GLOB ALCAL_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
   add_executable(alcal ${ALCAL_CLI_SOURCES})
-  target_link_libraries(alcal PRIVATE alcal_io alcal_export CLI11::CLI11 fmt::fmt)
+  target_link_libraries(alcal PRIVATE alcal_experiment alcal_export CLI11::CLI11 fmt::fmt)
   if(ALCAL_NLOPT)
     target_link_libraries(alcal PRIVATE alcal_nlopt)
   endif()

@@ -15,7 +15,7 @@ find_package(pybind11 2.6 CONFIG REQUIRED)
 file(GLOB ALCAL_PYTHON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 # NO_EXTRAS: no LTO (it would re-optimize the static engine libraries and slow the link).
 pybind11_add_module(_alcal MODULE NO_EXTRAS ${ALCAL_PYTHON_SOURCES})
-target_link_libraries(_alcal PRIVATE alcal_io)
+target_link_libraries(_alcal PRIVATE alcal_experiment)
 if(ALCAL_NLOPT)
   target_link_libraries(_alcal PRIVATE alcal_nlopt)
 endif()

@@ -158,7 +158,7 @@ py::dict calibrate(const py::dict& settings, py::object progress) {
   cfg.query_evaluations = s.value<long>("evals", 2000, "an integer");
   cfg.query_seconds = s.value<double>("seconds", 0, "a number");
   if (cfg.query_seconds < 0) throw py::value_error("seconds: must be a positive number");
-  cfg.minimizer = minimizer_named(s.value<std::string>("optimizer", "direct", "an optimizer name"),
+  cfg.minimizer = minimizer_by_name(s.value<std::string>("optimizer", "direct", "an optimizer name"),
                                   cfg.direct_mode);
   cfg.normalize_inputs = s.value<bool>("normalize", false, "a bool");
   cfg.route_batches = s.value<bool>("route", false, "a bool");

@@ -9,7 +9,6 @@
 #include "bindings.hpp"
 #include "convert.hpp"
 #ifdef ALCAL_HAVE_NLOPT
-#include "alcal/opt/nlopt_direct.hpp"
 #endif
 
 namespace alcal::python {
@@ -185,7 +184,7 @@ py::array query(const std::string& method_name, long long k, py::object measured
   qo.input_scale = r.scale;
   qo.movement_penalty = movement_penalty;
   qo.design = design;
-  qo.minimizer = minimizer_named(optimizer, qo.direct.mode);
+  qo.minimizer = minimizer_by_name(optimizer, qo.direct.mode);
   if (seconds > 0) {
     qo.direct.max_evaluations = 0;
     qo.direct.max_seconds = seconds;
@@ -207,21 +206,6 @@ py::array query(const std::string& method_name, long long k, py::object measured
 }
 
 }  // namespace
-
-BoxMinimizer minimizer_named(const std::string& name, DirectMode& mode) {
-  const bool nlopt = name.starts_with("nlopt-orig-");
-  const std::string variant = nlopt ? name.substr(11) : name;
-  if (variant != "direct" && variant != "direct-l")
-    throw ConfigError("optimizer: unknown value '" + name +
-                      "' (valid: direct, direct-l, nlopt-orig-direct, nlopt-orig-direct-l)");
-  mode = variant == "direct" ? DirectMode::Jones : DirectMode::LocallyBiased;
-  if (!nlopt) return direct_minimize;
-#ifdef ALCAL_HAVE_NLOPT
-  return nlopt_direct_minimize;
-#else
-  throw ConfigError("optimizer " + name + ": this alcal was built without NLopt");
-#endif
-}
 
 void bind_select(py::module_& m) {
   m.def(

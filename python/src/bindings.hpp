@@ -5,6 +5,7 @@
 #include <optional>
 #include <string>
 
+#include "alcal/experiment/optimizer.hpp"
 #include "alcal/io/scenario_file.hpp"
 #include "alcal/select/query_selector.hpp"
 
@@ -25,7 +26,6 @@ DhChain robot_from_file(const std::string& path, const std::optional<std::string
 
 // The DIRECT backend named `name` (direct, direct-l, nlopt-orig-direct, nlopt-orig-direct-l); sets
 // `mode`.
-BoxMinimizer minimizer_named(const std::string& name, DirectMode& mode);
 
 void bind_kinematics(py::module_& m);  // Robot, TrueRobot, Scenario, Identification, pose_errors
 void bind_model(py::module_& m);       // Model, train, presets

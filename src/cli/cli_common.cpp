@@ -8,10 +8,8 @@
 
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
+#include "alcal/experiment/optimizer.hpp"
 #include "alcal/io/robot_file.hpp"
-#ifdef ALCAL_HAVE_NLOPT
-#include "alcal/opt/nlopt_direct.hpp"
-#endif
 
 namespace alcal::cli {
 namespace {
@@ -58,19 +56,11 @@ Dataset read_clampable_dataset(const std::string& path, const DhChain& chain, co
 }
 
 BoxMinimizer minimizer_by_name(const std::string& name, DirectMode& mode) {
-  const bool nlopt = name.starts_with("nlopt-orig-");
-  const std::string variant = nlopt ? name.substr(11) : name;
-  if (variant != "direct" && variant != "direct-l")
-    throw ConfigError("--optimizer: unknown value '" + name +
-                      "' (valid: direct, direct-l, nlopt-orig-direct, nlopt-orig-direct-l)");
-  mode = variant == "direct" ? DirectMode::Jones : DirectMode::LocallyBiased;
-  if (!nlopt) return direct_minimize;
-#ifdef ALCAL_HAVE_NLOPT
-  return nlopt_direct_minimize;
-#else
-  throw ConfigError("--optimizer " + name +
-                    ": this alcal was built without NLopt (-DALCAL_NLOPT=OFF)");
-#endif
+  try {
+    return alcal::minimizer_by_name(name, mode);
+  } catch (const ConfigError& e) {
+    throw ConfigError(std::string("--") + e.what());  // "optimizer: ..." names the option
+  }
 }
 
 void write_output(const std::string& path, const std::string& text) {

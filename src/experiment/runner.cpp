@@ -1,0 +1,204 @@
+#include "alcal/experiment/runner.hpp"
+
+#include <chrono>
+#include <filesystem>
+#include <map>
+
+#include "alcal/core/atomic_file.hpp"
+#include "alcal/core/error.hpp"
+#include "alcal/experiment/optimizer.hpp"
+#include "alcal/io/cell_file.hpp"
+#include "alcal/io/robot_file.hpp"
+#include "alcal/io/scenario_file.hpp"
+
+namespace fs = std::filesystem;
+
+namespace alcal {
+
+CalibrationConfig cell_config(const ExperimentGrid& g, const Cell& c, const MeasurementNoise& noise) {
+  CalibrationConfig cfg;
+  cfg.preset = preset_by_name(g.preset);
+  apply(g.overrides, cfg.preset);
+  cfg.method = method_from_string(c.method);
+  cfg.query_mode = c.mode == "query";
+  cfg.batch = c.batch;
+  cfg.iterations = c.iterations;
+  if (!cfg.query_mode) cfg.pool_size = c.pool;
+  cfg.repetitions = 1;
+  cfg.seed = g.seed + std::uint64_t(c.rep);  // the same seed as repetition c.rep of one run
+  cfg.test_size = g.test_size;
+  cfg.query_evaluations = g.query_evaluations;
+  cfg.query_seconds = g.query_seconds;
+  cfg.minimizer = minimizer_by_name(g.optimizer, cfg.direct_mode);
+  cfg.normalize_inputs = g.normalize;
+  cfg.route_batches = g.route;
+  cfg.stopping = g.stopping;
+  cfg.diverse_candidates = g.diverse_m;
+  cfg.uncertainty_weight = g.uncertainty_weight;
+  cfg.movement_penalty = g.movement_penalty;
+  cfg.noise = noise;
+  cfg.threads = g.threads;
+  cfg.model_kind = model_kind_from_string(c.model);
+  cfg.hybrid_on_nominal = g.hybrid_on_nominal;
+  if (is_design_method(cfg.method)) cfg.design = g.design;  // the others take no features
+  if (c.batch == 0) cfg.pose_counts.assign(g.pose_counts.begin(), g.pose_counts.end());
+  return cfg;
+}
+
+namespace {
+
+std::string cell_results(const std::string& dir, const Cell& c) { return (fs::path(dir) / "cells" / (c.id() + ".csv")).string(); }
+std::string cell_timing(const std::string& dir, const Cell& c) {
+  return (fs::path(dir) / "cells" / (c.id() + ".timing.csv")).string();
+}
+
+// The table of a finished cell's results file, or why it is not one (missing: empty
+// reason and no table).
+struct CellState {
+  bool finished = false;
+  std::string table, problem;
+};
+CellState read_cell(const std::string& path, const CellStamp& stamp) {
+  CellState s;
+  if (!fs::exists(path)) return s;
+  try {
+    s.table = open_cell_file(read_file(path), stamp, path);
+    s.finished = true;
+  } catch (const FileError& e) {
+    s.problem = e.what();
+  }
+  return s;
+}
+
+CellStamp results_stamp(const std::string& grid_id, const Cell& c) { return {grid_id, c.id()}; }
+CellStamp timing_stamp(const std::string& grid_id, const Cell& c) { return {grid_id, c.id() + ".timing"}; }
+
+void remove_abandoned_temporaries(const fs::path& dir, double stale_after) {
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename().string().find(".tmp.") != std::string::npos &&
+        is_abandoned_temporary(e.path().string(), stale_after))
+      fs::remove(e.path());
+}
+
+}  // namespace
+
+ShardReport run_experiment(const std::string& grid_path, const std::string& out_dir, const RunnerOptions& options,
+                           const CellCallback& on_cell) {
+  ExperimentGrid grid = load_grid(grid_path);
+  if (options.threads > 0) grid.threads = options.threads;
+  const DhChain grid_nominal = grid.robot.empty() ? default_robot() : load_robot(grid.robot);
+  const TrueRobot grid_truth = grid.true_robot.empty() ? grid_nominal : load_robot(grid.true_robot);
+  const auto cells = grid_cells(grid);
+  std::map<std::string, Scenario> scenarios;  // each file read once
+  for (const auto& path : grid.scenarios) scenarios.emplace(path, load_scenario(path));
+  auto config = [&](const Cell& cell) {
+    return cell_config(grid, cell, cell.scenario.empty() ? grid.noise : scenarios.at(cell.scenario).noise);
+  };
+  for (const auto& cell : cells) validate(config(cell));  // fail before any work
+  const fs::path dir(out_dir), cells_dir = dir / "cells", claims_dir = dir / "claims";
+  fs::create_directories(cells_dir);
+  fs::create_directories(claims_dir);
+  const std::string text = read_file(grid_path), copy = (dir / "grid.toml").string();
+  if (fs::exists(copy) && read_file(copy) != text)
+    throw ConfigError(out_dir + " holds the results of another grid (" + copy + " differs from " + grid_path + ")");
+  if (!fs::exists(copy)) write_file_atomically(copy, text);
+  const std::string grid_id = grid_identity(text);
+  // Temporary files of killed runners never carry a final name: remove them (not
+  // those a live runner is writing).
+  remove_abandoned_temporaries(dir, options.claim_timeout);
+  remove_abandoned_temporaries(cells_dir, options.claim_timeout);
+  ShardReport report;
+  int done = 0;
+  for (std::size_t i = 0; i < cells.size(); ++i)
+    report.cells += int(i % std::size_t(options.shard.count)) == options.shard.index - 1;
+  auto event = [&](CellEvent::Kind kind, const Cell& cell) {
+    CellEvent e;
+    e.kind = kind;
+    e.position = done;
+    e.shard_cells = report.cells;
+    e.cell_id = cell.id();
+    return e;
+  };
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    if (int(i % std::size_t(options.shard.count)) != options.shard.index - 1) continue;
+    const Cell& cell = cells[i];
+    ++done;
+    const std::string results_path = cell_results(out_dir, cell), claim_path = (claims_dir / (cell.id() + ".claim")).string();
+    const CellState state = read_cell(results_path, results_stamp(grid_id, cell));
+    if (state.finished) {
+      // A runner killed after its last write leaves its claim behind.
+      if (CellClaim::is_stale(claim_path, options.claim_timeout)) fs::remove(claim_path);
+      continue;
+    }
+    auto attempt = CellClaim::acquire(claim_path, options.claim_timeout);
+    if (!attempt.claim) {
+      ++report.elsewhere;
+      CellEvent e = event(CellEvent::Kind::ClaimedElsewhere, cell);
+      e.holder = attempt.holder;
+      if (on_cell) on_cell(e);
+      continue;
+    }
+    // Another runner may have finished it between our look and our claim.
+    if (read_cell(results_path, results_stamp(grid_id, cell)).finished) continue;
+    if (!state.problem.empty() && on_cell) {
+      CellEvent e = event(CellEvent::Kind::Damaged, cell);
+      e.problem = state.problem;
+      on_cell(e);
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    auto records = cell.scenario.empty()
+                       ? run_calibration(config(cell), grid_nominal, grid_truth)
+                       : run_calibration(config(cell), scenarios.at(cell.scenario).nominal,
+                                         scenarios.at(cell.scenario).true_robot());
+    for (auto& r : records) r.repetition = cell.rep;
+    // Timing first: the results file is the mark of a finished cell.
+    write_file_atomically(cell_timing(out_dir, cell),
+                          seal_cell_file(timing_header() + timing_rows(cell.key(), records), timing_stamp(grid_id, cell)));
+    write_file_atomically(results_path, seal_cell_file(results_header() + results_rows(cell.key(), records),
+                                                       results_stamp(grid_id, cell)));
+    ++report.computed;
+    if (on_cell) {
+      CellEvent e = event(CellEvent::Kind::Computed, cell);
+      e.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      e.final_position_mm = records.back().errors.position_mm;
+      on_cell(e);
+    }
+  }
+  return report;
+}
+
+MergeReport merge_experiment(const std::string& dir) {
+  const std::string grid_path = (fs::path(dir) / "grid.toml").string();
+  const ExperimentGrid grid = load_grid(grid_path);
+  const std::string grid_id = grid_identity(read_file(grid_path));
+  std::string results = results_header(), timing = timing_header();
+  std::vector<ResultRow> rows;
+  MergeReport report;
+  for (const auto& cell : grid_cells(grid)) {
+    const std::string path = cell_results(dir, cell);
+    const CellState state = read_cell(path, results_stamp(grid_id, cell));
+    if (!state.finished) {
+      if (state.problem.empty())
+        ++report.missing;
+      else
+        report.refused.push_back(state.problem);
+      continue;
+    }
+    const auto cell_rows = parse_results(state.table, path);
+    rows.insert(rows.end(), cell_rows.begin(), cell_rows.end());
+    results += state.table.substr(state.table.find('\n') + 1);
+    const CellState t = read_cell(cell_timing(dir, cell), timing_stamp(grid_id, cell));
+    if (t.finished) timing += t.table.substr(t.table.find('\n') + 1);
+    else if (!t.problem.empty()) report.untimed.push_back(t.problem);
+  }
+  if (rows.empty()) throw FileError(dir + ": no finished cells to merge");
+  write_file_atomically((fs::path(dir) / "results.csv").string(), results);
+  write_file_atomically((fs::path(dir) / "timing.csv").string(), timing);
+  write_file_atomically((fs::path(dir) / "summary.csv").string(), summary_csv(rows));
+  write_file_atomically((fs::path(dir) / "summary.md").string(), summary_markdown(rows, grid.name));
+  report.total = grid_cells(grid).size();
+  report.merged = report.total - std::size_t(report.missing) - report.refused.size();
+  return report;
+}
+
+}  // namespace alcal
