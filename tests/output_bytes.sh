@@ -25,7 +25,7 @@ run sample --n 50 --seed 3 --out q.csv
 run sample --n 300 --seed 4 --label --out labeled.csv
 run sample --n 200 --seed 5 --label --out test.csv
 run fk --in q.csv --out fk.csv
-run fk --robot "$data/franka_panda.urdf" --in q.csv --out fk_panda.csv --clamp
+run fk --robot "$data/franka_panda.urdf" --tip panda_hand_tcp --in q.csv --out fk_panda.csv --clamp
 run perturb --seed 6 --out true_robot.toml
 run sample --n 120 --seed 7 --label --true-robot true_robot.toml --noise-pos 0.1 --noise-rot 0.05 --out measured.csv
 run identify --labeled measured.csv --out identified.toml
@@ -57,15 +57,17 @@ for grid in tiny_grid tiny_realistic_grid; do
   run merge "$grid"
 done
 
-rm -f ./*.timing.csv  # wall times
-find . -type f ! -name '*.timing.csv' ! -path '*/claims/*' | LC_ALL=C sort | xargs sha256sum > digests
+digests=$(mktemp)
+trap 'rm -rf "$work" "$digests"' EXIT
+# Everything but wall times (timing files) and the claim files of the runner.
+find . -type f ! -name '*timing.csv' ! -path '*/claims/*' | LC_ALL=C sort | xargs sha256sum > "$digests"
 if [ "$mode" = --record ]; then
-  cp digests "$record"
-  echo "tests/output_bytes.sh: recorded $(wc -l < digests) outputs in $record"
+  cp "$digests" "$record"
+  echo "tests/output_bytes.sh: recorded $(wc -l < "$digests") outputs in $record"
   exit 0
 fi
-if ! diff -u "$record" digests; then
+if ! diff -u "$record" "$digests"; then
   echo "tests/output_bytes.sh: the outputs above changed bytes (- recorded, + this build)" >&2
   exit 1
 fi
-echo "tests/output_bytes.sh: all $(wc -l < digests) outputs have their recorded bytes"
+echo "tests/output_bytes.sh: all $(wc -l < "$digests") outputs have their recorded bytes"
