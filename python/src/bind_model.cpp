@@ -1,6 +1,7 @@
 // alcal.Model, alcal.train, alcal.presets
 #include <optional>
 
+#include "alcal/calib/model_strategy.hpp"
 #include "alcal/calib/preset.hpp"
 #include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
@@ -161,8 +162,15 @@ Model train_model(py::object q, py::object poses, std::uint64_t seed,
   };
   {
     py::gil_scoped_release nogil;
-    train(model.net, adam, X, Z, t, rng, on_epoch, Xv.size() ? &Xv : nullptr,
-          Zv.size() ? &Zv : nullptr);
+    if (model.base) {  // the correction network trains as alcal train --hybrid and calibrate do
+      const bool validated = Qv.values.size() > 0;
+      train_correction(model, adam, Q.values, Y.values, t, validated ? 0 : preset.residual_holdout,
+                       rng, on_epoch, validated ? &Qv.values : nullptr,
+                       validated ? &Yv.values : nullptr);
+    } else {
+      train(model.net, adam, X, Z, t, rng, on_epoch, Xv.size() ? &Xv : nullptr,
+            Zv.size() ? &Zv : nullptr);
+    }
   }
   return model;
 }

@@ -303,7 +303,7 @@ std::string urdf_with_chain(const UrdfRobot& robot, const SerialChain& calibrate
 
   for (std::size_t k = 0; k < links.size(); ++k) {
     const ChainLink& l = links[k];
-    if (l.shape != LinkShape::origin || l.fixed != nominal[k].fixed ||
+    if (l.shape != LinkShape::Origin || l.fixed != nominal[k].fixed ||
         l.prismatic != nominal[k].prismatic)
       throw ConfigError("urdf_with_chain: link " + std::to_string(k) +
                         " of the calibrated chain does not match " + robot.source);

@@ -13,7 +13,7 @@ std::vector<DhParameter> identified_parameters(const DhChain& chain,
   std::vector<DhParameter> p;
   for (int i = 0; i < chain.num_links(); ++i) {
     const DhLink& l = chain.links()[std::size_t(i)];
-    if (l.shape == LinkShape::origin) {
+    if (l.shape == LinkShape::Origin) {
       if (!l.fixed) p.push_back({i, 3});
       for (int k = kOriginTranslationX; k < kOriginRotationX + 3; ++k) p.push_back({i, k});
     } else if (!l.fixed || o.include_fixed_links) {
@@ -32,7 +32,7 @@ Eigen::MatrixXd pose_jacobian(const DhChain& chain, const double* q,
   for (std::size_t c = 0; c < params.size(); ++c) {
     const int i = params[c].link;
     const DhLink& l = chain.links()[std::size_t(i)];
-    if (l.shape == LinkShape::origin) {
+    if (l.shape == LinkShape::Origin) {
       // The joint frame before the motion; the origin's parameters act in it.
       const Pose A = ws.frames[std::size_t(i)].compose(l.origin);
       const int kind = params[c].kind;
@@ -88,7 +88,7 @@ DhChain with_parameters(const DhChain& base, const DhChain& current,
     *field[params[c].kind] += total[Eigen::Index(c)];
   }
   for (std::size_t i = 0; i < links.size(); ++i) {
-    if (links[i].shape != LinkShape::origin) continue;
+    if (links[i].shape != LinkShape::Origin) continue;
     const Eigen::Vector3d r = origin_step[i].tail<3>();
     Pose d;
     d.t = origin_step[i].head<3>();

@@ -56,7 +56,7 @@ bool finite(const Pose& p) { return p.R.allFinite() && p.t.allFinite(); }
 ChainLink joint_link(const Pose& origin, const Eigen::Vector3d& axis, double min, double max,
                      bool prismatic) {
   ChainLink l;
-  l.shape = LinkShape::origin;
+  l.shape = LinkShape::Origin;
   l.origin = origin;
   l.axis = axis;
   l.prismatic = prismatic;
@@ -66,7 +66,7 @@ ChainLink joint_link(const Pose& origin, const Eigen::Vector3d& axis, double min
 
 ChainLink fixed_link(const Pose& origin) {
   ChainLink l;
-  l.shape = LinkShape::origin;
+  l.shape = LinkShape::Origin;
   l.origin = origin;
   l.fixed = true;
   return l;
@@ -94,7 +94,7 @@ SerialChain::SerialChain(std::vector<ChainLink> links, Pose base, std::string na
     sin_alpha_.push_back(std::sin(l.alpha));
     cos_fixed_.push_back(std::cos(l.offset + l.fixed_value));
     sin_fixed_.push_back(std::sin(l.offset + l.fixed_value));
-    if (l.shape == LinkShape::dh) continue;
+    if (l.shape == LinkShape::Dh) continue;
     all_dh_ = false;
     if (!finite(l.origin) || !l.axis.allFinite())
       throw ConfigError(which + ": the origin or the axis is not finite");
@@ -127,7 +127,7 @@ SerialChain::SerialChain(std::vector<ChainLink> links, Pose base, std::string na
 
 inline void SerialChain::apply(int i, const double* q, int& j, Pose& T) const {
   const ChainLink& l = links_[std::size_t(i)];
-  if (l.shape == LinkShape::dh) {
+  if (l.shape == LinkShape::Dh) {
     double ct = cos_fixed_[i], st = sin_fixed_[i];
     if (!l.fixed) {
       const double theta = l.offset + q[j++];
@@ -176,7 +176,7 @@ Eigen::MatrixXd SerialChain::forward_batch(const Eigen::MatrixXd& Q, int threads
 void SerialChain::joint_axis(int i, const FkWorkspace& ws, Eigen::Vector3d& axis,
                              Eigen::Vector3d& point) const {
   const ChainLink& l = links_[std::size_t(i)];
-  if (l.shape == LinkShape::dh) {
+  if (l.shape == LinkShape::Dh) {
     axis = ws.frames[std::size_t(i)].R.col(2);
     point = ws.frames[std::size_t(i)].t;
   } else {
@@ -195,7 +195,7 @@ SerialChain origin_form(const SerialChain& chain) {
   std::vector<ChainLink> out;
   Pose tail;  // the fixed transform since the last joint's motion
   for (const ChainLink& l : chain.links()) {
-    if (l.shape == LinkShape::origin) {
+    if (l.shape == LinkShape::Origin) {
       ChainLink c = l;
       c.origin = tail.compose(l.origin);
       tail = {};

@@ -31,7 +31,7 @@ DhChain perturb(const DhChain& nominal, const PerturbationSigmas& s, Rng& rng) {
   validate(s);
   std::vector<DhLink> links = nominal.links();
   for (DhLink& l : links) {
-    if (l.shape == LinkShape::origin) {
+    if (l.shape == LinkShape::Origin) {
       Pose d;
       d.t = {s.a_mm * rng.normal(), s.a_mm * rng.normal(), s.d_mm * rng.normal()};
       Eigen::Vector3d r;

@@ -21,7 +21,7 @@
 
 namespace alcal {
 
-enum class LinkShape : std::uint8_t { dh, origin };
+enum class LinkShape : std::uint8_t { Dh, Origin };
 
 struct ChainLink {
   double a = 0;       // dh: [mm]
@@ -31,7 +31,7 @@ struct ChainLink {
   bool fixed = false;
   double fixed_value = 0;   // joint value of a fixed link
   double min = 0, max = 0;  // limits of an active joint [rad, mm for a prismatic joint]
-  LinkShape shape = LinkShape::dh;
+  LinkShape shape = LinkShape::Dh;
   Pose origin;                                      // origin: fixed part [mm]
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  // origin: joint axis (normalized by the chain)
   bool prismatic = false;                           // origin: translation along the axis
