@@ -145,7 +145,7 @@ Dataset parse_dataset(const std::string& text, const std::string& path, const Dh
       throw AngleOutsideLimits(where(path, t.lines[c], j + 1) + msg);
     }
   }
-  if (want.size() == std::size_t(dof + 7)) d.Y = t.values.middleRows(dof, 7);
+  if (want.size() == std::size_t(dof) + 7) d.Y = t.values.middleRows(dof, 7);
   return d;
 }
 
