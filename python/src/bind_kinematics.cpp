@@ -56,7 +56,7 @@ py::list links_of(const DhChain& c) {
   py::list out;
   for (const DhLink& l : c.links()) {
     py::dict d;
-    if (l.shape == LinkShape::dh) {
+    if (l.shape == LinkShape::Dh) {
       d = py::dict("shape"_a = "dh", "a"_a = l.a, "d"_a = l.d, "alpha"_a = l.alpha / kRadPerDeg);
     } else {  // a URDF joint: its origin (xyz [mm], rpy [deg]) and motion
       d = py::dict("shape"_a = "origin", "xyz"_a = vector_list(l.origin.t),
