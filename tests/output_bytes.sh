@@ -13,7 +13,7 @@
 # no FMA, the same SSE2 kernels on every x86-64 machine); tests/CMakeLists.txt registers
 # the case only for the configuration it was recorded with.
 set -euo pipefail
-alcal=$1 record=$2 mode=${3:-compare}
+alcal=$1 record=$(realpath -m "$2") mode=${3:-compare}
 data="$(cd "$(dirname "$0")/../data" && pwd)"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
