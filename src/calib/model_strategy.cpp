@@ -9,24 +9,28 @@
 
 namespace alcal {
 
-void ModelStrategy::pretrain(const Eigen::MatrixXd&, const Eigen::MatrixXd&, const EpochCallback&) {}
+void ModelStrategy::pretrain(const Eigen::MatrixXd&, const Eigen::MatrixXd&, const EpochCallback&) {
+}
 
 bool ModelStrategy::has_uncertainty(Eigen::Index) const { return network() != nullptr; }
 
-void ModelStrategy::annotate(IterationRecord&, const Eigen::MatrixXd&, const Eigen::MatrixXd&) const {}
+void ModelStrategy::annotate(IterationRecord&, const Eigen::MatrixXd&,
+                             const Eigen::MatrixXd&) const {}
 
 TrainReport train_correction(Model& model, Adam<float>& adam, const Eigen::MatrixXd& Q,
                              const Eigen::MatrixXd& Y, TrainOptions options, int holdout, Rng& rng,
                              const EpochCallback& on_epoch, const Eigen::MatrixXd* VQ,
                              const Eigen::MatrixXd* VY) {
   if (VQ && VY) {
-    const Eigen::MatrixXf XV = model.standardize_inputs(*VQ), YV = model.standardize_labels(*VQ, *VY);
-    return train(model.net, adam, model.standardize_inputs(Q), model.standardize_labels(Q, Y), options,
-                 rng, on_epoch, &XV, &YV);
+    const Eigen::MatrixXf XV = model.standardize_inputs(*VQ),
+                          YV = model.standardize_labels(*VQ, *VY);
+    return train(model.net, adam, model.standardize_inputs(Q), model.standardize_labels(Q, Y),
+                 options, rng, on_epoch, &XV, &YV);
   }
   if (holdout > 0 && Q.cols() >= 2 * holdout) {
     std::vector<Eigen::Index> fit, check;
-    for (Eigen::Index j = 0; j < Q.cols(); ++j) (j % holdout == holdout - 1 ? check : fit).push_back(j);
+    for (Eigen::Index j = 0; j < Q.cols(); ++j)
+      (j % holdout == holdout - 1 ? check : fit).push_back(j);
     const Eigen::MatrixXd FQ = Q(Eigen::all, fit), FY = Y(Eigen::all, fit);
     const Eigen::MatrixXd CQ = Q(Eigen::all, check), CY = Y(Eigen::all, check);
     const Eigen::MatrixXf XC = model.standardize_inputs(CQ), YC = model.standardize_labels(CQ, CY);
@@ -34,8 +38,8 @@ TrainReport train_correction(Model& model, Adam<float>& adam, const Eigen::Matri
     return train(model.net, adam, model.standardize_inputs(FQ), model.standardize_labels(FQ, FY),
                  options, rng, on_epoch, &XC, &YC);
   }
-  return train(model.net, adam, model.standardize_inputs(Q), model.standardize_labels(Q, Y), options,
-               rng, on_epoch);
+  return train(model.net, adam, model.standardize_inputs(Q), model.standardize_labels(Q, Y),
+               options, rng, on_epoch);
 }
 
 namespace {
@@ -53,32 +57,41 @@ JacobianFeatureOptions noise_weights(const MeasurementNoise& noise) {
 class MlpStrategy final : public ModelStrategy {
  public:
   explicit MlpStrategy(const StrategyContext& x)
-      : c_(x.config), rng_(x.train), model_(initial_model(x)),
+      : c_(x.config),
+        rng_(x.train),
+        model_(initial_model(x)),
         adam_(model_.net.num_params(), c_.preset.adam) {}
 
-  void pretrain(const Eigen::MatrixXd& Q, const Eigen::MatrixXd& Y, const EpochCallback& on_epoch) override {
+  void pretrain(const Eigen::MatrixXd& Q, const Eigen::MatrixXd& Y,
+                const EpochCallback& on_epoch) override {
     Qp_ = Q;
     Yp_ = Y;
     TrainOptions o = c_.preset.pretrain;
     o.threads = c_.threads;
     Adam<float> adam(model_.net.num_params(), c_.preset.adam);
-    train(model_.net, adam, model_.standardize_inputs(Q), model_.standardize_outputs(Y), o, rng_, on_epoch);
+    train(model_.net, adam, model_.standardize_inputs(Q), model_.standardize_outputs(Y), o, rng_,
+          on_epoch);
   }
 
-  void fit(const Eigen::MatrixXd& TQ, const Eigen::MatrixXd& TY, int, const EpochCallback& on_epoch) override {
+  void fit(const Eigen::MatrixXd& TQ, const Eigen::MatrixXd& TY, int,
+           const EpochCallback& on_epoch) override {
     if (c_.preset.reset_optimizer_each_iteration) adam_.reset();
-    const Eigen::Index replay =
-        std::min<Eigen::Index>(Qp_.cols(), Eigen::Index(c_.preset.replay_ratio * double(TQ.cols())));
+    const Eigen::Index replay = std::min<Eigen::Index>(
+        Qp_.cols(), Eigen::Index(c_.preset.replay_ratio * double(TQ.cols())));
     Eigen::MatrixXd XQ(TQ.rows(), TQ.cols() + replay), XY(7, TQ.cols() + replay);
     XQ << TQ, Qp_.leftCols(replay);
     XY << TY, Yp_.leftCols(replay);
     TrainOptions o = c_.preset.calibrate;
     o.threads = c_.threads;
-    o.epochs = std::max(o.epochs, epochs_for_steps(c_.preset.calibrate_min_steps, long(XQ.cols()), o.batch_size));
-    train(model_.net, adam_, model_.standardize_inputs(XQ), model_.standardize_outputs(XY), o, rng_, on_epoch);
+    o.epochs = std::max(
+        o.epochs, epochs_for_steps(c_.preset.calibrate_min_steps, long(XQ.cols()), o.batch_size));
+    train(model_.net, adam_, model_.standardize_inputs(XQ), model_.standardize_outputs(XY), o, rng_,
+          on_epoch);
   }
 
-  Eigen::MatrixXd predict(const Eigen::MatrixXd& Q) const override { return model_.predict_poses(Q, c_.threads); }
+  Eigen::MatrixXd predict(const Eigen::MatrixXd& Q) const override {
+    return model_.predict_poses(Q, c_.threads);
+  }
   const Model* network() const override { return &model_; }
 
   // Standardizers from the nominal robot's poses of the standardizer samples (thesis §4.2.2).
@@ -100,9 +113,11 @@ class MlpStrategy final : public ModelStrategy {
 // The DH parameters identified from the measured poses (none: the nominal robot).
 class DhStrategy final : public ModelStrategy {
  public:
-  explicit DhStrategy(const StrategyContext& x) : c_(x.config), nominal_(x.nominal), identified_(x.nominal) {}
+  explicit DhStrategy(const StrategyContext& x)
+      : c_(x.config), nominal_(x.nominal), identified_(x.nominal) {}
 
-  void fit(const Eigen::MatrixXd& TQ, const Eigen::MatrixXd& TY, int, const EpochCallback&) override {
+  void fit(const Eigen::MatrixXd& TQ, const Eigen::MatrixXd& TY, int,
+           const EpochCallback&) override {
     identified_ = identify_dh(nominal_, TQ, TY, c_.identification).chain;
   }
   Eigen::MatrixXd predict(const Eigen::MatrixXd& Q) const override {
@@ -112,7 +127,8 @@ class DhStrategy final : public ModelStrategy {
 
   // The linearized identification's prediction of the test error from the measured
   // configurations alone, beside the measured one (<out>.linearized.csv).
-  void annotate(IterationRecord& record, const Eigen::MatrixXd& TQ, const Eigen::MatrixXd& Qtest) const override {
+  void annotate(IterationRecord& record, const Eigen::MatrixXd& TQ,
+                const Eigen::MatrixXd& Qtest) const override {
     const Eigen::MatrixXd basis = Qtest.leftCols(std::min<Eigen::Index>(500, Qtest.cols()));
     const LinearizedError p = predicted_position_error(
         JacobianFeatures(identified_, basis, noise_weights(c_.noise)), TQ, Qtest, c_.threads);
@@ -132,8 +148,13 @@ class DhStrategy final : public ModelStrategy {
 class HybridStrategy final : public ModelStrategy {
  public:
   explicit HybridStrategy(const StrategyContext& x)
-      : c_(x.config), nominal_(x.nominal), Qs_(x.standardizer_samples), init_(x.init), rng_(x.train),
-        identified_(x.nominal), model_(first_model(x)) {}
+      : c_(x.config),
+        nominal_(x.nominal),
+        Qs_(x.standardizer_samples),
+        init_(x.init),
+        rng_(x.train),
+        identified_(x.nominal),
+        model_(first_model(x)) {}
 
   void fit(const Eigen::MatrixXd& TQ, const Eigen::MatrixXd& TY, int iteration,
            const EpochCallback& on_epoch) override {
@@ -158,9 +179,13 @@ class HybridStrategy final : public ModelStrategy {
     train_correction(model_, adam, TQ, TY, o, c_.preset.residual_holdout, rng_, on_epoch);
   }
 
-  Eigen::MatrixXd predict(const Eigen::MatrixXd& Q) const override { return model_.predict_poses(Q, c_.threads); }
+  Eigen::MatrixXd predict(const Eigen::MatrixXd& Q) const override {
+    return model_.predict_poses(Q, c_.threads);
+  }
   const Model* network() const override { return &model_; }
-  const DhChain* identified() const override { return c_.hybrid_on_nominal ? nullptr : &identified_; }
+  const DhChain* identified() const override {
+    return c_.hybrid_on_nominal ? nullptr : &identified_;
+  }
   bool has_uncertainty(Eigen::Index measured) const override { return measured > 0; }
 
  private:
@@ -185,9 +210,12 @@ class HybridStrategy final : public ModelStrategy {
 
 std::unique_ptr<ModelStrategy> make_model_strategy(const StrategyContext& x) {
   switch (x.config.model_kind) {
-    case ModelKind::Mlp: return std::make_unique<MlpStrategy>(x);
-    case ModelKind::Hybrid: return std::make_unique<HybridStrategy>(x);
-    case ModelKind::Dh: return std::make_unique<DhStrategy>(x);
+    case ModelKind::Mlp:
+      return std::make_unique<MlpStrategy>(x);
+    case ModelKind::Hybrid:
+      return std::make_unique<HybridStrategy>(x);
+    case ModelKind::Dh:
+      return std::make_unique<DhStrategy>(x);
   }
   return nullptr;
 }

@@ -15,7 +15,8 @@ namespace fs = std::filesystem;
 
 namespace alcal {
 
-CalibrationConfig cell_config(const ExperimentGrid& g, const Cell& c, const MeasurementNoise& noise) {
+CalibrationConfig cell_config(const ExperimentGrid& g, const Cell& c,
+                              const MeasurementNoise& noise) {
   CalibrationConfig cfg;
   cfg.preset = preset_by_name(g.preset);
   apply(g.overrides, cfg.preset);
@@ -47,7 +48,9 @@ CalibrationConfig cell_config(const ExperimentGrid& g, const Cell& c, const Meas
 
 namespace {
 
-std::string cell_results(const std::string& dir, const Cell& c) { return (fs::path(dir) / "cells" / (c.id() + ".csv")).string(); }
+std::string cell_results(const std::string& dir, const Cell& c) {
+  return (fs::path(dir) / "cells" / (c.id() + ".csv")).string();
+}
 std::string cell_timing(const std::string& dir, const Cell& c) {
   return (fs::path(dir) / "cells" / (c.id() + ".timing.csv")).string();
 }
@@ -71,7 +74,9 @@ CellState read_cell(const std::string& path, const CellStamp& stamp) {
 }
 
 CellStamp results_stamp(const std::string& grid_id, const Cell& c) { return {grid_id, c.id()}; }
-CellStamp timing_stamp(const std::string& grid_id, const Cell& c) { return {grid_id, c.id() + ".timing"}; }
+CellStamp timing_stamp(const std::string& grid_id, const Cell& c) {
+  return {grid_id, c.id() + ".timing"};
+}
 
 void remove_abandoned_temporaries(const fs::path& dir, double stale_after) {
   for (const auto& e : fs::directory_iterator(dir))
@@ -82,8 +87,8 @@ void remove_abandoned_temporaries(const fs::path& dir, double stale_after) {
 
 }  // namespace
 
-ShardReport run_experiment(const std::string& grid_path, const std::string& out_dir, const RunnerOptions& options,
-                           const CellCallback& on_cell) {
+ShardReport run_experiment(const std::string& grid_path, const std::string& out_dir,
+                           const RunnerOptions& options, const CellCallback& on_cell) {
   ExperimentGrid grid = load_grid(grid_path);
   if (options.threads > 0) grid.threads = options.threads;
   const DhChain grid_nominal = grid.robot.empty() ? default_robot() : load_robot(grid.robot);
@@ -92,7 +97,8 @@ ShardReport run_experiment(const std::string& grid_path, const std::string& out_
   std::map<std::string, Scenario> scenarios;  // each file read once
   for (const auto& path : grid.scenarios) scenarios.emplace(path, load_scenario(path));
   auto config = [&](const Cell& cell) {
-    return cell_config(grid, cell, cell.scenario.empty() ? grid.noise : scenarios.at(cell.scenario).noise);
+    return cell_config(grid, cell,
+                       cell.scenario.empty() ? grid.noise : scenarios.at(cell.scenario).noise);
   };
   for (const auto& cell : cells) validate(config(cell));  // fail before any work
   const fs::path dir(out_dir), cells_dir = dir / "cells", claims_dir = dir / "claims";
@@ -100,7 +106,8 @@ ShardReport run_experiment(const std::string& grid_path, const std::string& out_
   fs::create_directories(claims_dir);
   const std::string text = read_file(grid_path), copy = (dir / "grid.toml").string();
   if (fs::exists(copy) && read_file(copy) != text)
-    throw ConfigError(out_dir + " holds the results of another grid (" + copy + " differs from " + grid_path + ")");
+    throw ConfigError(out_dir + " holds the results of another grid (" + copy + " differs from " +
+                      grid_path + ")");
   if (!fs::exists(copy)) write_file_atomically(copy, text);
   const std::string grid_id = grid_identity(text);
   // Temporary files of killed runners never carry a final name: remove them (not
@@ -123,7 +130,8 @@ ShardReport run_experiment(const std::string& grid_path, const std::string& out_
     if (int(i % std::size_t(options.shard.count)) != options.shard.index - 1) continue;
     const Cell& cell = cells[i];
     ++done;
-    const std::string results_path = cell_results(out_dir, cell), claim_path = (claims_dir / (cell.id() + ".claim")).string();
+    const std::string results_path = cell_results(out_dir, cell),
+                      claim_path = (claims_dir / (cell.id() + ".claim")).string();
     const CellState state = read_cell(results_path, results_stamp(grid_id, cell));
     if (state.finished) {
       // A runner killed after its last write leaves its claim behind.
@@ -153,9 +161,11 @@ ShardReport run_experiment(const std::string& grid_path, const std::string& out_
     for (auto& r : records) r.repetition = cell.rep;
     // Timing first: the results file is the mark of a finished cell.
     write_file_atomically(cell_timing(out_dir, cell),
-                          seal_cell_file(timing_header() + timing_rows(cell.key(), records), timing_stamp(grid_id, cell)));
-    write_file_atomically(results_path, seal_cell_file(results_header() + results_rows(cell.key(), records),
-                                                       results_stamp(grid_id, cell)));
+                          seal_cell_file(timing_header() + timing_rows(cell.key(), records),
+                                         timing_stamp(grid_id, cell)));
+    write_file_atomically(results_path,
+                          seal_cell_file(results_header() + results_rows(cell.key(), records),
+                                         results_stamp(grid_id, cell)));
     ++report.computed;
     if (on_cell) {
       CellEvent e = event(CellEvent::Kind::Computed, cell);
@@ -188,8 +198,10 @@ MergeReport merge_experiment(const std::string& dir) {
     rows.insert(rows.end(), cell_rows.begin(), cell_rows.end());
     results += state.table.substr(state.table.find('\n') + 1);
     const CellState t = read_cell(cell_timing(dir, cell), timing_stamp(grid_id, cell));
-    if (t.finished) timing += t.table.substr(t.table.find('\n') + 1);
-    else if (!t.problem.empty()) report.untimed.push_back(t.problem);
+    if (t.finished)
+      timing += t.table.substr(t.table.find('\n') + 1);
+    else if (!t.problem.empty())
+      report.untimed.push_back(t.problem);
   }
   if (rows.empty()) throw FileError(dir + ": no finished cells to merge");
   write_file_atomically((fs::path(dir) / "results.csv").string(), results);

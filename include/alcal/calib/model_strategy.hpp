@@ -5,9 +5,8 @@
 //   hybrid — a correction network over a DH model (identified, or the nominal robot);
 //   dh     — the DH parameters identified from the measured poses.
 // A new model kind is one more subclass and one more case in make_model_strategy.
-#include <memory>
-
 #include <Eigen/Core>
+#include <memory>
 
 #include "alcal/calib/calibration.hpp"
 #include "alcal/core/rng.hpp"
@@ -30,7 +29,8 @@ class ModelStrategy {
  public:
   virtual ~ModelStrategy() = default;
   // Before any measurement (iteration 0). Pretraining samples Q, Y of the nominal robot.
-  virtual void pretrain(const Eigen::MatrixXd& Q, const Eigen::MatrixXd& Y, const EpochCallback& on_epoch);
+  virtual void pretrain(const Eigen::MatrixXd& Q, const Eigen::MatrixXd& Y,
+                        const EpochCallback& on_epoch);
   // After each batch (iteration >= 1): fit to all measured training poses TQ, TY.
   virtual void fit(const Eigen::MatrixXd& TQ, const Eigen::MatrixXd& TY, int iteration,
                    const EpochCallback& on_epoch) = 0;
@@ -58,6 +58,7 @@ std::unique_ptr<ModelStrategy> make_model_strategy(const StrategyContext& contex
 TrainReport train_correction(Model& model, Adam<float>& adam, const Eigen::MatrixXd& Q,
                              const Eigen::MatrixXd& Y, TrainOptions options, int holdout, Rng& rng,
                              const EpochCallback& on_epoch = {},
-                             const Eigen::MatrixXd* VQ = nullptr, const Eigen::MatrixXd* VY = nullptr);
+                             const Eigen::MatrixXd* VQ = nullptr,
+                             const Eigen::MatrixXd* VY = nullptr);
 
 }  // namespace alcal

@@ -20,16 +20,19 @@
 namespace alcal {
 
 // The calibration settings of one cell; `noise`: the cell's scenario's, or the grid's.
-CalibrationConfig cell_config(const ExperimentGrid& g, const Cell& c, const MeasurementNoise& noise);
+CalibrationConfig cell_config(const ExperimentGrid& g, const Cell& c,
+                              const MeasurementNoise& noise);
 
 struct ExperimentShard {
-  int index = 1, count = 1;  // cells index-1, index-1+count, ... of grid_cells (1 <= index <= count)
+  int index = 1,
+      count = 1;  // cells index-1, index-1+count, ... of grid_cells (1 <= index <= count)
 };
 
 struct RunnerOptions {
   ExperimentShard shard;
-  int threads = 0;             // > 0: overrides the grid's threads per cell
-  double claim_timeout = 120;  // [s] after which another host's claim without a heartbeat is taken over
+  int threads = 0;  // > 0: overrides the grid's threads per cell
+  double claim_timeout =
+      120;  // [s] after which another host's claim without a heartbeat is taken over
 };
 
 // What happened to one cell of the shard (position: 1-based within the shard).
@@ -40,7 +43,7 @@ struct CellEvent {
   std::string cell_id;
   double seconds = 0, final_position_mm = 0;  // Computed
   ClaimHolder holder;                         // ClaimedElsewhere
-  std::string problem;                        // Damaged: why its file was refused (it is computed again)
+  std::string problem;  // Damaged: why its file was refused (it is computed again)
 };
 using CellCallback = std::function<void(const CellEvent&)>;
 
@@ -54,14 +57,14 @@ struct ShardReport {
 // Runs the unfinished cells of `options.shard` of the grid file into `out_dir`. Every
 // cell's settings are validated before any work. Throws ConfigError / FileError naming
 // the file (grid, directory) and what is wrong.
-ShardReport run_experiment(const std::string& grid_path, const std::string& out_dir, const RunnerOptions& options,
-                           const CellCallback& on_cell = {});
+ShardReport run_experiment(const std::string& grid_path, const std::string& out_dir,
+                           const RunnerOptions& options, const CellCallback& on_cell = {});
 
 struct MergeReport {
   std::size_t merged = 0, total = 0;
-  int missing = 0;                     // not finished yet
-  std::vector<std::string> refused;    // damaged or foreign results files, why (not merged)
-  std::vector<std::string> untimed;    // damaged timing files, why (their timings left out)
+  int missing = 0;                   // not finished yet
+  std::vector<std::string> refused;  // damaged or foreign results files, why (not merged)
+  std::vector<std::string> untimed;  // damaged timing files, why (their timings left out)
 };
 
 // Writes results.csv, timing.csv, summary.csv and summary.md of the finished cells into
