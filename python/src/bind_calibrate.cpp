@@ -158,8 +158,8 @@ py::dict calibrate(const py::dict& settings, py::object progress) {
   cfg.query_evaluations = s.value<long>("evals", 2000, "an integer");
   cfg.query_seconds = s.value<double>("seconds", 0, "a number");
   if (cfg.query_seconds < 0) throw py::value_error("seconds: must be a positive number");
-  cfg.minimizer = minimizer_by_name(s.value<std::string>("optimizer", "direct", "an optimizer name"),
-                                  cfg.direct_mode);
+  cfg.minimizer = minimizer_by_name(
+      s.value<std::string>("optimizer", "direct", "an optimizer name"), cfg.direct_mode);
   cfg.normalize_inputs = s.value<bool>("normalize", false, "a bool");
   cfg.route_batches = s.value<bool>("route", false, "a bool");
   cfg.stopping.max_poses = s.value<long>("max_poses", 0, "an integer");
@@ -208,8 +208,10 @@ py::dict calibrate(const py::dict& settings, py::object progress) {
                                                            : "";
     throw ConfigError(key.empty() ? msg : key + msg.substr(field.size()));
   }
-  if ((s.has("base") || s.has("tip")) && !(s.has("robot") && py::isinstance<py::str>(s.get("robot"))))
-    throw py::value_error("base and tip choose the chain of a URDF robot; robot is not a .urdf file path");
+  if ((s.has("base") || s.has("tip")) &&
+      !(s.has("robot") && py::isinstance<py::str>(s.get("robot"))))
+    throw py::value_error(
+        "base and tip choose the chain of a URDF robot; robot is not a .urdf file path");
   const DhChain nominal = scenario         ? scenario->scenario.nominal
                           : s.has("robot") ? robot_setting(s, "robot")
                                            : default_robot();

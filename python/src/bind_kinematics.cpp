@@ -38,7 +38,8 @@ namespace {
 
 // `chain` written into the URDF file `urdf` whose chain (base, tip) it was made from.
 std::string urdf_text(const DhChain& chain, const std::string& urdf,
-                      const std::optional<std::string>& base, const std::optional<std::string>& tip) {
+                      const std::optional<std::string>& base,
+                      const std::optional<std::string>& tip) {
   if (!is_urdf_file(urdf)) throw py::value_error("urdf: " + urdf + " is not a .urdf file");
   return robot_source_text(robot_from_source(urdf, base, tip), chain, urdf);
 }
@@ -172,17 +173,19 @@ py::dict errors_dict(const PoseErrors& e) {
 }  // namespace
 
 void bind_kinematics(py::module_& m) {
-  py::class_<DhChain>(m, "Robot",
-                      R"(A serial robot arm: a chain of links with joint limits, Denavit-Hartenberg links
+  py::class_<DhChain>(
+      m, "Robot",
+      R"(A serial robot arm: a chain of links with joint limits, Denavit-Hartenberg links
 from a TOML robot file or the joints of a URDF file's chain.
 
 Angles are in degrees and lengths in millimetres, as in robot files and on the
 command line. Configurations are arrays of shape (N, dof) (or (dof,) for one),
 poses arrays of shape (N, 7): x, y, z [mm], qw, qx, qy, qz (unit quaternion, qw >= 0).
 A Robot is immutable.)")
-      .def_static("from_file", &robot_from_file, "path"_a, py::kw_only(), "base"_a = py::none(),
-                  "tip"_a = py::none(),
-                  R"(Loads a robot file by its extension, as `alcal --robot FILE --base LINK --tip LINK`.
+      .def_static(
+          "from_file", &robot_from_file, "path"_a, py::kw_only(), "base"_a = py::none(),
+          "tip"_a = py::none(),
+          R"(Loads a robot file by its extension, as `alcal --robot FILE --base LINK --tip LINK`.
 
 path: a TOML DH table, or a URDF file (.urdf) whose chain runs from the link `base`
   (default: the root link) to the link `tip` (default: the only leaf below the base).
@@ -216,9 +219,9 @@ misplaced link, a prismatic joint (the message names the file, line, link or fie
       .def_property_readonly("base", &base_matrix,
                              "The fixed base transform, a 4x4 array (translation in mm).")
       .def("to_toml", &robot_to_toml, "The robot description as TOML text (%.17g: it round-trips).")
-      .def(
-          "to_urdf", &urdf_text, "urdf"_a, py::kw_only(), "base"_a = py::none(), "tip"_a = py::none(),
-          R"(The URDF file `urdf` with the joint origins of its chain (base, tip as in from_file)
+      .def("to_urdf", &urdf_text, "urdf"_a, py::kw_only(), "base"_a = py::none(),
+           "tip"_a = py::none(),
+           R"(The URDF file `urdf` with the joint origins of its chain (base, tip as in from_file)
 rewritten to this robot's kinematics (a robot with that chain's links, e.g. identified
 from it); everything else in the file is kept. Numbers in %.17g: it reads back to this robot.)")
       .def(

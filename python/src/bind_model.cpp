@@ -5,8 +5,8 @@
 #include "alcal/calib/preset.hpp"
 #include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
-#include "alcal/nn/mc_dropout.hpp"
 #include "alcal/model/model.hpp"
+#include "alcal/nn/mc_dropout.hpp"
 #include "alcal/nn/trainer.hpp"
 #include "bindings.hpp"
 #include "convert.hpp"
@@ -145,13 +145,6 @@ Model train_model(py::object q, py::object poses, std::uint64_t seed,
   t.patience = patience;
   t.threads = threads;
   validate(t);
-  const Eigen::MatrixXf X = model.standardize_inputs(Q.values),
-                        Z = model.standardize_labels(Q.values, Y.values);
-  Eigen::MatrixXf Xv, Zv;
-  if (Qv.values.size()) {
-    Xv = model.standardize_inputs(Qv.values);
-    Zv = model.standardize_labels(Qv.values, Yv.values);
-  }
   Adam<float> adam(model.net.num_params(), preset.adam);
   const EpochCallback on_epoch = [&](const EpochInfo& e) {
     py::gil_scoped_acquire gil;
@@ -167,9 +160,15 @@ Model train_model(py::object q, py::object poses, std::uint64_t seed,
       train_correction(model, adam, Q.values, Y.values, t, validated ? 0 : preset.residual_holdout,
                        rng, on_epoch, validated ? &Qv.values : nullptr,
                        validated ? &Yv.values : nullptr);
-    } else {
-      train(model.net, adam, X, Z, t, rng, on_epoch, Xv.size() ? &Xv : nullptr,
-            Zv.size() ? &Zv : nullptr);
+    } else {  // standardized once here, for the plain network only
+      Eigen::MatrixXf Xv, Zv;
+      if (Qv.values.size()) {
+        Xv = model.standardize_inputs(Qv.values);
+        Zv = model.standardize_labels(Qv.values, Yv.values);
+      }
+      train(model.net, adam, model.standardize_inputs(Q.values),
+            model.standardize_labels(Q.values, Y.values), t, rng, on_epoch,
+            Xv.size() ? &Xv : nullptr, Zv.size() ? &Zv : nullptr);
     }
   }
   return model;

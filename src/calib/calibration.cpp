@@ -25,9 +25,12 @@ ModelKind model_kind_from_string(const std::string& name) {
 
 std::string to_string(ModelKind k) {
   switch (k) {
-    case ModelKind::Mlp: return "mlp";
-    case ModelKind::Hybrid: return "hybrid";
-    case ModelKind::Dh: return "dh";
+    case ModelKind::Mlp:
+      return "mlp";
+    case ModelKind::Hybrid:
+      return "hybrid";
+    case ModelKind::Dh:
+      return "dh";
   }
   return "?";
 }
@@ -48,24 +51,30 @@ void validate(const CalibrationConfig& c) {
   };
   for (std::size_t i = 0; i < c.pose_counts.size(); ++i)
     if (c.pose_counts[i] < 1 || (i && c.pose_counts[i] <= c.pose_counts[i - 1]))
-      fail("pose_counts", std::to_string(c.pose_counts[i]), "the counts must be >= 1 and strictly increasing");
+      fail("pose_counts", std::to_string(c.pose_counts[i]),
+           "the counts must be >= 1 and strictly increasing");
   if (c.pose_counts.empty()) {
     if (c.batch < 1) fail("batch", std::to_string(c.batch), "must be >= 1");
     if (c.iterations < 1) fail("iterations", std::to_string(c.iterations), "must be >= 1");
   }
-  if (c.model_kind == ModelKind::Dh && c.method != Method::Random && c.method != Method::Gsx && !is_design_method(c.method))
+  if (c.model_kind == ModelKind::Dh && c.method != Method::Random && c.method != Method::Gsx &&
+      !is_design_method(c.method))
     fail("method", to_string(c.method),
-         "model kind dh has no network to predict with or drop out of: use random, gsx, maxdet or bait");
+         "model kind dh has no network to predict with or drop out of: use random, gsx, maxdet or "
+         "bait");
   if (!is_design_method(c.method) && c.design.features != FeatureMap::Auto)
     fail("design.features", to_string(c.design.features), "only maxdet and bait use features");
   if (c.model_kind == ModelKind::Mlp && is_design_method(c.method)) {
     if (c.design.features == FeatureMap::Jacobian)
-      fail("design.features", "jacobian", "model kind mlp has no DH model to linearize: use model kind dh or hybrid");
+      fail("design.features", "jacobian",
+           "model kind mlp has no DH model to linearize: use model kind dh or hybrid");
     fail("method", to_string(c.method),
-         "its features (auto: jacobian) need a DH model, and model kind mlp has none: use model kind dh or hybrid");
+         "its features (auto: jacobian) need a DH model, and model kind mlp has none: use model "
+         "kind dh or hybrid");
   }
   if (c.model_kind == ModelKind::Hybrid && c.hybrid_on_nominal && is_design_method(c.method))
-    fail("method", to_string(c.method), "hybrid on the nominal base identifies no DH parameters to design for");
+    fail("method", to_string(c.method),
+         "hybrid on the nominal base identifies no DH parameters to design for");
   if (is_design_method(c.method)) {
     try {
       validate(c.design);
@@ -75,13 +84,18 @@ void validate(const CalibrationConfig& c) {
     }
   }
   if (c.model_kind == ModelKind::Dh && c.stopping.uncertainty_below > 0)
-    fail("uncertainty_below", std::to_string(c.stopping.uncertainty_below), "model kind dh has no MC-dropout uncertainty");
+    fail("uncertainty_below", std::to_string(c.stopping.uncertainty_below),
+         "model kind dh has no MC-dropout uncertainty");
   if (c.preset.calibrate_min_steps < 0)
-    fail("preset.calibrate_min_steps", std::to_string(c.preset.calibrate_min_steps), "must be >= 0");
-  if (!(c.preset.replay_ratio >= 0)) fail("preset.replay_ratio", std::to_string(c.preset.replay_ratio), "must be >= 0");
+    fail("preset.calibrate_min_steps", std::to_string(c.preset.calibrate_min_steps),
+         "must be >= 0");
+  if (!(c.preset.replay_ratio >= 0))
+    fail("preset.replay_ratio", std::to_string(c.preset.replay_ratio), "must be >= 0");
   if (c.preset.residual_holdout < 0 || c.preset.residual_holdout == 1)
-    fail("preset.residual_holdout", std::to_string(c.preset.residual_holdout), "must be 0 (off) or >= 2");
-  if (c.preset.residual_steps < 1) fail("preset.residual_steps", std::to_string(c.preset.residual_steps), "must be >= 1");
+    fail("preset.residual_holdout", std::to_string(c.preset.residual_holdout),
+         "must be 0 (off) or >= 2");
+  if (c.preset.residual_steps < 1)
+    fail("preset.residual_steps", std::to_string(c.preset.residual_steps), "must be >= 1");
   if (c.repetitions < 1) fail("repetitions", std::to_string(c.repetitions), "must be >= 1");
   if (c.test_size < 1) fail("test_size", std::to_string(c.test_size), "must be >= 1");
   if (!c.query_mode) {
@@ -91,15 +105,18 @@ void validate(const CalibrationConfig& c) {
            "more poses than the pool holds (" + std::to_string(c.pool_size) + ")");
     if (c.pose_counts.empty() && c.batch * c.iterations > c.pool_size)
       fail("batch", std::to_string(c.batch),
-           "batch x iterations (" + std::to_string(c.batch * c.iterations) + ") is larger than the pool (" +
-               std::to_string(c.pool_size) + ")");
+           "batch x iterations (" + std::to_string(c.batch * c.iterations) +
+               ") is larger than the pool (" + std::to_string(c.pool_size) + ")");
   }
   if (c.query_mode && c.query_evaluations < 1 && !(c.query_seconds > 0))
-    fail("query_evaluations", std::to_string(c.query_evaluations), "must be >= 1 (or set query_seconds)");
+    fail("query_evaluations", std::to_string(c.query_evaluations),
+         "must be >= 1 (or set query_seconds)");
   if (c.threads < 1) fail("threads", std::to_string(c.threads), "must be >= 1");
-  if (c.preset.pretrain_samples < 1) fail("preset.pretrain_samples", std::to_string(c.preset.pretrain_samples), "must be >= 1");
+  if (c.preset.pretrain_samples < 1)
+    fail("preset.pretrain_samples", std::to_string(c.preset.pretrain_samples), "must be >= 1");
   if (c.preset.standardizer_samples < 2)
-    fail("preset.standardizer_samples", std::to_string(c.preset.standardizer_samples), "must be >= 2");
+    fail("preset.standardizer_samples", std::to_string(c.preset.standardizer_samples),
+         "must be >= 2");
   validate(c.preset.network);
   validate(c.preset.pretrain);
   validate(c.preset.calibrate);
@@ -116,24 +133,36 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 // Independent streams of one repetition, so that e.g. the test set does not depend on
 // the selector's draws.
-enum Stream : std::uint64_t { kStandardizer = 1, kPretrain, kTest, kPool, kInit, kTrain, kSelect, kNoise };
+enum Stream : std::uint64_t {
+  kStandardizer = 1,
+  kPretrain,
+  kTest,
+  kPool,
+  kInit,
+  kTrain,
+  kSelect,
+  kNoise
+};
 
 // The selection settings pool and query selectors share.
 template <class Options>
-void set_common(Options& o, const CalibrationConfig& c, Method method, const Eigen::VectorXd& scale) {
+void set_common(Options& o, const CalibrationConfig& c, Method method,
+                const Eigen::VectorXd& scale) {
   o.method = method;
   o.input_scale = scale;
   o.mc_passes = c.preset.mc_passes;
   o.movement_penalty = c.movement_penalty;
   o.design = c.design;
   if (c.noise.position_mm > 0) o.design.jacobian.position_sigma_mm = c.noise.position_mm;
-  if (c.noise.rotation_deg > 0) o.design.jacobian.rotation_sigma_rad = c.noise.rotation_deg * 3.14159265358979323846 / 180;
+  if (c.noise.rotation_deg > 0)
+    o.design.jacobian.rotation_sigma_rad = c.noise.rotation_deg * 3.14159265358979323846 / 180;
 }
 
 }  // namespace
 
-Selection select_batch(const CalibrationConfig& c, const DhChain& nominal, std::optional<Pool>& pool,
-                       const SelectionInputs& in, Method method, Eigen::Index batch, Rng& rng) {
+Selection select_batch(const CalibrationConfig& c, const DhChain& nominal,
+                       std::optional<Pool>& pool, const SelectionInputs& in, Method method,
+                       Eigen::Index batch, Rng& rng) {
   Eigen::VectorXd scale;
   if (c.normalize_inputs) scale = (nominal.upper() - nominal.lower()).cwiseInverse();
   if (pool) {
@@ -153,15 +182,16 @@ Selection select_batch(const CalibrationConfig& c, const DhChain& nominal, std::
   return synthesize_queries(qo, nominal.lower(), nominal.upper(), in, batch, rng);
 }
 
-std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const DhChain& nominal, const TrueRobot& truth,
+std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const DhChain& nominal,
+                                             const TrueRobot& truth,
                                              const CalibrationCallback& progress) {
   validate(c);
   if (nominal.dof() != truth.chain().dof())
-    throw ConfigError("the true robot has " + std::to_string(truth.chain().dof()) + " joints, the nominal robot " +
-                      std::to_string(nominal.dof()));
+    throw ConfigError("the true robot has " + std::to_string(truth.chain().dof()) +
+                      " joints, the nominal robot " + std::to_string(nominal.dof()));
   if (c.preset.network.sizes.front() != nominal.dof() || c.preset.network.sizes.back() != 7)
-    throw ConfigError("preset network sizes do not match the robot: input must be " + std::to_string(nominal.dof()) +
-                      " and output 7");
+    throw ConfigError("preset network sizes do not match the robot: input must be " +
+                      std::to_string(nominal.dof()) + " and output 7");
   std::vector<IterationRecord> out;
   const int iterations = iteration_count(c);
   for (int rep = 0; rep < c.repetitions; ++rep) {
@@ -207,9 +237,10 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
 
     for (int it = 1; it <= iterations; ++it) {
       const Eigen::Index wanted = batch_size(c, it);
-      const Eigen::Index batch = c.stopping.max_poses > 0
-                                     ? std::min<Eigen::Index>(wanted, c.stopping.max_poses - measured.count())
-                                     : wanted;
+      const Eigen::Index batch =
+          c.stopping.max_poses > 0
+              ? std::min<Eigen::Index>(wanted, c.stopping.max_poses - measured.count())
+              : wanted;
       IterationRecord rec;
       rec.repetition = rep;
       rec.iteration = it;
@@ -217,14 +248,16 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
       auto t0 = std::chrono::steady_clock::now();
       const Eigen::MatrixXd& TQ = measured.train_q();
       const Eigen::MatrixXd& TY = measured.train_y();
-      const SelectionInputs in{TQ.cols() ? &TQ : nullptr, TY.cols() ? &TY : nullptr, strategy->network(), &labeler,
-                               strategy->identified()};
+      const SelectionInputs in{TQ.cols() ? &TQ : nullptr, TY.cols() ? &TY : nullptr,
+                               strategy->network(), &labeler, strategy->identified()};
       const bool mcd = c.method == Method::Mcd || c.method == Method::McdDiverse;
-      const Method method = mcd && !strategy->has_uncertainty(TQ.cols()) ? Method::Random : c.method;
+      const Method method =
+          mcd && !strategy->has_uncertainty(TQ.cols()) ? Method::Random : c.method;
       Selection s = select_batch(c, nominal, pool, in, method, batch, rsel);
       const Eigen::VectorXd last = measured.last();
       if (c.route_batches) s = along_short_route(std::move(s), last.size() ? &last : nullptr);
-      rec.travel_deg = joint_travel(s.Q, {}, last.size() ? &last : nullptr) * 180.0 / 3.14159265358979323846;
+      rec.travel_deg =
+          joint_travel(s.Q, {}, last.size() ? &last : nullptr) * 180.0 / 3.14159265358979323846;
       rec.seconds_select = seconds_since(t0);
 
       report(it, 0, 0, "label");
@@ -236,22 +269,31 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
 
       // Fit to the whole training set (thesis §4.5).
       t0 = std::chrono::steady_clock::now();
-      strategy->fit(TQ, TY, it, [&](const EpochInfo& e) { report(it, e.epoch, e.epochs, "train"); });
+      strategy->fit(TQ, TY, it,
+                    [&](const EpochInfo& e) { report(it, e.epoch, e.epochs, "train"); });
       rec.seconds_train = seconds_since(t0);
       report(it, 0, 0, "eval");
       evaluate(rec);
       strategy->annotate(rec, TQ, Qtest);
       if (measured.held_out_q().cols() > 0) {
-        rec.validation_mm = pose_errors(strategy->predict(measured.held_out_q()), measured.held_out_y()).position_mm;
+        rec.validation_mm =
+            pose_errors(strategy->predict(measured.held_out_q()), measured.held_out_y())
+                .position_mm;
         validation_history.push_back(rec.validation_mm);
       }
       if (c.stopping.uncertainty_below > 0) {
-        const Model& model = *strategy->network();  // validate: model kind dh has no uncertainty rule
-        const Eigen::MatrixXd& U = pool ? pool->candidates() : Qtest;  // query mode: the test configurations
-        McDropoutOptions mo{c.preset.mc_passes, counter_hash(c.seed, std::uint64_t(rep), std::uint64_t(it), 7), c.threads};
-        rec.uncertainty = double(mc_dropout_uncertainty(model.net, model.standardize_inputs(U), mo).mean());
+        const Model& model =
+            *strategy->network();  // validate: model kind dh has no uncertainty rule
+        const Eigen::MatrixXd& U =
+            pool ? pool->candidates() : Qtest;  // query mode: the test configurations
+        McDropoutOptions mo{c.preset.mc_passes,
+                            counter_hash(c.seed, std::uint64_t(rep), std::uint64_t(it), 7),
+                            c.threads};
+        rec.uncertainty =
+            double(mc_dropout_uncertainty(model.net, model.standardize_inputs(U), mo).mean());
       }
-      rec.stopped_by = stopping_rule(c.stopping, measured.count(), validation_history, rec.uncertainty);
+      rec.stopped_by =
+          stopping_rule(c.stopping, measured.count(), validation_history, rec.uncertainty);
       out.push_back(rec);
       if (!rec.stopped_by.empty()) break;
     }
@@ -279,13 +321,19 @@ std::vector<IterationSummary> summarize(const std::vector<IterationRecord>& reco
       mean = m;
       sem = rs.size() > 1 ? std::sqrt(ss / (n - 1) / n) : 0.0;
     };
-    stat([](const IterationRecord& r) { return r.errors.position_mm; }, s.mean.position_mm, s.sem.position_mm);
-    stat([](const IterationRecord& r) { return r.errors.angular_rad; }, s.mean.angular_rad, s.sem.angular_rad);
-    stat([](const IterationRecord& r) { return r.errors.geodesic_deg; }, s.mean.geodesic_deg, s.sem.geodesic_deg);
+    stat([](const IterationRecord& r) { return r.errors.position_mm; }, s.mean.position_mm,
+         s.sem.position_mm);
+    stat([](const IterationRecord& r) { return r.errors.angular_rad; }, s.mean.angular_rad,
+         s.sem.angular_rad);
+    stat([](const IterationRecord& r) { return r.errors.geodesic_deg; }, s.mean.geodesic_deg,
+         s.sem.geodesic_deg);
     double unused;
     stat([](const IterationRecord& r) { return r.travel_deg; }, s.travel_deg, unused);
-    stat([](const IterationRecord& r) { return r.seconds_select + r.seconds_label + r.seconds_train + r.seconds_eval; },
-         s.seconds_total, unused);
+    stat(
+        [](const IterationRecord& r) {
+          return r.seconds_select + r.seconds_label + r.seconds_train + r.seconds_eval;
+        },
+        s.seconds_total, unused);
     out.push_back(s);
   }
   return out;

@@ -47,7 +47,8 @@ RobotSource load_robot_file(const std::string& path, const RobotOption& links) {
   return load_robot_source(path, {.base_link = links.base, .tip_link = links.tip});
 }
 
-Dataset read_clampable_dataset(const std::string& path, const DhChain& chain, const ReadOptions& opt) {
+Dataset read_clampable_dataset(const std::string& path, const DhChain& chain,
+                               const ReadOptions& opt) {
   try {
     return read_dataset(path, chain, opt);
   } catch (const AngleOutsideLimits& e) {

@@ -1,7 +1,7 @@
 // alcal experiment | merge
-#include <cstdio>
-
 #include <fmt/core.h>
+
+#include <cstdio>
 
 #include "alcal/core/error.hpp"
 #include "alcal/experiment/runner.hpp"
@@ -32,65 +32,91 @@ ExperimentShard parse_shard(const std::string& s) {
 
 void register_experiment_commands(CLI::App& app, std::vector<Command>& out) {
   {
-    auto* c = app.add_subcommand("experiment", "Run (a shard of) an experiment grid; finished cells are skipped on rerun");
+    auto* c = app.add_subcommand(
+        "experiment", "Run (a shard of) an experiment grid; finished cells are skipped on rerun");
     struct Opts {
       std::string config, out, shard = "1/1";
       int threads = 0;
       double claim_timeout = 120;
     };
     auto o = std::make_shared<Opts>();
-    c->add_option("--config", o->config, "experiment grid (TOML), e.g. data/thesis_grid.toml")->required()->check(CLI::ExistingFile);
+    c->add_option("--config", o->config, "experiment grid (TOML), e.g. data/thesis_grid.toml")
+        ->required()
+        ->check(CLI::ExistingFile);
     c->add_option("--out", o->out, "output directory (cells/, claims/, grid.toml)")->required();
-    c->add_option("--shard", o->shard, "run only shard i of n (cells i, i+n, ...)")->capture_default_str();
-    c->add_option("--threads", o->threads, "threads per cell (overrides the grid; results do not depend on it)")
+    c->add_option("--shard", o->shard, "run only shard i of n (cells i, i+n, ...)")
+        ->capture_default_str();
+    c->add_option("--threads", o->threads,
+                  "threads per cell (overrides the grid; results do not depend on it)")
         ->check(CLI::Range(1, 256));
-    c->add_option("--claim-timeout", o->claim_timeout,
-                  "seconds after which another host's claim on a cell without a heartbeat is taken over")
+    c->add_option(
+         "--claim-timeout", o->claim_timeout,
+         "seconds after which another host's claim on a cell without a heartbeat is taken over")
         ->capture_default_str()
         ->check(CLI::Range(1.0, 1e6));
     out.push_back({c, [=] {
-      const ExperimentShard shard = parse_shard(o->shard);
-      RunnerOptions options;
-      options.shard = shard;
-      options.threads = o->threads;
-      options.claim_timeout = o->claim_timeout;
-      const ShardReport report = run_experiment(o->config, o->out, options, [](const CellEvent& e) {
-        switch (e.kind) {
-          case CellEvent::Kind::Computed:
-            fmt::print("[{}/{}] {}: {:.1f} s, final position error {:.3f} mm\n", e.position, e.shard_cells, e.cell_id,
-                       e.seconds, e.final_position_mm);
-            break;
-          case CellEvent::Kind::ClaimedElsewhere:
-            fmt::print("[{}/{}] {}: being computed by {} (pid {}, heartbeat {:.0f} s ago); skipped\n", e.position,
-                       e.shard_cells, e.cell_id, e.holder.host, e.holder.pid, e.holder.age_seconds);
-            break;
-          case CellEvent::Kind::Damaged:
-            fmt::print("[{}/{}] {}; computing it again\n", e.position, e.shard_cells, e.problem);
-            break;
-        }
-        std::fflush(stdout);
-      });
-      fmt::print("shard {}/{}: {} cells, {} run now, {} already finished{}; merge with: alcal merge {}\n", shard.index,
-                 shard.count, report.cells, report.computed, report.finished_before(),
-                 report.elsewhere ? fmt::format(", {} being computed by other runners", report.elsewhere) : "", o->out);
-      return 0;
-    }});
+                     const ExperimentShard shard = parse_shard(o->shard);
+                     RunnerOptions options;
+                     options.shard = shard;
+                     options.threads = o->threads;
+                     options.claim_timeout = o->claim_timeout;
+                     const ShardReport report =
+                         run_experiment(o->config, o->out, options, [](const CellEvent& e) {
+                           switch (e.kind) {
+                             case CellEvent::Kind::Computed:
+                               fmt::print("[{}/{}] {}: {:.1f} s, final position error {:.3f} mm\n",
+                                          e.position, e.shard_cells, e.cell_id, e.seconds,
+                                          e.final_position_mm);
+                               break;
+                             case CellEvent::Kind::ClaimedElsewhere:
+                               fmt::print(
+                                   "[{}/{}] {}: being computed by {} (pid {}, heartbeat {:.0f} s "
+                                   "ago); skipped\n",
+                                   e.position, e.shard_cells, e.cell_id, e.holder.host,
+                                   e.holder.pid, e.holder.age_seconds);
+                               break;
+                             case CellEvent::Kind::Damaged:
+                               fmt::print("[{}/{}] {}; computing it again\n", e.position,
+                                          e.shard_cells, e.problem);
+                               break;
+                           }
+                           std::fflush(stdout);
+                         });
+                     fmt::print(
+                         "shard {}/{}: {} cells, {} run now, {} already finished{}; merge with: "
+                         "alcal merge {}\n",
+                         shard.index, shard.count, report.cells, report.computed,
+                         report.finished_before(),
+                         report.elsewhere
+                             ? fmt::format(", {} being computed by other runners", report.elsewhere)
+                             : "",
+                         o->out);
+                     return 0;
+                   }});
   }
   {
-    auto* c = app.add_subcommand("merge", "Aggregate the finished cells of an experiment directory into summary tables");
+    auto* c = app.add_subcommand(
+        "merge", "Aggregate the finished cells of an experiment directory into summary tables");
     auto dir = std::make_shared<std::string>();
     c->add_option("dir", *dir, "experiment directory")->required()->check(CLI::ExistingDirectory);
-    out.push_back({c, [=] {
-      const MergeReport report = merge_experiment(*dir);
-      for (const auto& problem : report.refused)
-        fmt::print(stderr, "alcal: warning: {}; not merged (alcal experiment computes it again)\n", problem);
-      for (const auto& problem : report.untimed) fmt::print(stderr, "alcal: warning: {}; its timings are left out\n", problem);
-      fmt::print("merged {} of {} cells into {}/summary.csv and summary.md\n", report.merged, report.total, *dir);
-      if (report.missing) fmt::print(stderr, "alcal: warning: {} cells are not finished yet\n", report.missing);
-      if (!report.refused.empty())
-        fmt::print(stderr, "alcal: warning: {} damaged or foreign cells were not merged\n", report.refused.size());
-      return 0;
-    }});
+    out.push_back(
+        {c, [=] {
+           const MergeReport report = merge_experiment(*dir);
+           for (const auto& problem : report.refused)
+             fmt::print(stderr,
+                        "alcal: warning: {}; not merged (alcal experiment computes it again)\n",
+                        problem);
+           for (const auto& problem : report.untimed)
+             fmt::print(stderr, "alcal: warning: {}; its timings are left out\n", problem);
+           fmt::print("merged {} of {} cells into {}/summary.csv and summary.md\n", report.merged,
+                      report.total, *dir);
+           if (report.missing)
+             fmt::print(stderr, "alcal: warning: {} cells are not finished yet\n", report.missing);
+           if (!report.refused.empty())
+             fmt::print(stderr, "alcal: warning: {} damaged or foreign cells were not merged\n",
+                        report.refused.size());
+           return 0;
+         }});
   }
 }
 

@@ -14,7 +14,8 @@ namespace alcal::cli {
 
 void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
   {
-    auto* c = app.add_subcommand("train", "Train the network on a labeled set (continues from --model when given)");
+    auto* c = app.add_subcommand(
+        "train", "Train the network on a labeled set (continues from --model when given)");
     struct Opts {
       std::string labeled, model, preset = "default", out, validation, hybrid;
       RobotOption robot;
@@ -24,70 +25,93 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
     };
     auto o = std::make_shared<Opts>();
     add_robot_option(c, o->robot);
-    c->add_option("--labeled", o->labeled, "labeled set CSV (q0..q6, x,y,z,qw,qx,qy,qz)")->required()->check(CLI::ExistingFile);
-    c->add_option("--model", o->model, "model to continue from (calibration settings); omitted: a new network (pretraining settings)")->check(CLI::ExistingFile);
-    c->add_option("--preset", o->preset, "thesis | thesis-as-reported | default")->capture_default_str();
+    c->add_option("--labeled", o->labeled, "labeled set CSV (q0..q6, x,y,z,qw,qx,qy,qz)")
+        ->required()
+        ->check(CLI::ExistingFile);
+    c->add_option("--model", o->model,
+                  "model to continue from (calibration settings); omitted: a new network "
+                  "(pretraining settings)")
+        ->check(CLI::ExistingFile);
+    c->add_option("--preset", o->preset, "thesis | thesis-as-reported | default")
+        ->capture_default_str();
     c->add_option("--hybrid", o->hybrid,
-                  "a new hybrid model correcting this robot's poses (e.g. from alcal identify; the preset's residual settings)")
+                  "a new hybrid model correcting this robot's poses (e.g. from alcal identify; the "
+                  "preset's residual settings)")
         ->check(CLI::ExistingFile)
         ->excludes("--model");
-    c->add_option("--epochs", o->epochs, "override the preset's epochs")->check(CLI::Range(0, 1000000));
-    c->add_option("--batch", o->batch, "override the preset's mini-batch size")->check(CLI::Range(1, 1000000));
+    c->add_option("--epochs", o->epochs, "override the preset's epochs")
+        ->check(CLI::Range(0, 1000000));
+    c->add_option("--batch", o->batch, "override the preset's mini-batch size")
+        ->check(CLI::Range(1, 1000000));
     c->add_option("--lr", o->lr, "override the preset's learning rate")->check(CLI::PositiveNumber);
-    c->add_option("--validation", o->validation, "labeled set for validation (reported per epoch; early stopping with --patience)")->check(CLI::ExistingFile);
-    c->add_option("--patience", o->patience, "stop after this many epochs without validation improvement (0: off)")->check(CLI::NonNegativeNumber);
-    c->add_option("--seed", o->seed, "random seed (initialization, shuffling, dropout)")->required();
+    c->add_option("--validation", o->validation,
+                  "labeled set for validation (reported per epoch; early stopping with --patience)")
+        ->check(CLI::ExistingFile);
+    c->add_option("--patience", o->patience,
+                  "stop after this many epochs without validation improvement (0: off)")
+        ->check(CLI::NonNegativeNumber);
+    c->add_option("--seed", o->seed, "random seed (initialization, shuffling, dropout)")
+        ->required();
     c->add_option("--out", o->out, "output model file (.alm)")->required();
-    out.push_back({c, [=] {
-                     const Preset preset = preset_by_name(o->preset);
-                     const DhChain robot = load_robot_or_default(o->robot);
-                     const Dataset data = read_dataset(o->labeled, robot, {.require_labels = true});
-                     Rng rng(o->seed);
-                     const bool fresh = o->model.empty();
-                     Model model = !fresh ? load_model(o->model)
-                                   : o->hybrid.empty()
-                                       ? Model{Mlp<float>(preset.network, rng), Standardizer::fit(data.Q), Standardizer::fit(data.Y)}
-                                       : hybrid_model(preset.network, data.Q, load_robot(o->hybrid), rng);
-                     if (!o->hybrid.empty()) model.output = correction_standardizer(model.network_targets(data.Q, data.Y));
-                     if (model.joints() != robot.dof())
-                       throw ConfigError("--model " + o->model + " takes " + std::to_string(model.joints()) +
-                                         " joints, the robot has " + std::to_string(robot.dof()));
-                     // A hybrid model's correction network trains for the preset's residual steps.
-                     TrainOptions t = model.base ? preset.residual : fresh ? preset.pretrain : preset.calibrate;
-                     if (model.base) t.epochs = epochs_for_steps(preset.residual_steps, long(data.size()), t.batch_size);
-                     if (o->epochs >= 0) t.epochs = o->epochs;
-                     if (o->batch > 0) t.batch_size = o->batch;
-                     if (o->lr > 0) t.learning_rate = o->lr;
-                     t.patience = o->patience;
-                     Dataset v;
-                     if (!o->validation.empty()) v = read_dataset(o->validation, robot, {.require_labels = true});
-                     Adam<float> adam(model.net.num_params(), preset.adam);
-                     Progress bar("train");
-                     const auto on_epoch = [&](const EpochInfo& e) {
-                       bar.update(double(e.epoch) / e.epochs,
-                                  fmt::format("epoch {}/{} loss {:.4f}", e.epoch, e.epochs, e.train_loss));
-                     };
-                     TrainReport report;
-                     if (model.base) {  // the correction network trains as in calibrate's hybrid model kind
-                       const bool validated = v.size() > 0;
-                       report = train_correction(model, adam, data.Q, data.Y, t, validated ? 0 : preset.residual_holdout,
-                                                 rng, on_epoch, validated ? &v.Q : nullptr, validated ? &v.Y : nullptr);
-                     } else {
-                       Eigen::MatrixXf Xv, Yv;
-                       if (v.size()) {
-                         Xv = model.standardize_inputs(v.Q);
-                         Yv = model.standardize_labels(v.Q, v.Y);
-                       }
-                       report = train(model.net, adam, model.standardize_inputs(data.Q), model.standardize_labels(data.Q, data.Y),
-                                      t, rng, on_epoch, v.size() ? &Xv : nullptr, v.size() ? &Yv : nullptr);
-                     }
-                     bar.done();
-                     save_model(o->out, model);
-                     fmt::print("trained {} epochs on {} samples (final training loss {:.5f}{}); wrote {}\n",
-                                report.epochs_run, data.size(), report.final_train_loss,
-                                report.stopped_early ? ", stopped early" : "", o->out);
-                     return 0;
-                   }});
+    out.push_back(
+        {c, [=] {
+           const Preset preset = preset_by_name(o->preset);
+           const DhChain robot = load_robot_or_default(o->robot);
+           const Dataset data = read_dataset(o->labeled, robot, {.require_labels = true});
+           Rng rng(o->seed);
+           const bool fresh = o->model.empty();
+           Model model = !fresh ? load_model(o->model)
+                         : o->hybrid.empty()
+                             ? Model{Mlp<float>(preset.network, rng), Standardizer::fit(data.Q),
+                                     Standardizer::fit(data.Y)}
+                             : hybrid_model(preset.network, data.Q, load_robot(o->hybrid), rng);
+           if (!o->hybrid.empty())
+             model.output = correction_standardizer(model.network_targets(data.Q, data.Y));
+           if (model.joints() != robot.dof())
+             throw ConfigError("--model " + o->model + " takes " + std::to_string(model.joints()) +
+                               " joints, the robot has " + std::to_string(robot.dof()));
+           // A hybrid model's correction network trains for the preset's residual steps.
+           TrainOptions t = model.base ? preset.residual
+                            : fresh    ? preset.pretrain
+                                       : preset.calibrate;
+           if (model.base)
+             t.epochs = epochs_for_steps(preset.residual_steps, long(data.size()), t.batch_size);
+           if (o->epochs >= 0) t.epochs = o->epochs;
+           if (o->batch > 0) t.batch_size = o->batch;
+           if (o->lr > 0) t.learning_rate = o->lr;
+           t.patience = o->patience;
+           Dataset v;
+           if (!o->validation.empty())
+             v = read_dataset(o->validation, robot, {.require_labels = true});
+           Adam<float> adam(model.net.num_params(), preset.adam);
+           Progress bar("train");
+           const auto on_epoch = [&](const EpochInfo& e) {
+             bar.update(double(e.epoch) / e.epochs,
+                        fmt::format("epoch {}/{} loss {:.4f}", e.epoch, e.epochs, e.train_loss));
+           };
+           TrainReport report;
+           if (model.base) {  // the correction network trains as in calibrate's hybrid model kind
+             const bool validated = v.size() > 0;
+             report = train_correction(model, adam, data.Q, data.Y, t,
+                                       validated ? 0 : preset.residual_holdout, rng, on_epoch,
+                                       validated ? &v.Q : nullptr, validated ? &v.Y : nullptr);
+           } else {
+             Eigen::MatrixXf Xv, Yv;
+             if (v.size()) {
+               Xv = model.standardize_inputs(v.Q);
+               Yv = model.standardize_labels(v.Q, v.Y);
+             }
+             report = train(model.net, adam, model.standardize_inputs(data.Q),
+                            model.standardize_labels(data.Q, data.Y), t, rng, on_epoch,
+                            v.size() ? &Xv : nullptr, v.size() ? &Yv : nullptr);
+           }
+           bar.done();
+           save_model(o->out, model);
+           fmt::print("trained {} epochs on {} samples (final training loss {:.5f}{}); wrote {}\n",
+                      report.epochs_run, data.size(), report.final_train_loss,
+                      report.stopped_early ? ", stopped early" : "", o->out);
+           return 0;
+         }});
   }
   {
     auto* c = app.add_subcommand("predict", "Predicted poses of the configurations in a CSV file");
@@ -100,9 +124,12 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
     auto o = std::make_shared<Opts>();
     add_robot_option(c, o->robot, "robot description (for the joint limits)");
     c->add_option("--model", o->model, "model file (.alm)")->required()->check(CLI::ExistingFile);
-    c->add_option("--in", o->in, "configurations CSV (q0..q6 in degrees)")->required()->check(CLI::ExistingFile);
+    c->add_option("--in", o->in, "configurations CSV (q0..q6 in degrees)")
+        ->required()
+        ->check(CLI::ExistingFile);
     c->add_option("--out", o->out, "output CSV; stdout if omitted");
-    c->add_flag("--clip", o->clip, "apply the thesis's clip (quaternion components > 1 set to 1) before normalizing");
+    c->add_flag("--clip", o->clip,
+                "apply the thesis's clip (quaternion components > 1 set to 1) before normalizing");
     c->add_option("--threads", o->threads, "threads")->check(CLI::Range(1, 256));
     out.push_back({c, [=] {
                      const DhChain robot = load_robot_or_default(o->robot);
@@ -135,8 +162,9 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
                          o->model.empty() ? robot.forward_batch(d.Q)
                                           : load_model(o->model).predict_poses(d.Q);
                      const PoseErrors e = pose_errors(predicted, d.Y);
-                     fmt::print("samples,position_mm,angular_rad,geodesic_deg\n{},{:.6f},{:.6f},{:.6f}\n", d.size(),
-                                e.position_mm, e.angular_rad, e.geodesic_deg);
+                     fmt::print(
+                         "samples,position_mm,angular_rad,geodesic_deg\n{},{:.6f},{:.6f},{:.6f}\n",
+                         d.size(), e.position_mm, e.angular_rad, e.geodesic_deg);
                      return 0;
                    }});
   }

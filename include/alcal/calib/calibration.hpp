@@ -28,41 +28,44 @@
 namespace alcal {
 
 enum class ModelKind { Mlp, Hybrid, Dh };
-ModelKind model_kind_from_string(const std::string& name);  // "mlp", "hybrid", "dh"; throws ConfigError
+ModelKind model_kind_from_string(
+    const std::string& name);  // "mlp", "hybrid", "dh"; throws ConfigError
 std::string to_string(ModelKind k);
 
 struct CalibrationConfig {
   ModelKind model_kind = ModelKind::Mlp;
-  bool hybrid_on_nominal = false;   // hybrid: correct the nominal robot instead of the identified one
+  bool hybrid_on_nominal =
+      false;  // hybrid: correct the nominal robot instead of the identified one
   IdentificationOptions identification{.include_fixed_links = true};  // hybrid and dh
   Preset preset = preset_by_name("thesis");
   Method method = Method::Gsx;
-  bool query_mode = false;          // query synthesis (DIRECT) instead of a pool
-  Eigen::Index batch = 250;         // k: configurations measured per iteration
+  bool query_mode = false;   // query synthesis (DIRECT) instead of a pool
+  Eigen::Index batch = 250;  // k: configurations measured per iteration
   int iterations = 5;
   // Measured poses after each iteration (strictly increasing, e.g. 25, 50, 100, 250):
   // when set, replaces batch and iterations (iteration i measures counts[i] - counts[i-1]).
   std::vector<Eigen::Index> pose_counts;
-  Eigen::Index pool_size = 20000;   // pool mode (thesis: 10000 or 20000)
+  Eigen::Index pool_size = 20000;  // pool mode (thesis: 10000 or 20000)
   int repetitions = 1;
-  std::uint64_t seed = 1;           // repetition r uses seed + r
-  Eigen::Index test_size = 1000;    // thesis §4.4
+  std::uint64_t seed = 1;                      // repetition r uses seed + r
+  Eigen::Index test_size = 1000;               // thesis §4.4
   long query_evaluations = kQueryEvaluations;  // DIRECT budget per synthesized pick
-  double query_seconds = 0;         // > 0: a time budget instead (the thesis: 1 s)
-  BoxMinimizer minimizer;           // empty: our DIRECT
+  double query_seconds = 0;                    // > 0: a time budget instead (the thesis: 1 s)
+  BoxMinimizer minimizer;                      // empty: our DIRECT
   DirectMode direct_mode = DirectMode::Jones;
-  bool normalize_inputs = false;    // selector distances on joints scaled to their range
+  bool normalize_inputs = false;        // selector distances on joints scaled to their range
   Eigen::Index diverse_candidates = 0;  // mcd-diverse: m (0: 5·batch)
   double uncertainty_weight = 1.0;      // mcd-diverse: w
-  double movement_penalty = 0;          // cost-sensitive selection λ (SelectorOptions::movement_penalty)
+  double movement_penalty = 0;  // cost-sensitive selection λ (SelectorOptions::movement_penalty)
   // maxdet and bait: features and criterion settings. Their jacobian features linearize
   // the identified DH model (dh; the base of hybrid) with rows weighted by 1/σ of `noise`
   // (a zero σ: the scenarios' 0.1 mm and 0.05°).
   DesignSettings design;
-  bool route_batches = false;       // measure each batch along a short route (short_route), not in pick order
-  MeasurementNoise noise;           // on the labels of the true robot
-  StoppingRules stopping;           // optional early stops (iterations stays the maximum)
-  int threads = 1;                  // selectors, predictions and training steps (same results for any count)
+  bool route_batches =
+      false;  // measure each batch along a short route (short_route), not in pick order
+  MeasurementNoise noise;  // on the labels of the true robot
+  StoppingRules stopping;  // optional early stops (iterations stays the maximum)
+  int threads = 1;         // selectors, predictions and training steps (same results for any count)
 };
 void validate(const CalibrationConfig& c);  // throws ConfigError naming the field
 int iteration_count(const CalibrationConfig& c);
@@ -74,34 +77,39 @@ struct IterationRecord {
   int iteration = 0;
   Eigen::Index n_train = 0;
   PoseErrors errors;
-  double validation_mm = std::numeric_limits<double>::quiet_NaN();  // held-out measured poses (validation rules)
-  double uncertainty = std::numeric_limits<double>::quiet_NaN();    // McD mean pool uncertainty (uncertainty rule)
+  double validation_mm =
+      std::numeric_limits<double>::quiet_NaN();  // held-out measured poses (validation rules)
+  double uncertainty =
+      std::numeric_limits<double>::quiet_NaN();  // McD mean pool uncertainty (uncertainty rule)
   std::string stopped_by;  // the stopping rule that ended the repetition here, if any
   // Model kind dh: the linearized identification's prediction of position_mm (and its
   // rms) from the measured configurations alone (predicted_position_error).
   double predicted_mm = std::numeric_limits<double>::quiet_NaN();
   double predicted_rms_mm = std::numeric_limits<double>::quiet_NaN();
-  double travel_deg = 0;  // joint travel Σ|Δq| [deg] measuring this batch, from the previous measured configuration
+  double travel_deg =
+      0;  // joint travel Σ|Δq| [deg] measuring this batch, from the previous measured configuration
   double seconds_select = 0, seconds_label = 0, seconds_train = 0, seconds_eval = 0;
 };
 
 struct CalibrationProgress {
   int repetition, repetitions, iteration, iterations;
-  int epoch, epochs;         // of the training under way (0 when not training)
-  const char* stage;         // "pretrain", "select", "label", "train", "eval"
+  int epoch, epochs;  // of the training under way (0 when not training)
+  const char* stage;  // "pretrain", "select", "label", "train", "eval"
 };
 using CalibrationCallback = std::function<void(const CalibrationProgress&)>;
 
 // Runs every repetition. `nominal` is the model the network is pretrained on; `truth`
 // labels the calibration batches and the test set.
-std::vector<IterationRecord> run_calibration(const CalibrationConfig& config, const DhChain& nominal,
-                                             const TrueRobot& truth, const CalibrationCallback& progress = {});
+std::vector<IterationRecord> run_calibration(const CalibrationConfig& config,
+                                             const DhChain& nominal, const TrueRobot& truth,
+                                             const CalibrationCallback& progress = {});
 
 // One batch of `batch` configurations chosen by `method` with the selection settings of
 // `c`: from the pool in pool mode (pool set; the picks are marked taken), synthesized in the
 // nominal joint box otherwise.
-Selection select_batch(const CalibrationConfig& c, const DhChain& nominal, std::optional<Pool>& pool,
-                       const SelectionInputs& in, Method method, Eigen::Index batch, Rng& rng);
+Selection select_batch(const CalibrationConfig& c, const DhChain& nominal,
+                       std::optional<Pool>& pool, const SelectionInputs& in, Method method,
+                       Eigen::Index batch, Rng& rng);
 
 // Mean and standard error of the mean over repetitions, per iteration.
 struct IterationSummary {
