@@ -25,7 +25,9 @@ void time_single_poses(benchmark::State& state, const SerialChain& chain) {
 }  // namespace
 
 // The iCub arm's DH table.
-static void BM_ForwardKinematics(benchmark::State& state) { time_single_poses(state, default_robot()); }
+static void BM_ForwardKinematics(benchmark::State& state) {
+  time_single_poses(state, default_robot());
+}
 BENCHMARK(BM_ForwardKinematics);
 
 // The same arm as a general serial chain (origin links: each joint a fixed origin, then

@@ -29,7 +29,8 @@ static void train_step(benchmark::State& state, int threads) {
   std::uint64_t step = 0;
   for (auto _ : state) {
     const DropoutKey key{7, step++};
-    net.train_step(X.data(), T.data(), B, LossKind::L1, &key, ids.data(), adam, 1e-7, grad.data(), ws, threads);
+    net.train_step(X.data(), T.data(), B, LossKind::L1, &key, ids.data(), adam, 1e-7, grad.data(),
+                   ws, threads);
   }
   state.SetItemsProcessed(state.iterations());
 }
@@ -37,7 +38,11 @@ static void BM_TrainStep(benchmark::State& state) { train_step(state, 1); }
 BENCHMARK(BM_TrainStep)->Arg(10)->Arg(25)->Arg(256);
 // The same step with its gradient/update blocks shared by threads.
 static void BM_TrainStepThreads(benchmark::State& state) { train_step(state, int(state.range(1))); }
-BENCHMARK(BM_TrainStepThreads)->ArgNames({"batch", "threads"})->Args({10, 2})->Args({256, 2})->UseRealTime();
+BENCHMARK(BM_TrainStepThreads)
+    ->ArgNames({"batch", "threads"})
+    ->Args({10, 2})
+    ->Args({256, 2})
+    ->UseRealTime();
 
 // Inference (no dropout) over N inputs, one thread. items = samples.
 static void BM_Predict(benchmark::State& state) {
@@ -70,9 +75,15 @@ static void BM_McdScore(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * N);
   const double flops = 2.0 * double(net.num_params()) * 25.0 * double(N);
-  state.counters["GFLOPs"] = benchmark::Counter(flops * 1e-9 * double(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["GFLOPs"] =
+      benchmark::Counter(flops * 1e-9 * double(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_McdScore)->ArgNames({"n", "threads"})->Args({20000, 1})->Args({20000, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_McdScore)
+    ->ArgNames({"n", "threads"})
+    ->Args({20000, 1})
+    ->Args({20000, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // The machine's practical float GEMM peak through Eigen (one thread): 1024^3.
 static void BM_Sgemm(benchmark::State& state) {
@@ -84,7 +95,7 @@ static void BM_Sgemm(benchmark::State& state) {
     C.noalias() = A * B;
     benchmark::DoNotOptimize(C.data());
   }
-  state.counters["GFLOPs"] = benchmark::Counter(2.0 * double(n * n * n) * 1e-9 * double(state.iterations()),
-                                                benchmark::Counter::kIsRate);
+  state.counters["GFLOPs"] = benchmark::Counter(
+      2.0 * double(n * n * n) * 1e-9 * double(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_Sgemm)->Arg(1024)->Unit(benchmark::kMillisecond);

@@ -13,7 +13,9 @@ using namespace alcal;
 
 namespace {
 // A cheap 7-D objective, so the time is DIRECT's own bookkeeping. items = evaluations.
-double trivial(const Eigen::VectorXd& x) { return (x.array() - 0.3).square().sum() + 0.1 * std::sin(10 * x[0]); }
+double trivial(const Eigen::VectorXd& x) {
+  return (x.array() - 0.3).square().sum() + 0.1 * std::sin(10 * x[0]);
+}
 
 template <class Minimize>
 void overhead(benchmark::State& state, Minimize minimize, DirectMode mode) {
@@ -28,24 +30,52 @@ void overhead(benchmark::State& state, Minimize minimize, DirectMode mode) {
     benchmark::DoNotOptimize(r.f);
   }
   state.SetItemsProcessed(evals);
-  state.counters["us_per_eval"] = benchmark::Counter(double(evals) * 1e-6, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["us_per_eval"] = benchmark::Counter(
+      double(evals) * 1e-6, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 }  // namespace
 
-static void BM_DirectOverhead(benchmark::State& s) { overhead(s, direct_minimize, DirectMode::Jones); }
-static void BM_DirectOverheadL(benchmark::State& s) { overhead(s, direct_minimize, DirectMode::LocallyBiased); }
-static void BM_NloptDirectOverhead(benchmark::State& s) { overhead(s, nlopt_direct_minimize, DirectMode::Jones); }
-static void BM_NloptDirectOverheadL(benchmark::State& s) { overhead(s, nlopt_direct_minimize, DirectMode::LocallyBiased); }
-BENCHMARK(BM_DirectOverhead)->Args({7, 20000})->Args({7, 100000})->Args({7, 1000000})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_DirectOverheadL)->Args({7, 20000})->Args({7, 100000})->Args({7, 1000000})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_NloptDirectOverhead)->Args({7, 20000})->Args({7, 100000})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_NloptDirectOverheadL)->Args({7, 20000})->Args({7, 100000})->Unit(benchmark::kMillisecond)->Iterations(1);
+static void BM_DirectOverhead(benchmark::State& s) {
+  overhead(s, direct_minimize, DirectMode::Jones);
+}
+static void BM_DirectOverheadL(benchmark::State& s) {
+  overhead(s, direct_minimize, DirectMode::LocallyBiased);
+}
+static void BM_NloptDirectOverhead(benchmark::State& s) {
+  overhead(s, nlopt_direct_minimize, DirectMode::Jones);
+}
+static void BM_NloptDirectOverheadL(benchmark::State& s) {
+  overhead(s, nlopt_direct_minimize, DirectMode::LocallyBiased);
+}
+BENCHMARK(BM_DirectOverhead)
+    ->Args({7, 20000})
+    ->Args({7, 100000})
+    ->Args({7, 1000000})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK(BM_DirectOverheadL)
+    ->Args({7, 20000})
+    ->Args({7, 100000})
+    ->Args({7, 1000000})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK(BM_NloptDirectOverhead)
+    ->Args({7, 20000})
+    ->Args({7, 100000})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK(BM_NloptDirectOverheadL)
+    ->Args({7, 20000})
+    ->Args({7, 100000})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 // The suite to 1e-4 of the known minimum; the counter `evals` is the table's number.
 static const int kSuiteRegistered = [] {
   for (const auto& t : suite::all())
     for (DirectMode mode : {DirectMode::Jones, DirectMode::LocallyBiased}) {
-      const std::string name = "BM_DirectSuite/" + t.name + (mode == DirectMode::Jones ? "/jones" : "/l");
+      const std::string name =
+          "BM_DirectSuite/" + t.name + (mode == DirectMode::Jones ? "/jones" : "/l");
       benchmark::RegisterBenchmark(name.c_str(), [t, mode](benchmark::State& state) {
         DirectOptions o;
         o.mode = mode;
@@ -53,7 +83,10 @@ static const int kSuiteRegistered = [] {
         o.max_iterations = 1000000;
         o.target_value = t.f_min + 1e-4 * std::fabs(t.f_min);
         long evals = 0;
-        for (auto _ : state) evals = direct_minimize([&](const Eigen::VectorXd& x) { return t.f(x); }, t.lower, t.upper, o).evaluations;
+        for (auto _ : state)
+          evals =
+              direct_minimize([&](const Eigen::VectorXd& x) { return t.f(x); }, t.lower, t.upper, o)
+                  .evaluations;
         state.counters["evals"] = double(evals);
         state.SetItemsProcessed(state.iterations() * evals);
       });
@@ -70,9 +103,14 @@ static void BM_QuerySelect(benchmark::State& state) {
   o.method = Method::Gsx;
   for (auto _ : state) {
     Rng r(2);
-    const Selection s = synthesize_queries(o, robot.lower(), robot.upper(), {&TQ, &TY, nullptr, nullptr}, state.range(0), r);
+    const Selection s = synthesize_queries(o, robot.lower(), robot.upper(),
+                                           {&TQ, &TY, nullptr, nullptr}, state.range(0), r);
     benchmark::DoNotOptimize(s.Q.data());
   }
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
-BENCHMARK(BM_QuerySelect)->Name("BM_QuerySelect/gsx")->Arg(250)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_QuerySelect)
+    ->Name("BM_QuerySelect/gsx")
+    ->Arg(250)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);

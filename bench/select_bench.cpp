@@ -47,12 +47,25 @@ void run_select(benchmark::State& state, Method m) {
 static void BM_GsxSelect(benchmark::State& s) { run_select(s, Method::Gsx); }
 static void BM_IgsSelect(benchmark::State& s) { run_select(s, Method::Igs); }
 static void BM_McdSelect(benchmark::State& s) { run_select(s, Method::Mcd); }
-BENCHMARK(BM_GsxSelect)->ArgNames({"pool", "k", "threads"})->Args({20000, 1000, 1})->Args({20000, 1000, 2})
-    ->Args({1000000, 1000, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_IgsSelect)->ArgNames({"pool", "k", "threads"})->Args({20000, 1000, 1})->Args({20000, 1000, 2})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_McdSelect)->ArgNames({"pool", "k", "threads"})->Args({20000, 1000, 1})->Args({20000, 1000, 2})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GsxSelect)
+    ->ArgNames({"pool", "k", "threads"})
+    ->Args({20000, 1000, 1})
+    ->Args({20000, 1000, 2})
+    ->Args({1000000, 1000, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_IgsSelect)
+    ->ArgNames({"pool", "k", "threads"})
+    ->Args({20000, 1000, 1})
+    ->Args({20000, 1000, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_McdSelect)
+    ->ArgNames({"pool", "k", "threads"})
+    ->Args({20000, 1000, 1})
+    ->Args({20000, 1000, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // The naive GSx: every pick recomputes every pool point's distance to all of T ∪ B
 // (what an implementation without the incremental minimum does). items = picks.
@@ -79,4 +92,8 @@ static void BM_GsxNaive(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * k);
 }
-BENCHMARK(BM_GsxNaive)->ArgNames({"pool", "k"})->Args({20000, 1000})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_GsxNaive)
+    ->ArgNames({"pool", "k"})
+    ->Args({20000, 1000})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);

@@ -5,10 +5,11 @@
 
 namespace {
 torch::nn::Sequential thesis_net() {
-  return torch::nn::Sequential(torch::nn::Linear(7, 256), torch::nn::ReLU(), torch::nn::Dropout(0.5),
-                               torch::nn::Linear(256, 128), torch::nn::ReLU(), torch::nn::Dropout(0.5),
-                               torch::nn::Linear(128, 64), torch::nn::ReLU(), torch::nn::Dropout(0.5),
-                               torch::nn::Linear(64, 7));
+  return torch::nn::Sequential(torch::nn::Linear(7, 256), torch::nn::ReLU(),
+                               torch::nn::Dropout(0.5), torch::nn::Linear(256, 128),
+                               torch::nn::ReLU(), torch::nn::Dropout(0.5),
+                               torch::nn::Linear(128, 64), torch::nn::ReLU(),
+                               torch::nn::Dropout(0.5), torch::nn::Linear(64, 7));
 }
 }  // namespace
 

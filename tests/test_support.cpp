@@ -1,12 +1,11 @@
 #include "test_support.hpp"
 
+#include <doctest/doctest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
-
-#include <doctest/doctest.h>
 
 namespace alcal::test {
 
@@ -29,7 +28,8 @@ RunResult run_shell(const std::string& command) {
   return r;
 }
 
-void check_cli_fails(const std::string& args, const std::string& expected, const std::string& out_file) {
+void check_cli_fails(const std::string& args, const std::string& expected,
+                     const std::string& out_file) {
   const auto r = run_cli(args);
   CAPTURE(args);
   CAPTURE(r.output);

@@ -8,14 +8,17 @@
 
 namespace alcal::test {
 
-inline std::string data_path(const std::string& name) { return std::string(ALCAL_DATA_DIR) + "/" + name; }
+inline std::string data_path(const std::string& name) {
+  return std::string(ALCAL_DATA_DIR) + "/" + name;
+}
 
 // A fresh empty directory under the system temp dir, removed by the destructor.
 struct TempDir {
   std::filesystem::path path;
   explicit TempDir(const std::string& tag) {
     path = std::filesystem::temp_directory_path() /
-           ("alcal-test-" + tag + "-" + std::to_string(std::rand()) + std::to_string(getpid_wrapper()));
+           ("alcal-test-" + tag + "-" + std::to_string(std::rand()) +
+            std::to_string(getpid_wrapper()));
     std::filesystem::remove_all(path);
     std::filesystem::create_directories(path);
   }
@@ -46,6 +49,7 @@ RunResult run_shell(const std::string& command);
 
 // Runs a command that must fail: a non-zero exit, `expected` in its output, and no
 // file at `out_file` afterwards.
-void check_cli_fails(const std::string& args, const std::string& expected, const std::string& out_file);
+void check_cli_fails(const std::string& args, const std::string& expected,
+                     const std::string& out_file);
 
 }  // namespace alcal::test

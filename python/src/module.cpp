@@ -1,6 +1,6 @@
 // The Python module alcal._alcal (the package alcal re-exports it).
-#include "bindings.hpp"
 #include "alcal/version.hpp"
+#include "bindings.hpp"
 #include "convert.hpp"
 
 PYBIND11_MODULE(_alcal, m) {

@@ -8,7 +8,8 @@ namespace alcal {
 
 void validate(const StoppingRules& r) {
   auto nonneg = [](double v, const char* field) {
-    if (!(v >= 0 && std::isfinite(v))) throw ConfigError(std::string(field) + " = " + std::to_string(v) + "; must be >= 0");
+    if (!(v >= 0 && std::isfinite(v)))
+      throw ConfigError(std::string(field) + " = " + std::to_string(v) + "; must be >= 0");
   };
   nonneg(double(r.max_poses), "max_poses");
   nonneg(r.target_mm, "target_mm");
@@ -17,10 +18,13 @@ void validate(const StoppingRules& r) {
   nonneg(r.uncertainty_below, "uncertainty_below");
   if ((r.plateau_batches > 0) != (r.plateau_percent > 0))
     throw ConfigError("plateau_percent and plateau_batches go together (both > 0, or both 0)");
-  if (r.validation_every < 2) throw ConfigError("validation_every = " + std::to_string(r.validation_every) + "; must be >= 2");
+  if (r.validation_every < 2)
+    throw ConfigError("validation_every = " + std::to_string(r.validation_every) +
+                      "; must be >= 2");
 }
 
-std::string stopping_rule(const StoppingRules& r, long measured, const std::vector<double>& v, double uncertainty) {
+std::string stopping_rule(const StoppingRules& r, long measured, const std::vector<double>& v,
+                          double uncertainty) {
   if (r.max_poses > 0 && measured >= r.max_poses) return "budget";
   if (r.target_mm > 0 && !v.empty() && v.back() <= r.target_mm) return "target";
   if (r.plateau_batches > 0 && v.size() > std::size_t(r.plateau_batches)) {

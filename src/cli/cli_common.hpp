@@ -34,11 +34,13 @@ void add_robot_option(CLI::App* app, RobotOption& robot,
                       const char* what = "robot description (TOML or URDF)");
 DhChain load_robot_or_default(const RobotOption& robot);
 
-// `path` (load_robot_source) with the chain --base/--tip of `links` choose; empty: the embedded arm.
+// `path` (load_robot_source) with the chain --base/--tip of `links` choose; empty: the embedded
+// arm.
 RobotSource load_robot_file(const std::string& path, const RobotOption& links);
 
 // read_dataset for a command that has --clamp: an angle outside the limits says how to accept it.
-Dataset read_clampable_dataset(const std::string& path, const DhChain& chain, const ReadOptions& opt);
+Dataset read_clampable_dataset(const std::string& path, const DhChain& chain,
+                               const ReadOptions& opt);
 
 // The DIRECT backend named on the command line (--optimizer); sets `mode`.
 // direct | direct-l (ours), nlopt-orig-direct | nlopt-orig-direct-l (NLopt's).

@@ -1,12 +1,12 @@
 // alcal fk | sample | perturb | identify
-#include <optional>
-
 #include <fmt/core.h>
 
-#include "alcal/core/error.hpp"
-#include "alcal/core/rng.hpp"
+#include <optional>
+
 #include "alcal/calib/metrics.hpp"
 #include "alcal/core/atomic_file.hpp"
+#include "alcal/core/error.hpp"
+#include "alcal/core/rng.hpp"
 #include "alcal/io/csv.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/io/scenario_file.hpp"
@@ -19,18 +19,23 @@ namespace alcal::cli {
 
 void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
   {
-    auto* c = app.add_subcommand("fk", "Forward kinematics: poses of the configurations in a CSV file");
+    auto* c =
+        app.add_subcommand("fk", "Forward kinematics: poses of the configurations in a CSV file");
     auto robot = std::make_shared<RobotOption>();
     auto in = std::make_shared<std::string>();
     auto outp = std::make_shared<std::string>();
     auto clamp = std::make_shared<bool>(false);
     add_robot_option(c, *robot);
-    c->add_option("--in", *in, "configurations CSV (q0..q6 in degrees)")->required()->check(CLI::ExistingFile);
-    c->add_option("--out", *outp, "output CSV (q columns then x,y,z,qw,qx,qy,qz); stdout if omitted");
+    c->add_option("--in", *in, "configurations CSV (q0..q6 in degrees)")
+        ->required()
+        ->check(CLI::ExistingFile);
+    c->add_option("--out", *outp,
+                  "output CSV (q columns then x,y,z,qw,qx,qy,qz); stdout if omitted");
     c->add_flag("--clamp", *clamp, "clamp angles outside the limits instead of rejecting them");
     out.push_back({c, [=] {
                      const DhChain chain = load_robot_or_default(*robot);
-                     Dataset d = read_clampable_dataset(*in, chain, {.require_labels = false, .clamp = *clamp});
+                     Dataset d = read_clampable_dataset(*in, chain,
+                                                        {.require_labels = false, .clamp = *clamp});
                      d.Y = chain.forward_batch(d.Q);
                      write_output(*outp, format_dataset(d));
                      return 0;
@@ -59,11 +64,18 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
         ->excludes(n);
     c->add_option("--seed", o->seed, "random seed")->required();
     c->add_flag("--label", o->label, "append the measured pose (x,y,z,qw,qx,qy,qz) to each row");
-    c->add_option("--true-robot", o->true_robot, "robot that produces the labels (default: --robot)")->check(CLI::ExistingFile);
-    c->add_option("--noise-pos", o->noise.position_mm, "measurement noise on position, per axis [mm]")->check(CLI::NonNegativeNumber);
-    c->add_option("--noise-rot", o->noise.rotation_deg, "measurement noise on orientation, per axis [deg]")->check(CLI::NonNegativeNumber);
+    c->add_option("--true-robot", o->true_robot,
+                  "robot that produces the labels (default: --robot)")
+        ->check(CLI::ExistingFile);
+    c->add_option("--noise-pos", o->noise.position_mm,
+                  "measurement noise on position, per axis [mm]")
+        ->check(CLI::NonNegativeNumber);
+    c->add_option("--noise-rot", o->noise.rotation_deg,
+                  "measurement noise on orientation, per axis [deg]")
+        ->check(CLI::NonNegativeNumber);
     c->add_option("--scenario", o->scenario,
-                  "label with a scenario's true robot and noise (visited in row order: backlash remembers it)")
+                  "label with a scenario's true robot and noise (visited in row order: backlash "
+                  "remembers it)")
         ->check(CLI::ExistingFile)
         ->excludes("--robot")
         ->excludes("--true-robot")
@@ -79,32 +91,40 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
                        throw ConfigError("--noise-free needs --scenario");
                      std::optional<Scenario> scenario;
                      if (!o->scenario.empty()) scenario = load_scenario(o->scenario);
-                     const DhChain chain = scenario ? scenario->nominal : load_robot_or_default(o->robot);
+                     const DhChain chain =
+                         scenario ? scenario->nominal : load_robot_or_default(o->robot);
                      Rng rng(o->seed);
                      Dataset d;
                      d.Q = o->in.empty() ? sample_configurations(chain, o->n, rng)
                                          : read_dataset(o->in, chain).Q;
                      if (o->label) {
-                       const TrueRobot truth = scenario ? scenario->true_robot()
-                                               : o->true_robot.empty() ? TrueRobot(chain) : TrueRobot(load_robot_file(o->true_robot, o->robot).chain);
+                       const TrueRobot truth =
+                           scenario ? scenario->true_robot()
+                           : o->true_robot.empty()
+                               ? TrueRobot(chain)
+                               : TrueRobot(load_robot_file(o->true_robot, o->robot).chain);
                        if (truth.chain().dof() != chain.dof())
-                         throw ConfigError("--true-robot " + o->true_robot + " has " + std::to_string(truth.chain().dof()) +
+                         throw ConfigError("--true-robot " + o->true_robot + " has " +
+                                           std::to_string(truth.chain().dof()) +
                                            " joints, --robot has " + std::to_string(chain.dof()));
                        const MeasurementNoise noise = o->noise_free ? MeasurementNoise{}
                                                       : scenario    ? scenario->noise
                                                                     : o->noise;
                        Rng noise_rng = rng.fork(1);
                        d.Y = measure_batch(truth, d.Q, noise, noise_rng);
-                     } else if (!o->true_robot.empty() || !o->scenario.empty() || o->noise.position_mm > 0 ||
-                                o->noise.rotation_deg > 0) {
-                       throw ConfigError("--true-robot, --scenario, --noise-pos and --noise-rot need --label");
+                     } else if (!o->true_robot.empty() || !o->scenario.empty() ||
+                                o->noise.position_mm > 0 || o->noise.rotation_deg > 0) {
+                       throw ConfigError(
+                           "--true-robot, --scenario, --noise-pos and --noise-rot need --label");
                      }
                      write_dataset(o->out, d);
                      return 0;
                    }});
   }
   {
-    auto* c = app.add_subcommand("perturb", "Write a true robot: the nominal DH parameters (URDF: joint origins) with seeded Gaussian errors");
+    auto* c = app.add_subcommand("perturb",
+                                 "Write a true robot: the nominal DH parameters (URDF: joint "
+                                 "origins) with seeded Gaussian errors");
     struct Opts {
       RobotOption robot;
       std::string out;
@@ -114,20 +134,29 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
     auto o = std::make_shared<Opts>();
     add_robot_option(c, o->robot, "nominal robot description (TOML or URDF)");
     c->add_option("--seed", o->seed, "random seed")->required();
-    c->add_option("--sigma-a", o->s.a_mm, "std of each link's a [mm]")->check(CLI::NonNegativeNumber);
-    c->add_option("--sigma-d", o->s.d_mm, "std of each link's d [mm]")->check(CLI::NonNegativeNumber);
-    c->add_option("--sigma-alpha", o->s.alpha_deg, "std of each link's alpha [deg]")->check(CLI::NonNegativeNumber);
-    c->add_option("--sigma-offset", o->s.offset_deg, "std of each link's theta offset [deg]")->check(CLI::NonNegativeNumber);
-    c->add_option("--out", o->out, "output robot: a .urdf (--robot's URDF, joint origins rewritten) or TOML")->required();
+    c->add_option("--sigma-a", o->s.a_mm, "std of each link's a [mm]")
+        ->check(CLI::NonNegativeNumber);
+    c->add_option("--sigma-d", o->s.d_mm, "std of each link's d [mm]")
+        ->check(CLI::NonNegativeNumber);
+    c->add_option("--sigma-alpha", o->s.alpha_deg, "std of each link's alpha [deg]")
+        ->check(CLI::NonNegativeNumber);
+    c->add_option("--sigma-offset", o->s.offset_deg, "std of each link's theta offset [deg]")
+        ->check(CLI::NonNegativeNumber);
+    c->add_option("--out", o->out,
+                  "output robot: a .urdf (--robot's URDF, joint origins rewritten) or TOML")
+        ->required();
     out.push_back({c, [=] {
                      const RobotSource robot = load_robot_file(o->robot.path, o->robot);
                      Rng rng(o->seed);
-                     write_file_atomically(o->out, robot_source_text(robot, perturb(robot.chain, o->s, rng), o->out));
+                     write_file_atomically(
+                         o->out, robot_source_text(robot, perturb(robot.chain, o->s, rng), o->out));
                      return 0;
                    }});
   }
   {
-    auto* c = app.add_subcommand("identify", "Classical calibration: identify DH parameters from measured poses (Levenberg-Marquardt)");
+    auto* c = app.add_subcommand(
+        "identify",
+        "Classical calibration: identify DH parameters from measured poses (Levenberg-Marquardt)");
     struct Opts {
       RobotOption robot;
       std::string labeled, out;
@@ -136,27 +165,39 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
     };
     auto o = std::make_shared<Opts>();
     add_robot_option(c, o->robot, "nominal robot description (the starting point)");
-    c->add_option("--labeled", o->labeled, "measured poses CSV (q0..q6, x,y,z,qw,qx,qy,qz)")->required()->check(CLI::ExistingFile);
-    c->add_flag("--active-only", o->active_only, "identify the active links only (default: the fixed links too)");
-    c->add_option("--orientation-weight", o->id.orientation_weight, "weight of orientation residuals [per rad; 1 per mm]")
-        ->check(CLI::PositiveNumber)->capture_default_str();
-    c->add_option("--out", o->out, "identified robot: a .urdf (--robot's URDF, joint origins rewritten) or TOML")->required();
-    out.push_back({c, [=] {
-                     const RobotSource robot = load_robot_file(o->robot.path, o->robot);
-                     const DhChain& nominal = robot.chain;
-                     const Dataset d = read_dataset(o->labeled, nominal, {.require_labels = true});
-                     IdentificationOptions id = o->id;
-                     id.include_fixed_links = !o->active_only;
-                     const PoseErrors before = pose_errors(nominal.forward_batch(d.Q), d.Y);
-                     const IdentificationResult r = identify_dh(nominal, d.Q, d.Y, id);
-                     const PoseErrors after = pose_errors(r.chain.forward_batch(d.Q), d.Y);
-                     write_file_atomically(o->out, robot_source_text(robot, r.chain, o->out));
-                     fmt::print("identified {} of {} {} parameters (rank) from {} poses in {} iterations\n", r.rank,
-                                r.parameters, nominal.all_dh() ? "DH" : "joint origin and offset", d.size(), r.iterations);
-                     fmt::print("on the measured poses: {:.3f} mm / {:.3f} deg before, {:.3f} mm / {:.3f} deg after; wrote {}\n",
-                                before.position_mm, before.geodesic_deg, after.position_mm, after.geodesic_deg, o->out);
-                     return 0;
-                   }});
+    c->add_option("--labeled", o->labeled, "measured poses CSV (q0..q6, x,y,z,qw,qx,qy,qz)")
+        ->required()
+        ->check(CLI::ExistingFile);
+    c->add_flag("--active-only", o->active_only,
+                "identify the active links only (default: the fixed links too)");
+    c->add_option("--orientation-weight", o->id.orientation_weight,
+                  "weight of orientation residuals [per rad; 1 per mm]")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    c->add_option("--out", o->out,
+                  "identified robot: a .urdf (--robot's URDF, joint origins rewritten) or TOML")
+        ->required();
+    out.push_back(
+        {c, [=] {
+           const RobotSource robot = load_robot_file(o->robot.path, o->robot);
+           const DhChain& nominal = robot.chain;
+           const Dataset d = read_dataset(o->labeled, nominal, {.require_labels = true});
+           IdentificationOptions id = o->id;
+           id.include_fixed_links = !o->active_only;
+           const PoseErrors before = pose_errors(nominal.forward_batch(d.Q), d.Y);
+           const IdentificationResult r = identify_dh(nominal, d.Q, d.Y, id);
+           const PoseErrors after = pose_errors(r.chain.forward_batch(d.Q), d.Y);
+           write_file_atomically(o->out, robot_source_text(robot, r.chain, o->out));
+           fmt::print("identified {} of {} {} parameters (rank) from {} poses in {} iterations\n",
+                      r.rank, r.parameters, nominal.all_dh() ? "DH" : "joint origin and offset",
+                      d.size(), r.iterations);
+           fmt::print(
+               "on the measured poses: {:.3f} mm / {:.3f} deg before, {:.3f} mm / {:.3f} deg "
+               "after; wrote {}\n",
+               before.position_mm, before.geodesic_deg, after.position_mm, after.geodesic_deg,
+               o->out);
+           return 0;
+         }});
   }
 }
 

@@ -1,9 +1,9 @@
 // alcal: active-learning self-calibration of robot arms. The CLI is the only place
 // that prints; library errors arrive as exceptions and end in a message and exit 1.
+#include <fmt/core.h>
+
 #include <cstdio>
 #include <exception>
-
-#include <fmt/core.h>
 
 #include "alcal/version.hpp"
 #include "cli_common.hpp"
@@ -11,7 +11,8 @@
 namespace {
 
 int run_cli(int argc, char** argv) {
-  CLI::App app{"alcal: active-learning self-calibration of robot arms (MLP + GSx/iGS/McD + DIRECT)"};
+  CLI::App app{
+      "alcal: active-learning self-calibration of robot arms (MLP + GSx/iGS/McD + DIRECT)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "alcal " ALCAL_VERSION);
   std::vector<alcal::cli::Command> commands;

@@ -7,7 +7,9 @@
 namespace alcal {
 
 Standardizer Standardizer::fit(const Eigen::MatrixXd& X) {
-  if (X.cols() < 2) throw ConfigError("Standardizer::fit: needs at least 2 samples, got " + std::to_string(X.cols()));
+  if (X.cols() < 2)
+    throw ConfigError("Standardizer::fit: needs at least 2 samples, got " +
+                      std::to_string(X.cols()));
   Standardizer s;
   s.mean = X.rowwise().mean();
   // Unbiased std, as torch.std does.

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "alcal/core/error.hpp"
 #include "alcal/core/atomic_file.hpp"
+#include "alcal/core/error.hpp"
 
 namespace alcal {
 namespace {
@@ -23,7 +23,8 @@ std::vector<std::string_view> split_fields(std::string_view line) {
   std::size_t start = 0;
   while (true) {
     const std::size_t comma = line.find(',', start);
-    std::string_view f = line.substr(start, comma == std::string_view::npos ? line.npos : comma - start);
+    std::string_view f =
+        line.substr(start, comma == std::string_view::npos ? line.npos : comma - start);
     while (!f.empty() && (f.front() == ' ' || f.front() == '\t')) f.remove_prefix(1);
     while (!f.empty() && (f.back() == ' ' || f.back() == '\t')) f.remove_suffix(1);
     out.push_back(f);
@@ -104,7 +105,8 @@ Dataset read_dataset(const std::string& path, const DhChain& chain, const ReadOp
   return parse_dataset(read_file(path), path, chain, opt);
 }
 
-Dataset parse_dataset(const std::string& text, const std::string& path, const DhChain& chain, const ReadOptions& opt) {
+Dataset parse_dataset(const std::string& text, const std::string& path, const DhChain& chain,
+                      const ReadOptions& opt) {
   const CsvTable t = parse_csv(text, path);
   std::vector<std::string> want = config_columns(chain.dof());
   const auto pose = pose_columns();
@@ -140,8 +142,8 @@ Dataset parse_dataset(const std::string& text, const std::string& path, const Dh
         continue;
       }
       char msg[160];
-      std::snprintf(msg, sizeof msg, "column 'q%d': angle %.6g deg outside the limits [%.6g, %.6g]", j,
-                    t.values(j, c), lo / kDeg, hi / kDeg);
+      std::snprintf(msg, sizeof msg, "column 'q%d': angle %.6g deg outside the limits [%.6g, %.6g]",
+                    j, t.values(j, c), lo / kDeg, hi / kDeg);
       throw AngleOutsideLimits(where(path, t.lines[c], j + 1) + msg);
     }
   }

@@ -1,5 +1,7 @@
 #include "alcal/io/experiment.hpp"
 
+#include <toml++/toml.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -9,14 +11,11 @@
 #include <sstream>
 #include <tuple>
 
-#include <toml++/toml.h>
-
-#include "toml_document.hpp"
-
 #include "alcal/calib/preset.hpp"
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
 #include "alcal/select/selector.hpp"
+#include "toml_document.hpp"
 
 namespace alcal {
 
@@ -40,16 +39,48 @@ int method_rank(const std::string& m) {
 ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   const toml::table root = parse_toml(text, source);
   const TomlReader r{source};
-  static const std::set<std::string> known = {"name", "preset", "methods", "modes", "pools", "repetitions", "seed",
-                                              "query_evaluations", "query_seconds", "batch", "robot", "true_robot",
-                                              "noise_pos", "noise_rot", "normalize", "test_size", "optimizer", "threads",
-                                              "pretrain_samples", "pretrain_epochs", "train_epochs", "route",
-                                              "max_poses", "target_mm", "plateau_percent", "plateau_batches",
-                                              "uncertainty_below", "diverse_m", "uncertainty_weight", "movement_penalty",
-                                              "scenarios", "model_kinds", "hybrid_base", "pose_counts", "replay_ratio", "train_steps",
-                                              "features", "ridge", "bait_targets"};
+  static const std::set<std::string> known = {"name",
+                                              "preset",
+                                              "methods",
+                                              "modes",
+                                              "pools",
+                                              "repetitions",
+                                              "seed",
+                                              "query_evaluations",
+                                              "query_seconds",
+                                              "batch",
+                                              "robot",
+                                              "true_robot",
+                                              "noise_pos",
+                                              "noise_rot",
+                                              "normalize",
+                                              "test_size",
+                                              "optimizer",
+                                              "threads",
+                                              "pretrain_samples",
+                                              "pretrain_epochs",
+                                              "train_epochs",
+                                              "route",
+                                              "max_poses",
+                                              "target_mm",
+                                              "plateau_percent",
+                                              "plateau_batches",
+                                              "uncertainty_below",
+                                              "diverse_m",
+                                              "uncertainty_weight",
+                                              "movement_penalty",
+                                              "scenarios",
+                                              "model_kinds",
+                                              "hybrid_base",
+                                              "pose_counts",
+                                              "replay_ratio",
+                                              "train_steps",
+                                              "features",
+                                              "ridge",
+                                              "bait_targets"};
   for (auto&& [k, v] : root)
-    if (!known.count(std::string(k.str()))) r.fail(v, "unknown field '" + std::string(k.str()) + "'");
+    if (!known.count(std::string(k.str())))
+      r.fail(v, "unknown field '" + std::string(k.str()) + "'");
   ExperimentGrid g;
   g.name = r.string(root, "name", g.name);
   g.preset = r.string(root, "preset", g.preset);
@@ -66,13 +97,15 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
     }
   g.modes = r.strings(root, "modes");
   for (const auto& m : g.modes)
-    if (m != "pool" && m != "query") r.fail(*root.get("modes"), "field 'modes': unknown mode '" + m + "' (valid: pool, query)");
+    if (m != "pool" && m != "query")
+      r.fail(*root.get("modes"), "field 'modes': unknown mode '" + m + "' (valid: pool, query)");
   const bool pool_mode = std::find(g.modes.begin(), g.modes.end(), "pool") != g.modes.end();
   if (const toml::node* n = root.get("pools")) {
     const toml::array* a = n->as_array();
     if (!a || a->empty()) r.fail(*n, "field 'pools' must be a non-empty array of integers");
     for (const auto& e : *a) {
-      if (!e.is_integer() || e.value<std::int64_t>().value() < 1) r.fail(*n, "field 'pools': every pool size must be an integer >= 1");
+      if (!e.is_integer() || e.value<std::int64_t>().value() < 1)
+        r.fail(*n, "field 'pools': every pool size must be an integer >= 1");
       g.pools.push_back(long(e.value<std::int64_t>().value()));
     }
   } else if (pool_mode) {
@@ -92,8 +125,8 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
     }
     for (long p : g.pools)
       if (pool_mode && g.pose_counts.back() > p)
-        r.fail(*n, "field 'pose_counts': " + std::to_string(g.pose_counts.back()) + " poses are more than the pool of " +
-                       std::to_string(p));
+        r.fail(*n, "field 'pose_counts': " + std::to_string(g.pose_counts.back()) +
+                       " poses are more than the pool of " + std::to_string(p));
     g.batches.push_back({0, int(g.pose_counts.size())});
   } else if (!batches || batches->empty()) {
     throw ConfigError(source + ": no [[batch]] tables (each with size and iterations)");
@@ -102,13 +135,16 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
     const toml::table* t = (*batches)[i].as_table();
     if (!t) r.fail((*batches)[i], "batch " + std::to_string(i) + ": must be a table");
     for (auto&& [k, v] : *t)
-      if (k.str() != "size" && k.str() != "iterations") r.fail(v, "batch " + std::to_string(i) + ": unknown field '" + std::string(k.str()) + "'");
+      if (k.str() != "size" && k.str() != "iterations")
+        r.fail(v, "batch " + std::to_string(i) + ": unknown field '" + std::string(k.str()) + "'");
     if (!t->get("size") || !t->get("iterations"))
       r.fail(*t, "batch " + std::to_string(i) + ": needs 'size' and 'iterations'");
-    ExperimentGrid::Batch b{r.integer<long>(*t, "size", 0, 1), r.integer<int>(*t, "iterations", 0, 1)};
+    ExperimentGrid::Batch b{r.integer<long>(*t, "size", 0, 1),
+                            r.integer<int>(*t, "iterations", 0, 1)};
     for (long p : g.pools)
       if (pool_mode && b.size * b.iterations > p)
-        r.fail(*t, "batch " + std::to_string(i) + ": size x iterations = " + std::to_string(b.size * b.iterations) +
+        r.fail(*t, "batch " + std::to_string(i) +
+                       ": size x iterations = " + std::to_string(b.size * b.iterations) +
                        " is larger than the pool of " + std::to_string(p));
     g.batches.push_back(b);
   }
@@ -139,7 +175,8 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   g.noise.position_mm = r.number(root, "noise_pos", 0);
   g.noise.rotation_deg = r.number(root, "noise_rot", 0);
   g.optimizer = r.string(root, "optimizer", g.optimizer);
-  for (auto [key, flag] : {std::pair<const char*, bool*>{"normalize", &g.normalize}, {"route", &g.route}})
+  for (auto [key, flag] :
+       {std::pair<const char*, bool*>{"normalize", &g.normalize}, {"route", &g.route}})
     if (const toml::node* n = root.get(key)) {
       if (!n->is_boolean()) r.fail(*n, std::string("field '") + key + "' must be true or false");
       *flag = n->value<bool>().value();
@@ -154,7 +191,9 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   g.true_robot = path_field("true_robot");
   if (const toml::node* n = root.get("scenarios")) {
     for (const char* other : {"robot", "true_robot", "noise_pos", "noise_rot"})
-      if (root.get(other)) r.fail(*n, std::string("field 'scenarios' names the robots and the noise: remove '") + other + "'");
+      if (root.get(other))
+        r.fail(*n, std::string("field 'scenarios' names the robots and the noise: remove '") +
+                       other + "'");
     for (const auto& s : r.strings(root, "scenarios")) {
       // Loaded by the runner, not here: merge parses the grid's copy, away from the files.
       g.scenarios.push_back(std::filesystem::path(s).is_absolute() ? s : (dir / s).string());
@@ -170,7 +209,8 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   }
   const std::string base = r.string(root, "hybrid_base", "identified");
   if (base != "identified" && base != "nominal")
-    r.fail(*root.get("hybrid_base"), "field 'hybrid_base': unknown value '" + base + "' (valid: identified, nominal)");
+    r.fail(*root.get("hybrid_base"),
+           "field 'hybrid_base': unknown value '" + base + "' (valid: identified, nominal)");
   g.hybrid_on_nominal = base == "nominal";
   if (const toml::node* n = root.get("features")) try {
       g.design.features = feature_map_from_string(r.string(root, "features", "auto"));
@@ -186,12 +226,15 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
 ExperimentGrid load_grid(const std::string& path) { return parse_grid(read_file(path), path); }
 
 std::string Cell::id() const {
-  return (scenario.empty() ? "" : scenario_name + "_") + (model == "mlp" ? "" : model + "_") + method + "_" + mode + "_b" + std::to_string(batch) + "_p" + std::to_string(pool) + "_r" + std::to_string(rep);
+  return (scenario.empty() ? "" : scenario_name + "_") + (model == "mlp" ? "" : model + "_") +
+         method + "_" + mode + "_b" + std::to_string(batch) + "_p" + std::to_string(pool) + "_r" +
+         std::to_string(rep);
 }
 
 std::vector<Cell> grid_cells(const ExperimentGrid& g) {
   std::vector<Cell> cells;
-  const std::vector<std::string> scenarios = g.scenarios.empty() ? std::vector<std::string>{""} : g.scenarios;
+  const std::vector<std::string> scenarios =
+      g.scenarios.empty() ? std::vector<std::string>{""} : g.scenarios;
   for (const auto& scenario : scenarios) {
     const std::string name = std::filesystem::path(scenario).stem().string();
     for (const auto& model : g.model_kinds)
@@ -206,7 +249,8 @@ std::vector<Cell> grid_cells(const ExperimentGrid& g) {
               if (model == "dh" && method != "random" && method != "gsx" && !design) continue;
               if (model == "mlp" && design) continue;
               for (int rep = 0; rep < g.repetitions; ++rep)
-                cells.push_back({method, mode, b.size, pool, b.iterations, rep, scenario, name, model});
+                cells.push_back(
+                    {method, mode, b.size, pool, b.iterations, rep, scenario, name, model});
             }
         }
   }
@@ -222,7 +266,9 @@ std::vector<ResultRow> parse_results(const std::string& text, const std::string&
   while (std::getline(in, line)) {
     ++line_no;
     if (line_no == 1) {
-      if (line + "\n" != header) throw FileError(source + ":1: not a results table (expected the header " + header.substr(0, header.size() - 1) + ")");
+      if (line + "\n" != header)
+        throw FileError(source + ":1: not a results table (expected the header " +
+                        header.substr(0, header.size() - 1) + ")");
       continue;
     }
     if (line.empty()) continue;
@@ -231,7 +277,9 @@ std::vector<ResultRow> parse_results(const std::string& text, const std::string&
     std::string cell;
     while (std::getline(ss, cell, ',')) f.push_back(cell);
     if (!line.empty() && line.back() == ',') f.push_back("");  // an empty last field
-    if (f.size() != 16) throw FileError(source + ":" + std::to_string(line_no) + ": expected 16 columns, found " + std::to_string(f.size()));
+    if (f.size() != 16)
+      throw FileError(source + ":" + std::to_string(line_no) + ": expected 16 columns, found " +
+                      std::to_string(f.size()));
     try {
       ResultRow r;
       r.key = {f[0], f[1], std::stol(f[2]), std::stol(f[3]), f[14], f[15]};
@@ -255,7 +303,8 @@ std::vector<ResultRow> parse_results(const std::string& text, const std::string&
 namespace {
 
 // scenario, model, mode, batch, pool, rank, method, iteration
-using GroupKey = std::tuple<std::string, std::string, std::string, long, long, int, std::string, int>;
+using GroupKey =
+    std::tuple<std::string, std::string, std::string, long, long, int, std::string, int>;
 
 struct Group {
   CellKey key;
@@ -266,7 +315,9 @@ std::vector<Group> groups(const std::vector<ResultRow>& rows) {
   std::map<GroupKey, std::vector<IterationRecord>> by;
   std::map<GroupKey, CellKey> keys;
   for (const auto& r : rows) {
-    const GroupKey k{r.key.scenario, r.key.model, r.key.mode, r.key.batch, r.key.pool, method_rank(r.key.method), r.key.method, r.record.iteration};
+    const GroupKey k{r.key.scenario, r.key.model,       r.key.mode,
+                     r.key.batch,    r.key.pool,        method_rank(r.key.method),
+                     r.key.method,   r.record.iteration};
     by[k].push_back(r.record);
     keys[k] = r.key;
   }
@@ -277,8 +328,9 @@ std::vector<Group> groups(const std::vector<ResultRow>& rows) {
 
 const Group* random_of(const std::vector<Group>& gs, const Group& g) {
   for (const auto& o : gs)
-    if (o.key.method == "random" && o.key.scenario == g.key.scenario && o.key.model == g.key.model && o.key.mode == g.key.mode && o.key.batch == g.key.batch && o.key.pool == g.key.pool &&
-        o.s.n_train == g.s.n_train && o.s.iteration == g.s.iteration)
+    if (o.key.method == "random" && o.key.scenario == g.key.scenario &&
+        o.key.model == g.key.model && o.key.mode == g.key.mode && o.key.batch == g.key.batch &&
+        o.key.pool == g.key.pool && o.s.n_train == g.s.n_train && o.s.iteration == g.s.iteration)
       return &o;
   return nullptr;
 }
@@ -288,43 +340,55 @@ const Group* random_of(const std::vector<Group>& gs, const Group& g) {
 std::string summary_csv(const std::vector<ResultRow>& rows) {
   const auto gs = groups(rows);
   std::string s =
-      "method,mode,batch,pool,iteration,n_train,reps,position_mm,position_sem,angular_rad,angular_sem,geodesic_deg,"
+      "method,mode,batch,pool,iteration,n_train,reps,position_mm,position_sem,angular_rad,angular_"
+      "sem,geodesic_deg,"
       "geodesic_sem,ratio_position,ratio_angular,travel_deg,scenario,model\n";
   for (const auto& g : gs) {
     const Group* r = random_of(gs, g);
-    s += g.key.method + "," + g.key.mode + "," + std::to_string(g.key.batch) + "," + std::to_string(g.key.pool) + "," +
-         std::to_string(g.s.iteration) + "," + std::to_string(g.s.n_train) + "," + std::to_string(g.s.repetitions) + "," +
-         num(g.s.mean.position_mm) + "," + num(g.s.sem.position_mm) + "," + num(g.s.mean.angular_rad) + "," +
-         num(g.s.sem.angular_rad) + "," + num(g.s.mean.geodesic_deg) + "," + num(g.s.sem.geodesic_deg) + "," +
+    s += g.key.method + "," + g.key.mode + "," + std::to_string(g.key.batch) + "," +
+         std::to_string(g.key.pool) + "," + std::to_string(g.s.iteration) + "," +
+         std::to_string(g.s.n_train) + "," + std::to_string(g.s.repetitions) + "," +
+         num(g.s.mean.position_mm) + "," + num(g.s.sem.position_mm) + "," +
+         num(g.s.mean.angular_rad) + "," + num(g.s.sem.angular_rad) + "," +
+         num(g.s.mean.geodesic_deg) + "," + num(g.s.sem.geodesic_deg) + "," +
          (r ? num(r->s.mean.position_mm / g.s.mean.position_mm) : "") + "," +
-         (r ? num(r->s.mean.angular_rad / g.s.mean.angular_rad) : "") + "," + num(g.s.travel_deg) + "," + g.key.scenario + "," +
-         g.key.model + "\n";
+         (r ? num(r->s.mean.angular_rad / g.s.mean.angular_rad) : "") + "," + num(g.s.travel_deg) +
+         "," + g.key.scenario + "," + g.key.model + "\n";
   }
   return s;
 }
 
 std::string summary_markdown(const std::vector<ResultRow>& rows, const std::string& title) {
   const auto gs = groups(rows);
-  std::string s = "# " + title + "\n\nMean ± standard error over repetitions; ratio = e_R / e_AL (thesis Eq. 5.1, > 1: "
-                  "better than Random).\n";
+  std::string s =
+      "# " + title +
+      "\n\nMean ± standard error over repetitions; ratio = e_R / e_AL (thesis Eq. 5.1, > 1: "
+      "better than Random).\n";
   std::string current;
   char buf[512];
   for (const auto& g : gs) {
-    const std::string section = (g.key.scenario == "none" ? "" : "scenario " + g.key.scenario + ", ") +
-                                (g.key.model == "mlp" ? "" : "model " + g.key.model + ", ") + g.key.mode + " mode" +
-                                (g.key.batch ? ", batch " + std::to_string(g.key.batch) : ", pose-count schedule") +
-                                (g.key.mode == "pool" ? ", pool " + std::to_string(g.key.pool) : "");
+    const std::string section =
+        (g.key.scenario == "none" ? "" : "scenario " + g.key.scenario + ", ") +
+        (g.key.model == "mlp" ? "" : "model " + g.key.model + ", ") + g.key.mode + " mode" +
+        (g.key.batch ? ", batch " + std::to_string(g.key.batch) : ", pose-count schedule") +
+        (g.key.mode == "pool" ? ", pool " + std::to_string(g.key.pool) : "");
     if (section != current) {
       current = section;
-      s += "\n## " + section + "\n\n| method | iteration | n_train | position [mm] | angular [rad] | geodesic [deg] | ratio (position) | travel [deg] |\n"
+      s += "\n## " + section +
+           "\n\n| method | iteration | n_train | position [mm] | angular [rad] | geodesic [deg] | "
+           "ratio (position) | travel [deg] |\n"
            "|---|---|---|---|---|---|---|---|\n";
     }
     const Group* r = random_of(gs, g);
-    std::snprintf(buf, sizeof buf, "| %s | %d | %ld | %.3f ± %.3f | %.5f ± %.5f | %.3f ± %.3f | %s | %.0f |\n", g.key.method.c_str(),
-                  g.s.iteration, long(g.s.n_train), g.s.mean.position_mm, g.s.sem.position_mm, g.s.mean.angular_rad,
-                  g.s.sem.angular_rad, g.s.mean.geodesic_deg, g.s.sem.geodesic_deg,
-                  r ? (std::to_string(r->s.mean.position_mm / g.s.mean.position_mm).substr(0, 5)).c_str() : "",
-                  g.s.travel_deg);
+    std::snprintf(
+        buf, sizeof buf,
+        "| %s | %d | %ld | %.3f ± %.3f | %.5f ± %.5f | %.3f ± %.3f | %s | %.0f |\n",
+        g.key.method.c_str(), g.s.iteration, long(g.s.n_train), g.s.mean.position_mm,
+        g.s.sem.position_mm, g.s.mean.angular_rad, g.s.sem.angular_rad, g.s.mean.geodesic_deg,
+        g.s.sem.geodesic_deg,
+        r ? (std::to_string(r->s.mean.position_mm / g.s.mean.position_mm).substr(0, 5)).c_str()
+          : "",
+        g.s.travel_deg);
     s += buf;
   }
   return s;

@@ -11,31 +11,34 @@ std::string num(double v) {
   return b;
 }
 std::string prefix(const CellKey& k, const IterationRecord& r) {
-  return k.method + "," + k.mode + "," + std::to_string(k.batch) + "," + std::to_string(k.pool) + "," +
-         std::to_string(r.repetition) + "," + std::to_string(r.iteration) + ",";
+  return k.method + "," + k.mode + "," + std::to_string(k.batch) + "," + std::to_string(k.pool) +
+         "," + std::to_string(r.repetition) + "," + std::to_string(r.iteration) + ",";
 }
 std::string suffix(const CellKey& k) { return "," + k.scenario + "," + k.model + "\n"; }
 }  // namespace
 
 std::string results_header() {
-  return "method,mode,batch,pool,rep,iteration,n_train,position_mm,angular_rad,geodesic_deg,travel_deg,validation_mm,uncertainty,stopped_by,scenario,model\n";
+  return "method,mode,batch,pool,rep,iteration,n_train,position_mm,angular_rad,geodesic_deg,travel_"
+         "deg,validation_mm,uncertainty,stopped_by,scenario,model\n";
 }
-std::string timing_header() { return "method,mode,batch,pool,rep,iteration,select_s,label_s,train_s,eval_s,scenario,model\n"; }
+std::string timing_header() {
+  return "method,mode,batch,pool,rep,iteration,select_s,label_s,train_s,eval_s,scenario,model\n";
+}
 
 std::string results_rows(const CellKey& key, const std::vector<IterationRecord>& records) {
   std::string s;
   for (const auto& r : records)
-    s += prefix(key, r) + std::to_string(r.n_train) + "," + num(r.errors.position_mm) + "," + num(r.errors.angular_rad) +
-         "," + num(r.errors.geodesic_deg) + "," + num(r.travel_deg) + "," + num(r.validation_mm) + "," +
-         num(r.uncertainty) + "," + r.stopped_by + suffix(key);
+    s += prefix(key, r) + std::to_string(r.n_train) + "," + num(r.errors.position_mm) + "," +
+         num(r.errors.angular_rad) + "," + num(r.errors.geodesic_deg) + "," + num(r.travel_deg) +
+         "," + num(r.validation_mm) + "," + num(r.uncertainty) + "," + r.stopped_by + suffix(key);
   return s;
 }
 
 std::string timing_rows(const CellKey& key, const std::vector<IterationRecord>& records) {
   std::string s;
   for (const auto& r : records)
-    s += prefix(key, r) + num(r.seconds_select) + "," + num(r.seconds_label) + "," + num(r.seconds_train) + "," +
-         num(r.seconds_eval) + suffix(key);
+    s += prefix(key, r) + num(r.seconds_select) + "," + num(r.seconds_label) + "," +
+         num(r.seconds_train) + "," + num(r.seconds_eval) + suffix(key);
   return s;
 }
 

@@ -1,14 +1,13 @@
 #include "alcal/io/robot_file.hpp"
 
+#include <toml++/toml.h>
+
 #include <cmath>
 #include <cstdio>
 
-#include <toml++/toml.h>
-
-#include "toml_document.hpp"
-
-#include "alcal/core/error.hpp"
 #include "alcal/core/atomic_file.hpp"
+#include "alcal/core/error.hpp"
+#include "toml_document.hpp"
 
 namespace alcal {
 namespace {
@@ -131,7 +130,8 @@ DhChain default_robot() { return parse_robot(default_robot_toml(), "<embedded ic
 
 std::string robot_to_toml(const DhChain& chain) {
   if (!chain.all_dh())
-    throw ConfigError("robot '" + chain.name() + "' has URDF joints, which a DH robot file cannot hold; write it as URDF");
+    throw ConfigError("robot '" + chain.name() +
+                      "' has URDF joints, which a DH robot file cannot hold; write it as URDF");
   auto num = [](double v) {
     char b[40];
     std::snprintf(b, sizeof b, "%.17g", v);

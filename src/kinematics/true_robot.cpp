@@ -68,7 +68,8 @@ Vector7d measure(const DhChain& robot, const double* q, const MeasurementNoise& 
   return with_noise(robot.forward(q), noise, rng);
 }
 
-Vector7d measure(const TrueRobot& robot, const double* q, ArmState& state, const MeasurementNoise& noise, Rng& rng) {
+Vector7d measure(const TrueRobot& robot, const double* q, ArmState& state,
+                 const MeasurementNoise& noise, Rng& rng) {
   return with_noise(robot.move_to(q, state), noise, rng);
 }
 
@@ -76,20 +77,24 @@ void validate(const NonGeometricErrors& e, int num_links) {
   // Bounds far beyond any arm, so that a typo cannot make the joint angles overflow.
   auto bounded = [](double v, const char* what, double max) {
     check_sigma(v, what);
-    if (v > max) throw ConfigError(std::string(what) + " = " + std::to_string(v) + "; must be <= " + std::to_string(max));
+    if (v > max)
+      throw ConfigError(std::string(what) + " = " + std::to_string(v) +
+                        "; must be <= " + std::to_string(max));
   };
   bounded(e.compliance_deg_per_nm, "compliance_deg_per_nm", 10);
   bounded(e.link_mass_kg_each, "link_mass_kg", 1000);
   bounded(e.encoder_deg, "encoder_deg", 10);
   bounded(e.backlash_deg, "backlash_deg", 10);
-  if (e.gravity.allFinite() && e.gravity.norm() > 1000) throw ConfigError("gravity: |g| must be <= 1000 m/s^2");
+  if (e.gravity.allFinite() && e.gravity.norm() > 1000)
+    throw ConfigError("gravity: |g| must be <= 1000 m/s^2");
   if (!e.link_mass_kg.empty() && int(e.link_mass_kg.size()) != num_links)
-    throw ConfigError("link_mass_kg has " + std::to_string(e.link_mass_kg.size()) + " values; the robot has " +
-                      std::to_string(num_links) + " links");
+    throw ConfigError("link_mass_kg has " + std::to_string(e.link_mass_kg.size()) +
+                      " values; the robot has " + std::to_string(num_links) + " links");
   for (double m : e.link_mass_kg) bounded(m, "link_mass_kg", 1000);
   if (!e.gravity.allFinite()) throw ConfigError("gravity must be finite");
   if (e.encoder_harmonics < 1 || e.encoder_harmonics > 16)
-    throw ConfigError("encoder_harmonics = " + std::to_string(e.encoder_harmonics) + "; must be in [1, 16]");
+    throw ConfigError("encoder_harmonics = " + std::to_string(e.encoder_harmonics) +
+                      "; must be in [1, 16]");
 }
 
 TrueRobot::TrueRobot(DhChain chain) : TrueRobot(std::move(chain), {}, Rng(0)) {}
@@ -109,12 +114,14 @@ TrueRobot::TrueRobot(DhChain chain, NonGeometricErrors errors, Rng rng)
       }
   if (errors_.backlash_deg > 0)
     for (int j = 0; j < n; ++j) backlash_[j] = errors_.backlash_deg * kDeg * rng.uniform(0.5, 1.5);
-  mass_ = errors_.link_mass_kg.empty() ? std::vector<double>(std::size_t(chain_.num_links()), errors_.link_mass_kg_each)
-                                       : errors_.link_mass_kg;
+  mass_ = errors_.link_mass_kg.empty()
+              ? std::vector<double>(std::size_t(chain_.num_links()), errors_.link_mass_kg_each)
+              : errors_.link_mass_kg;
 }
 
 ArmState TrueRobot::start_state() const {
-  return {(chain_.lower() + chain_.upper()) / 2, std::vector<signed char>(std::size_t(chain_.dof()), 1)};
+  return {(chain_.lower() + chain_.upper()) / 2,
+          std::vector<signed char>(std::size_t(chain_.dof()), 1)};
 }
 
 Eigen::VectorXd TrueRobot::load_torques(const double* q) const {
@@ -128,7 +135,8 @@ Eigen::VectorXd TrueRobot::load_torques(const double* q) const {
     chain_.joint_axis(i, ws, z, o);
     Eigen::Vector3d moment = Eigen::Vector3d::Zero();
     for (int k = i; k < L; ++k)
-      moment += ((ws.frames[std::size_t(k + 1)].t - o) * 1e-3).cross(mass_[std::size_t(k)] * errors_.gravity);
+      moment += ((ws.frames[std::size_t(k + 1)].t - o) * 1e-3)
+                    .cross(mass_[std::size_t(k)] * errors_.gravity);
     tau[j] = z.dot(moment);
   }
   return tau;
@@ -139,10 +147,12 @@ Eigen::VectorXd TrueRobot::actual_angles(const double* q, const ArmState& state)
   Eigen::VectorXd a(n);
   for (int j = 0; j < n; ++j) {
     double e = 0;
-    for (Eigen::Index h = 0; h < amplitude_.cols(); ++h) e += amplitude_(j, h) * std::sin(double(h + 1) * q[j] + phase_(j, h));
+    for (Eigen::Index h = 0; h < amplitude_.cols(); ++h)
+      e += amplitude_(j, h) * std::sin(double(h + 1) * q[j] + phase_(j, h));
     a[j] = q[j] + e + 0.5 * backlash_[j] * state.direction[std::size_t(j)];
   }
-  if (errors_.compliance_deg_per_nm > 0) a += errors_.compliance_deg_per_nm * kDeg * load_torques(a.data());
+  if (errors_.compliance_deg_per_nm > 0)
+    a += errors_.compliance_deg_per_nm * kDeg * load_torques(a.data());
   return a;
 }
 
@@ -157,11 +167,13 @@ Pose TrueRobot::move_to(const double* q, ArmState& state) const {
   return chain_.forward(a.data());
 }
 
-Eigen::MatrixXd measure_batch(const TrueRobot& robot, const Eigen::MatrixXd& Q, const MeasurementNoise& noise, Rng& rng) {
+Eigen::MatrixXd measure_batch(const TrueRobot& robot, const Eigen::MatrixXd& Q,
+                              const MeasurementNoise& noise, Rng& rng) {
   validate(noise);
   ArmState state = robot.start_state();
   Eigen::MatrixXd Y(7, Q.cols());
-  for (Eigen::Index c = 0; c < Q.cols(); ++c) Y.col(c) = measure(robot, Q.col(c).data(), state, noise, rng);
+  for (Eigen::Index c = 0; c < Q.cols(); ++c)
+    Y.col(c) = measure(robot, Q.col(c).data(), state, noise, rng);
   return Y;
 }
 
@@ -171,12 +183,11 @@ Eigen::MatrixXd TrueRobot::poses(const Eigen::MatrixXd& Q, int threads) const {
   return measure_batch(*this, Q, {}, unused);
 }
 
-TrueRobot make_true_robot(const DhChain& nominal, const PerturbationSigmas& sigmas, const NonGeometricErrors& errors,
-                          std::uint64_t seed) {
+TrueRobot make_true_robot(const DhChain& nominal, const PerturbationSigmas& sigmas,
+                          const NonGeometricErrors& errors, std::uint64_t seed) {
   Rng rng(seed);
   DhChain chain = perturb(nominal, sigmas, rng);
   return TrueRobot(std::move(chain), errors, rng.fork(1));
 }
-
 
 }  // namespace alcal

@@ -1,9 +1,9 @@
 #include "alcal/model/model.hpp"
 
 #include <bit>
-#include <type_traits>
 #include <cmath>
 #include <cstring>
+#include <type_traits>
 
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
@@ -33,7 +33,9 @@ void Model::standardized_input(const double* q, float* out) const {
 Eigen::MatrixXf Model::standardize_inputs(const Eigen::MatrixXd& Q) const {
   return input.apply(input_features(Q)).cast<float>();
 }
-Eigen::MatrixXf Model::standardize_outputs(const Eigen::MatrixXd& Y) const { return output.apply(Y).cast<float>(); }
+Eigen::MatrixXf Model::standardize_outputs(const Eigen::MatrixXd& Y) const {
+  return output.apply(Y).cast<float>();
+}
 
 Eigen::MatrixXf Model::predict_standardized(const Eigen::MatrixXf& X, int threads) const {
   const Eigen::Index N = X.cols();
@@ -56,8 +58,8 @@ Eigen::MatrixXf Model::predict_standardized(const Eigen::MatrixXf& X, int thread
 namespace {
 void check_configurations(const Model& m, const Eigen::MatrixXd& Q) {
   if (Q.rows() != m.joints())
-    throw ConfigError("model expects " + std::to_string(m.joints()) + " joint values per configuration, got " +
-                      std::to_string(Q.rows()));
+    throw ConfigError("model expects " + std::to_string(m.joints()) +
+                      " joint values per configuration, got " + std::to_string(Q.rows()));
 }
 
 // The correction (dt, dq) that takes pose `base` to `measured`.
@@ -82,7 +84,8 @@ Eigen::MatrixXd Model::network_targets(const Eigen::MatrixXd& Q, const Eigen::Ma
   return D;
 }
 
-Eigen::MatrixXf Model::standardize_labels(const Eigen::MatrixXd& Q, const Eigen::MatrixXd& Y) const {
+Eigen::MatrixXf Model::standardize_labels(const Eigen::MatrixXd& Q,
+                                          const Eigen::MatrixXd& Y) const {
   return output.apply(network_targets(Q, Y)).cast<float>();
 }
 
@@ -142,7 +145,8 @@ Eigen::MatrixXd Model::predict_poses(const Eigen::MatrixXd& Q, int threads, bool
 Model hybrid_model(MlpConfig config, const Eigen::MatrixXd& Q, DhChain base, Rng& rng) {
   if (config.sizes.size() < 2 || config.sizes.back() != 7)
     throw ConfigError("hybrid_model: the network must have 7 outputs");
-  if (Q.rows() != base.dof()) throw ConfigError("hybrid_model: configurations and base robot differ in joints");
+  if (Q.rows() != base.dof())
+    throw ConfigError("hybrid_model: configurations and base robot differ in joints");
   config.sizes.front() = 2 * base.dof();
   Mlp<float> net(config, rng);
   const int last = net.num_layers() - 1;
@@ -151,15 +155,20 @@ Model hybrid_model(MlpConfig config, const Eigen::MatrixXd& Q, DhChain base, Rng
   p.segment(net.b(last).data() - p.data(), net.b(last).size()).setZero();
   Eigen::MatrixXd identity = Eigen::MatrixXd::Zero(7, 1);
   identity(3, 0) = 1;
-  Model m{std::move(net), {}, correction_standardizer(identity), std::move(base), InputFeatures::SinCos};
+  Model m{std::move(net),
+          {},
+          correction_standardizer(identity),
+          std::move(base),
+          InputFeatures::SinCos};
   m.input = Standardizer::fit(m.input_features(Q));
   return m;
 }
 
 Standardizer correction_standardizer(const Eigen::MatrixXd& D) {
-  if (D.rows() != 7 || D.cols() < 1) throw ConfigError("correction_standardizer: needs 7 × N corrections, N >= 1");
+  if (D.rows() != 7 || D.cols() < 1)
+    throw ConfigError("correction_standardizer: needs 7 × N corrections, N >= 1");
   const double n = double(D.cols());
-  const double position = std::max(1e-3, std::sqrt(D.topRows(3).squaredNorm() / (3 * n)));      // [mm]
+  const double position = std::max(1e-3, std::sqrt(D.topRows(3).squaredNorm() / (3 * n)));  // [mm]
   const double rotation = std::max(1e-6, std::sqrt(D.middleRows(4, 3).squaredNorm() / (3 * n)));
   Standardizer s;
   s.mean = Eigen::VectorXd::Zero(7);
@@ -207,13 +216,15 @@ struct Reader {
   T get(const char* what) {
     if (data.size() - pos < sizeof(T)) fail(std::string("truncated file: cannot read ") + what);
     Bits<T> bits = 0;
-    for (std::size_t i = sizeof(T); i-- > 0;) bits = Bits<T>((bits << 8) | Bits<T>(static_cast<unsigned char>(data[pos + i])));
+    for (std::size_t i = sizeof(T); i-- > 0;)
+      bits = Bits<T>((bits << 8) | Bits<T>(static_cast<unsigned char>(data[pos + i])));
     pos += sizeof(T);
     return std::bit_cast<T>(bits);
   }
   void need(std::uint64_t count, std::size_t each, const char* what) {
-    if (count > (data.size() - pos) / each) fail(std::string("truncated file: ") + what + " needs " +
-                                                 std::to_string(count * each) + " bytes");
+    if (count > (data.size() - pos) / each)
+      fail(std::string("truncated file: ") + what + " needs " + std::to_string(count * each) +
+           " bytes");
   }
 };
 
@@ -226,8 +237,8 @@ void put_standardizer(Writer& w, const Standardizer& s) {
 Standardizer get_standardizer(Reader& r, std::uint32_t expected, const char* which) {
   const auto d = r.get<std::uint32_t>("standardizer size");
   if (d != expected)
-    r.fail(std::string(which) + " standardizer has " + std::to_string(d) + " dimensions, the network " +
-           std::to_string(expected));
+    r.fail(std::string(which) + " standardizer has " + std::to_string(d) +
+           " dimensions, the network " + std::to_string(expected));
   r.need(2ULL * d, sizeof(double), "the standardizer");
   Standardizer s;
   s.mean.resize(d);
@@ -270,9 +281,11 @@ DhChain get_chain(Reader& r) {
   for (int i = 0; i < 3; ++i)
     for (int k = 0; k < 3; ++k) base.R(i, k) = finite("base rotation");
   for (int i = 0; i < 3; ++i) base.t[i] = finite("base translation");
-  if (!(base.R.transpose() * base.R).isIdentity(1e-9)) r.fail("base robot: the base rotation is not orthonormal");
+  if (!(base.R.transpose() * base.R).isIdentity(1e-9))
+    r.fail("base robot: the base rotation is not orthonormal");
   const auto count = r.get<std::uint32_t>("base robot link count");
-  if (count < 1 || count > 1024) r.fail("base robot: link count " + std::to_string(count) + " is not in [1, 1024]");
+  if (count < 1 || count > 1024)
+    r.fail("base robot: link count " + std::to_string(count) + " is not in [1, 1024]");
   std::vector<DhLink> links(count);
   for (DhLink& l : links) {
     l.a = finite("a"), l.d = finite("d"), l.alpha = finite("alpha"), l.offset = finite("offset");
@@ -316,13 +329,17 @@ Model deserialize_model(std::string_view bytes, const std::string& source) {
     r.fail("not an alcal model file (wrong magic)");
   r.pos = 8;
   const auto version = r.get<std::uint32_t>("version");
-  if (version != 1 && version != kVersion && (__builtin_bswap32(version) == 1 || __builtin_bswap32(version) == kVersion))
-    r.fail("the file is big-endian (version " + std::to_string(__builtin_bswap32(version)) +
-           " written in the other byte order); alcal model files are little-endian on every machine");
+  if (version != 1 && version != kVersion &&
+      (__builtin_bswap32(version) == 1 || __builtin_bswap32(version) == kVersion))
+    r.fail(
+        "the file is big-endian (version " + std::to_string(__builtin_bswap32(version)) +
+        " written in the other byte order); alcal model files are little-endian on every machine");
   if (version != 1 && version != kVersion)
-    r.fail("unknown model file version " + std::to_string(version) + " (this alcal reads versions 1 and 2)");
+    r.fail("unknown model file version " + std::to_string(version) +
+           " (this alcal reads versions 1 and 2)");
   const auto count = r.get<std::uint32_t>("layer count");
-  if (count < 2 || count > 64) r.fail("layer count " + std::to_string(count) + " is not in [2, 64]");
+  if (count < 2 || count > 64)
+    r.fail("layer count " + std::to_string(count) + " is not in [2, 64]");
   MlpConfig cfg;
   cfg.sizes.clear();
   for (std::uint32_t i = 0; i < count; ++i) {
@@ -335,7 +352,8 @@ Model deserialize_model(std::string_view bytes, const std::string& source) {
   cfg.activation = Activation(act);
   for (int i = 0; i < 3; ++i) r.get<std::uint8_t>("padding");
   cfg.dropout = r.get<double>("dropout");
-  if (!(cfg.dropout >= 0 && cfg.dropout < 1)) r.fail("dropout " + std::to_string(cfg.dropout) + " is not in [0, 1)");
+  if (!(cfg.dropout >= 0 && cfg.dropout < 1))
+    r.fail("dropout " + std::to_string(cfg.dropout) + " is not in [0, 1)");
   const auto n = r.get<std::uint64_t>("parameter count");
   if (n != std::uint64_t(Mlp<float>::num_params(cfg.sizes)))
     r.fail("parameter count " + std::to_string(n) + " does not match the layer sizes (" +
@@ -353,7 +371,9 @@ Model deserialize_model(std::string_view bytes, const std::string& source) {
     if (flags > 3) r.fail("unknown flags " + std::to_string(flags));
     if (flags & 2) {
       features = InputFeatures::SinCos;
-      if (cfg.sizes.front() % 2) r.fail("sin/cos features need an even input size, not " + std::to_string(cfg.sizes.front()));
+      if (cfg.sizes.front() % 2)
+        r.fail("sin/cos features need an even input size, not " +
+               std::to_string(cfg.sizes.front()));
     }
     if (flags & 1) {
       base = get_chain(r);
@@ -367,10 +387,13 @@ Model deserialize_model(std::string_view bytes, const std::string& source) {
   const auto hash = r.get<std::uint64_t>("checksum");
   if (hash != fnv1a(bytes.substr(0, body))) r.fail("checksum mismatch: the file is corrupt");
   if (r.pos != bytes.size()) r.fail("unexpected bytes after the end of the model");
-  return Model{Mlp<float>(cfg, std::move(params)), std::move(in), std::move(out), std::move(base), features};
+  return Model{Mlp<float>(cfg, std::move(params)), std::move(in), std::move(out), std::move(base),
+               features};
 }
 
-void save_model(const std::string& path, const Model& m) { write_file_atomically(path, serialize_model(m)); }
+void save_model(const std::string& path, const Model& m) {
+  write_file_atomically(path, serialize_model(m));
+}
 
 Model load_model(const std::string& path) { return deserialize_model(read_file(path), path); }
 

@@ -9,16 +9,19 @@ namespace alcal {
 
 void validate(const AdamOptions& o) {
   if (!(o.learning_rate > 0 && std::isfinite(o.learning_rate)))
-    throw ConfigError("AdamOptions::learning_rate = " + std::to_string(o.learning_rate) + "; must be > 0");
+    throw ConfigError("AdamOptions::learning_rate = " + std::to_string(o.learning_rate) +
+                      "; must be > 0");
   if (!(o.beta1 >= 0 && o.beta1 < 1))
     throw ConfigError("AdamOptions::beta1 = " + std::to_string(o.beta1) + "; must be in [0,1)");
   if (!(o.beta2 >= 0 && o.beta2 < 1))
     throw ConfigError("AdamOptions::beta2 = " + std::to_string(o.beta2) + "; must be in [0,1)");
-  if (!(o.eps > 0)) throw ConfigError("AdamOptions::eps = " + std::to_string(o.eps) + "; must be > 0");
+  if (!(o.eps > 0))
+    throw ConfigError("AdamOptions::eps = " + std::to_string(o.eps) + "; must be > 0");
 }
 
 template <class S>
-Adam<S>::Adam(Eigen::Index n, AdamOptions options) : o_(options), m_(Vector::Zero(n)), v_(Vector::Zero(n)) {
+Adam<S>::Adam(Eigen::Index n, AdamOptions options)
+    : o_(options), m_(Vector::Zero(n)), v_(Vector::Zero(n)) {
   validate(o_);
 }
 

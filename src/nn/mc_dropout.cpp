@@ -10,10 +10,11 @@ namespace alcal {
 
 void mc_dropout(const Mlp<float>& net, const Eigen::MatrixXf& X, const McDropoutOptions& o,
                 Eigen::MatrixXf& mean, Eigen::MatrixXf& std, const std::uint64_t* ids) {
-  if (o.passes < 2) throw ConfigError("McDropoutOptions::passes = " + std::to_string(o.passes) + "; must be >= 2");
+  if (o.passes < 2)
+    throw ConfigError("McDropoutOptions::passes = " + std::to_string(o.passes) + "; must be >= 2");
   if (X.rows() != net.input_size())
-    throw ConfigError("mc_dropout: inputs have " + std::to_string(X.rows()) + " rows, the network expects " +
-                      std::to_string(net.input_size()));
+    throw ConfigError("mc_dropout: inputs have " + std::to_string(X.rows()) +
+                      " rows, the network expects " + std::to_string(net.input_size()));
   const Eigen::Index N = X.cols(), out = net.output_size(), T = o.passes;
   mean.resize(out, N);
   std.resize(out, N);
@@ -29,7 +30,8 @@ void mc_dropout(const Mlp<float>& net, const Eigen::MatrixXf& X, const McDropout
 #pragma omp for schedule(static)
     for (Eigen::Index bi = 0; bi < blocks; ++bi) {
       const Eigen::Index c0 = bi * block, n = std::min(block, N - c0);
-      for (Eigen::Index j = 0; j < n; ++j) block_ids[std::size_t(j)] = ids ? ids[c0 + j] : std::uint64_t(c0 + j);
+      for (Eigen::Index j = 0; j < n; ++j)
+        block_ids[std::size_t(j)] = ids ? ids[c0 + j] : std::uint64_t(c0 + j);
       for (Eigen::Index t = 0; t < T; ++t) {
         const DropoutKey key{o.key, std::uint64_t(t)};
         net.forward(X.col(c0).data(), n, &key, block_ids.data(), ws);

@@ -8,11 +8,12 @@
 namespace alcal {
 
 void validate(const MlpConfig& c) {
-  if (c.sizes.size() < 2) throw ConfigError("MlpConfig::sizes: needs at least an input and an output size");
+  if (c.sizes.size() < 2)
+    throw ConfigError("MlpConfig::sizes: needs at least an input and an output size");
   for (std::size_t i = 0; i < c.sizes.size(); ++i)
     if (c.sizes[i] < 1 || c.sizes[i] > 65536)
-      throw ConfigError("MlpConfig::sizes[" + std::to_string(i) + "] = " + std::to_string(c.sizes[i]) +
-                        "; must be in [1, 65536]");
+      throw ConfigError("MlpConfig::sizes[" + std::to_string(i) +
+                        "] = " + std::to_string(c.sizes[i]) + "; must be in [1, 65536]");
   if (!(c.dropout >= 0 && c.dropout < 1))
     throw ConfigError("MlpConfig::dropout = " + std::to_string(c.dropout) + "; must be in [0, 1)");
   if (c.activation != Activation::Relu && c.activation != Activation::Tanh)
@@ -22,7 +23,8 @@ void validate(const MlpConfig& c) {
 template <class S>
 Eigen::Index Mlp<S>::num_params(const std::vector<int>& sizes) {
   Eigen::Index n = 0;
-  for (std::size_t l = 0; l + 1 < sizes.size(); ++l) n += Eigen::Index(sizes[l + 1]) * (sizes[l] + 1);
+  for (std::size_t l = 0; l + 1 < sizes.size(); ++l)
+    n += Eigen::Index(sizes[l + 1]) * (sizes[l] + 1);
   return n;
 }
 
@@ -62,8 +64,8 @@ template <class S>
 Mlp<S>::Mlp(const MlpConfig& config, Vector params) : config_(config), params_(std::move(params)) {
   validate(config_);
   if (params_.size() != num_params(config_.sizes))
-    throw ConfigError("Mlp: expected " + std::to_string(num_params(config_.sizes)) + " parameters, got " +
-                      std::to_string(params_.size()));
+    throw ConfigError("Mlp: expected " + std::to_string(num_params(config_.sizes)) +
+                      " parameters, got " + std::to_string(params_.size()));
   layout();
 }
 
@@ -99,7 +101,8 @@ namespace {
 // (in place: Z becomes the activations); D receives the derivative times the mask.
 template <class S, class ZBlock, class DBlock, class BVec>
 void hidden_epilogue(ZBlock&& Z, DBlock&& D, const BVec& b, Activation act, const DropoutKey* key,
-                     const std::uint64_t* ids, int layer, double p, std::vector<std::uint64_t>& bits) {
+                     const std::uint64_t* ids, int layer, double p,
+                     std::vector<std::uint64_t>& bits) {
   const Eigen::Index h = Z.rows();
   const S keep_scale = static_cast<S>(1.0 / (1.0 - p));
   // Keep a unit iff its 32 random bits are >= p·2^32.
@@ -178,8 +181,10 @@ S loss_value(const Eigen::Ref<const typename Mlp<S>::Matrix>& P,
   const auto r = (P - T).array();
   const S count = S(P.size());
   switch (loss) {
-    case LossKind::L1: return r.abs().sum() / count;
-    case LossKind::Mse: return r.square().sum() / count;
+    case LossKind::L1:
+      return r.abs().sum() / count;
+    case LossKind::Mse:
+      return r.square().sum() / count;
     case LossKind::Huber:
       return (r.abs() < S(1)).select(S(0.5) * r.square(), r.abs() - S(0.5)).sum() / count;
   }
@@ -187,8 +192,9 @@ S loss_value(const Eigen::Ref<const typename Mlp<S>::Matrix>& P,
 }
 
 template <class S>
-S Mlp<S>::forward_and_deltas(const S* X, const S* T, Eigen::Index n, LossKind loss, const DropoutKey* key,
-                             const std::uint64_t* ids, MlpWorkspace<S>& ws) const {
+S Mlp<S>::forward_and_deltas(const S* X, const S* T, Eigen::Index n, LossKind loss,
+                             const DropoutKey* key, const std::uint64_t* ids,
+                             MlpWorkspace<S>& ws) const {
   forward(X, n, key, ids, ws);
   const int L = num_layers();
   const auto Y = ws.act_[L].leftCols(n);
@@ -220,8 +226,8 @@ S Mlp<S>::forward_and_deltas(const S* X, const S* T, Eigen::Index n, LossKind lo
 }
 
 template <class S>
-void Mlp<S>::weight_gradient(const S* X, Eigen::Index n, int l, Eigen::Index c0, Eigen::Index c1, S* grad,
-                             MlpWorkspace<S>& ws) const {
+void Mlp<S>::weight_gradient(const S* X, Eigen::Index n, int l, Eigen::Index c0, Eigen::Index c1,
+                             S* grad, MlpWorkspace<S>& ws) const {
   const auto Gl = ws.delta_[l].leftCols(n);
   const Eigen::Index rows = config_.sizes[l + 1];
   if (c0 < 0) {
@@ -236,8 +242,9 @@ void Mlp<S>::weight_gradient(const S* X, Eigen::Index n, int l, Eigen::Index c0,
 }
 
 template <class S>
-S Mlp<S>::loss_and_gradient(const S* X, const S* T, Eigen::Index n, LossKind loss, const DropoutKey* key,
-                            const std::uint64_t* ids, S* grad, MlpWorkspace<S>& ws) const {
+S Mlp<S>::loss_and_gradient(const S* X, const S* T, Eigen::Index n, LossKind loss,
+                            const DropoutKey* key, const std::uint64_t* ids, S* grad,
+                            MlpWorkspace<S>& ws) const {
   const S value = forward_and_deltas(X, T, n, loss, key, ids, ws);
   for (int l = 0; l < num_layers(); ++l) {
     weight_gradient(X, n, l, 0, config_.sizes[l], grad, ws);
@@ -248,7 +255,8 @@ S Mlp<S>::loss_and_gradient(const S* X, const S* T, Eigen::Index n, LossKind los
 
 template <class S>
 S Mlp<S>::train_step(const S* X, const S* T, Eigen::Index n, LossKind loss, const DropoutKey* key,
-                     const std::uint64_t* ids, Adam<S>& adam, double lr, S* grad, MlpWorkspace<S>& ws, int threads) {
+                     const std::uint64_t* ids, Adam<S>& adam, double lr, S* grad,
+                     MlpWorkspace<S>& ws, int threads) {
   const S value = forward_and_deltas(X, T, n, loss, key, ids, ws);
   adam.begin_step(lr);
   const Eigen::Index count = Eigen::Index(blocks_.size());
@@ -259,7 +267,8 @@ S Mlp<S>::train_step(const S* X, const S* T, Eigen::Index n, LossKind loss, cons
     weight_gradient(X, n, b.layer, b.c0, b.c1, grad, ws);
     const Eigen::Index rows = config_.sizes[b.layer + 1];
     const Eigen::Index begin = b.c0 < 0 ? b_offset_[b.layer] : w_offset_[b.layer] + b.c0 * rows;
-    const Eigen::Index end = b.c0 < 0 ? b_offset_[b.layer] + rows : w_offset_[b.layer] + b.c1 * rows;
+    const Eigen::Index end =
+        b.c0 < 0 ? b_offset_[b.layer] + rows : w_offset_[b.layer] + b.c1 * rows;
     adam.update(params_.data(), grad, begin, end);
   }
   return value;

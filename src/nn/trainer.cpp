@@ -9,11 +9,14 @@
 namespace alcal {
 
 void validate(const TrainOptions& o) {
-  if (o.epochs < 0) throw ConfigError("TrainOptions::epochs = " + std::to_string(o.epochs) + "; must be >= 0");
+  if (o.epochs < 0)
+    throw ConfigError("TrainOptions::epochs = " + std::to_string(o.epochs) + "; must be >= 0");
   if (o.batch_size < 1)
-    throw ConfigError("TrainOptions::batch_size = " + std::to_string(o.batch_size) + "; must be >= 1");
+    throw ConfigError("TrainOptions::batch_size = " + std::to_string(o.batch_size) +
+                      "; must be >= 1");
   if (!(o.learning_rate > 0 && std::isfinite(o.learning_rate)))
-    throw ConfigError("TrainOptions::learning_rate = " + std::to_string(o.learning_rate) + "; must be > 0");
+    throw ConfigError("TrainOptions::learning_rate = " + std::to_string(o.learning_rate) +
+                      "; must be > 0");
   if (o.step_every < 1) throw ConfigError("TrainOptions::step_every must be >= 1");
   if (o.patience < 0) throw ConfigError("TrainOptions::patience must be >= 0");
   if (o.threads < 1) throw ConfigError("TrainOptions::threads must be >= 1");
@@ -22,8 +25,10 @@ void validate(const TrainOptions& o) {
 namespace {
 double epoch_learning_rate(const TrainOptions& o, int epoch /*0-based*/) {
   switch (o.schedule) {
-    case LrSchedule::Constant: return o.learning_rate;
-    case LrSchedule::Step: return o.learning_rate * std::pow(o.step_gamma, epoch / o.step_every);
+    case LrSchedule::Constant:
+      return o.learning_rate;
+    case LrSchedule::Step:
+      return o.learning_rate * std::pow(o.step_gamma, epoch / o.step_every);
     case LrSchedule::Cosine: {
       const double t = o.epochs > 1 ? double(epoch) / (o.epochs - 1) : 1.0;
       const double floor = o.cosine_floor * o.learning_rate;
@@ -35,8 +40,8 @@ double epoch_learning_rate(const TrainOptions& o, int epoch /*0-based*/) {
 }  // namespace
 
 template <class S>
-double evaluate_loss(const Mlp<S>& net, const typename Mlp<S>::Matrix& X, const typename Mlp<S>::Matrix& Y,
-                     LossKind loss) {
+double evaluate_loss(const Mlp<S>& net, const typename Mlp<S>::Matrix& X,
+                     const typename Mlp<S>::Matrix& Y, LossKind loss) {
   constexpr Eigen::Index block = 512;
   MlpWorkspace<S> ws(net, block);
   double sum = 0;
@@ -57,9 +62,10 @@ TrainReport train(Mlp<S>& net, Adam<S>& adam, const typename Mlp<S>::Matrix& X,
   using Matrix = typename Mlp<S>::Matrix;
   const Eigen::Index n = X.cols();
   if (X.rows() != net.input_size() || Y.rows() != net.output_size() || Y.cols() != n)
-    throw ConfigError("train: data sizes " + std::to_string(X.rows()) + "x" + std::to_string(n) + " / " +
-                      std::to_string(Y.rows()) + "x" + std::to_string(Y.cols()) + " do not match the network " +
-                      std::to_string(net.input_size()) + " -> " + std::to_string(net.output_size()));
+    throw ConfigError("train: data sizes " + std::to_string(X.rows()) + "x" + std::to_string(n) +
+                      " / " + std::to_string(Y.rows()) + "x" + std::to_string(Y.cols()) +
+                      " do not match the network " + std::to_string(net.input_size()) + " -> " +
+                      std::to_string(net.output_size()));
   if (n == 0) throw ConfigError("train: empty training set");
   const bool validating = Xv && Yv && Xv->cols() > 0;
   const Eigen::Index B = std::min<Eigen::Index>(o.batch_size, n);
@@ -86,13 +92,16 @@ TrainReport train(Mlp<S>& net, Adam<S>& adam, const typename Mlp<S>::Matrix& X,
         Yb.col(j) = Y.col(Eigen::Index(order[std::size_t(start + j)]));
       }
       const DropoutKey key{dropout_key, std::uint64_t(adam.steps())};
-      loss_sum += double(net.train_step(Xb.data(), Yb.data(), m, o.loss, o.dropout ? &key : nullptr,
-                                        order.data() + start, adam, lr, grad.data(), ws, o.threads)) * double(m);
+      loss_sum +=
+          double(net.train_step(Xb.data(), Yb.data(), m, o.loss, o.dropout ? &key : nullptr,
+                                order.data() + start, adam, lr, grad.data(), ws, o.threads)) *
+          double(m);
     }
     EpochInfo info{epoch + 1, o.epochs, loss_sum / double(n)};
     if (validating) {
       info.validation_loss = evaluate_loss(net, *Xv, *Yv, o.loss);
-      if (!(info.validation_loss >= report.best_validation_loss)) {  // also true for the first (NaN)
+      if (!(info.validation_loss >=
+            report.best_validation_loss)) {  // also true for the first (NaN)
         report.best_validation_loss = info.validation_loss;
         if (o.patience > 0) best_params = net.params();
         since_best = 0;
@@ -108,7 +117,8 @@ TrainReport train(Mlp<S>& net, Adam<S>& adam, const typename Mlp<S>::Matrix& X,
       break;
     }
   }
-  if (validating && o.patience > 0 && best_params.size() == net.num_params()) net.params() = best_params;
+  if (validating && o.patience > 0 && best_params.size() == net.num_params())
+    net.params() = best_params;
   return report;
 }
 
@@ -118,14 +128,17 @@ int epochs_for_steps(long steps, long samples, int batch_size) {
   return int((steps + per_epoch - 1) / per_epoch);
 }
 
-template TrainReport train<float>(Mlp<float>&, Adam<float>&, const Mlp<float>::Matrix&, const Mlp<float>::Matrix&,
-                                  const TrainOptions&, Rng&, const EpochCallback&, const Mlp<float>::Matrix*,
+template TrainReport train<float>(Mlp<float>&, Adam<float>&, const Mlp<float>::Matrix&,
+                                  const Mlp<float>::Matrix&, const TrainOptions&, Rng&,
+                                  const EpochCallback&, const Mlp<float>::Matrix*,
                                   const Mlp<float>::Matrix*);
 template TrainReport train<double>(Mlp<double>&, Adam<double>&, const Mlp<double>::Matrix&,
-                                   const Mlp<double>::Matrix&, const TrainOptions&, Rng&, const EpochCallback&,
-                                   const Mlp<double>::Matrix*, const Mlp<double>::Matrix*);
-template double evaluate_loss<float>(const Mlp<float>&, const Mlp<float>::Matrix&, const Mlp<float>::Matrix&, LossKind);
-template double evaluate_loss<double>(const Mlp<double>&, const Mlp<double>::Matrix&, const Mlp<double>::Matrix&,
-                                      LossKind);
+                                   const Mlp<double>::Matrix&, const TrainOptions&, Rng&,
+                                   const EpochCallback&, const Mlp<double>::Matrix*,
+                                   const Mlp<double>::Matrix*);
+template double evaluate_loss<float>(const Mlp<float>&, const Mlp<float>::Matrix&,
+                                     const Mlp<float>::Matrix&, LossKind);
+template double evaluate_loss<double>(const Mlp<double>&, const Mlp<double>::Matrix&,
+                                      const Mlp<double>::Matrix&, LossKind);
 
 }  // namespace alcal

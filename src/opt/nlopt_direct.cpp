@@ -23,8 +23,8 @@ DirectResult nlopt_direct_minimize(const Objective& f, const Eigen::VectorXd& lo
                                    const Eigen::VectorXd& upper, const DirectOptions& o) {
   validate(o);
   const unsigned n = static_cast<unsigned>(lower.size());
-  nlopt_opt opt = nlopt_create(
-      o.mode == DirectMode::Jones ? NLOPT_GN_ORIG_DIRECT : NLOPT_GN_ORIG_DIRECT_L, n);
+  nlopt_opt opt =
+      nlopt_create(o.mode == DirectMode::Jones ? NLOPT_GN_ORIG_DIRECT : NLOPT_GN_ORIG_DIRECT_L, n);
   if (!opt) throw ConfigError("nlopt: cannot create the optimizer");
   Closure c{&f, Eigen::VectorXd(n)};
   nlopt_set_lower_bounds(opt, lower.data());
@@ -44,7 +44,7 @@ DirectResult nlopt_direct_minimize(const Objective& f, const Eigen::VectorXd& lo
   out.x = x;
   out.f = fx;
   out.evaluations = c.evals;
-  out.why = r == NLOPT_MAXEVAL_REACHED  ? StopReason::EvaluationBudget
+  out.why = r == NLOPT_MAXEVAL_REACHED   ? StopReason::EvaluationBudget
             : r == NLOPT_MAXTIME_REACHED ? StopReason::TimeBudget
             : r == NLOPT_STOPVAL_REACHED ? StopReason::TargetReached
                                          : StopReason::NoRectangleLeft;

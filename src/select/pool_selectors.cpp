@@ -14,7 +14,8 @@ namespace alcal {
 Vector7d TableLabeler::label(Eigen::Index i, const double*) {
   if (i < 0 || i >= poses_.cols())
     throw ConfigError("TableLabeler: no measured pose for pool row " + std::to_string(i) +
-                      " (a table labels pool points only; the table has " + std::to_string(poses_.cols()) + " rows)");
+                      " (a table labels pool points only; the table has " +
+                      std::to_string(poses_.cols()) + " rows)");
   return poses_.col(i);
 }
 
@@ -26,23 +27,33 @@ Method method_from_string(const std::string& s) {
   if (s == "mcd-diverse") return Method::McdDiverse;
   if (s == "maxdet") return Method::MaxDet;
   if (s == "bait") return Method::Bait;
-  throw ConfigError("unknown method '" + s + "' (valid: random, gsx, igs, mcd, mcd-diverse, maxdet, bait)");
+  throw ConfigError("unknown method '" + s +
+                    "' (valid: random, gsx, igs, mcd, mcd-diverse, maxdet, bait)");
 }
 
 std::string to_string(Method m) {
   switch (m) {
-    case Method::Random: return "random";
-    case Method::Gsx: return "gsx";
-    case Method::Igs: return "igs";
-    case Method::Mcd: return "mcd";
-    case Method::McdDiverse: return "mcd-diverse";
-    case Method::MaxDet: return "maxdet";
-    case Method::Bait: return "bait";
+    case Method::Random:
+      return "random";
+    case Method::Gsx:
+      return "gsx";
+    case Method::Igs:
+      return "igs";
+    case Method::Mcd:
+      return "mcd";
+    case Method::McdDiverse:
+      return "mcd-diverse";
+    case Method::MaxDet:
+      return "maxdet";
+    case Method::Bait:
+      return "bait";
   }
   return "?";
 }
 
-bool needs_model(Method m) { return m == Method::Igs || m == Method::Mcd || m == Method::McdDiverse; }
+bool needs_model(Method m) {
+  return m == Method::Igs || m == Method::Mcd || m == Method::McdDiverse;
+}
 
 Pool::Pool(Eigen::MatrixXd candidates)
     : Q_(std::move(candidates)), taken_(std::size_t(Q_.cols()), 0), available_(Q_.cols()) {}
@@ -67,7 +78,8 @@ struct Best {
 // form (monotone in the thesis's distances, so the same argmax and no sqrt).
 class GreedyScores {
  public:
-  GreedyScores(const Pool& pool, const Eigen::VectorXd& scale, const Eigen::MatrixXd* outputs, int threads)
+  GreedyScores(const Pool& pool, const Eigen::VectorXd& scale, const Eigen::MatrixXd* outputs,
+               int threads)
       : threads_(threads) {
     X_ = pool.candidates().transpose();  // N × d: one contiguous column per joint
     if (scale.size()) X_ = X_ * scale.asDiagonal();
@@ -89,11 +101,13 @@ class GreedyScores {
       auto seg = score_.segment(lo, hi - lo).array();
       auto d2 = d2_.segment(lo, hi - lo).array();
       d2 = (X_.col(0).segment(lo, hi - lo).array() - x[0]).square();
-      for (Eigen::Index j = 1; j < X_.cols(); ++j) d2 += (X_.col(j).segment(lo, hi - lo).array() - x[j]).square();
+      for (Eigen::Index j = 1; j < X_.cols(); ++j)
+        d2 += (X_.col(j).segment(lo, hi - lo).array() - x[j]).square();
       if (y) {
         auto e2 = e2_.segment(lo, hi - lo).array();
         e2 = (F_.col(0).segment(lo, hi - lo).array() - (*y)[0]).square();
-        for (Eigen::Index j = 1; j < F_.cols(); ++j) e2 += (F_.col(j).segment(lo, hi - lo).array() - (*y)[j]).square();
+        for (Eigen::Index j = 1; j < F_.cols(); ++j)
+          e2 += (F_.col(j).segment(lo, hi - lo).array() - (*y)[j]).square();
         d2 *= e2;
       }
       seg = seg.min(d2);
@@ -124,11 +138,13 @@ class GreedyScores {
   // The argmax of utility - λ·||q_n - prev|| (cost-sensitive selection, Cunha et al.
   // 2021): utility = sqrt(score · weight) is the thesis's distance (GSx), d^x·d^y (iGS)
   // or d·u^w (McD-diverse); Q holds the raw configurations [rad].
-  Best penalized_argmax(double lambda, const Eigen::MatrixXd& Q, const Eigen::VectorXd& prev) const {
+  Best penalized_argmax(double lambda, const Eigen::MatrixXd& Q,
+                        const Eigen::VectorXd& prev) const {
     Best b;
     for (Eigen::Index n = 0; n < score_.size(); ++n) {
       if (score_[n] == kTaken) continue;
-      const double v = std::sqrt(score_[n] * (weight_.size() ? weight_[n] : 1.0)) - lambda * (Q.col(n) - prev).norm();
+      const double v = std::sqrt(score_[n] * (weight_.size() ? weight_[n] : 1.0)) -
+                       lambda * (Q.col(n) - prev).norm();
       if (v > b.value) b = {v, n};
     }
     return b;
@@ -143,7 +159,7 @@ class GreedyScores {
   Eigen::VectorXd score_;
   Eigen::VectorXd d2_, e2_;  // per-update scratch, allocated once
   Eigen::VectorXd weight_;
-  std::vector<Best> best_;   // per-chunk argmax
+  std::vector<Best> best_;  // per-chunk argmax
 };
 
 // The r-th available pool point (0-based), for uniform draws among the available.
@@ -153,7 +169,8 @@ Eigen::Index nth_available(const Pool& pool, Eigen::Index r) {
   return -1;
 }
 
-void check_inputs(const SelectorOptions& o, const Pool& pool, const SelectionInputs& in, Eigen::Index k) {
+void check_inputs(const SelectorOptions& o, const Pool& pool, const SelectionInputs& in,
+                  Eigen::Index k) {
   if (pool.size() == 0) throw ConfigError("the pool is empty");
   if (k < 1) throw ConfigError("batch size k = " + std::to_string(k) + "; must be >= 1");
   if (k > pool.available())
@@ -164,8 +181,8 @@ void check_inputs(const SelectorOptions& o, const Pool& pool, const SelectionInp
 
 }  // namespace
 
-Selection select_from_pool(const SelectorOptions& o, Pool& pool, const SelectionInputs& in, Eigen::Index k,
-                           Rng& rng) {
+Selection select_from_pool(const SelectorOptions& o, Pool& pool, const SelectionInputs& in,
+                           Eigen::Index k, Rng& rng) {
   check_inputs(o, pool, in, k);
   Selection s;
   const Eigen::Index nT = in.labeled_Q ? in.labeled_Q->cols() : 0;
@@ -176,7 +193,8 @@ Selection select_from_pool(const SelectorOptions& o, Pool& pool, const Selection
       break;
     case Method::Random: {
       for (Eigen::Index i = 0; i < k; ++i) {
-        const Eigen::Index n = nth_available(pool, Eigen::Index(rng.below(std::uint64_t(pool.available()))));
+        const Eigen::Index n =
+            nth_available(pool, Eigen::Index(rng.below(std::uint64_t(pool.available()))));
         pool.take(n);
         s.indices.push_back(n);
       }
@@ -186,14 +204,19 @@ Selection select_from_pool(const SelectorOptions& o, Pool& pool, const Selection
     case Method::Igs: {
       const bool igs = o.method == Method::Igs;
       Eigen::MatrixXd F;  // standardized predictions for the pool, once per batch
-      if (igs) F = in.model->predict_standardized(in.model->standardize_inputs(pool.candidates()), o.threads).cast<double>();
+      if (igs)
+        F = in.model
+                ->predict_standardized(in.model->standardize_inputs(pool.candidates()), o.threads)
+                .cast<double>();
       GreedyScores scores(pool, o.input_scale, igs ? &F : nullptr, o.threads);
       auto scaled = [&](const Eigen::VectorXd& q) -> Eigen::VectorXd {
         return o.input_scale.size() ? Eigen::VectorXd(q.cwiseProduct(o.input_scale)) : q;
       };
       Best next;
       for (Eigen::Index t = 0; t < nT; ++t) {
-        const Eigen::VectorXd y = igs ? in.model->standardized_label(in.labeled_Q->col(t).data(), in.labeled_Y->col(t)) : Eigen::VectorXd();
+        const Eigen::VectorXd y =
+            igs ? in.model->standardized_label(in.labeled_Q->col(t).data(), in.labeled_Y->col(t))
+                : Eigen::VectorXd();
         next = scores.update(scaled(in.labeled_Q->col(t)), igs ? &y : nullptr);
       }
       if (igs) s.Y.resize(7, k);
@@ -202,9 +225,10 @@ Selection select_from_pool(const SelectorOptions& o, Pool& pool, const Selection
         if (nT == 0 && i == 0)  // T ∪ B empty: the thesis picks the first point at random
           n = nth_available(pool, Eigen::Index(rng.below(std::uint64_t(pool.available()))));
         else if (o.movement_penalty > 0)
-          n = scores.penalized_argmax(o.movement_penalty, pool.candidates(),
-                                      i > 0 ? Eigen::VectorXd(pool.candidates().col(s.indices.back()))
-                                            : Eigen::VectorXd(in.labeled_Q->col(nT - 1)))
+          n = scores
+                  .penalized_argmax(o.movement_penalty, pool.candidates(),
+                                    i > 0 ? Eigen::VectorXd(pool.candidates().col(s.indices.back()))
+                                          : Eigen::VectorXd(in.labeled_Q->col(nT - 1)))
                   .index;
         else
           n = next.index;
@@ -214,7 +238,8 @@ Selection select_from_pool(const SelectorOptions& o, Pool& pool, const Selection
         if (igs) {
           const Vector7d pose = in.labeler->label(n, pool.candidates().col(n).data());
           s.Y.col(i) = pose;
-          const Eigen::VectorXd y = in.model->standardized_label(pool.candidates().col(n).data(), pose);
+          const Eigen::VectorXd y =
+              in.model->standardized_label(pool.candidates().col(n).data(), pose);
           next = scores.update(scores.scaled_input(n), &y);
         } else {
           next = scores.update(scores.scaled_input(n), nullptr);
@@ -226,42 +251,47 @@ Selection select_from_pool(const SelectorOptions& o, Pool& pool, const Selection
       // Top-m uncertain candidates, then farthest-point selection among them with scores
       // d · u^w, so a batch is not a cluster of near-duplicates. With w = 0 and m >= the
       // pool the uncertainty plays no part and is not computed: this is GSx.
-      const Eigen::Index m = o.diverse_candidates > 0 ? std::min<Eigen::Index>(o.diverse_candidates, pool.available())
-                                                      : std::min<Eigen::Index>(5 * k, pool.available());
+      const Eigen::Index m = o.diverse_candidates > 0
+                                 ? std::min<Eigen::Index>(o.diverse_candidates, pool.available())
+                                 : std::min<Eigen::Index>(5 * k, pool.available());
       const bool need_u = o.uncertainty_weight > 0 || m < pool.available();
       Eigen::VectorXf u;
       if (need_u) {
         McDropoutOptions mo{o.mc_passes, rng.key(), o.threads};
-        u = mc_dropout_uncertainty(in.model->net, in.model->standardize_inputs(pool.candidates()), mo);
+        u = mc_dropout_uncertainty(in.model->net, in.model->standardize_inputs(pool.candidates()),
+                                   mo);
       }
       Pool candidates = pool;
       if (m < pool.available()) {
         std::vector<Eigen::Index> order;
         for (Eigen::Index n = 0; n < pool.size(); ++n)
           if (!pool.taken(n)) order.push_back(n);
-        std::partial_sort(order.begin(), order.begin() + m, order.end(), [&](Eigen::Index a, Eigen::Index b) {
-          return u[a] > u[b] || (u[a] == u[b] && a < b);
-        });
+        std::partial_sort(
+            order.begin(), order.begin() + m, order.end(),
+            [&](Eigen::Index a, Eigen::Index b) { return u[a] > u[b] || (u[a] == u[b] && a < b); });
         for (auto it = order.begin() + m; it != order.end(); ++it) candidates.take(*it);
       }
       GreedyScores scores(candidates, o.input_scale, nullptr, o.threads);
       if (o.uncertainty_weight > 0) {
         Eigen::VectorXd w(pool.size());
         for (Eigen::Index n = 0; n < pool.size(); ++n)
-          w[n] = std::pow(std::max(double(u[n]), 1e-12), 2 * o.uncertainty_weight);  // squared scores
+          w[n] =
+              std::pow(std::max(double(u[n]), 1e-12), 2 * o.uncertainty_weight);  // squared scores
         scores.set_weights(std::move(w));
       }
       Best next;
       for (Eigen::Index t = 0; t < nT; ++t)
-        next = scores.update(o.input_scale.size() ? Eigen::VectorXd(in.labeled_Q->col(t).cwiseProduct(o.input_scale))
-                                                  : Eigen::VectorXd(in.labeled_Q->col(t)),
+        next = scores.update(o.input_scale.size()
+                                 ? Eigen::VectorXd(in.labeled_Q->col(t).cwiseProduct(o.input_scale))
+                                 : Eigen::VectorXd(in.labeled_Q->col(t)),
                              nullptr);
       for (Eigen::Index i = 0; i < k; ++i) {
         Eigen::Index n = next.index;
         if (o.movement_penalty > 0 && (i > 0 || nT > 0))
-          n = scores.penalized_argmax(o.movement_penalty, pool.candidates(),
-                                      i > 0 ? Eigen::VectorXd(pool.candidates().col(s.indices.back()))
-                                            : Eigen::VectorXd(in.labeled_Q->col(nT - 1)))
+          n = scores
+                  .penalized_argmax(o.movement_penalty, pool.candidates(),
+                                    i > 0 ? Eigen::VectorXd(pool.candidates().col(s.indices.back()))
+                                          : Eigen::VectorXd(in.labeled_Q->col(nT - 1)))
                   .index;
         if (nT == 0 && i == 0) {
           if (o.uncertainty_weight > 0) {  // the most uncertain candidate
@@ -269,7 +299,8 @@ Selection select_from_pool(const SelectorOptions& o, Pool& pool, const Selection
             for (Eigen::Index c = 0; c < pool.size(); ++c)
               if (!candidates.taken(c) && (n < 0 || u[c] > u[n])) n = c;
           } else {
-            n = nth_available(candidates, Eigen::Index(rng.below(std::uint64_t(candidates.available()))));
+            n = nth_available(candidates,
+                              Eigen::Index(rng.below(std::uint64_t(candidates.available()))));
           }
         }
         pool.take(n);
@@ -282,17 +313,21 @@ Selection select_from_pool(const SelectorOptions& o, Pool& pool, const Selection
     }
     case Method::Mcd: {
       McDropoutOptions mo{o.mc_passes, rng.key(), o.threads};
-      const Eigen::VectorXf u = mc_dropout_uncertainty(in.model->net, in.model->standardize_inputs(pool.candidates()), mo);
+      const Eigen::VectorXf u = mc_dropout_uncertainty(
+          in.model->net, in.model->standardize_inputs(pool.candidates()), mo);
       if (o.movement_penalty > 0) {  // sequential: each pick maximizes u_n - λ·||q_n - previous||
         for (Eigen::Index i = 0; i < k; ++i) {
           const bool has_prev = i > 0 || nT > 0;
-          const Eigen::VectorXd prev = i > 0 ? Eigen::VectorXd(pool.candidates().col(s.indices.back()))
-                                     : nT > 0 ? Eigen::VectorXd(in.labeled_Q->col(nT - 1))
-                                              : Eigen::VectorXd();
+          const Eigen::VectorXd prev =
+              i > 0    ? Eigen::VectorXd(pool.candidates().col(s.indices.back()))
+              : nT > 0 ? Eigen::VectorXd(in.labeled_Q->col(nT - 1))
+                       : Eigen::VectorXd();
           Best b;
           for (Eigen::Index n = 0; n < pool.size(); ++n) {
             if (pool.taken(n)) continue;
-            const double v = u[n] - (has_prev ? o.movement_penalty * (pool.candidates().col(n) - prev).norm() : 0.0);
+            const double v =
+                u[n] -
+                (has_prev ? o.movement_penalty * (pool.candidates().col(n) - prev).norm() : 0.0);
             if (v > b.value) b = {v, n};
           }
           pool.take(b.index);
@@ -303,9 +338,9 @@ Selection select_from_pool(const SelectorOptions& o, Pool& pool, const Selection
       std::vector<Eigen::Index> order;
       for (Eigen::Index n = 0; n < pool.size(); ++n)
         if (!pool.taken(n)) order.push_back(n);
-      std::partial_sort(order.begin(), order.begin() + k, order.end(), [&](Eigen::Index a, Eigen::Index b) {
-        return u[a] > u[b] || (u[a] == u[b] && a < b);
-      });
+      std::partial_sort(
+          order.begin(), order.begin() + k, order.end(),
+          [&](Eigen::Index a, Eigen::Index b) { return u[a] > u[b] || (u[a] == u[b] && a < b); });
       for (Eigen::Index i = 0; i < k; ++i) {
         pool.take(order[std::size_t(i)]);
         s.indices.push_back(order[std::size_t(i)]);
@@ -314,7 +349,8 @@ Selection select_from_pool(const SelectorOptions& o, Pool& pool, const Selection
     }
   }
   s.Q.resize(pool.candidates().rows(), k);
-  for (Eigen::Index i = 0; i < k; ++i) s.Q.col(i) = pool.candidates().col(s.indices[std::size_t(i)]);
+  for (Eigen::Index i = 0; i < k; ++i)
+    s.Q.col(i) = pool.candidates().col(s.indices[std::size_t(i)]);
   return s;
 }
 

@@ -35,16 +35,21 @@ struct References {
 
 }  // namespace
 
-Selection synthesize_queries(const QueryOptions& o, const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
-                             const SelectionInputs& in, Eigen::Index k, Rng& rng) {
+Selection synthesize_queries(const QueryOptions& o, const Eigen::VectorXd& lower,
+                             const Eigen::VectorXd& upper, const SelectionInputs& in,
+                             Eigen::Index k, Rng& rng) {
   const Eigen::Index dof = lower.size();
   if (k < 1) throw ConfigError("batch size k = " + std::to_string(k) + "; must be >= 1");
-  if (upper.size() != dof) throw ConfigError("synthesize_queries: lower and upper bounds differ in size");
+  if (upper.size() != dof)
+    throw ConfigError("synthesize_queries: lower and upper bounds differ in size");
   check_selection_inputs(o.method, in, dof, o.input_scale, "the robot");
   if (o.method == Method::McdDiverse)
-    throw ConfigError("mcd-diverse is a pool-mode selector (query mode synthesizes one point at a time; use mcd)");
+    throw ConfigError(
+        "mcd-diverse is a pool-mode selector (query mode synthesizes one point at a time; use "
+        "mcd)");
   const BoxMinimizer minimize = o.minimizer ? o.minimizer : BoxMinimizer(direct_minimize);
-  if (is_design_method(o.method)) return synthesize_by_design(o, minimize, lower, upper, in, k, rng);
+  if (is_design_method(o.method))
+    return synthesize_by_design(o, minimize, lower, upper, in, k, rng);
   const bool igs = o.method == Method::Igs;
   auto scaled = [&](const Eigen::VectorXd& q) -> Eigen::VectorXd {
     return o.input_scale.size() ? Eigen::VectorXd(q.cwiseProduct(o.input_scale)) : q;
@@ -52,7 +57,9 @@ Selection synthesize_queries(const QueryOptions& o, const Eigen::VectorXd& lower
   References refs;
   if (in.labeled_Q)
     for (Eigen::Index t = 0; t < in.labeled_Q->cols(); ++t) {
-      const Eigen::VectorXd y = igs ? in.model->standardized_label(in.labeled_Q->col(t).data(), in.labeled_Y->col(t)) : Eigen::VectorXd();
+      const Eigen::VectorXd y =
+          igs ? in.model->standardized_label(in.labeled_Q->col(t).data(), in.labeled_Y->col(t))
+              : Eigen::VectorXd();
       refs.add(scaled(in.labeled_Q->col(t)), igs ? &y : nullptr);
     }
   Selection s;
@@ -80,7 +87,8 @@ Selection synthesize_queries(const QueryOptions& o, const Eigen::VectorXd& lower
         utility = [&](const Eigen::VectorXd& th) {
           const Eigen::VectorXd x = scaled(th);
           double m = std::numeric_limits<double>::infinity();
-          for (Eigen::Index r = 0; r < refs.m; ++r) m = std::min(m, (refs.X.col(r) - x).squaredNorm());
+          for (Eigen::Index r = 0; r < refs.m; ++r)
+            m = std::min(m, (refs.X.col(r) - x).squaredNorm());
           return -std::sqrt(m);
         };
       } else if (igs) {
@@ -103,7 +111,8 @@ Selection synthesize_queries(const QueryOptions& o, const Eigen::VectorXd& lower
           double sum = 0;
           for (Eigen::Index r = 0; r < out.rows(); ++r) {
             const double mean = out.row(r).cast<double>().mean();
-            sum += std::sqrt((out.row(r).cast<double>().array() - mean).square().sum() / double(T - 1));
+            sum += std::sqrt((out.row(r).cast<double>().array() - mean).square().sum() /
+                             double(T - 1));
           }
           return -sum;
         };
@@ -111,8 +120,11 @@ Selection synthesize_queries(const QueryOptions& o, const Eigen::VectorXd& lower
       if (o.movement_penalty > 0) {
         const bool has_prev = i > 0 || (in.labeled_Q && in.labeled_Q->cols() > 0);
         if (has_prev) {
-          const Eigen::VectorXd prev = i > 0 ? Eigen::VectorXd(s.Q.col(i - 1)) : Eigen::VectorXd(in.labeled_Q->col(in.labeled_Q->cols() - 1));
-          utility = [base = std::move(utility), prev, lambda = o.movement_penalty](const Eigen::VectorXd& th) {
+          const Eigen::VectorXd prev =
+              i > 0 ? Eigen::VectorXd(s.Q.col(i - 1))
+                    : Eigen::VectorXd(in.labeled_Q->col(in.labeled_Q->cols() - 1));
+          utility = [base = std::move(utility), prev,
+                     lambda = o.movement_penalty](const Eigen::VectorXd& th) {
             return base(th) + lambda * (th - prev).norm();  // minimized: -(u - λ·d)
           };
         }

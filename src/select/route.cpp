@@ -22,7 +22,8 @@ Eigen::MatrixXd distance_matrix(const Eigen::MatrixXd& Q, const Eigen::VectorXd*
   const Eigen::Index n = Q.cols();
   Eigen::MatrixXd D = Eigen::MatrixXd::Zero(n + 1, n + 1);
   for (Eigen::Index a = 0; a < n; ++a) {
-    for (Eigen::Index b = a + 1; b < n; ++b) D(a, b) = D(b, a) = (Q.col(a) - Q.col(b)).cwiseAbs().sum();
+    for (Eigen::Index b = a + 1; b < n; ++b)
+      D(a, b) = D(b, a) = (Q.col(a) - Q.col(b)).cwiseAbs().sum();
     if (start) D(n, a) = D(a, n) = (Q.col(a) - *start).cwiseAbs().sum();
   }
   return D;
@@ -41,11 +42,13 @@ std::vector<Eigen::Index> exact_route(const Eigen::MatrixXd& D, bool from_start)
   const std::size_t full = std::size_t(1) << n;
   std::vector<double> best(full * std::size_t(n), std::numeric_limits<double>::infinity());
   std::vector<int> prev(full * std::size_t(n), -1);
-  for (int i = 0; i < n; ++i) best[(std::size_t(1) << i) * std::size_t(n) + std::size_t(i)] = from_start ? D(n, i) : 0;
+  for (int i = 0; i < n; ++i)
+    best[(std::size_t(1) << i) * std::size_t(n) + std::size_t(i)] = from_start ? D(n, i) : 0;
   for (std::size_t mask = 1; mask < full; ++mask)
     for (int last = 0; last < n; ++last) {
       const double here = best[mask * std::size_t(n) + std::size_t(last)];
-      if (!(mask & (std::size_t(1) << last)) || here == std::numeric_limits<double>::infinity()) continue;
+      if (!(mask & (std::size_t(1) << last)) || here == std::numeric_limits<double>::infinity())
+        continue;
       for (int next = 0; next < n; ++next) {
         if (mask & (std::size_t(1) << next)) continue;
         const std::size_t m2 = mask | (std::size_t(1) << next);
@@ -56,7 +59,9 @@ std::vector<Eigen::Index> exact_route(const Eigen::MatrixXd& D, bool from_start)
     }
   int last = 0;
   for (int i = 1; i < n; ++i)
-    if (best[(full - 1) * std::size_t(n) + std::size_t(i)] < best[(full - 1) * std::size_t(n) + std::size_t(last)]) last = i;
+    if (best[(full - 1) * std::size_t(n) + std::size_t(i)] <
+        best[(full - 1) * std::size_t(n) + std::size_t(last)])
+      last = i;
   std::vector<Eigen::Index> order;
   std::size_t mask = full - 1;
   while (last >= 0) {
@@ -91,8 +96,10 @@ std::vector<Eigen::Index> heuristic_route(const Eigen::MatrixXd& D, bool from_st
       for (std::size_t j = i + 1; j < order.size(); ++j) {
         const bool has_prev = i > 0 || from_start;
         const Eigen::Index p = i > 0 ? order[i - 1] : n;
-        const double before = (has_prev ? D(p, order[i]) : 0) + (j + 1 < order.size() ? D(order[j], order[j + 1]) : 0);
-        const double after = (has_prev ? D(p, order[j]) : 0) + (j + 1 < order.size() ? D(order[i], order[j + 1]) : 0);
+        const double before = (has_prev ? D(p, order[i]) : 0) +
+                              (j + 1 < order.size() ? D(order[j], order[j + 1]) : 0);
+        const double after = (has_prev ? D(p, order[j]) : 0) +
+                             (j + 1 < order.size() ? D(order[i], order[j + 1]) : 0);
         if (after < before - 1e-12) {
           std::reverse(order.begin() + std::ptrdiff_t(i), order.begin() + std::ptrdiff_t(j) + 1);
           improved = true;
@@ -104,7 +111,8 @@ std::vector<Eigen::Index> heuristic_route(const Eigen::MatrixXd& D, bool from_st
 
 }  // namespace
 
-double joint_travel(const Eigen::MatrixXd& Q, const std::vector<Eigen::Index>& order, const Eigen::VectorXd* start) {
+double joint_travel(const Eigen::MatrixXd& Q, const std::vector<Eigen::Index>& order,
+                    const Eigen::VectorXd* start) {
   const auto o = order.empty() ? identity_order(Q.cols()) : order;
   double s = 0;
   for (std::size_t i = 0; i < o.size(); ++i) {
@@ -128,14 +136,18 @@ double route_time(const Eigen::MatrixXd& Q, double speed, const std::vector<Eige
   return s;
 }
 
-std::vector<Eigen::Index> short_route(const Eigen::MatrixXd& Q, const Eigen::VectorXd* start, int exact_limit) {
+std::vector<Eigen::Index> short_route(const Eigen::MatrixXd& Q, const Eigen::VectorXd* start,
+                                      int exact_limit) {
   const Eigen::Index n = Q.cols();
   if (n <= 1) return identity_order(n);
-  if (start && start->size() != Q.rows()) throw ConfigError("short_route: the start has the wrong number of joints");
+  if (start && start->size() != Q.rows())
+    throw ConfigError("short_route: the start has the wrong number of joints");
   const Eigen::MatrixXd D = distance_matrix(Q, start);
-  auto route = n <= std::min(exact_limit, 20) ? exact_route(D, start != nullptr) : heuristic_route(D, start != nullptr);
+  auto route = n <= std::min(exact_limit, 20) ? exact_route(D, start != nullptr)
+                                              : heuristic_route(D, start != nullptr);
   const auto given = identity_order(n);
-  if (path_length(D, given, start != nullptr) < path_length(D, route, start != nullptr)) route = given;
+  if (path_length(D, given, start != nullptr) < path_length(D, route, start != nullptr))
+    route = given;
   return route;
 }
 

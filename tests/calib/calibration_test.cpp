@@ -1,6 +1,7 @@
+#include "alcal/calib/calibration.hpp"
+
 #include <doctest/doctest.h>
 
-#include "alcal/calib/calibration.hpp"
 #include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
 
@@ -61,14 +62,17 @@ TEST_CASE("bad calibration configurations name their field") {
   const DhChain robot = default_robot();
   auto c = small_config(Method::Gsx, false);
   c.iterations = 0;
-  CHECK_THROWS_WITH_AS(run_calibration(c, robot, robot), "iterations = 0; must be >= 1", ConfigError);
+  CHECK_THROWS_WITH_AS(run_calibration(c, robot, robot), "iterations = 0; must be >= 1",
+                       ConfigError);
   c = small_config(Method::Gsx, false);
   c.batch = 1000;
   CHECK_THROWS_WITH_AS(run_calibration(c, robot, robot),
-                       "batch = 1000; batch x iterations (2000) is larger than the pool (1500)", ConfigError);
+                       "batch = 1000; batch x iterations (2000) is larger than the pool (1500)",
+                       ConfigError);
   c = small_config(Method::Gsx, false);
   c.pool_size = -5;
-  CHECK_THROWS_WITH_AS(run_calibration(c, robot, robot), "pool_size = -5; must be >= 1", ConfigError);
+  CHECK_THROWS_WITH_AS(run_calibration(c, robot, robot), "pool_size = -5; must be >= 1",
+                       ConfigError);
 }
 
 TEST_CASE("routing a batch measures the same kind of batch with less joint travel") {
@@ -80,6 +84,7 @@ TEST_CASE("routing a batch measures the same kind of batch with less joint trave
   for (std::size_t i = 1; i < picked.size(); ++i) {
     CAPTURE(i);
     CHECK(routed[i].travel_deg > 0);
-    CHECK(routed[i].travel_deg < 0.5 * picked[i].travel_deg);  // GSx spreads its picks: a route halves the motion
+    CHECK(routed[i].travel_deg <
+          0.5 * picked[i].travel_deg);  // GSx spreads its picks: a route halves the motion
   }
 }

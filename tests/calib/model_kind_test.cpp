@@ -26,7 +26,8 @@ CalibrationConfig realistic_config(ModelKind kind, Method method, const Scenario
 
 TEST_CASE("DH identification reaches the measurement noise on the geometric scenario") {
   const Scenario s = load_scenario(test::data_path("scenarios/geometric.toml"));
-  const auto recs = run_calibration(realistic_config(ModelKind::Dh, Method::Random, s), s.nominal, s.true_robot());
+  const auto recs = run_calibration(realistic_config(ModelKind::Dh, Method::Random, s), s.nominal,
+                                    s.true_robot());
   REQUIRE(recs.size() == 4);
   CHECK(recs[0].errors.position_mm > 5.0);  // the nominal model is centimetres off
   CHECK(recs[3].n_train == 150);
@@ -36,7 +37,8 @@ TEST_CASE("DH identification reaches the measurement noise on the geometric scen
   CHECK(recs[3].errors.geodesic_deg < s.noise.rotation_deg);
   // With nothing beyond a DH table to learn, the hybrid's held-out poses keep its
   // network from fitting the noise: it stays at the identified robot's accuracy.
-  const auto hybrid = run_calibration(realistic_config(ModelKind::Hybrid, Method::Random, s), s.nominal, s.true_robot());
+  const auto hybrid = run_calibration(realistic_config(ModelKind::Hybrid, Method::Random, s),
+                                      s.nominal, s.true_robot());
   CHECK(hybrid[3].errors.position_mm < s.noise.position_mm);
   auto all_poses = realistic_config(ModelKind::Hybrid, Method::Random, s);
   all_poses.preset.residual_holdout = 0;
@@ -44,11 +46,15 @@ TEST_CASE("DH identification reaches the measurement noise on the geometric scen
   CHECK(hybrid[3].errors.position_mm < overfit[3].errors.position_mm);
 }
 
-TEST_CASE("on the compliant scenario the hybrid model beats DH identification, which beats the plain MLP") {
+TEST_CASE(
+    "on the compliant scenario the hybrid model beats DH identification, which beats the plain "
+    "MLP") {
   const Scenario s = load_scenario(test::data_path("scenarios/compliant.toml"));
   const TrueRobot truth = s.true_robot();
-  const auto dh = run_calibration(realistic_config(ModelKind::Dh, Method::Random, s), s.nominal, truth);
-  const auto hybrid = run_calibration(realistic_config(ModelKind::Hybrid, Method::Random, s), s.nominal, truth);
+  const auto dh =
+      run_calibration(realistic_config(ModelKind::Dh, Method::Random, s), s.nominal, truth);
+  const auto hybrid =
+      run_calibration(realistic_config(ModelKind::Hybrid, Method::Random, s), s.nominal, truth);
   const auto nominal_base = [&] {
     auto c = realistic_config(ModelKind::Hybrid, Method::Random, s);
     c.hybrid_on_nominal = true;
@@ -73,9 +79,11 @@ TEST_CASE("hybrid and DH runs are deterministic and do not depend on the thread 
     a.pose_counts = b.pose_counts = {10, 30};
     a.preset.residual_steps = b.preset.residual_steps = 100;
     b.threads = 2;
-    const auto ra = run_calibration(a, s.nominal, s.true_robot()), rb = run_calibration(b, s.nominal, s.true_robot());
+    const auto ra = run_calibration(a, s.nominal, s.true_robot()),
+               rb = run_calibration(b, s.nominal, s.true_robot());
     REQUIRE(ra.size() == rb.size());
-    for (std::size_t i = 0; i < ra.size(); ++i) CHECK(ra[i].errors.position_mm == rb[i].errors.position_mm);
+    for (std::size_t i = 0; i < ra.size(); ++i)
+      CHECK(ra[i].errors.position_mm == rb[i].errors.position_mm);
   }
 }
 
@@ -98,14 +106,17 @@ TEST_CASE("model kind settings are checked") {
   const Scenario s = load_scenario(test::data_path("scenarios/geometric.toml"));
   auto c = realistic_config(ModelKind::Dh, Method::Igs, s);
   CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
-                       "method = igs; model kind dh has no network to predict with or drop out of: use random, gsx, maxdet or bait",
+                       "method = igs; model kind dh has no network to predict with or drop out of: "
+                       "use random, gsx, maxdet or bait",
                        ConfigError);
   c = realistic_config(ModelKind::Hybrid, Method::Random, s);
   c.pose_counts = {10, 10};
   CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
-                       "pose_counts = 10; the counts must be >= 1 and strictly increasing", ConfigError);
+                       "pose_counts = 10; the counts must be >= 1 and strictly increasing",
+                       ConfigError);
   c.pose_counts = {10, 5000};
   CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
                        "pose_counts = 5000; more poses than the pool holds (2000)", ConfigError);
-  CHECK_THROWS_WITH_AS(model_kind_from_string("gp"), "unknown model kind 'gp' (valid: mlp, hybrid, dh)", ConfigError);
+  CHECK_THROWS_WITH_AS(model_kind_from_string("gp"),
+                       "unknown model kind 'gp' (valid: mlp, hybrid, dh)", ConfigError);
 }

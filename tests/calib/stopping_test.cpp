@@ -21,10 +21,11 @@ TEST_CASE("each stopping rule stops where a hand-computed example says it must")
   StoppingRules plateau;
   plateau.plateau_percent = 1.0;
   plateau.plateau_batches = 2;
-  CHECK(stopping_rule(plateau, 100, {10.0, 9.0}, 0) == "");               // not enough history
-  CHECK(stopping_rule(plateau, 100, {10.0, 9.0, 8.95}, 0) == "");         // (10 - 8.95)/10 = 10.5 %
-  CHECK(stopping_rule(plateau, 100, {10.0, 9.0, 8.95, 8.94}, 0) == "plateau");  // (9 - 8.94)/9 = 0.67 %
-  CHECK(stopping_rule(plateau, 100, {10.0, 9.0, 8.95, 9.5}, 0) == "plateau");   // got worse
+  CHECK(stopping_rule(plateau, 100, {10.0, 9.0}, 0) == "");        // not enough history
+  CHECK(stopping_rule(plateau, 100, {10.0, 9.0, 8.95}, 0) == "");  // (10 - 8.95)/10 = 10.5 %
+  CHECK(stopping_rule(plateau, 100, {10.0, 9.0, 8.95, 8.94}, 0) ==
+        "plateau");  // (9 - 8.94)/9 = 0.67 %
+  CHECK(stopping_rule(plateau, 100, {10.0, 9.0, 8.95, 9.5}, 0) == "plateau");  // got worse
 
   StoppingRules unc;
   unc.uncertainty_below = 0.3;
@@ -33,7 +34,9 @@ TEST_CASE("each stopping rule stops where a hand-computed example says it must")
 
   StoppingRules bad;
   bad.plateau_percent = 1;
-  CHECK_THROWS_WITH_AS(validate(bad), "plateau_percent and plateau_batches go together (both > 0, or both 0)", ConfigError);
+  CHECK_THROWS_WITH_AS(validate(bad),
+                       "plateau_percent and plateau_batches go together (both > 0, or both 0)",
+                       ConfigError);
 }
 
 TEST_CASE("a calibration stops at its pose budget and reports the rule and the true error") {

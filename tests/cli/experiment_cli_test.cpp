@@ -1,3 +1,4 @@
+#include <doctest/doctest.h>
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -6,8 +7,6 @@
 #include <chrono>
 #include <filesystem>
 #include <thread>
-
-#include <doctest/doctest.h>
 
 #include "alcal/io/cell_file.hpp"
 #include "alcal/io/experiment.hpp"
@@ -37,8 +36,10 @@ void check_cells_complete(const std::string& dir, bool allow_temporaries) {
     const bool temporary = name.find(".tmp.") != std::string::npos;
     CHECK((allow_temporaries || !temporary));
     if (temporary || name.ends_with(".timing.csv")) continue;
-    const alcal::CellStamp stamp{alcal::grid_identity(read_text(dir + "/grid.toml")), e.path().stem().string()};
-    const auto rows = alcal::parse_results(alcal::open_cell_file(read_text(e.path().string()), stamp, name), name);
+    const alcal::CellStamp stamp{alcal::grid_identity(read_text(dir + "/grid.toml")),
+                                 e.path().stem().string()};
+    const auto rows = alcal::parse_results(
+        alcal::open_cell_file(read_text(e.path().string()), stamp, name), name);
     CHECK(rows.size() == 3);  // iterations 0..2
   }
 }
@@ -46,8 +47,9 @@ void check_cells_complete(const std::string& dir, bool allow_temporaries) {
 
 TEST_CASE("alcal calibrate writes identical results for 1 and 2 threads, timings apart") {
   TempDir d("cli-calibrate");
-  const std::string args = "calibrate --method igs --batch 20 --iterations 2 --pool-size 300 --reps 2 --seed 4 "
-                           "--pretrain-samples 200 --pretrain-epochs 2 --train-epochs 2 ";
+  const std::string args =
+      "calibrate --method igs --batch 20 --iterations 2 --pool-size 300 --reps 2 --seed 4 "
+      "--pretrain-samples 200 --pretrain-epochs 2 --train-epochs 2 ";
   const auto a = run_cli(args + "--threads 1 --out " + d.file("a.csv"), "OMP_NUM_THREADS=1");
   REQUIRE(a.status == 0);
   REQUIRE(run_cli(args + "--threads 2 --out " + d.file("b.csv"), "OMP_NUM_THREADS=2").status == 0);
@@ -59,11 +61,14 @@ TEST_CASE("alcal calibrate writes identical results for 1 and 2 threads, timings
 TEST_CASE("sharded runs merge to the same bytes as one run, and reruns skip finished cells") {
   TempDir d("cli-shard");
   const std::string whole = run_to_summary(d.file("whole"));
-  REQUIRE(run_cli("experiment --config " + kGrid + " --out " + d.file("sharded") + " --shard 2/2").status == 0);
-  REQUIRE(run_cli("experiment --config " + kGrid + " --out " + d.file("sharded") + " --shard 1/2").status == 0);
+  REQUIRE(run_cli("experiment --config " + kGrid + " --out " + d.file("sharded") + " --shard 2/2")
+              .status == 0);
+  REQUIRE(run_cli("experiment --config " + kGrid + " --out " + d.file("sharded") + " --shard 1/2")
+              .status == 0);
   REQUIRE(run_cli("merge " + d.file("sharded")).status == 0);
   CHECK(read_text(d.file("sharded") + "/summary.csv") == whole);
-  CHECK(read_text(d.file("sharded") + "/results.csv") == read_text(d.file("whole") + "/results.csv"));
+  CHECK(read_text(d.file("sharded") + "/results.csv") ==
+        read_text(d.file("whole") + "/results.csv"));
   const auto rerun = run_cli("experiment --config " + kGrid + " --out " + d.file("whole"));
   CHECK(rerun.output.find("0 run now, 16 already finished") != std::string::npos);
   CHECK(read_text(d.file("whole") + "/summary.md").find("| gsx | 2 | 40 |") != std::string::npos);
@@ -81,7 +86,8 @@ TEST_CASE("an experiment killed with SIGKILL resumes to the summary of an uninte
       const int devnull = ::open("/dev/null", O_WRONLY);
       ::dup2(devnull, 1);
       ::dup2(devnull, 2);
-      ::execl(ALCAL_CLI_PATH, "alcal", "experiment", "--config", kGrid.c_str(), "--out", dir.c_str(), (char*)nullptr);
+      ::execl(ALCAL_CLI_PATH, "alcal", "experiment", "--config", kGrid.c_str(), "--out",
+              dir.c_str(), (char*)nullptr);
       ::_exit(127);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(150 + rand_r(&seed) % 500));
@@ -105,20 +111,38 @@ TEST_CASE("bad grids and options give errors naming the field, and write no resu
     CHECK(r.output.find(text) != std::string::npos);
     CHECK_FALSE(fs::exists(d.file("out") + "/cells"));
   };
-  const std::string ok = "methods = [\"gsx\"]\nmodes = [\"pool\"]\npools = [100]\n[[batch]]\nsize = 10\niterations = 2\n";
+  const std::string ok =
+      "methods = [\"gsx\"]\nmodes = [\"pool\"]\npools = [100]\n[[batch]]\nsize = 10\niterations = "
+      "2\n";
   fails("preset = \"fast\"\n" + ok, "g.toml:1: field 'preset': unknown preset 'fast'");
-  fails("methods = [\"best\"]\nmodes = [\"pool\"]\npools = [100]\n[[batch]]\nsize = 10\niterations = 2\n", "field 'methods': unknown method 'best'");
-  fails("methods = [\"gsx\"]\nmodes = [\"pool\"]\npools = [100]\n[[batch]]\nsize = 10\niterations = 0\n", "field 'iterations' = 0; must be >= 1");
-  fails("methods = [\"gsx\"]\nmodes = [\"pool\"]\npools = [100]\n[[batch]]\nsize = -3\niterations = 2\n", "field 'size' = -3; must be >= 1");
-  fails("methods = [\"gsx\"]\nmodes = [\"pool\"]\npools = [100]\n[[batch]]\nsize = 60\niterations = 2\n", "is larger than the pool of 100");
+  fails(
+      "methods = [\"best\"]\nmodes = [\"pool\"]\npools = [100]\n[[batch]]\nsize = 10\niterations = "
+      "2\n",
+      "field 'methods': unknown method 'best'");
+  fails(
+      "methods = [\"gsx\"]\nmodes = [\"pool\"]\npools = [100]\n[[batch]]\nsize = 10\niterations = "
+      "0\n",
+      "field 'iterations' = 0; must be >= 1");
+  fails(
+      "methods = [\"gsx\"]\nmodes = [\"pool\"]\npools = [100]\n[[batch]]\nsize = -3\niterations = "
+      "2\n",
+      "field 'size' = -3; must be >= 1");
+  fails(
+      "methods = [\"gsx\"]\nmodes = [\"pool\"]\npools = [100]\n[[batch]]\nsize = 60\niterations = "
+      "2\n",
+      "is larger than the pool of 100");
   fails(ok + "colour = 3\n", "unknown field 'colour'");
   fails("methods = [\"gsx\"\n", "g.toml:1:");
-  const auto r = run_cli("experiment --config " + kGrid + " --out " + d.file("o2") + " --shard 3/2");
+  const auto r =
+      run_cli("experiment --config " + kGrid + " --out " + d.file("o2") + " --shard 3/2");
   CHECK(r.status != 0);
   CHECK(r.output.find("--shard '3/2': need 1 <= i <= n") != std::string::npos);
-  const auto c = run_cli("calibrate --method gsx --batch 600 --iterations 2 --pool-size 1000 --out " + d.file("r.csv"));
+  const auto c =
+      run_cli("calibrate --method gsx --batch 600 --iterations 2 --pool-size 1000 --out " +
+              d.file("r.csv"));
   CHECK(c.status != 0);
-  CHECK(c.output.find("--batch = 600; batch x iterations (1200) is larger than the pool (1000)") != std::string::npos);
+  CHECK(c.output.find("--batch = 600; batch x iterations (1200) is larger than the pool (1000)") !=
+        std::string::npos);
   CHECK_FALSE(fs::exists(d.file("r.csv")));
   const auto z = run_cli("calibrate --iterations 0 --out " + d.file("r.csv"));
   CHECK(z.output.find("--iterations = 0; must be >= 1") != std::string::npos);
@@ -126,17 +150,22 @@ TEST_CASE("bad grids and options give errors naming the field, and write no resu
   CHECK(u.output.find("unknown preset 'best'") != std::string::npos);
 }
 
-TEST_CASE("alcal calibrate --scenario runs every model kind and names scenario and model in the results") {
+TEST_CASE(
+    "alcal calibrate --scenario runs every model kind and names scenario and model in the "
+    "results") {
   TempDir d("cli-scenario");
   const std::string scenario = alcal::test::data_path("scenarios/compliant.toml");
   for (const char* kind : {"mlp", "hybrid", "dh"}) {
     CAPTURE(kind);
     const std::string out = d.file(std::string(kind) + ".csv");
     const auto r = run_cli("calibrate --scenario " + scenario + " --model-kind " + kind +
-                           " --method random --pose-counts 10,30 --pool-size 300 --pretrain-samples 200 --pretrain-epochs 1 --train-steps 50"
-                           " --train-epochs 1 --out " + out);
+                           " --method random --pose-counts 10,30 --pool-size 300 "
+                           "--pretrain-samples 200 --pretrain-epochs 1 --train-steps 50"
+                           " --train-epochs 1 --out " +
+                           out);
     REQUIRE(r.status == 0);
-    CHECK(r.output.find("model " + std::string(kind) + ", scenario compliant") != std::string::npos);
+    CHECK(r.output.find("model " + std::string(kind) + ", scenario compliant") !=
+          std::string::npos);
     const auto rows = alcal::parse_results(read_text(out), out);
     REQUIRE(rows.size() == 3);
     CHECK(rows[2].key.scenario == "compliant");
@@ -148,19 +177,27 @@ TEST_CASE("alcal calibrate --scenario runs every model kind and names scenario a
 
 TEST_CASE("alcal calibrate rejects conflicting or unknown realistic-robot options") {
   TempDir d("cli-scenario-bad");
-  const std::string scenario = alcal::test::data_path("scenarios/compliant.toml"), out = d.file("r.csv");
+  const std::string scenario = alcal::test::data_path("scenarios/compliant.toml"),
+                    out = d.file("r.csv");
   using alcal::test::check_cli_fails;
-  check_cli_fails("calibrate --scenario " + scenario + " --noise-pos 1 --out " + out, "--noise-pos excludes --scenario", out);
-  check_cli_fails("calibrate --model-kind gp --out " + out, "unknown model kind 'gp' (valid: mlp, hybrid, dh)", out);
-  check_cli_fails("calibrate --model-kind dh --method mcd --out " + out, "--method = mcd; model kind dh has no network", out);
-  check_cli_fails("calibrate --pose-counts 20,10 --out " + out, "--pose-counts = 10; the counts must be >= 1 and strictly increasing", out);
-  check_cli_fails("calibrate --hybrid-base truth --out " + out, "--hybrid-base: unknown value 'truth'", out);
+  check_cli_fails("calibrate --scenario " + scenario + " --noise-pos 1 --out " + out,
+                  "--noise-pos excludes --scenario", out);
+  check_cli_fails("calibrate --model-kind gp --out " + out,
+                  "unknown model kind 'gp' (valid: mlp, hybrid, dh)", out);
+  check_cli_fails("calibrate --model-kind dh --method mcd --out " + out,
+                  "--method = mcd; model kind dh has no network", out);
+  check_cli_fails("calibrate --pose-counts 20,10 --out " + out,
+                  "--pose-counts = 10; the counts must be >= 1 and strictly increasing", out);
+  check_cli_fails("calibrate --hybrid-base truth --out " + out,
+                  "--hybrid-base: unknown value 'truth'", out);
   const std::string bad = d.file("bad.toml");
   alcal::test::write_text(bad, "[errors]\nbacklash = 1\n");
-  check_cli_fails("calibrate --scenario " + bad + " --out " + out, "bad.toml:2: [errors]: unknown field 'backlash'", out);
+  check_cli_fails("calibrate --scenario " + bad + " --out " + out,
+                  "bad.toml:2: [errors]: unknown field 'backlash'", out);
 }
 
-TEST_CASE("a scenario grid runs scenario x model-kind cells, resumes and merges per scenario and model") {
+TEST_CASE(
+    "a scenario grid runs scenario x model-kind cells, resumes and merges per scenario and model") {
   TempDir d("cli-realistic");
   const std::string grid = alcal::test::data_path("tiny_realistic_grid.toml");
   REQUIRE(run_cli("experiment --config " + grid + " --out " + d.file("a")).status == 0);
@@ -170,11 +207,16 @@ TEST_CASE("a scenario grid runs scenario x model-kind cells, resumes and merges 
   const std::string summary = read_text(d.file("a/summary.csv"));
   CHECK(summary.find(",compliant,hybrid\n") != std::string::npos);
   CHECK(summary.find(",compliant,dh\n") != std::string::npos);
-  CHECK(read_text(d.file("a/summary.md")).find("## scenario compliant, model dh, pool mode, pose-count schedule, pool 500") !=
+  CHECK(read_text(d.file("a/summary.md"))
+            .find("## scenario compliant, model dh, pool mode, pose-count schedule, pool 500") !=
         std::string::npos);
   // The same grid sharded in two gives the same bytes.
-  REQUIRE(run_cli("experiment --config " + grid + " --out " + d.file("b") + " --shard 1/2").status == 0);
-  REQUIRE(run_cli("experiment --config " + grid + " --out " + d.file("b") + " --shard 2/2").status == 0);
+  REQUIRE(
+      run_cli("experiment --config " + grid + " --out " + d.file("b") + " --shard 1/2").status ==
+      0);
+  REQUIRE(
+      run_cli("experiment --config " + grid + " --out " + d.file("b") + " --shard 2/2").status ==
+      0);
   REQUIRE(run_cli("merge " + d.file("b")).status == 0);
   CHECK(read_text(d.file("b/summary.csv")) == summary);
 }

@@ -37,19 +37,26 @@ TEST_CASE("alcal CLI rejects bad input with a message, non-zero exit and no outp
   alcal::test::write_text(d.file("empty.csv"), "");
   alcal::test::write_text(d.file("noheader.csv"), "0,10,0,20,0,-10,0\n");
   alcal::test::write_text(d.file("bad.toml"), "[[link]]\na = 1\n");
-  check_cli_fails("fk --in " + d.file("nan.csv") + " --out " + out, "nan.csv:2:4: column 'q3': not a finite number", out);
-  check_cli_fails("fk --in " + d.file("short.csv") + " --out " + out, "short.csv:2: expected 7 columns, found 3", out);
-  check_cli_fails("fk --in " + d.file("limits.csv") + " --out " + out, "limits.csv:2:7: column 'q6': angle 50 deg outside", out);
+  check_cli_fails("fk --in " + d.file("nan.csv") + " --out " + out,
+                  "nan.csv:2:4: column 'q3': not a finite number", out);
+  check_cli_fails("fk --in " + d.file("short.csv") + " --out " + out,
+                  "short.csv:2: expected 7 columns, found 3", out);
+  check_cli_fails("fk --in " + d.file("limits.csv") + " --out " + out,
+                  "limits.csv:2:7: column 'q6': angle 50 deg outside", out);
   check_cli_fails("fk --in " + d.file("empty.csv") + " --out " + out, "empty.csv: empty file", out);
-  check_cli_fails("fk --in " + d.file("noheader.csv") + " --out " + out, "noheader.csv:1:1: missing header row", out);
-  check_cli_fails("fk --robot " + d.file("bad.toml") + " --in " + d.file("nan.csv") + " --out " + out,
-              "bad.toml:1: link 0: missing field 'd'", out);
-  check_cli_fails("fk --in " + d.file("missing.csv") + " --out " + out, "--in: File does not exist", out);
+  check_cli_fails("fk --in " + d.file("noheader.csv") + " --out " + out,
+                  "noheader.csv:1:1: missing header row", out);
+  check_cli_fails(
+      "fk --robot " + d.file("bad.toml") + " --in " + d.file("nan.csv") + " --out " + out,
+      "bad.toml:1: link 0: missing field 'd'", out);
+  check_cli_fails("fk --in " + d.file("missing.csv") + " --out " + out, "--in: File does not exist",
+                  out);
   check_cli_fails("sample --n 10 --seed 1 --bogus --out " + out, "--bogus", out);
   check_cli_fails("sample --n -5 --seed 1 --out " + out, "--n", out);
   check_cli_fails("sample --n 5 --seed 1 --noise-pos 1 --out " + out, "need --label", out);
   check_cli_fails("perturb --seed 1 --sigma-a -1 --out " + out, "--sigma-a", out);
-  check_cli_fails("sample --n 5 --seed 1 --out /nonexistent-dir/x.csv", "/nonexistent-dir/x.csv: cannot create", out);
+  check_cli_fails("sample --n 5 --seed 1 --out /nonexistent-dir/x.csv",
+                  "/nonexistent-dir/x.csv: cannot create", out);
   CHECK(run_cli("fk --in " + d.file("limits.csv") + " --clamp --out " + out).status == 0);
   CHECK(std::filesystem::exists(out));
 }
@@ -64,58 +71,83 @@ TEST_CASE("every subcommand has --help") {
 
 TEST_CASE("alcal perturb writes a robot that sample --true-robot uses") {
   TempDir d("cli-perturb");
-  REQUIRE(run_cli("perturb --seed 4 --sigma-a 1 --sigma-offset 0.5 --out " + d.file("true.toml")).status == 0);
-  REQUIRE(run_cli("sample --n 5 --seed 1 --label --true-robot " + d.file("true.toml") + " --out " + d.file("t.csv")).status == 0);
+  REQUIRE(run_cli("perturb --seed 4 --sigma-a 1 --sigma-offset 0.5 --out " + d.file("true.toml"))
+              .status == 0);
+  REQUIRE(run_cli("sample --n 5 --seed 1 --label --true-robot " + d.file("true.toml") + " --out " +
+                  d.file("t.csv"))
+              .status == 0);
   REQUIRE(run_cli("sample --n 5 --seed 1 --label --out " + d.file("n.csv")).status == 0);
   CHECK(alcal::test::read_text(d.file("t.csv")) != alcal::test::read_text(d.file("n.csv")));
 }
 
 TEST_CASE("alcal identify recovers a perturbed robot and train --hybrid builds on it") {
   TempDir d("cli-identify");
-  REQUIRE(run_cli("perturb --seed 5 --sigma-a 1 --sigma-d 1 --sigma-alpha 0.5 --sigma-offset 0.5 --out " + d.file("t.toml")).status == 0);
-  REQUIRE(run_cli("sample --n 80 --seed 1 --label --true-robot " + d.file("t.toml") + " --out " + d.file("m.csv")).status == 0);
+  REQUIRE(
+      run_cli(
+          "perturb --seed 5 --sigma-a 1 --sigma-d 1 --sigma-alpha 0.5 --sigma-offset 0.5 --out " +
+          d.file("t.toml"))
+          .status == 0);
+  REQUIRE(run_cli("sample --n 80 --seed 1 --label --true-robot " + d.file("t.toml") + " --out " +
+                  d.file("m.csv"))
+              .status == 0);
   const auto r = run_cli("identify --labeled " + d.file("m.csv") + " --out " + d.file("id.toml"));
   REQUIRE(r.status == 0);
-  CHECK(r.output.find("identified 32 of 40 DH parameters (rank) from 80 poses") != std::string::npos);
+  CHECK(r.output.find("identified 32 of 40 DH parameters (rank) from 80 poses") !=
+        std::string::npos);
   // On fresh configurations the identified robot's poses are the true robot's.
   REQUIRE(run_cli("sample --n 200 --seed 2 --out " + d.file("q.csv")).status == 0);
-  REQUIRE(run_cli("fk --robot " + d.file("t.toml") + " --in " + d.file("q.csv") + " --out " + d.file("true.csv")).status == 0);
-  REQUIRE(run_cli("fk --robot " + d.file("id.toml") + " --in " + d.file("q.csv") + " --out " + d.file("id.csv")).status == 0);
-  const auto truth = alcal::read_csv(d.file("true.csv")), identified = alcal::read_csv(d.file("id.csv"));
+  REQUIRE(run_cli("fk --robot " + d.file("t.toml") + " --in " + d.file("q.csv") + " --out " +
+                  d.file("true.csv"))
+              .status == 0);
+  REQUIRE(run_cli("fk --robot " + d.file("id.toml") + " --in " + d.file("q.csv") + " --out " +
+                  d.file("id.csv"))
+              .status == 0);
+  const auto truth = alcal::read_csv(d.file("true.csv")),
+             identified = alcal::read_csv(d.file("id.csv"));
   CHECK((truth.values - identified.values).cwiseAbs().maxCoeff() < 1e-6);
   // A hybrid model on the identified robot: nothing left to correct, so it stays accurate.
-  REQUIRE(run_cli("train --labeled " + d.file("m.csv") + " --hybrid " + d.file("id.toml") + " --epochs 20 --seed 3 --out " +
-                  d.file("h.alm")).status == 0);
+  REQUIRE(run_cli("train --labeled " + d.file("m.csv") + " --hybrid " + d.file("id.toml") +
+                  " --epochs 20 --seed 3 --out " + d.file("h.alm"))
+              .status == 0);
   const auto e = run_cli("eval --model " + d.file("h.alm") + " --test " + d.file("true.csv"));
   REQUIRE(e.status == 0);
   const double position = std::stod(e.output.substr(e.output.find("\n200,") + 5));
   CHECK(position < 0.05);
-  check_cli_fails("train --labeled " + d.file("m.csv") + " --hybrid " + d.file("id.toml") + " --model " + d.file("h.alm") +
-                      " --seed 1 --out " + d.file("x.alm"),
+  check_cli_fails("train --labeled " + d.file("m.csv") + " --hybrid " + d.file("id.toml") +
+                      " --model " + d.file("h.alm") + " --seed 1 --out " + d.file("x.alm"),
                   "--model excludes --hybrid", d.file("x.alm"));
-  check_cli_fails("identify --labeled " + d.file("q.csv") + " --out " + d.file("x.toml"), "q.csv", d.file("x.toml"));
+  check_cli_fails("identify --labeled " + d.file("q.csv") + " --out " + d.file("x.toml"), "q.csv",
+                  d.file("x.toml"));
 }
 
 TEST_CASE("alcal sample --scenario labels with the scenario's true robot and noise") {
   TempDir d("cli-sample-scenario");
   const std::string scenario = alcal::test::data_path("scenarios/compliant.toml");
-  REQUIRE(run_cli("sample --n 150 --seed 4 --label --scenario " + scenario + " --out " + d.file("a.csv")).status == 0);
-  REQUIRE(run_cli("sample --n 150 --seed 4 --label --scenario " + scenario + " --out " + d.file("b.csv")).status == 0);
+  REQUIRE(run_cli("sample --n 150 --seed 4 --label --scenario " + scenario + " --out " +
+                  d.file("a.csv"))
+              .status == 0);
+  REQUIRE(run_cli("sample --n 150 --seed 4 --label --scenario " + scenario + " --out " +
+                  d.file("b.csv"))
+              .status == 0);
   CHECK(alcal::test::read_text(d.file("a.csv")) == alcal::test::read_text(d.file("b.csv")));
   // The nominal robot is centimetres off; DH identification leaves the compliance and
   // encoder errors (well above the 0.1 mm noise).
   REQUIRE(run_cli("sample --n 150 --seed 4 --label --out " + d.file("nominal.csv")).status == 0);
   const auto a = alcal::read_csv(d.file("a.csv")), nominal = alcal::read_csv(d.file("nominal.csv"));
-  CHECK((a.values.topRows(7) - nominal.values.topRows(7)).cwiseAbs().maxCoeff() < 1e-9);  // same configurations
-  CHECK((a.values.middleRows(7, 3) - nominal.values.middleRows(7, 3)).colwise().norm().mean() > 5.0);
+  CHECK((a.values.topRows(7) - nominal.values.topRows(7)).cwiseAbs().maxCoeff() <
+        1e-9);  // same configurations
+  CHECK((a.values.middleRows(7, 3) - nominal.values.middleRows(7, 3)).colwise().norm().mean() >
+        5.0);
   const auto r = run_cli("identify --labeled " + d.file("a.csv") + " --out " + d.file("id.toml"));
   REQUIRE(r.status == 0);
   const auto after = r.output.find("after");
   REQUIRE(after != std::string::npos);
   const double residual = std::stod(r.output.substr(r.output.rfind(", ", after) + 2));
   CHECK(residual > 0.3);
-  check_cli_fails("sample --n 5 --seed 1 --scenario " + scenario + " --out " + d.file("x.csv"), "need --label", d.file("x.csv"));
-  check_cli_fails("sample --n 5 --seed 1 --label --scenario " + scenario + " --noise-pos 1 --out " + d.file("x.csv"),
+  check_cli_fails("sample --n 5 --seed 1 --scenario " + scenario + " --out " + d.file("x.csv"),
+                  "need --label", d.file("x.csv"));
+  check_cli_fails("sample --n 5 --seed 1 --label --scenario " + scenario + " --noise-pos 1 --out " +
+                      d.file("x.csv"),
                   "--noise-pos excludes --scenario", d.file("x.csv"));
 }
 

@@ -1,6 +1,6 @@
-#include <filesystem>
-
 #include <doctest/doctest.h>
+
+#include <filesystem>
 
 #include "test_support.hpp"
 
@@ -8,7 +8,8 @@ using alcal::test::read_text;
 using alcal::test::run_cli;
 using alcal::test::TempDir;
 
-TEST_CASE("alcal train gives identical model bytes for 1 and 2 OpenMP threads and eval reports errors") {
+TEST_CASE(
+    "alcal train gives identical model bytes for 1 and 2 OpenMP threads and eval reports errors") {
   TempDir d("cli-train");
   REQUIRE(run_cli("sample --n 400 --seed 1 --label --out " + d.file("train.csv")).status == 0);
   REQUIRE(run_cli("sample --n 200 --seed 2 --label --out " + d.file("test.csv")).status == 0);
@@ -18,13 +19,16 @@ TEST_CASE("alcal train gives identical model bytes for 1 and 2 OpenMP threads an
   CHECK(read_text(d.file("m1.alm")) == read_text(d.file("m2.alm")));
   // Continue training from the model (calibration settings).
   REQUIRE(run_cli("train --labeled " + d.file("train.csv") + " --model " + d.file("m1.alm") +
-                  " --epochs 2 --seed 4 --out " + d.file("m3.alm")).status == 0);
+                  " --epochs 2 --seed 4 --out " + d.file("m3.alm"))
+              .status == 0);
   CHECK(read_text(d.file("m3.alm")) != read_text(d.file("m1.alm")));
   const auto e = run_cli("eval --model " + d.file("m3.alm") + " --test " + d.file("test.csv"));
   CHECK(e.status == 0);
   CHECK(e.output.find("samples,position_mm,angular_rad,geodesic_deg\n200,") != std::string::npos);
-  const auto p1 = run_cli("predict --model " + d.file("m3.alm") + " --in " + d.file("test.csv") + " --threads 1");
-  const auto p2 = run_cli("predict --model " + d.file("m3.alm") + " --in " + d.file("test.csv") + " --threads 2");
+  const auto p1 = run_cli("predict --model " + d.file("m3.alm") + " --in " + d.file("test.csv") +
+                          " --threads 1");
+  const auto p2 = run_cli("predict --model " + d.file("m3.alm") + " --in " + d.file("test.csv") +
+                          " --threads 2");
   CHECK(p1.status == 0);
   CHECK(p1.output == p2.output);
 }
@@ -35,13 +39,20 @@ TEST_CASE("alcal train, predict and eval reject bad input without writing output
   REQUIRE(run_cli("sample --n 20 --seed 1 --label --out " + d.file("labeled.csv")).status == 0);
   alcal::test::write_text(d.file("trunc.alm"), "ALCALMLP\x01");
   const std::string out = d.file("m.alm");
-  auto fails = [&](const std::string& args, const std::string& text) { alcal::test::check_cli_fails(args, text, out); };
-  fails("train --labeled " + d.file("unlabeled.csv") + " --seed 1 --out " + out, "a labeled set needs the 14 columns");
+  auto fails = [&](const std::string& args, const std::string& text) {
+    alcal::test::check_cli_fails(args, text, out);
+  };
+  fails("train --labeled " + d.file("unlabeled.csv") + " --seed 1 --out " + out,
+        "a labeled set needs the 14 columns");
   fails("train --labeled " + d.file("labeled.csv") + " --preset fancy --seed 1 --out " + out,
         "unknown preset 'fancy' (valid: thesis, thesis-as-reported, default)");
-  fails("train --labeled " + d.file("labeled.csv") + " --model " + d.file("trunc.alm") + " --seed 1 --out " + out,
+  fails("train --labeled " + d.file("labeled.csv") + " --model " + d.file("trunc.alm") +
+            " --seed 1 --out " + out,
         "trunc.alm: truncated file");
   fails("train --labeled " + d.file("labeled.csv") + " --seed 1 --lr -1 --out " + out, "--lr");
-  fails("predict --model " + d.file("trunc.alm") + " --in " + d.file("unlabeled.csv") + " --out " + out, "truncated file");
-  fails("eval --model " + d.file("trunc.alm") + " --test " + d.file("labeled.csv"), "truncated file");
+  fails("predict --model " + d.file("trunc.alm") + " --in " + d.file("unlabeled.csv") + " --out " +
+            out,
+        "truncated file");
+  fails("eval --model " + d.file("trunc.alm") + " --test " + d.file("labeled.csv"),
+        "truncated file");
 }

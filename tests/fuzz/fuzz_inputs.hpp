@@ -25,7 +25,8 @@ inline bool csv_input(const std::string& text) {
     for (bool clamp : {false, true}) {
       try {
         const Dataset d = parse_dataset(text, "fuzz.csv", robot, {labels, clamp});
-        if (d.Q.rows() != robot.dof() || (labels && !d.labeled()) || !d.Q.allFinite()) __builtin_trap();
+        if (d.Q.rows() != robot.dof() || (labels && !d.labeled()) || !d.Q.allFinite())
+          __builtin_trap();
         any = true;
       } catch (const FileError&) {
       }
@@ -49,9 +50,10 @@ inline bool grid_input(const std::string& text) {
   try {
     const ExperimentGrid g = parse_grid(text, "fuzz.toml");
     // Bound the enumeration: a grid may legitimately name very many cells.
-    if (double(g.methods.size()) * double(g.modes.size()) * double(g.batches.size()) * double(g.repetitions) *
-            double(std::max<std::size_t>(1, g.pools.size())) * double(std::max<std::size_t>(1, g.scenarios.size())) *
-            double(g.model_kinds.size()) < 1e5)
+    if (double(g.methods.size()) * double(g.modes.size()) * double(g.batches.size()) *
+            double(g.repetitions) * double(std::max<std::size_t>(1, g.pools.size())) *
+            double(std::max<std::size_t>(1, g.scenarios.size())) * double(g.model_kinds.size()) <
+        1e5)
       (void)grid_cells(g);
     return true;
   } catch (const ConfigError&) {
@@ -86,7 +88,8 @@ inline bool model_input(const std::string& bytes) {
 // A cell file of the stamp below: sealed, and its table a results table.
 inline bool cell_input(const std::string& bytes) {
   try {
-    const std::string table = open_cell_file(bytes, {"00000000000000aa", "gsx_pool_b20_p300_r0", "fuzz"}, "fuzz.csv");
+    const std::string table =
+        open_cell_file(bytes, {"00000000000000aa", "gsx_pool_b20_p300_r0", "fuzz"}, "fuzz.csv");
     (void)parse_results(table, "fuzz.csv");
     return true;
   } catch (const FileError&) {

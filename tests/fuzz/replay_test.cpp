@@ -1,8 +1,8 @@
 // Replays the fuzz corpora and every minimized crash input (tests/fuzz/regressions/)
 // through the readers in the normal (and sanitized) test suite.
-#include <filesystem>
-
 #include <doctest/doctest.h>
+
+#include <filesystem>
 
 #include "fuzz_inputs.hpp"
 #include "test_support.hpp"
@@ -17,7 +17,8 @@ int replay(const std::string& target, bool (*input)(const std::string&)) {
     if (!fs::exists(dir)) continue;
     for (const auto& e : fs::directory_iterator(dir)) {
       CAPTURE(e.path().string());
-      parsed += input(alcal::test::read_text(e.path().string()));  // must not crash or throw anything else
+      parsed += input(
+          alcal::test::read_text(e.path().string()));  // must not crash or throw anything else
     }
   }
   return parsed;

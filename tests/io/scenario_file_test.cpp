@@ -1,8 +1,9 @@
+#include "alcal/io/scenario_file.hpp"
+
 #include <doctest/doctest.h>
 
 #include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
-#include "alcal/io/scenario_file.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "test_support.hpp"
 
@@ -44,11 +45,13 @@ TEST_CASE("the shipped scenarios load and name their robot in one place") {
   const Eigen::MatrixXd pc = c.true_robot().poses(up), pb = b.true_robot().poses(up);
   CHECK((pc - pb).topRows(3).cwiseAbs().maxCoeff() > 1e-6);
   Eigen::MatrixXd down = up.rowwise().reverse();
-  CHECK((b.true_robot().poses(down).col(2) - pb.col(0)).norm() > 1e-6);  // the same command, reached downwards
+  CHECK((b.true_robot().poses(down).col(2) - pb.col(0)).norm() >
+        1e-6);  // the same command, reached downwards
 }
 
 TEST_CASE("a scenario's robot path is relative to the scenario file") {
-  const Scenario s = parse_scenario("robot = \"icub_right_arm_root.toml\"\n", "s.toml", ALCAL_DATA_DIR);
+  const Scenario s =
+      parse_scenario("robot = \"icub_right_arm_root.toml\"\n", "s.toml", ALCAL_DATA_DIR);
   CHECK(s.nominal.name() == "icub_right_arm_root");
   CHECK(s.name == "s");
   CHECK(error_of("robot = \"missing.toml\"\n").rfind("s.toml:1: field 'robot': ", 0) == 0);
@@ -56,16 +59,24 @@ TEST_CASE("a scenario's robot path is relative to the scenario file") {
 
 TEST_CASE("scenario file errors name the file, line and field") {
   CHECK(error_of("seeds = 3\n") == "s.toml:1: unknown field 'seeds'");
-  CHECK(error_of("[perturbation]\na_mm = -1\n") == "s.toml:2: field 'a_mm' must be finite and >= 0");
+  CHECK(error_of("[perturbation]\na_mm = -1\n") ==
+        "s.toml:2: field 'a_mm' must be finite and >= 0");
   CHECK(error_of("[errors]\ncompliance = 1\n") == "s.toml:2: [errors]: unknown field 'compliance'");
-  CHECK(error_of("[errors]\nlink_mass_kg = [1, 2]\n") == "s.toml:2: field 'link_mass_kg' has 2 values; the robot has 10 links");
-  CHECK(error_of("[errors]\ngravity = [0, 0]\n") == "s.toml:2: field 'gravity' must be an array of 3 numbers [m/s^2]");
-  CHECK(error_of("[errors]\nencoder_harmonics = 0\n") == "s.toml:2: field 'encoder_harmonics' = 0; must be >= 1");
+  CHECK(error_of("[errors]\nlink_mass_kg = [1, 2]\n") ==
+        "s.toml:2: field 'link_mass_kg' has 2 values; the robot has 10 links");
+  CHECK(error_of("[errors]\ngravity = [0, 0]\n") ==
+        "s.toml:2: field 'gravity' must be an array of 3 numbers [m/s^2]");
+  CHECK(error_of("[errors]\nencoder_harmonics = 0\n") ==
+        "s.toml:2: field 'encoder_harmonics' = 0; must be >= 1");
   CHECK(error_of("noise = 3\n") == "s.toml:1: 'noise' must be a table");
-  CHECK(error_of("[noise]\nposition_mm = \"x\"\n") == "s.toml:2: field 'position_mm' must be a number");
+  CHECK(error_of("[noise]\nposition_mm = \"x\"\n") ==
+        "s.toml:2: field 'position_mm' must be a number");
   CHECK(error_of("seed = ").rfind("s.toml:1:", 0) == 0);
   // An integer with no exact double (fuzzer find) is still a number.
   CHECK(error_of("[errors]\ncompliance_deg_per_nm = 2222222222222222222\n") == "no error");
-  CHECK_THROWS_WITH_AS(parse_scenario("[errors]\ncompliance_deg_per_nm = 2222222222222222222\n", "s.toml", ".").true_robot(),
-                       doctest::Contains("compliance_deg_per_nm = 2222222222222222336.000000; must be <= 10"), ConfigError);
+  CHECK_THROWS_WITH_AS(
+      parse_scenario("[errors]\ncompliance_deg_per_nm = 2222222222222222222\n", "s.toml", ".")
+          .true_robot(),
+      doctest::Contains("compliance_deg_per_nm = 2222222222222222336.000000; must be <= 10"),
+      ConfigError);
 }

@@ -48,7 +48,8 @@ TEST_CASE("the origin-link pose Jacobian matches central differences of the loca
   const UrdfRobot robot =
       load_urdf(test::data_path("franka_panda.urdf"), {"panda_link0", "panda_leftfinger"});
   const auto params = identified_parameters(robot.chain, {});
-  CHECK(params.size() == 8 * 7);  // 8 joints (one prismatic), 7 each; no fixed joint after the finger
+  CHECK(params.size() ==
+        8 * 7);  // 8 joints (one prismatic), 7 each; no fixed joint after the finger
   Rng rng(4);
   const Eigen::MatrixXd Q = sample_configurations(robot.chain, 4, rng);
   const double h = 1e-6;

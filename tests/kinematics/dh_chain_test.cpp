@@ -1,6 +1,6 @@
-#include <cmath>
-
 #include <doctest/doctest.h>
+
+#include <cmath>
 
 #include "alcal/io/csv.hpp"
 #include "alcal/io/robot_file.hpp"
@@ -22,7 +22,8 @@ PoseDistance max_distance(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
   PoseDistance d;
   for (Eigen::Index c = 0; c < A.cols(); ++c) {
     d.position_mm = std::max(d.position_mm, (A.col(c).head<3>() - B.col(c).head<3>()).norm());
-    d.rotation = std::max(d.rotation, 1 - std::abs(A.col(c).tail<4>().dot(B.col(c).tail<4>().normalized())));
+    d.rotation =
+        std::max(d.rotation, 1 - std::abs(A.col(c).tail<4>().dot(B.col(c).tail<4>().normalized())));
   }
   return d;
 }
@@ -55,7 +56,8 @@ TEST_CASE("iCub root-frame FK agrees with orocos-kdl on 2000 random configuratio
 // The stored poses carry KDL's reference to the builds without KDL (ARM under QEMU).
 TEST_CASE("iCub FK equals orocos-kdl's poses stored in data/reference/icub_fk_kdl.csv") {
   const DhChain robot = load_robot(test::data_path("icub_right_arm.toml"));
-  const Dataset d = read_dataset(test::data_path(kStoredReference), robot, {.require_labels = true});
+  const Dataset d =
+      read_dataset(test::data_path(kStoredReference), robot, {.require_labels = true});
   REQUIRE(d.size() == 200);
   const PoseDistance e = max_distance(robot.forward_batch(d.Q), d.Y);
   CHECK(e.position_mm <= 1e-9);
@@ -63,9 +65,12 @@ TEST_CASE("iCub FK equals orocos-kdl's poses stored in data/reference/icub_fk_kd
 }
 
 #ifdef ALCAL_HAVE_KDL
-TEST_CASE("the poses stored in data/reference/icub_fk_kdl.csv are orocos-kdl's (tools/make-fk-reference)") {
+TEST_CASE(
+    "the poses stored in data/reference/icub_fk_kdl.csv are orocos-kdl's "
+    "(tools/make-fk-reference)") {
   const DhChain robot = load_robot(test::data_path("icub_right_arm.toml"));
-  const Dataset d = read_dataset(test::data_path(kStoredReference), robot, {.require_labels = true});
+  const Dataset d =
+      read_dataset(test::data_path(kStoredReference), robot, {.require_labels = true});
   Eigen::MatrixXd K;
   REQUIRE(test::kdl_poses(robot, d.Q, K));
   // The file keeps the angles in degrees: read back, they differ from KDL's inputs in
@@ -111,7 +116,8 @@ TEST_CASE("a planar two-link arm matches the closed form") {
     const Pose T = c.forward(q);
     CHECK(std::abs(T.t.x() - (300 * std::cos(q[0]) + 200 * std::cos(q[0] + q[1]))) < 1e-10);
     CHECK(std::abs(T.t.y() - (300 * std::sin(q[0]) + 200 * std::sin(q[0] + q[1]))) < 1e-10);
-    CHECK(std::abs(std::atan2(T.R(1, 0), T.R(0, 0)) - std::remainder(q[0] + q[1], 2 * kPi)) < 1e-12);
+    CHECK(std::abs(std::atan2(T.R(1, 0), T.R(0, 0)) - std::remainder(q[0] + q[1], 2 * kPi)) <
+          1e-12);
   }
 }
 

@@ -1,9 +1,10 @@
-#include <cmath>
+#include "alcal/kinematics/dh_identification.hpp"
 
 #include <doctest/doctest.h>
 
+#include <cmath>
+
 #include "alcal/io/robot_file.hpp"
-#include "alcal/kinematics/dh_identification.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/kinematics/true_robot.hpp"
 
@@ -60,7 +61,8 @@ TEST_CASE("the analytic DH pose Jacobian matches central differences") {
 TEST_CASE("DH identification recovers a perturbed robot exactly from noise-free poses") {
   const DhChain nominal = default_robot();
   Rng rng(3);
-  const DhChain truth = perturb(nominal, {.a_mm = 1, .d_mm = 1, .alpha_deg = 0.5, .offset_deg = 0.5}, rng);
+  const DhChain truth =
+      perturb(nominal, {.a_mm = 1, .d_mm = 1, .alpha_deg = 0.5, .offset_deg = 0.5}, rng);
   const Eigen::MatrixXd Q = sample_configurations(nominal, 100, rng);
   const Eigen::MatrixXd Y = measure_batch(truth, Q, {}, rng);
   const auto before = pose_gap(nominal, truth, 11);
@@ -68,8 +70,9 @@ TEST_CASE("DH identification recovers a perturbed robot exactly from noise-free 
   o.include_fixed_links = true;  // the true robot's torso links are perturbed too
   const IdentificationResult r = identify_dh(nominal, Q, Y, o);
   const auto after = pose_gap(r.chain, truth, 11);
-  MESSAGE("rank " << r.rank << " of " << r.parameters << ", " << r.iterations << " iterations; max error "
-                  << before.first << " mm -> " << after.first << " mm");
+  MESSAGE("rank " << r.rank << " of " << r.parameters << ", " << r.iterations
+                  << " iterations; max error " << before.first << " mm -> " << after.first
+                  << " mm");
   CHECK(before.first > 1.0);
   CHECK(after.first < 1e-6);
   CHECK(after.second < 1e-9);
@@ -80,7 +83,8 @@ TEST_CASE("DH identification recovers a perturbed robot exactly from noise-free 
 TEST_CASE("with measurement noise the identified robot improves as the number of poses grows") {
   const DhChain nominal = default_robot();
   Rng rng(5);
-  const DhChain truth = perturb(nominal, {.a_mm = 1, .d_mm = 1, .alpha_deg = 0.5, .offset_deg = 0.5}, rng);
+  const DhChain truth =
+      perturb(nominal, {.a_mm = 1, .d_mm = 1, .alpha_deg = 0.5, .offset_deg = 0.5}, rng);
   const MeasurementNoise noise{0.5, 0.05};
   double previous = 1e9;
   for (Eigen::Index n : {15, 60, 240}) {

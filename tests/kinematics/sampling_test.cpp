@@ -1,10 +1,11 @@
-#include <cmath>
+#include "alcal/kinematics/sampling.hpp"
 
 #include <doctest/doctest.h>
 
+#include <cmath>
+
 #include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
-#include "alcal/kinematics/sampling.hpp"
 #include "alcal/kinematics/true_robot.hpp"
 
 using namespace alcal;
@@ -36,18 +37,21 @@ TEST_CASE("the same seed gives the same configurations, another seed others") {
   CHECK(A != sample_configurations(c, 1000, d));
 }
 
-TEST_CASE("perturbation with zero sigmas is the nominal robot and measurement noise has its sigma") {
+TEST_CASE(
+    "perturbation with zero sigmas is the nominal robot and measurement noise has its sigma") {
   const DhChain c = default_robot();
   Rng rng(1);
   const DhChain same = perturb(c, {}, rng);
   const double q[7] = {-0.5, 1.0, 0.3, 1.2, 0.1, -0.6, 0.2};
   CHECK(same.forward(q).t == c.forward(q).t);
-  const DhChain other = perturb(c, {.a_mm = 1, .d_mm = 1, .alpha_deg = 0.5, .offset_deg = 0.5}, rng);
+  const DhChain other =
+      perturb(c, {.a_mm = 1, .d_mm = 1, .alpha_deg = 0.5, .offset_deg = 0.5}, rng);
   CHECK((other.forward(q).t - c.forward(q).t).norm() > 0.1);
   MeasurementNoise noise{.position_mm = 2.0, .rotation_deg = 0};
   double sum2 = 0;
   const int n = 20000;
-  for (int i = 0; i < n; ++i) sum2 += (measure(c, q, noise, rng).head<3>() - c.forward(q).t).squaredNorm();
+  for (int i = 0; i < n; ++i)
+    sum2 += (measure(c, q, noise, rng).head<3>() - c.forward(q).t).squaredNorm();
   CHECK(std::sqrt(sum2 / (3 * n)) == doctest::Approx(2.0).epsilon(0.03));
   CHECK_THROWS_AS(validate(MeasurementNoise{-1, 0}), ConfigError);
 }

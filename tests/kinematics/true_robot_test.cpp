@@ -1,12 +1,13 @@
-#include <cmath>
+#include "alcal/kinematics/true_robot.hpp"
 
 #include <doctest/doctest.h>
+
+#include <cmath>
 
 #include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/kinematics/dh_identification.hpp"
 #include "alcal/kinematics/sampling.hpp"
-#include "alcal/kinematics/true_robot.hpp"
 
 using namespace alcal;
 
@@ -47,7 +48,8 @@ TEST_CASE("load torques are the derivative of the gravity potential (finite diff
     FkWorkspace ws(robot);
     robot.forward_frames(q.data(), ws);
     double w = 0;
-    for (int k = 0; k < robot.num_links(); ++k) w += e.link_mass_kg[std::size_t(k)] * e.gravity.dot(ws.frames[std::size_t(k + 1)].t * 1e-3);
+    for (int k = 0; k < robot.num_links(); ++k)
+      w += e.link_mass_kg[std::size_t(k)] * e.gravity.dot(ws.frames[std::size_t(k + 1)].t * 1e-3);
     return w;
   };
   Rng rng(4);
@@ -74,7 +76,8 @@ TEST_CASE("compliance deflects each joint by c times its load torque") {
   for (Eigen::Index n = 0; n < Q.cols(); ++n) {
     const Eigen::VectorXd q = Q.col(n);
     const Eigen::VectorXd deflection = truth.actual_angles(q.data(), state) - q;
-    CHECK((deflection - e.compliance_deg_per_nm * kDeg * truth.load_torques(q.data())).norm() < 1e-15);
+    CHECK((deflection - e.compliance_deg_per_nm * kDeg * truth.load_torques(q.data())).norm() <
+          1e-15);
     largest = std::max(largest, deflection.cwiseAbs().maxCoeff());
   }
   CHECK(largest > 0.05 * kDeg);  // the default masses load the shoulder noticeably
@@ -110,7 +113,8 @@ TEST_CASE("backlash: the same command reached from below and from above differs 
   truth.move_to(low.data(), from_below);
   truth.move_to(high.data(), from_above);
   const Pose a = truth.move_to(mid.data(), from_below), b = truth.move_to(mid.data(), from_above);
-  const Eigen::VectorXd gap = truth.actual_angles(mid.data(), from_below) - truth.actual_angles(mid.data(), from_above);
+  const Eigen::VectorXd gap =
+      truth.actual_angles(mid.data(), from_below) - truth.actual_angles(mid.data(), from_above);
   for (int j = 0; j < robot.dof(); ++j) {
     CHECK(gap[j] >= 0.5 * 0.2 * kDeg);
     CHECK(gap[j] <= 1.5 * 0.2 * kDeg);
@@ -149,11 +153,13 @@ TEST_CASE("non-geometric error settings are validated") {
   const DhChain nominal = default_robot();
   NonGeometricErrors e;
   e.link_mass_kg = {1.0, 2.0};
-  CHECK_THROWS_WITH_AS(TrueRobot(nominal, e, Rng(1)), "link_mass_kg has 2 values; the robot has 10 links", ConfigError);
+  CHECK_THROWS_WITH_AS(TrueRobot(nominal, e, Rng(1)),
+                       "link_mass_kg has 2 values; the robot has 10 links", ConfigError);
   e = {};
   e.compliance_deg_per_nm = -1;
   CHECK_THROWS_AS(TrueRobot(nominal, e, Rng(1)), ConfigError);
   e = {};
   e.encoder_harmonics = 0;
-  CHECK_THROWS_WITH_AS(TrueRobot(nominal, e, Rng(1)), "encoder_harmonics = 0; must be in [1, 16]", ConfigError);
+  CHECK_THROWS_WITH_AS(TrueRobot(nominal, e, Rng(1)), "encoder_harmonics = 0; must be in [1, 16]",
+                       ConfigError);
 }

@@ -1,13 +1,14 @@
-#include <cstdlib>
-#include <cstring>
+#include "alcal/model/model.hpp"
 
 #include <doctest/doctest.h>
+
+#include <cstdlib>
+#include <cstring>
 
 #include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/kinematics/true_robot.hpp"
-#include "alcal/model/model.hpp"
 #include "alcal/nn/trainer.hpp"
 #include "test_support.hpp"
 
@@ -63,7 +64,8 @@ TEST_CASE("save then load gives bit-identical predictions") {
 
 TEST_CASE("corrupt model files give errors that say what is wrong") {
   Rng rng(1);
-  const Model m{Mlp<float>(MlpConfig{{7, 4, 7}}, rng), Standardizer::fit(Eigen::MatrixXd::Random(7, 10)),
+  const Model m{Mlp<float>(MlpConfig{{7, 4, 7}}, rng),
+                Standardizer::fit(Eigen::MatrixXd::Random(7, 10)),
                 Standardizer::fit(Eigen::MatrixXd::Random(7, 10))};
   const std::string good = serialize_model(m);
   auto error_of = [](const std::string& bytes) {
@@ -75,27 +77,32 @@ TEST_CASE("corrupt model files give errors that say what is wrong") {
     return std::string("no error");
   };
   CHECK(error_of(good) == "no error");
-  CHECK(error_of("hello world, not a model") == "m.alm: not an alcal model file (wrong magic) (byte 0)");
+  CHECK(error_of("hello world, not a model") ==
+        "m.alm: not an alcal model file (wrong magic) (byte 0)");
   std::string v = good;
   v[8] = 7;
-  CHECK(error_of(v) == "m.alm: unknown model file version 7 (this alcal reads versions 1 and 2) (byte 12)");
+  CHECK(error_of(v) ==
+        "m.alm: unknown model file version 7 (this alcal reads versions 1 and 2) (byte 12)");
   std::string swapped = good;  // a writer of the other byte order
   std::swap(swapped[8], swapped[11]);
   std::swap(swapped[9], swapped[10]);
   CHECK(error_of(swapped) ==
-        "m.alm: the file is big-endian (version 2 written in the other byte order); alcal model files are "
+        "m.alm: the file is big-endian (version 2 written in the other byte order); alcal model "
+        "files are "
         "little-endian on every machine (byte 12)");
   for (std::size_t cut : {std::size_t(10), std::size_t(30), good.size() / 2, good.size() - 1})
     CHECK(error_of(good.substr(0, cut)).find("truncated file") != std::string::npos);
   std::string flipped = good;
   flipped[100] ^= 0x10;
   CHECK(error_of(flipped).find("checksum mismatch") != std::string::npos);
-  CHECK(error_of(good + "x") == "m.alm: unexpected bytes after the end of the model (byte " + std::to_string(good.size()) + ")");
+  CHECK(error_of(good + "x") == "m.alm: unexpected bytes after the end of the model (byte " +
+                                    std::to_string(good.size()) + ")");
   std::string huge = good;
   const std::uint32_t big = 1u << 30;
   std::memcpy(&huge[16], &big, 4);  // first layer size
   CHECK(error_of(huge).find("layer size 1073741824 is not in [1, 65536]") != std::string::npos);
-  CHECK_THROWS_WITH_AS(load_model("/nonexistent/m.alm"), doctest::Contains("/nonexistent/m.alm: cannot open"), FileError);
+  CHECK_THROWS_WITH_AS(load_model("/nonexistent/m.alm"),
+                       doctest::Contains("/nonexistent/m.alm: cannot open"), FileError);
 }
 
 namespace {
@@ -141,7 +148,8 @@ TEST_CASE("a hybrid model's corrections compose with its base robot to the measu
   m.net.params().setZero();
   CHECK((m.predict_poses(Q) - B).cwiseAbs().maxCoeff() < 1e-9);
   // The standardized label of iGS is the standardized correction.
-  CHECK((m.standardized_label(Q.col(3).data(), Y.col(3)) - m.output.apply(D.col(3))).norm() < 1e-12);
+  CHECK((m.standardized_label(Q.col(3).data(), Y.col(3)) - m.output.apply(D.col(3))).norm() <
+        1e-12);
 }
 
 TEST_CASE("hybrid models round-trip through the file; version 1 files still load") {
@@ -170,11 +178,14 @@ TEST_CASE("hybrid models round-trip through the file; version 1 files still load
   std::memcpy(&links, &bad[links_at], 4);
   REQUIRE(links == 10);
   bad[links_at + 4 + 3 * (7 * 8 + 1) + 4 * 8] = 1;  // link 3 (an arm joint) becomes fixed
-  CHECK_THROWS_WITH_AS(deserialize_model(with_checksum(bad), "b.alm"),
-                       doctest::Contains("b.alm: the base robot has 6 joints; the network takes 7 inputs"), FileError);
+  CHECK_THROWS_WITH_AS(
+      deserialize_model(with_checksum(bad), "b.alm"),
+      doctest::Contains("b.alm: the base robot has 6 joints; the network takes 7 inputs"),
+      FileError);
 }
 
-TEST_CASE("sin/cos features: one configuration's input equals the batch's, and the file keeps them") {
+TEST_CASE(
+    "sin/cos features: one configuration's input equals the batch's, and the file keeps them") {
   const DhChain robot = default_robot();
   Rng rng(10);
   const Eigen::MatrixXd Q = sample_configurations(robot, 40, rng);
@@ -189,8 +200,10 @@ TEST_CASE("sin/cos features: one configuration's input equals the batch's, and t
   for (Eigen::Index c = 0; c < Q.cols(); ++c) {
     m.standardized_input(Q.col(c).data(), one.data());
     CHECK((one - X.col(c)).cwiseAbs().maxCoeff() < 1e-6f);
-    CHECK(std::abs(X(0, c) - float((std::sin(Q(0, c)) - m.input.mean[0]) / m.input.std[0])) < 1e-6f);
-    CHECK(std::abs(X(7, c) - float((std::cos(Q(0, c)) - m.input.mean[7]) / m.input.std[7])) < 1e-6f);
+    CHECK(std::abs(X(0, c) - float((std::sin(Q(0, c)) - m.input.mean[0]) / m.input.std[0])) <
+          1e-6f);
+    CHECK(std::abs(X(7, c) - float((std::cos(Q(0, c)) - m.input.mean[7]) / m.input.std[7])) <
+          1e-6f);
   }
   const Model r = deserialize_model(serialize_model(m), "s.alm");
   CHECK(r.features == InputFeatures::SinCos);

@@ -65,7 +65,8 @@ TEST_CASE("pose predictions of plain and hybrid models allocate nothing once set
     Eigen::MatrixXd singles(7, Q.cols());
     const long before = allocations_so_far();
     m.predict_poses(Q.data(), Q.cols(), P.data(), ws);
-    for (Eigen::Index c = 0; c < Q.cols(); ++c) m.predict_pose(Q.col(c).data(), singles.col(c).data(), ws);
+    for (Eigen::Index c = 0; c < Q.cols(); ++c)
+      m.predict_pose(Q.col(c).data(), singles.col(c).data(), ws);
     CHECK(allocations_so_far() == before);
     // One configuration goes through Eigen's matrix-vector product, a batch through its
     // matrix-matrix product: the float sums round differently, within float precision.

@@ -1,10 +1,11 @@
-#include <cmath>
+#include "alcal/nn/mlp.hpp"
 
 #include <doctest/doctest.h>
 
+#include <cmath>
+
 #include "alcal/nn/adam.hpp"
 #include "alcal/nn/mc_dropout.hpp"
-#include "alcal/nn/mlp.hpp"
 
 using namespace alcal;
 
@@ -35,12 +36,15 @@ double gradient_error(Activation act, LossKind loss, bool dropout) {
   for (Eigen::Index i = 0; i < net.num_params(); ++i) {
     const double p0 = net.params()[i];
     net.params()[i] = p0 + h;
-    const double fp = net.loss_and_gradient(X.data(), T.data(), n, loss, k, nullptr, dummy.data(), ws);
+    const double fp =
+        net.loss_and_gradient(X.data(), T.data(), n, loss, k, nullptr, dummy.data(), ws);
     net.params()[i] = p0 - h;
-    const double fm = net.loss_and_gradient(X.data(), T.data(), n, loss, k, nullptr, dummy.data(), ws);
+    const double fm =
+        net.loss_and_gradient(X.data(), T.data(), n, loss, k, nullptr, dummy.data(), ws);
     net.params()[i] = p0;
     const double fd = (fp - fm) / (2 * h);
-    const double err = std::abs(fd - grad[std::size_t(i)]) / std::max(1e-3, std::abs(fd) + std::abs(grad[std::size_t(i)]));
+    const double err = std::abs(fd - grad[std::size_t(i)]) /
+                       std::max(1e-3, std::abs(fd) + std::abs(grad[std::size_t(i)]));
     worst = std::max(worst, err);
   }
   return worst;
@@ -87,7 +91,8 @@ TEST_CASE("dropout drops at rate p and preserves the expected activation") {
   const int width = 1000, n = 1000;  // 10^6 mask draws
   MlpConfig cfg{{1, width, 1}, Activation::Relu, 0.5};
   Mlp<float>::Vector params = Mlp<float>::Vector::Zero(Mlp<float>::num_params(cfg.sizes));
-  params.segment(width, width).setConstant(1.0f);  // W_0 = 0, b_0 = 1: every hidden unit is 1 before dropout
+  params.segment(width, width)
+      .setConstant(1.0f);  // W_0 = 0, b_0 = 1: every hidden unit is 1 before dropout
   // W_0 = 0, b_0 = 1: every hidden unit is 1 before dropout, 2 if kept, 0 if dropped;
   // W_1 = 1, b_1 = 0: the output is the sum of the kept activations.
   params.segment(2 * width, width).setConstant(1.0f);
@@ -132,7 +137,8 @@ TEST_CASE("MC dropout equals an explicit computation from T stored passes, for 1
       m /= 25;
       double ss = 0;
       for (auto& p : passes) ss += (p(r, c) - m) * (p(r, c) - m);
-      worst = std::max(worst, std::abs(std::sqrt(ss / 24) - std1(r, c)) + std::abs(m - mean1(r, c)));
+      worst =
+          std::max(worst, std::abs(std::sqrt(ss / 24) - std1(r, c)) + std::abs(m - mean1(r, c)));
     }
   CHECK(worst < 1e-4);
 }

@@ -1,11 +1,12 @@
-#include <cmath>
-#include <limits>
+#include "alcal/opt/direct.hpp"
 
 #include <doctest/doctest.h>
 
+#include <cmath>
+#include <limits>
+
 #include "alcal/core/error.hpp"
 #include "alcal/core/rng.hpp"
-#include "alcal/opt/direct.hpp"
 #ifdef ALCAL_HAVE_NLOPT  // not in cross builds (tools/cross-test)
 #include "alcal/opt/nlopt_direct.hpp"
 #endif
@@ -17,8 +18,8 @@ namespace {
 
 // Runs an optimizer with an objective that records every point it is asked for.
 template <class Minimize>
-std::vector<Eigen::VectorXd> record(Minimize minimize, const suite::TestFunction& t, const DirectOptions& o,
-                                    DirectResult* result = nullptr) {
+std::vector<Eigen::VectorXd> record(Minimize minimize, const suite::TestFunction& t,
+                                    const DirectOptions& o, DirectResult* result = nullptr) {
   std::vector<Eigen::VectorXd> points;
   const DirectResult r = minimize(
       [&](const Eigen::VectorXd& x) {
@@ -43,7 +44,8 @@ DirectOptions until_target(DirectMode mode, const suite::TestFunction& t) {
 // A 7-D multimodal objective on the iCub joint box (radians), for the 7-D comparison.
 double wavy7(const Eigen::VectorXd& x) {
   double s = 0;
-  for (int i = 0; i < 7; ++i) s += std::sin(3 * x[i] + i) * std::cos(x[(i + 1) % 7]) + 0.1 * x[i] * x[i];
+  for (int i = 0; i < 7; ++i)
+    s += std::sin(3 * x[i] + i) * std::cos(x[(i + 1) % 7]) + 0.1 * x[i] * x[i];
   return s;
 }
 #endif
@@ -71,7 +73,9 @@ TEST_CASE("DIRECT needs exactly the published evaluation counts on the standard 
 }
 
 #ifdef ALCAL_HAVE_NLOPT
-TEST_CASE("the first 3000 points equal NLopt's ORIG_DIRECT and ORIG_DIRECT_L on the suite and a 7-D box") {
+TEST_CASE(
+    "the first 3000 points equal NLopt's ORIG_DIRECT and ORIG_DIRECT_L on the suite and a 7-D "
+    "box") {
   auto functions = suite::all();
   functions.push_back({"wavy7", Eigen::VectorXd(7), Eigen::VectorXd(7), 0, wavy7});
   functions.back().lower << -1.65, 0, -0.63, 0.27, -1.57, -1.57, -0.35;
@@ -84,7 +88,8 @@ TEST_CASE("the first 3000 points equal NLopt's ORIG_DIRECT and ORIG_DIRECT_L on 
       o.mode = mode;
       o.max_evaluations = 3000;
       const auto ours = record(direct_minimize, t, o);
-      const auto ref = record(nlopt_direct_minimize, t, o);  // NLopt may overshoot: compare the prefix
+      const auto ref =
+          record(nlopt_direct_minimize, t, o);  // NLopt may overshoot: compare the prefix
       REQUIRE(ours.size() == 3000);
       REQUIRE(ref.size() >= 3000);
       std::size_t same = 0;
@@ -162,15 +167,16 @@ TEST_CASE("NaN and infinite values never become the optimum nor crash the search
 TEST_CASE("a constant function and a minimum of exactly 0 are handled") {
   DirectOptions o;
   o.max_evaluations = 1000;
-  const DirectResult c = direct_minimize([](const Eigen::VectorXd&) { return 2.5; }, Eigen::Vector3d(-1, -1, -1),
-                                         Eigen::Vector3d(1, 1, 1), o);
+  const DirectResult c = direct_minimize([](const Eigen::VectorXd&) { return 2.5; },
+                                         Eigen::Vector3d(-1, -1, -1), Eigen::Vector3d(1, 1, 1), o);
   CHECK(c.f == 2.5);
   CHECK(c.evaluations == 1000);
   CHECK(c.x == Eigen::Vector3d(0, 0, 0));  // the first point with the best value: the center
   // f* = 0 at a point that is not a sample point early on; epsilon_abs keeps the search global.
   o.epsilon_abs = 1e-8;
-  const DirectResult z = direct_minimize([](const Eigen::VectorXd& x) { return (x - Eigen::Vector2d(0.3, -0.7)).squaredNorm(); },
-                                         Eigen::Vector2d(-1, -1), Eigen::Vector2d(1, 1), o);
+  const DirectResult z = direct_minimize(
+      [](const Eigen::VectorXd& x) { return (x - Eigen::Vector2d(0.3, -0.7)).squaredNorm(); },
+      Eigen::Vector2d(-1, -1), Eigen::Vector2d(1, 1), o);
   CHECK(z.f < 1e-5);
 }
 
@@ -181,6 +187,7 @@ TEST_CASE("DIRECT options and bounds are validated") {
   o = {};
   o.max_evaluations = 0;
   CHECK_THROWS_WITH_AS(validate(o), doctest::Contains("no stopping rule"), ConfigError);
-  CHECK_THROWS_WITH_AS(direct_minimize([](const Eigen::VectorXd&) { return 0.0; }, Eigen::Vector2d(0, 1), Eigen::Vector2d(1, 1), {}),
+  CHECK_THROWS_WITH_AS(direct_minimize([](const Eigen::VectorXd&) { return 0.0; },
+                                       Eigen::Vector2d(0, 1), Eigen::Vector2d(1, 1), {}),
                        "direct_minimize: bound 1: need finite lower < upper", ConfigError);
 }

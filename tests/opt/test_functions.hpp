@@ -1,11 +1,10 @@
 #pragma once
 // The standard DIRECT test suite (Jones et al. 1993; Gablonsky's DIRECT 2.0 guide):
 // definitions, domains and known global minima. Shared by the tests and benchmarks.
+#include <Eigen/Core>
 #include <cmath>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace alcal::suite {
 
@@ -18,8 +17,9 @@ struct TestFunction {
 
 template <int M>
 double shekel(const Eigen::VectorXd& x) {
-  static const double a[10][4] = {{4, 4, 4, 4}, {1, 1, 1, 1}, {8, 8, 8, 8}, {6, 6, 6, 6}, {3, 7, 3, 7},
-                                  {2, 9, 2, 9}, {5, 5, 3, 3}, {8, 1, 8, 1}, {6, 2, 6, 2}, {7, 3.6, 7, 3.6}};
+  static const double a[10][4] = {{4, 4, 4, 4}, {1, 1, 1, 1},    {8, 8, 8, 8}, {6, 6, 6, 6},
+                                  {3, 7, 3, 7}, {2, 9, 2, 9},    {5, 5, 3, 3}, {8, 1, 8, 1},
+                                  {6, 2, 6, 2}, {7, 3.6, 7, 3.6}};
   static const double c[10] = {0.1, 0.2, 0.2, 0.4, 0.4, 0.6, 0.3, 0.7, 0.5, 0.5};
   double s = 0;
   for (int i = 0; i < M; ++i) {
@@ -33,8 +33,10 @@ double shekel(const Eigen::VectorXd& x) {
 inline double hartman3(const Eigen::VectorXd& x) {
   static const double alpha[4] = {1, 1.2, 3, 3.2};
   static const double A[4][3] = {{3, 10, 30}, {0.1, 10, 35}, {3, 10, 30}, {0.1, 10, 35}};
-  static const double P[4][3] = {{0.3689, 0.1170, 0.2673}, {0.4699, 0.4387, 0.7470},
-                                 {0.1091, 0.8732, 0.5547}, {0.03815, 0.5743, 0.8828}};
+  static const double P[4][3] = {{0.3689, 0.1170, 0.2673},
+                                 {0.4699, 0.4387, 0.7470},
+                                 {0.1091, 0.8732, 0.5547},
+                                 {0.03815, 0.5743, 0.8828}};
   double s = 0;
   for (int i = 0; i < 4; ++i) {
     double e = 0;
@@ -46,8 +48,10 @@ inline double hartman3(const Eigen::VectorXd& x) {
 
 inline double hartman6(const Eigen::VectorXd& x) {
   static const double alpha[4] = {1, 1.2, 3, 3.2};
-  static const double A[4][6] = {{10, 3, 17, 3.5, 1.7, 8}, {0.05, 10, 17, 0.1, 8, 14},
-                                 {3, 3.5, 1.7, 10, 17, 8}, {17, 8, 0.05, 10, 0.1, 14}};
+  static const double A[4][6] = {{10, 3, 17, 3.5, 1.7, 8},
+                                 {0.05, 10, 17, 0.1, 8, 14},
+                                 {3, 3.5, 1.7, 10, 17, 8},
+                                 {17, 8, 0.05, 10, 0.1, 14}};
   static const double P[4][6] = {{0.1312, 0.1696, 0.5569, 0.0124, 0.8283, 0.5886},
                                  {0.2329, 0.4135, 0.8307, 0.3736, 0.1004, 0.9991},
                                  {0.2348, 0.1451, 0.3522, 0.2883, 0.3047, 0.6650},
@@ -69,8 +73,10 @@ inline double branin(const Eigen::VectorXd& v) {
 
 inline double goldstein_price(const Eigen::VectorXd& v) {
   const double x = v[0], y = v[1];
-  const double a = 1 + (x + y + 1) * (x + y + 1) * (19 - 14 * x + 3 * x * x - 14 * y + 6 * x * y + 3 * y * y);
-  const double b = 30 + (2 * x - 3 * y) * (2 * x - 3 * y) * (18 - 32 * x + 12 * x * x + 48 * y - 36 * x * y + 27 * y * y);
+  const double a =
+      1 + (x + y + 1) * (x + y + 1) * (19 - 14 * x + 3 * x * x - 14 * y + 6 * x * y + 3 * y * y);
+  const double b = 30 + (2 * x - 3 * y) * (2 * x - 3 * y) *
+                            (18 - 32 * x + 12 * x * x + 48 * y - 36 * x * y + 27 * y * y);
   return a * b;
 }
 
@@ -99,7 +105,8 @@ inline std::vector<TestFunction> all() {
       {"hartman6", constant(6, 0), constant(6, 1), -3.32236801141551, hartman6},
       {"branin", Eigen::Vector2d(-5, 0), Eigen::Vector2d(10, 15), 0.397887357729739, branin},
       {"goldstein_price", constant(2, -2), constant(2, 2), 3.0, goldstein_price},
-      {"six_hump_camel", Eigen::Vector2d(-3, -2), Eigen::Vector2d(3, 2), -1.03162845348988, six_hump_camel},
+      {"six_hump_camel", Eigen::Vector2d(-3, -2), Eigen::Vector2d(3, 2), -1.03162845348988,
+       six_hump_camel},
       {"shubert", constant(2, -10), constant(2, 10), -186.730908831024, shubert},
   };
 }

@@ -1,8 +1,8 @@
+#include <doctest/doctest.h>
+
 #include <cmath>
 #include <limits>
 #include <set>
-
-#include <doctest/doctest.h>
 
 #include "alcal/core/error.hpp"
 #include "alcal/nn/mc_dropout.hpp"
@@ -20,7 +20,8 @@ Eigen::MatrixXd random_points(Eigen::Index d, Eigen::Index n, Rng& rng) {
 
 Model small_model(Rng& rng) {
   return Model{Mlp<float>(MlpConfig{{7, 16, 7}, Activation::Relu, 0.5}, rng),
-               Standardizer::fit(random_points(7, 50, rng)), Standardizer::fit(random_points(7, 50, rng))};
+               Standardizer::fit(random_points(7, 50, rng)),
+               Standardizer::fit(random_points(7, 50, rng))};
 }
 
 Eigen::Index nth_free(const std::vector<bool>& taken, Eigen::Index r) {
@@ -31,8 +32,9 @@ Eigen::Index nth_free(const std::vector<bool>& taken, Eigen::Index r) {
 
 // The thesis's formulas recomputed from scratch at every pick (Eq. 3.35–3.41):
 // GSx maximizes min_k ||x_n - x_k||; iGS maximizes min_k ||x_n - x_k|| · ||y_k - f(x_n)||.
-std::vector<Eigen::Index> brute_force(bool igs, const Eigen::MatrixXd& pool, const Eigen::MatrixXd& TQ,
-                                      const Eigen::MatrixXd& TY, const Model* model, const Eigen::MatrixXd& labels,
+std::vector<Eigen::Index> brute_force(bool igs, const Eigen::MatrixXd& pool,
+                                      const Eigen::MatrixXd& TQ, const Eigen::MatrixXd& TY,
+                                      const Model* model, const Eigen::MatrixXd& labels,
                                       Eigen::Index k, Rng& rng) {
   std::vector<bool> taken(std::size_t(pool.cols()), false);
   Eigen::MatrixXd refQ = TQ, refY = TY;
@@ -78,7 +80,8 @@ TEST_CASE("GSx and iGS pick exactly what the brute-force formulas pick") {
         Rng data_rng(seed);
         const Eigen::MatrixXd poolQ = random_points(7, 2000, data_rng);
         const Eigen::MatrixXd labels = random_points(7, 2000, data_rng);
-        const Eigen::MatrixXd TQ = random_points(7, nT, data_rng), TY = random_points(7, nT, data_rng);
+        const Eigen::MatrixXd TQ = random_points(7, nT, data_rng),
+                              TY = random_points(7, nT, data_rng);
         const Model model = small_model(data_rng);
         Pool pool(poolQ);
         TableLabeler labeler(labels);
@@ -145,7 +148,8 @@ TEST_CASE("McD picks the top-k summed MC standard deviations") {
 
 TEST_CASE("every selector gives the same picks for 1 and 2 threads and for the same seed") {
   Rng data_rng(8);
-  const Eigen::MatrixXd poolQ = random_points(7, 5000, data_rng), labels = random_points(7, 5000, data_rng);
+  const Eigen::MatrixXd poolQ = random_points(7, 5000, data_rng),
+                        labels = random_points(7, 5000, data_rng);
   const Model model = small_model(data_rng);
   for (Method m : {Method::Random, Method::Gsx, Method::Igs, Method::Mcd}) {
     std::vector<Eigen::Index> picks[2];
@@ -156,7 +160,8 @@ TEST_CASE("every selector gives the same picks for 1 and 2 threads and for the s
       o.method = m;
       o.threads = threads;
       Rng rng(5);
-      picks[threads - 1] = select_from_pool(o, pool, {nullptr, nullptr, &model, &labeler}, 100, rng).indices;
+      picks[threads - 1] =
+          select_from_pool(o, pool, {nullptr, nullptr, &model, &labeler}, 100, rng).indices;
     }
     CHECK(picks[0] == picks[1]);
     std::vector<Eigen::Index> sorted = picks[0];
@@ -171,20 +176,27 @@ TEST_CASE("selectors reject impossible requests with clear errors") {
   Pool pool(poolQ);
   SelectorOptions o;
   o.method = Method::Gsx;
-  CHECK_THROWS_WITH_AS(select_from_pool(o, pool, {}, 11, rng), "batch size k = 11 is larger than the pool (10 points available)", ConfigError);
+  CHECK_THROWS_WITH_AS(select_from_pool(o, pool, {}, 11, rng),
+                       "batch size k = 11 is larger than the pool (10 points available)",
+                       ConfigError);
   o.method = Method::Mcd;
-  CHECK_THROWS_WITH_AS(select_from_pool(o, pool, {}, 2, rng), "mcd needs a model (SelectionInputs::model)", ConfigError);
+  CHECK_THROWS_WITH_AS(select_from_pool(o, pool, {}, 2, rng),
+                       "mcd needs a model (SelectionInputs::model)", ConfigError);
   const Model model = small_model(rng);
   o.method = Method::Igs;
   CHECK_THROWS_WITH_AS(select_from_pool(o, pool, {nullptr, nullptr, &model, nullptr}, 2, rng),
-                       doctest::Contains("igs labels each pick at once and needs a labeler"), ConfigError);
+                       doctest::Contains("igs labels each pick at once and needs a labeler"),
+                       ConfigError);
   const Eigen::MatrixXd wrong = random_points(6, 3, rng), wrongY = random_points(7, 3, rng);
   o.method = Method::Gsx;
   CHECK_THROWS_WITH_AS(select_from_pool(o, pool, {&wrong, &wrongY, nullptr, nullptr}, 2, rng),
                        "the labeled set has 6 joints, the pool 7", ConfigError);
   Pool empty(Eigen::MatrixXd(7, 0));
   CHECK_THROWS_WITH_AS(select_from_pool(o, empty, {}, 1, rng), "the pool is empty", ConfigError);
-  CHECK_THROWS_WITH_AS(method_from_string("best"), "unknown method 'best' (valid: random, gsx, igs, mcd, mcd-diverse, maxdet, bait)", ConfigError);
+  CHECK_THROWS_WITH_AS(
+      method_from_string("best"),
+      "unknown method 'best' (valid: random, gsx, igs, mcd, mcd-diverse, maxdet, bait)",
+      ConfigError);
 }
 
 TEST_CASE("batch-diverse McD: m = k is McD's batch, m = N without uncertainty weight is GSx") {
@@ -217,7 +229,8 @@ TEST_CASE("batch-diverse McD: m = k is McD's batch, m = N without uncertainty we
 
 TEST_CASE("cost-sensitive GSx equals the brute-force penalized utility and moves less") {
   Rng data_rng(31);
-  const Eigen::MatrixXd poolQ = random_points(7, 800, data_rng), TQ = random_points(7, 10, data_rng);
+  const Eigen::MatrixXd poolQ = random_points(7, 800, data_rng),
+                        TQ = random_points(7, 10, data_rng);
   const Eigen::MatrixXd TY = random_points(7, 10, data_rng);
   const double lambda = 0.5;
   Pool pool(poolQ);
@@ -237,7 +250,8 @@ TEST_CASE("cost-sensitive GSx equals the brute-force penalized utility and moves
     for (Eigen::Index n = 0; n < 800; ++n) {
       if (taken[std::size_t(n)]) continue;
       double m = std::numeric_limits<double>::infinity();
-      for (Eigen::Index r = 0; r < refs.cols(); ++r) m = std::min(m, (poolQ.col(n) - refs.col(r)).norm());
+      for (Eigen::Index r = 0; r < refs.cols(); ++r)
+        m = std::min(m, (poolQ.col(n) - refs.col(r)).norm());
       const double v = m - lambda * (poolQ.col(n) - prev).norm();
       if (v > best) best = v, arg = n;
     }
@@ -258,7 +272,8 @@ TEST_CASE("cost-sensitive GSx equals the brute-force penalized utility and moves
   Pool plain(poolQ);
   o.movement_penalty = 0;
   Rng rng2(1);
-  CHECK(travel(picks) < travel(select_from_pool(o, plain, {&TQ, &TY, nullptr, nullptr}, 15, rng2).indices));
+  CHECK(travel(picks) <
+        travel(select_from_pool(o, plain, {&TQ, &TY, nullptr, nullptr}, 15, rng2).indices));
 }
 
 TEST_CASE("cost-sensitive McD trades uncertainty for motion") {

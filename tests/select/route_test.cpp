@@ -1,11 +1,12 @@
+#include "alcal/select/route.hpp"
+
+#include <doctest/doctest.h>
+
 #include <algorithm>
 #include <limits>
 #include <numeric>
 
-#include <doctest/doctest.h>
-
 #include "alcal/core/rng.hpp"
-#include "alcal/select/route.hpp"
 
 using namespace alcal;
 
@@ -44,7 +45,9 @@ TEST_CASE("nearest neighbour + 2-opt never lengthens pick order and is 2-opt opt
     for (Eigen::Index i = 0; i < n; ++i) CHECK(sorted[std::size_t(i)] == i);  // a permutation
     const double len = joint_travel(Q, route);
     CHECK(len <= joint_travel(Q));
-    if (n == 250) MESSAGE("250 random configurations: route " << len << " rad vs pick order " << joint_travel(Q));
+    if (n == 250)
+      MESSAGE("250 random configurations: route " << len << " rad vs pick order "
+                                                  << joint_travel(Q));
     // No single 2-opt reversal shortens it.
     for (std::size_t i = 0; i + 1 < route.size(); ++i)
       for (std::size_t j = i + 1; j < route.size(); ++j) {
@@ -59,8 +62,8 @@ TEST_CASE("travel and route time by hand") {
   Eigen::MatrixXd Q(2, 3);
   Q << 0, 1, 1,  //
       0, 0, 2;
-  CHECK(joint_travel(Q) == 3.0);                          // |1|+|0| then |0|+|2|
-  CHECK(route_time(Q, 0.5) == doctest::Approx(6.0));      // max 1 then max 2, at 0.5 rad/s
+  CHECK(joint_travel(Q) == 3.0);                      // |1|+|0| then |0|+|2|
+  CHECK(route_time(Q, 0.5) == doctest::Approx(6.0));  // max 1 then max 2, at 0.5 rad/s
   const Eigen::VectorXd start = Eigen::Vector2d(1, 2);
-  CHECK(joint_travel(Q, {2, 1, 0}, &start) == 3.0);       // 0 + 2 + 1
+  CHECK(joint_travel(Q, {2, 1, 0}, &start) == 3.0);  // 0 + 2 + 1
 }

@@ -17,8 +17,8 @@ namespace alcal {
 
 struct Preset {
   std::string name;
-  MlpConfig network;             // 7-256-128-64-7, ReLU, dropout 0.5 (thesis Table 4.3)
-  AdamOptions adam;              // thesis §3.2.2
+  MlpConfig network;                // 7-256-128-64-7, ReLU, dropout 0.5 (thesis Table 4.3)
+  AdamOptions adam;                 // thesis §3.2.2
   int standardizer_samples = 1000;  // thesis §4.2.2
   int pretrain_samples = 3000;      // thesis §4.2.3
   TrainOptions pretrain;            // thesis Table 4.4: 200 epochs, batch 25, lr 1e-5

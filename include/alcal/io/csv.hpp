@@ -3,10 +3,9 @@
 // (x,y,z [mm], qw,qx,qy,qz) and labeled sets (a configuration then its pose).
 // Readers name the file, line and column of every error; writers round-trip doubles
 // (%.17g) and write atomically.
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "alcal/core/error.hpp"
 #include "alcal/kinematics/dh_chain.hpp"

@@ -55,15 +55,17 @@ struct ExperimentGrid {
   bool normalize = false;
   bool route = false;  // measure batches along a short route
   PresetOverrides overrides;
-  StoppingRules stopping;          // max_poses, target_mm, plateau_percent, plateau_batches, uncertainty_below
-  long diverse_m = 0;              // mcd-diverse candidates (0: 5·batch)
-  double uncertainty_weight = 1.0; // mcd-diverse exponent
-  double movement_penalty = 0;     // cost-sensitive selection λ
-  std::vector<std::string> scenarios;  // scenario file paths (resolved); empty: robot/true_robot/noise
+  StoppingRules
+      stopping;        // max_poses, target_mm, plateau_percent, plateau_batches, uncertainty_below
+  long diverse_m = 0;  // mcd-diverse candidates (0: 5·batch)
+  double uncertainty_weight = 1.0;  // mcd-diverse exponent
+  double movement_penalty = 0;      // cost-sensitive selection λ
+  std::vector<std::string>
+      scenarios;  // scenario file paths (resolved); empty: robot/true_robot/noise
   std::vector<std::string> model_kinds{"mlp"};
   bool hybrid_on_nominal = false;
-  std::vector<long> pose_counts;   // set: one schedule instead of the batches (Batch size 0)
-  DesignSettings design;           // maxdet, bait: features, ridge, bait_targets
+  std::vector<long> pose_counts;  // set: one schedule instead of the batches (Batch size 0)
+  DesignSettings design;          // maxdet, bait: features, ridge, bait_targets
 };
 
 // Throws ConfigError naming the file, line and field: unknown keys, an unknown method,
@@ -75,11 +77,14 @@ struct Cell {
   std::string method, mode;
   long batch = 0, pool = 0;  // pool 0 in query mode; batch 0: the grid's pose_counts
   int iterations = 0, rep = 0;
-  std::string scenario, scenario_name;  // path and file stem; empty: the grid's robot and true robot
+  std::string scenario,
+      scenario_name;  // path and file stem; empty: the grid's robot and true robot
   std::string model = "mlp";
   // File stem, e.g. "gsx_pool_b250_p20000_r3" or "compliant_hybrid_gsx_pool_b0_p20000_r3".
   std::string id() const;
-  CellKey key() const { return {method, mode, batch, pool, scenario.empty() ? "none" : scenario_name, model}; }
+  CellKey key() const {
+    return {method, mode, batch, pool, scenario.empty() ? "none" : scenario_name, model};
+  }
 };
 // Every cell of the grid in a fixed order (scenario, model, mode, batch, pool, method, rep);
 // model kind dh runs only with the methods that need no network (random, gsx, maxdet,

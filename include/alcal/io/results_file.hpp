@@ -13,9 +13,9 @@ namespace alcal {
 // What identifies a calibration cell in the tables.
 struct CellKey {
   std::string method, mode;
-  long batch = 0, pool = 0;        // batch 0: a pose-count schedule (see n_train)
-  std::string scenario = "none";   // the scenario file's name (none: --true-robot or nominal)
-  std::string model = "mlp";       // model kind
+  long batch = 0, pool = 0;       // batch 0: a pose-count schedule (see n_train)
+  std::string scenario = "none";  // the scenario file's name (none: --true-robot or nominal)
+  std::string model = "mlp";      // model kind
 };
 
 std::string results_header();

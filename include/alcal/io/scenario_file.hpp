@@ -31,7 +31,8 @@ struct Scenario {
 
 // Throws ConfigError naming the file, line and field (unknown tables or fields, wrong
 // types, negative magnitudes, a robot file that does not load).
-Scenario parse_scenario(const std::string& toml_text, const std::string& source, const std::string& directory);
+Scenario parse_scenario(const std::string& toml_text, const std::string& source,
+                        const std::string& directory);
 Scenario load_scenario(const std::string& path);
 
 }  // namespace alcal

@@ -16,9 +16,8 @@
 // true chain at q1; first order: the deflection does not move the loads). The pose is
 // the true chain's FK at q*. Draws: A_jh = encoder_deg · N(0,1) / h, phi_jh ~ U(0, 2 pi),
 // b_j = backlash_deg · U(0.5, 1.5).
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "alcal/core/rng.hpp"
 #include "alcal/kinematics/dh_chain.hpp"
@@ -45,13 +44,13 @@ struct MeasurementNoise {
 void validate(const MeasurementNoise& n);
 
 struct NonGeometricErrors {
-  double compliance_deg_per_nm = 0;   // c: joint deflection per N m of load torque [deg / (N m)]
-  std::vector<double> link_mass_kg;   // m_k per link; empty: link_mass_kg_each for every link
+  double compliance_deg_per_nm = 0;  // c: joint deflection per N m of load torque [deg / (N m)]
+  std::vector<double> link_mass_kg;  // m_k per link; empty: link_mass_kg_each for every link
   double link_mass_kg_each = 0.3;
   Eigen::Vector3d gravity{0, 0, -9.81};  // g [m/s^2] in the chain's world frame
-  double encoder_deg = 0;             // scale of the harmonic amplitudes [deg]
-  int encoder_harmonics = 3;          // H
-  double backlash_deg = 0;            // mean dead-band width per joint [deg]
+  double encoder_deg = 0;                // scale of the harmonic amplitudes [deg]
+  int encoder_harmonics = 3;             // H
+  double backlash_deg = 0;               // mean dead-band width per joint [deg]
   bool any() const { return compliance_deg_per_nm > 0 || encoder_deg > 0 || backlash_deg > 0; }
 };
 void validate(const NonGeometricErrors& e, int num_links);  // throws ConfigError naming the field
@@ -95,8 +94,8 @@ class TrueRobot {
 
 // The true robot of a scenario: `nominal` perturbed by `sigmas`, then non-geometric
 // errors drawn, all from one seed.
-TrueRobot make_true_robot(const DhChain& nominal, const PerturbationSigmas& sigmas, const NonGeometricErrors& errors,
-                          std::uint64_t seed);
+TrueRobot make_true_robot(const DhChain& nominal, const PerturbationSigmas& sigmas,
+                          const NonGeometricErrors& errors, std::uint64_t seed);
 
 // The measured pose (x,y,z,qw,qx,qy,qz) of configuration q [rad]: FK of `robot`,
 // then position noise and a random small rotation R·exp([ω]×) with ω ~ N(0, σ²I).
@@ -104,9 +103,11 @@ Vector7d measure(const DhChain& robot, const double* q, const MeasurementNoise& 
 
 // Labels every column of Q (dof × N) with `measure`, visited in column order from the
 // start state; 7 × N.
-Eigen::MatrixXd measure_batch(const TrueRobot& robot, const Eigen::MatrixXd& Q, const MeasurementNoise& noise, Rng& rng);
+Eigen::MatrixXd measure_batch(const TrueRobot& robot, const Eigen::MatrixXd& Q,
+                              const MeasurementNoise& noise, Rng& rng);
 
 // The same for a true robot moved to q from `state`; adds measurement noise to the pose.
-Vector7d measure(const TrueRobot& robot, const double* q, ArmState& state, const MeasurementNoise& noise, Rng& rng);
+Vector7d measure(const TrueRobot& robot, const double* q, ArmState& state,
+                 const MeasurementNoise& noise, Rng& rng);
 
 }  // namespace alcal

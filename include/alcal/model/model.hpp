@@ -19,11 +19,10 @@
 //   name, f64 base R (row-major 3×3) and t, u32 links, per link f64 a, d, alpha, offset,
 //   u8 fixed, f64 fixed_value, min, max] |
 //   u64 FNV-1a hash of all bytes before it.
+#include <Eigen/Core>
 #include <optional>
 #include <string>
 #include <string_view>
-
-#include <Eigen/Core>
 
 #include "alcal/data/standardizer.hpp"
 #include "alcal/kinematics/dh_chain.hpp"
@@ -51,7 +50,7 @@ class PoseWorkspace {
 
 struct Model {
   Mlp<float> net;
-  Standardizer input, output;  // input: of the features
+  Standardizer input, output;                  // input: of the features
   std::optional<DhChain> base = std::nullopt;  // set: a hybrid model correcting this robot's poses
   InputFeatures features = InputFeatures::Angles;
 

@@ -3,9 +3,8 @@
 // forward passes with dropout on, then per sample and output the mean and the unbiased
 // standard deviation. Pass t of sample id s uses DropoutKey{key, t} with id s, so the
 // result is the same for any thread count and any blocking.
-#include <cstdint>
-
 #include <Eigen/Core>
+#include <cstdint>
 
 #include "alcal/nn/mlp.hpp"
 
@@ -16,7 +15,7 @@ inline constexpr int kMcPasses = 25;
 
 struct McDropoutOptions {
   int passes = kMcPasses;  // T
-  std::uint64_t key = 0;    // dropout stream
+  std::uint64_t key = 0;   // dropout stream
   int threads = 1;
 };
 

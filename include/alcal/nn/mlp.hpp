@@ -7,10 +7,9 @@
 // Layout: a batch is a matrix with one column per sample (features × batch). All
 // parameters live in one contiguous vector (W_0, b_0, W_1, b_1, ...; each W
 // out × in, column-major), so Adam updates them in one vectorized pass.
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "alcal/core/rng.hpp"
 #include "alcal/nn/adam.hpp"

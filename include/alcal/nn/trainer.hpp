@@ -20,11 +20,11 @@ struct TrainOptions {
   LossKind loss = LossKind::L1;  // thesis §3.2.2
   bool dropout = true;           // dropout active in training (thesis: yes, p = 0.5)
   LrSchedule schedule = LrSchedule::Constant;
-  int step_every = 100;          // Step: multiply lr by step_gamma every step_every epochs
+  int step_every = 100;  // Step: multiply lr by step_gamma every step_every epochs
   double step_gamma = 0.5;
-  double cosine_floor = 0.0;     // Cosine: final lr as a fraction of learning_rate
-  int patience = 0;              // early stopping on the validation loss; 0 = off
-  int threads = 1;               // threads of each step's gradient/update blocks (same bits for any count)
+  double cosine_floor = 0.0;  // Cosine: final lr as a fraction of learning_rate
+  int patience = 0;           // early stopping on the validation loss; 0 = off
+  int threads = 1;  // threads of each step's gradient/update blocks (same bits for any count)
 };
 void validate(const TrainOptions& o);  // throws ConfigError
 
@@ -33,8 +33,8 @@ void validate(const TrainOptions& o);  // throws ConfigError
 int epochs_for_steps(long steps, long samples, int batch_size);
 
 struct EpochInfo {
-  int epoch = 0, epochs = 0;   // 1-based epoch of `epochs`
-  double train_loss = 0;       // mean mini-batch loss (with dropout when active)
+  int epoch = 0, epochs = 0;  // 1-based epoch of `epochs`
+  double train_loss = 0;      // mean mini-batch loss (with dropout when active)
   double validation_loss = std::numeric_limits<double>::quiet_NaN();
 };
 using EpochCallback = std::function<void(const EpochInfo&)>;

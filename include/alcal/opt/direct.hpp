@@ -4,11 +4,10 @@
 // NLOPT_GN_ORIG_DIRECT[_L]: unit-cube normalization (Eq. 4.7), division along all
 // longest sides in the order of w_k (Eq. 4.11), potentially optimal rectangles from
 // the lower-right convex hull (Eq. 4.8–4.9). Minimizes; negate a utility to maximize.
+#include <Eigen/Core>
 #include <functional>
 #include <limits>
 #include <string>
-
-#include <Eigen/Core>
 
 namespace alcal {
 
@@ -32,11 +31,12 @@ inline constexpr long kQueryEvaluations = 2000;
 
 struct DirectOptions {
   DirectMode mode = DirectMode::Jones;
-  double epsilon = 1e-4;          // Jones's relative epsilon (Eq. 4.9)
-  double epsilon_abs = 0;         // absolute floor: f_j - K d_j <= min(f_min - eps|f_min|, f_min - eps_abs)
+  double epsilon = 1e-4;  // Jones's relative epsilon (Eq. 4.9)
+  double epsilon_abs =
+      0;  // absolute floor: f_j - K d_j <= min(f_min - eps|f_min|, f_min - eps_abs)
   long max_evaluations = kQueryEvaluations;  // <= 0: no limit
-  long max_iterations = 0;        // <= 0: no limit
-  double max_seconds = 0;         // <= 0: no limit (not reproducible: prefer evaluations)
+  long max_iterations = 0;                   // <= 0: no limit
+  double max_seconds = 0;  // <= 0: no limit (not reproducible: prefer evaluations)
   double target_value = -std::numeric_limits<double>::infinity();  // stop once best f <= this
 };
 void validate(const DirectOptions& o);  // throws ConfigError

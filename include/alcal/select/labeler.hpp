@@ -26,7 +26,9 @@ class SimulatedLabeler : public Labeler {
       : robot_(std::move(robot)), noise_(noise), rng_(seed), state_(robot_.start_state()) {
     validate(noise_);
   }
-  Vector7d label(Eigen::Index, const double* q) override { return measure(robot_, q, state_, noise_, rng_); }
+  Vector7d label(Eigen::Index, const double* q) override {
+    return measure(robot_, q, state_, noise_, rng_);
+  }
   const TrueRobot& robot() const { return robot_; }
 
  private:

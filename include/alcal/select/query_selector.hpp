@@ -19,12 +19,12 @@
 namespace alcal {
 
 // A box minimizer with DIRECT's interface: ours, or NLopt's through alcal_nlopt.
-using BoxMinimizer = std::function<DirectResult(const Objective&, const Eigen::VectorXd&, const Eigen::VectorXd&,
-                                                const DirectOptions&)>;
+using BoxMinimizer = std::function<DirectResult(const Objective&, const Eigen::VectorXd&,
+                                                const Eigen::VectorXd&, const DirectOptions&)>;
 
 struct QueryOptions {
   Method method = Method::Gsx;
-  DirectOptions direct;  // max_evaluations per pick
+  DirectOptions direct;         // max_evaluations per pick
   BoxMinimizer minimizer;       // empty: direct_minimize
   Eigen::VectorXd input_scale;  // as SelectorOptions::input_scale
   int mc_passes = kMcPasses;
@@ -35,7 +35,7 @@ struct QueryOptions {
 // Synthesizes k configurations in the box [lower, upper] (size dof, [rad]). iGS labels
 // each pick at once through inputs.labeler (pool index -1). Selection::indices are -1.
 Selection synthesize_queries(const QueryOptions& options, const Eigen::VectorXd& lower,
-                             const Eigen::VectorXd& upper, const SelectionInputs& inputs, Eigen::Index k,
-                             Rng& rng);
+                             const Eigen::VectorXd& upper, const SelectionInputs& inputs,
+                             Eigen::Index k, Rng& rng);
 
 }  // namespace alcal

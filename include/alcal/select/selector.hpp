@@ -21,10 +21,9 @@
 // GSx and iGS keep each pool point's current minimum and update it with the newly
 // picked point only: O(N·d) time per pick and O(N) memory, never an N×N matrix.
 // Argmax ties go to the lowest pool index, so every thread count gives the same picks.
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "alcal/core/rng.hpp"
 #include "alcal/model/model.hpp"
@@ -43,15 +42,17 @@ inline bool is_design_method(Method m) { return m == Method::MaxDet || m == Meth
 
 // The features a design selector measures information in.
 enum class FeatureMap { Auto, Jacobian };
-FeatureMap feature_map_from_string(const std::string& name);  // "auto", "jacobian"; throws ConfigError
+FeatureMap feature_map_from_string(
+    const std::string& name);  // "auto", "jacobian"; throws ConfigError
 std::string to_string(FeatureMap f);
 
 struct DesignSettings {
   FeatureMap features = FeatureMap::Auto;
-  double ridge = 1e-3;               // relative prior precision (GreedyDesignOptions::ridge)
-  Eigen::Index bait_targets = 2000;  // pool points whose mean predicted variance BAIT reduces (0: all)
-  Eigen::Index basis_sample = 500;   // configurations that find the identifiable subspace
-  JacobianFeatureOptions jacobian;   // noise σ of the rows' weights
+  double ridge = 1e-3;  // relative prior precision (GreedyDesignOptions::ridge)
+  Eigen::Index bait_targets =
+      2000;  // pool points whose mean predicted variance BAIT reduces (0: all)
+  Eigen::Index basis_sample = 500;  // configurations that find the identifiable subspace
+  JacobianFeatureOptions jacobian;  // noise σ of the rows' weights
 };
 void validate(const DesignSettings& d);  // throws ConfigError naming the field
 // Whether a method reads the current model (predictions or MC-dropout passes).
@@ -112,7 +113,7 @@ struct SelectionInputs {
 // Chooses k points of `pool` and marks them taken. Throws ConfigError when k exceeds
 // the available points, the pool is empty, dimensions disagree, or iGS/McD lack a
 // model (iGS also a labeler).
-Selection select_from_pool(const SelectorOptions& options, Pool& pool, const SelectionInputs& inputs,
-                           Eigen::Index k, Rng& rng);
+Selection select_from_pool(const SelectorOptions& options, Pool& pool,
+                           const SelectionInputs& inputs, Eigen::Index k, Rng& rng);
 
 }  // namespace alcal

@@ -22,11 +22,21 @@ union vector {
 
 /* Initial stack pointer, reset, then the 14 system exceptions. */
 __attribute__((section(".vectors"), used)) static const union vector vectors[16] = {
-    {.stack = &stack_top},           {.handler = reset_handler},   {.handler = default_handler},
-    {.handler = default_handler},    {.handler = default_handler}, {.handler = default_handler},
-    {.handler = default_handler},    {.handler = 0},               {.handler = 0},
-    {.handler = 0},                  {.handler = 0},               {.handler = default_handler},
-    {.handler = default_handler},    {.handler = 0},               {.handler = default_handler},
+    {.stack = &stack_top},
+    {.handler = reset_handler},
+    {.handler = default_handler},
+    {.handler = default_handler},
+    {.handler = default_handler},
+    {.handler = default_handler},
+    {.handler = default_handler},
+    {.handler = 0},
+    {.handler = 0},
+    {.handler = 0},
+    {.handler = 0},
+    {.handler = default_handler},
+    {.handler = default_handler},
+    {.handler = 0},
+    {.handler = default_handler},
     {.handler = default_handler}};
 
 void reset_handler(void) {
