@@ -60,21 +60,34 @@ void validate(const CalibrationConfig& c) {
   if (c.model_kind == ModelKind::Dh && c.method != Method::Random && c.method != Method::Gsx &&
       !is_design_method(c.method))
     fail("method", to_string(c.method),
-         "model kind dh has no network to predict with or drop out of: use random, gsx, maxdet or "
-         "bait");
+         "model kind dh has no network to predict with or drop out of: use random, gsx, maxdet, "
+         "bait or lcmd");
   if (!is_design_method(c.method) && c.design.features != FeatureMap::Auto)
-    fail("design.features", to_string(c.design.features), "only maxdet and bait use features");
-  if (c.model_kind == ModelKind::Mlp && is_design_method(c.method)) {
-    if (c.design.features == FeatureMap::Jacobian)
-      fail("design.features", "jacobian",
-           "model kind mlp has no DH model to linearize: use model kind dh or hybrid");
-    fail("method", to_string(c.method),
-         "its features (auto: jacobian) need a DH model, and model kind mlp has none: use model "
-         "kind dh or hybrid");
+    fail("design.features", to_string(c.design.features),
+         "only maxdet, bait and lcmd use features");
+  if (!is_design_method(c.method) && c.design.exchange)
+    fail("design.exchange", "true", "only maxdet and bait have an exchange pass");
+  if (c.method == Method::Lcmd && c.design.exchange)
+    fail("design.exchange", "true", "lcmd has no exchange pass (maxdet and bait have)");
+  if (is_design_method(c.method)) {
+    const FeatureMap f = c.design.features;
+    const bool wants_dh = f == FeatureMap::Jacobian || f == FeatureMap::Combined;
+    const bool wants_net =
+        f == FeatureMap::Grad || f == FeatureMap::Last || f == FeatureMap::Combined;
+    if (c.model_kind == ModelKind::Mlp && wants_dh)
+      fail("design.features", to_string(f),
+           "model kind mlp has no DH model to linearize: use grad or last (or model kind dh or "
+           "hybrid)");
+    if (c.model_kind == ModelKind::Dh && wants_net)
+      fail("design.features", to_string(f),
+           "model kind dh has no network: use jacobian (or model kind mlp or hybrid)");
+    // auto: jacobian for dh and hybrid, grad for mlp.
+    const bool needs_dh = wants_dh || (f == FeatureMap::Auto && c.model_kind != ModelKind::Mlp);
+    if (c.model_kind == ModelKind::Hybrid && c.hybrid_on_nominal && needs_dh)
+      fail("design.features", to_string(f),
+           "hybrid on the nominal base identifies no DH parameters to design for: use grad or "
+           "last");
   }
-  if (c.model_kind == ModelKind::Hybrid && c.hybrid_on_nominal && is_design_method(c.method))
-    fail("method", to_string(c.method),
-         "hybrid on the nominal base identifies no DH parameters to design for");
   if (is_design_method(c.method)) {
     try {
       validate(c.design);

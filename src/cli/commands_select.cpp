@@ -20,7 +20,8 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
     std::string method = "gsx", mode = "pool", pool, labeled, model, labels, robot, true_robot, out;
     std::string optimizer = "direct", order = "pick", features = "auto";
     double ridge = 1e-3;
-    long bait_targets = 2000;
+    long bait_targets = 2000, sketch_dim = 512;
+    bool exchange = false;
     long k = 0, evals = kQueryEvaluations, diverse_m = 0;
     double uncertainty_weight = 1.0, movement_penalty = 0;
     double seconds = 0;
@@ -30,15 +31,22 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
     MeasurementNoise noise;
   };
   auto o = std::make_shared<Opts>();
-  c->add_option("--method", o->method, "random | gsx | igs | mcd | mcd-diverse | maxdet | bait")
+  c->add_option("--method", o->method,
+                "random | gsx | igs | mcd | mcd-diverse | maxdet | bait | lcmd")
       ->capture_default_str();
   c->add_option("--features", o->features,
-                "maxdet, bait: feature map, auto | jacobian (the pose Jacobian w.r.t. the "
-                "identifiable DH parameters of --robot)")
+                "maxdet, bait, lcmd: feature map, auto | jacobian (the pose Jacobian w.r.t. the "
+                "identifiable DH parameters of --robot; auto) | grad (sketched parameter "
+                "gradients of --model) | last (its last hidden layer) | combined (jacobian and "
+                "grad of a hybrid --model)")
+      ->capture_default_str();
+  c->add_option("--sketch-dim", o->sketch_dim, "grad, combined: sketch dimension p")
       ->capture_default_str();
   c->add_option("--ridge", o->ridge,
                 "maxdet, bait: prior precision, relative to one candidate's information")
       ->capture_default_str();
+  c->add_flag("--exchange", o->exchange,
+              "maxdet, bait: improve the greedy batch by exchanges (Fedorov) until none helps");
   c->add_option("--bait-targets", o->bait_targets,
                 "bait: pool points whose mean predicted variance it reduces (0: all)")
       ->capture_default_str();
@@ -105,14 +113,20 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
          }
          if (design.features != FeatureMap::Auto && !is_design_method(method))
            throw ConfigError("--features " + o->features +
-                             ": only --method maxdet and bait use features");
+                             ": only --method maxdet, bait and lcmd use features");
          if (!(o->ridge > 0))
            throw ConfigError("--ridge " + std::to_string(o->ridge) + ": must be > 0");
          if (o->bait_targets < 0)
            throw ConfigError("--bait-targets " + std::to_string(o->bait_targets) +
                              ": must be >= 0");
+         if (o->sketch_dim < 1)
+           throw ConfigError("--sketch-dim " + std::to_string(o->sketch_dim) + ": must be >= 1");
+         if (o->exchange && method != Method::MaxDet && method != Method::Bait)
+           throw ConfigError("--exchange: only --method maxdet and bait have an exchange pass");
          design.ridge = o->ridge;
          design.bait_targets = o->bait_targets;
+         design.sketch_dim = o->sketch_dim;
+         design.exchange = o->exchange;
          if (o->noise.position_mm > 0) design.jacobian.position_sigma_mm = o->noise.position_mm;
          if (o->noise.rotation_deg > 0)
            design.jacobian.rotation_sigma_rad =
@@ -129,6 +143,14 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
          if (!o->model.empty()) model = load_model(o->model);
          if (needs_model(method) && !model)
            throw ConfigError(o->method + " needs a model (--model)");
+         const bool network_features = design.features == FeatureMap::Grad ||
+                                       design.features == FeatureMap::Last ||
+                                       design.features == FeatureMap::Combined;
+         if (network_features && !model)
+           throw ConfigError("--features " + o->features + " needs the network: --model");
+         if (design.features == FeatureMap::Combined && !model->base)
+           throw ConfigError("--features combined needs a hybrid --model (" + o->model +
+                             " is a plain network)");
          if (model && model->joints() != robot.dof())
            throw ConfigError("--model " + o->model + " takes " + std::to_string(model->joints()) +
                              " joints, the robot has " + std::to_string(robot.dof()));

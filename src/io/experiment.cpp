@@ -244,10 +244,18 @@ std::vector<Cell> grid_cells(const ExperimentGrid& g) {
           for (long pool : pools)
             for (const auto& method : g.methods) {
               // DH identification has no network: only random, gsx and the design selectors
-              // select for it; the plain MLP has no DH model for the design selectors.
-              const bool design = method == "maxdet" || method == "bait";
+              // select for it; a design selector runs where the model has its features
+              // (maxdet and bait with auto features skip the plain MLP, as before grad).
+              const bool design = method == "maxdet" || method == "bait" || method == "lcmd";
               if (model == "dh" && method != "random" && method != "gsx" && !design) continue;
-              if (model == "mlp" && design) continue;
+              const FeatureMap f = g.design.features;
+              const bool dh_features = f == FeatureMap::Jacobian || f == FeatureMap::Combined;
+              const bool net_features =
+                  f == FeatureMap::Grad || f == FeatureMap::Last || f == FeatureMap::Combined;
+              if (design && model == "mlp" &&
+                  (dh_features || (f == FeatureMap::Auto && method != "lcmd")))
+                continue;
+              if (design && model == "dh" && net_features) continue;
               for (int rep = 0; rep < g.repetitions; ++rep)
                 cells.push_back(
                     {method, mode, b.size, pool, b.iterations, rep, scenario, name, model});

@@ -1,17 +1,24 @@
 #include "design_selection.hpp"
 
 #include <algorithm>
+#include <optional>
 #include <string>
 
 #include "alcal/core/error.hpp"
 #include "alcal/select/greedy_design.hpp"
+#include "alcal/select/lcmd.hpp"
+#include "alcal/select/network_features.hpp"
 
 namespace alcal {
 
 FeatureMap feature_map_from_string(const std::string& s) {
   if (s == "auto") return FeatureMap::Auto;
   if (s == "jacobian") return FeatureMap::Jacobian;
-  throw ConfigError("unknown feature map '" + s + "' (valid: auto, jacobian)");
+  if (s == "grad") return FeatureMap::Grad;
+  if (s == "last") return FeatureMap::Last;
+  if (s == "combined") return FeatureMap::Combined;
+  throw ConfigError("unknown feature map '" + s +
+                    "' (valid: auto, jacobian, grad, last, combined)");
 }
 
 std::string to_string(FeatureMap f) {
@@ -20,6 +27,12 @@ std::string to_string(FeatureMap f) {
       return "auto";
     case FeatureMap::Jacobian:
       return "jacobian";
+    case FeatureMap::Grad:
+      return "grad";
+    case FeatureMap::Last:
+      return "last";
+    case FeatureMap::Combined:
+      return "combined";
   }
   return "?";
 }
@@ -32,6 +45,9 @@ void validate(const DesignSettings& d) {
                       "; must be >= 0");
   if (d.basis_sample < 1)
     throw ConfigError("DesignSettings::basis_sample = " + std::to_string(d.basis_sample) +
+                      "; must be >= 1");
+  if (d.sketch_dim < 1)
+    throw ConfigError("DesignSettings::sketch_dim = " + std::to_string(d.sketch_dim) +
                       "; must be >= 1");
   validate(d.jacobian);
 }
@@ -46,21 +62,89 @@ Eigen::MatrixXd strided(const Eigen::MatrixXd& Q, Eigen::Index m) {
   return S;
 }
 
-JacobianFeatures linearize(Method method, const DesignSettings& d, const SelectionInputs& in,
-                           const Eigen::MatrixXd& basis_q) {
-  validate(d);
-  if (!in.kinematics)
-    throw ConfigError(
-        to_string(method) + " with " + to_string(d.features) +
-        " features needs a kinematic model to linearize (a DH robot: model kind dh or hybrid)");
-  return JacobianFeatures(*in.kinematics, basis_q, d.jacobian);
-}
+// The feature map of one selection: what it needs from the inputs, checked, and the
+// blocks of any configurations.
+class FeatureSource {
+ public:
+  FeatureSource(Method method, const DesignSettings& d, const SelectionInputs& in,
+                const Eigen::MatrixXd& basis_q)
+      : map_(d.features) {
+    validate(d);
+    if (map_ == FeatureMap::Auto && !in.kinematics && !in.model)
+      throw ConfigError(to_string(method) +
+                        " with auto features needs a kinematic model (jacobian) or a network "
+                        "(grad)");
+    if (map_ == FeatureMap::Auto) map_ = in.kinematics ? FeatureMap::Jacobian : FeatureMap::Grad;
+    const std::string what = to_string(method) + " with " + to_string(map_) + " features";
+    const bool jacobian = map_ == FeatureMap::Jacobian || map_ == FeatureMap::Combined;
+    if (jacobian && !in.kinematics)
+      throw ConfigError(what +
+                        " needs a kinematic model to linearize (a DH robot: model kind dh or "
+                        "hybrid)");
+    if (map_ != FeatureMap::Jacobian && !in.model)
+      throw ConfigError(what + " needs a network (model kind mlp or hybrid)");
+    if (map_ == FeatureMap::Combined && !in.model->base)
+      throw ConfigError(what + " needs a hybrid model (a correction network over a DH model)");
+    if (jacobian) jf_.emplace(*in.kinematics, basis_q, d.jacobian);
+    model_ = in.model;
+    if (map_ == FeatureMap::Grad || map_ == FeatureMap::Combined) {
+      GradientSketchOptions so;
+      so.dimension = d.sketch_dim;
+      sketch_.emplace(in.model->net.config(), so);
+    }
+    sigma_pos_ = d.jacobian.position_sigma_mm;
+    sigma_rot_ = d.jacobian.rotation_sigma_rad;
+    if (map_ == FeatureMap::Combined) {
+      // Each part's prior scaled so that both carry the same information on the basis
+      // sample: otherwise the p sketch columns outweigh the r DH directions by scale alone.
+      const double j = jf_->features(basis_q).Phi.squaredNorm();
+      const double g =
+          sketch_->physical_features(*model_, basis_q, sigma_pos_, sigma_rot_).Phi.squaredNorm();
+      grad_scale_ = g > 0 ? std::sqrt(j / g) : 1.0;
+    }
+  }
 
-// The rows of every measured configuration.
-Eigen::MatrixXd measured_rows(const JacobianFeatures& jf, const SelectionInputs& in) {
-  if (!in.labeled_Q || in.labeled_Q->cols() == 0) return Eigen::MatrixXd(0, jf.rank());
-  return jf.features(*in.labeled_Q).Phi;
-}
+  BlockFeatures features(const Eigen::MatrixXd& Q, int threads) const {
+    switch (map_) {
+      case FeatureMap::Grad:
+        return sketch_->features(*model_, Q, threads);
+      case FeatureMap::Last:
+        return last_layer_features(*model_, Q, threads);
+      case FeatureMap::Combined: {
+        const BlockFeatures J = jf_->features(Q, threads);
+        const BlockFeatures G =
+            sketch_->physical_features(*model_, Q, sigma_pos_, sigma_rot_, threads);
+        BlockFeatures f;
+        f.rows_per_candidate = 6;
+        f.Phi.resize(J.Phi.rows(), J.Phi.cols() + G.Phi.cols());
+        f.Phi << J.Phi, grad_scale_ * G.Phi;
+        return f;
+      }
+      default:
+        return jf_->features(Q, threads);
+    }
+  }
+  Eigen::MatrixXd block(const Eigen::VectorXd& q) const {
+    if (map_ == FeatureMap::Jacobian) return jf_->block(q.data());
+    return features(q, 1).Phi;
+  }
+  // The blocks of the measured configurations (none: no rows).
+  BlockFeatures measured(const SelectionInputs& in, int threads) const {
+    if (in.labeled_Q && in.labeled_Q->cols() > 0) return features(*in.labeled_Q, threads);
+    BlockFeatures f = features(Eigen::MatrixXd(basis_dof(in), 0), threads);
+    return f;
+  }
+
+ private:
+  static Eigen::Index basis_dof(const SelectionInputs& in) {
+    return in.kinematics ? in.kinematics->dof() : in.model->joints();
+  }
+  FeatureMap map_;
+  std::optional<JacobianFeatures> jf_;
+  std::optional<GradientSketch> sketch_;
+  const Model* model_ = nullptr;
+  double sigma_pos_ = 0, sigma_rot_ = 0, grad_scale_ = 1;
+};
 
 // bait's target: the mean ΦᵀΦ over m candidates drawn without replacement (all if m is 0
 // or at least N).
@@ -92,23 +176,37 @@ GreedyDesignOptions design_options(Method m, const DesignSettings& d, int thread
   return o;
 }
 
+void check_exchange(Method m, const DesignSettings& d) {
+  if (d.exchange && m == Method::Lcmd)
+    throw ConfigError(
+        "the exchange pass (DesignSettings::exchange) is for maxdet and bait, not lcmd");
+}
+
 }  // namespace
 
 Selection select_by_design(const SelectorOptions& o, Pool& pool, const SelectionInputs& in,
                            Eigen::Index k, Rng& rng) {
+  check_exchange(o.method, o.design);
   const Eigen::MatrixXd& Q = pool.candidates();
-  const JacobianFeatures jf = linearize(o.method, o.design, in, strided(Q, o.design.basis_sample));
-  const BlockFeatures f = jf.features(Q, o.threads);
-  const Eigen::MatrixXd W =
-      o.method == Method::Bait ? target_moment(f, o.design.bait_targets, rng) : Eigen::MatrixXd();
-  GreedyDesign design(design_options(o.method, o.design, o.threads), f, measured_rows(jf, in), W);
+  const FeatureSource source(o.method, o.design, in, strided(Q, o.design.basis_sample));
+  const BlockFeatures f = source.features(Q, o.threads);
+  const BlockFeatures measured = source.measured(in, o.threads);
   std::vector<std::uint8_t> taken(std::size_t(pool.size()));
   for (Eigen::Index n = 0; n < pool.size(); ++n) taken[std::size_t(n)] = pool.taken(n) ? 1 : 0;
   const bool has_prev = in.labeled_Q && in.labeled_Q->cols() > 0;
   const Eigen::VectorXd prev =
       has_prev ? Eigen::VectorXd(in.labeled_Q->col(in.labeled_Q->cols() - 1)) : Eigen::VectorXd();
   Selection s;
-  s.indices = greedy_picks(design, taken, k, o.movement_penalty, &Q, has_prev ? &prev : nullptr);
+  if (o.method == Method::Lcmd) {
+    Lcmd lcmd(f, measured, o.threads);
+    s.indices = lcmd_picks(lcmd, taken, k, o.movement_penalty, &Q, has_prev ? &prev : nullptr);
+  } else {
+    const Eigen::MatrixXd W =
+        o.method == Method::Bait ? target_moment(f, o.design.bait_targets, rng) : Eigen::MatrixXd();
+    GreedyDesign design(design_options(o.method, o.design, o.threads), f, measured.Phi, W);
+    s.indices = greedy_picks(design, taken, k, o.movement_penalty, &Q, has_prev ? &prev : nullptr);
+    if (o.design.exchange) exchange_picks(design, taken, s.indices);
+  }
   for (Eigen::Index n : s.indices) pool.take(n);
   return s;
 }
@@ -116,33 +214,68 @@ Selection select_by_design(const SelectorOptions& o, Pool& pool, const Selection
 Selection synthesize_by_design(const QueryOptions& o, const BoxMinimizer& minimize,
                                const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
                                const SelectionInputs& in, Eigen::Index k, Rng& rng) {
+  check_exchange(o.method, o.design);
   // A seeded uniform sample of the box stands in for the pool where one is needed: the
-  // identifiable subspace, the ridge's scale and bait's target.
+  // identifiable subspace, the ridge's scale, bait's target and lcmd's clusters.
   const Eigen::Index m = std::max<Eigen::Index>(o.design.basis_sample, o.design.bait_targets);
   Eigen::MatrixXd sample(lower.size(), m);
   for (Eigen::Index c = 0; c < m; ++c)
     for (Eigen::Index j = 0; j < lower.size(); ++j) sample(j, c) = rng.uniform(lower[j], upper[j]);
-  const JacobianFeatures jf =
-      linearize(o.method, o.design, in, strided(sample, o.design.basis_sample));
-  const BlockFeatures f = jf.features(sample);
-  const Eigen::MatrixXd W = o.method == Method::Bait ? target_moment(f, 0, rng) : Eigen::MatrixXd();
-  GreedyDesign design(design_options(o.method, o.design, 1), f, measured_rows(jf, in), W);
+  const FeatureSource source(o.method, o.design, in, strided(sample, o.design.basis_sample));
+  const BlockFeatures f = source.features(sample, 1);
+  const BlockFeatures measured = source.measured(in, 1);
   Selection s;
   s.Q.resize(lower.size(), k);
   const bool has_prev = in.labeled_Q && in.labeled_Q->cols() > 0;
   Eigen::VectorXd prev =
       has_prev ? Eigen::VectorXd(in.labeled_Q->col(in.labeled_Q->cols() - 1)) : Eigen::VectorXd();
+  auto penalty = [&](const Eigen::VectorXd& q) {
+    return o.movement_penalty > 0 && prev.size() ? o.movement_penalty * (q - prev).norm() : 0.0;
+  };
+  if (o.method == Method::Lcmd) {
+    // Each pick: the configuration farthest from its centre among those whose nearest
+    // centre is that of the sample's largest cluster.
+    Lcmd lcmd(f, measured, 1);
+    const std::vector<std::uint8_t> none(std::size_t(f.candidates()), 0);
+    for (Eigen::Index i = 0; i < k; ++i) {
+      const Eigen::Index cluster = lcmd.largest_cluster(none);
+      const Objective negative_value = [&](const Eigen::VectorXd& q) {
+        const auto [d, c] = lcmd.nearest(source.block(q));
+        return -((c == cluster ? d : 0.0) - penalty(q));
+      };
+      const Eigen::VectorXd q = minimize(negative_value, lower, upper, o.direct).x;
+      s.Q.col(i) = q;
+      s.indices.push_back(-1);
+      lcmd.add_block(source.block(q));
+      prev = q;
+    }
+    return s;
+  }
+  const Eigen::MatrixXd W = o.method == Method::Bait ? target_moment(f, 0, rng) : Eigen::MatrixXd();
+  GreedyDesign design(design_options(o.method, o.design, 1), f, measured.Phi, W);
   for (Eigen::Index i = 0; i < k; ++i) {
-    const bool penalized = o.movement_penalty > 0 && prev.size();
     const Objective negative_gain = [&](const Eigen::VectorXd& q) {
-      const double g = design.gain_of_block(jf.block(q.data()));
-      return -(g - (penalized ? o.movement_penalty * (q - prev).norm() : 0.0));
+      return -(design.gain_of_block(source.block(q)) - penalty(q));
     };
     const Eigen::VectorXd q = minimize(negative_gain, lower, upper, o.direct).x;
     s.Q.col(i) = q;
     s.indices.push_back(-1);
-    design.add_block(jf.block(q.data()));
+    design.add_block(source.block(q));
     prev = q;
+  }
+  if (o.design.exchange) {
+    // One exchange pass: each synthesized point out, DIRECT again, the better one back in.
+    for (Eigen::Index i = 0; i < k; ++i) {
+      const Eigen::VectorXd old = s.Q.col(i);
+      design.remove_block(source.block(old));
+      const Objective negative_gain = [&](const Eigen::VectorXd& q) {
+        return -design.gain_of_block(source.block(q));
+      };
+      const Eigen::VectorXd q = minimize(negative_gain, lower, upper, o.direct).x;
+      if (design.gain_of_block(source.block(q)) > design.gain_of_block(source.block(old)))
+        s.Q.col(i) = q;
+      design.add_block(source.block(s.Q.col(i)));
+    }
   }
   return s;
 }

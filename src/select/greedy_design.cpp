@@ -127,16 +127,24 @@ double GreedyDesign::gain_of_block(const Eigen::Ref<const Eigen::MatrixXd>& Phi)
   return gain_of(o_.criterion, 0.5 * (G + G.transpose()), 0.5 * (H + H.transpose()));
 }
 
-void GreedyDesign::add_block(const Eigen::Ref<const Eigen::MatrixXd>& Phi_j) {
+void GreedyDesign::add_block(const Eigen::Ref<const Eigen::MatrixXd>& Phi_j) { update(Phi_j, 1.0); }
+void GreedyDesign::remove_block(const Eigen::Ref<const Eigen::MatrixXd>& Phi_j) {
+  update(Phi_j, -1.0);
+}
+
+// A ← A + s Φ_jᵀΦ_j (s = ±1): A⁻¹ ← A⁻¹ − s U (I + s Φ_j U)⁻¹ Uᵀ with U = A⁻¹Φ_jᵀ, and the
+// candidates' products by the same rank-k term. For s = −1, I − Φ_j A⁻¹ Φ_jᵀ is positive
+// definite while A − Φ_jᵀΦ_j is (the ridge keeps it so).
+void GreedyDesign::update(const Eigen::Ref<const Eigen::MatrixXd>& Phi_j, double sign) {
   if (Phi_j.rows() != k_ || Phi_j.cols() != p_)
-    throw ConfigError("GreedyDesign::add_block: expected a " + std::to_string(k_) + " x " +
+    throw ConfigError("GreedyDesign: expected a " + std::to_string(k_) + " x " +
                       std::to_string(p_) + " block");
   const bool bait = o_.criterion == DesignCriterion::Bait;
   const Eigen::MatrixXd U = P_ * Phi_j.transpose();  // p × k
-  Eigen::MatrixXd M = Phi_j * U;
+  Eigen::MatrixXd M = sign * (Phi_j * U);
   M = 0.5 * (M + M.transpose());
   M.diagonal().array() += 1.0;
-  const Eigen::MatrixXd Minv = inverse_spd(M);
+  const Eigen::MatrixXd Minv = sign * inverse_spd(M);
   const Eigen::MatrixXd UR =
       bait ? Eigen::MatrixXd(U.transpose() * R_) : Eigen::MatrixXd();  // k × p
   const Eigen::Index chunks = (n_ + kChunk - 1) / kChunk;
@@ -182,6 +190,34 @@ std::vector<Eigen::Index> greedy_picks(GreedyDesign& design, std::vector<std::ui
     design.add(best);
   }
   return out;
+}
+
+Eigen::Index exchange_picks(GreedyDesign& design, std::vector<std::uint8_t>& taken,
+                            std::vector<Eigen::Index>& picks, int max_passes) {
+  const Eigen::Index n = design.gains().size();
+  if (Eigen::Index(taken.size()) != n)
+    throw ConfigError("exchange_picks: the mask has " + std::to_string(taken.size()) +
+                      " entries, the design " + std::to_string(n) + " candidates");
+  Eigen::Index swaps = 0;
+  for (int pass = 0; pass < max_passes; ++pass) {
+    Eigen::Index swapped = 0;
+    for (Eigen::Index& j : picks) {
+      design.remove(j);
+      taken[std::size_t(j)] = 0;
+      const Eigen::VectorXd& g = design.gains();
+      Eigen::Index best = j;
+      const double threshold = g[j] + 1e-12 * std::abs(g[j]);
+      for (Eigen::Index i = 0; i < n; ++i)
+        if (!taken[std::size_t(i)] && g[i] > threshold && (best == j || g[i] > g[best])) best = i;
+      if (best != j) ++swapped;
+      j = best;
+      taken[std::size_t(j)] = 1;
+      design.add(j);
+    }
+    swaps += swapped;
+    if (swapped == 0) break;
+  }
+  return swaps;
 }
 
 }  // namespace alcal

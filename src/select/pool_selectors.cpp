@@ -27,8 +27,9 @@ Method method_from_string(const std::string& s) {
   if (s == "mcd-diverse") return Method::McdDiverse;
   if (s == "maxdet") return Method::MaxDet;
   if (s == "bait") return Method::Bait;
+  if (s == "lcmd") return Method::Lcmd;
   throw ConfigError("unknown method '" + s +
-                    "' (valid: random, gsx, igs, mcd, mcd-diverse, maxdet, bait)");
+                    "' (valid: random, gsx, igs, mcd, mcd-diverse, maxdet, bait, lcmd)");
 }
 
 std::string to_string(Method m) {
@@ -47,6 +48,8 @@ std::string to_string(Method m) {
       return "maxdet";
     case Method::Bait:
       return "bait";
+    case Method::Lcmd:
+      return "lcmd";
   }
   return "?";
 }
@@ -189,6 +192,7 @@ Selection select_from_pool(const SelectorOptions& o, Pool& pool, const Selection
   switch (o.method) {
     case Method::MaxDet:
     case Method::Bait:
+    case Method::Lcmd:
       s = select_by_design(o, pool, in, k, rng);
       break;
     case Method::Random: {

@@ -29,6 +29,9 @@ inline void check_selection_inputs(Method method, const SelectionInputs& in, Eig
   if (is_design_method(method) && in.kinematics && in.kinematics->dof() != dof)
     throw ConfigError("the kinematic model has " + std::to_string(in.kinematics->dof()) +
                       " joints, " + space + " " + std::to_string(dof));
+  if (is_design_method(method) && in.model && in.model->joints() != dof)
+    throw ConfigError("the model takes " + std::to_string(in.model->joints()) + " joints, " +
+                      space + " has " + std::to_string(dof));
   if (method == Method::Igs && !in.labeler)
     throw ConfigError(
         "igs labels each pick at once and needs a labeler (SelectionInputs::labeler)");

@@ -81,20 +81,37 @@ TEST_CASE("design selector settings that cannot work are named") {
   const Scenario s = load_scenario(test::data_path("scenarios/geometric.toml"));
   auto c = dh_config(Method::MaxDet, s);
   c.model_kind = ModelKind::Mlp;
-  CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
-                       doctest::Contains("method = maxdet; its features"), ConfigError);
   c.design.features = FeatureMap::Jacobian;
   CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
                        "design.features = jacobian; model kind mlp has no DH model to linearize: "
-                       "use model kind dh or hybrid",
+                       "use grad or last (or model kind dh or hybrid)",
+                       ConfigError);
+  c.design.features = FeatureMap::Combined;
+  CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
+                       doctest::Contains("design.features = combined; model kind mlp"),
+                       ConfigError);
+  c = dh_config(Method::Lcmd, s);
+  c.design.features = FeatureMap::Grad;
+  CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
+                       "design.features = grad; model kind dh has no network: use jacobian (or "
+                       "model kind mlp or hybrid)",
                        ConfigError);
   c = dh_config(Method::Gsx, s);
   c.design.features = FeatureMap::Jacobian;
   CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
-                       "design.features = jacobian; only maxdet and bait use features",
+                       "design.features = jacobian; only maxdet, bait and lcmd use features",
+                       ConfigError);
+  c = dh_config(Method::Lcmd, s);
+  c.design.exchange = true;
+  CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
+                       doctest::Contains("design.exchange = true; lcmd has no exchange pass"),
                        ConfigError);
   c = dh_config(Method::Bait, s);
   c.design.ridge = 0;
   CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
                        "design.ridge = 0.000000; must be > 0", ConfigError);
+  c = dh_config(Method::MaxDet, s);
+  c.design.sketch_dim = 0;
+  CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
+                       "design.sketch_dim = 0; must be >= 1", ConfigError);
 }

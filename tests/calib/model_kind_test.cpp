@@ -107,7 +107,7 @@ TEST_CASE("model kind settings are checked") {
   auto c = realistic_config(ModelKind::Dh, Method::Igs, s);
   CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
                        "method = igs; model kind dh has no network to predict with or drop out of: "
-                       "use random, gsx, maxdet or bait",
+                       "use random, gsx, maxdet, bait or lcmd",
                        ConfigError);
   c = realistic_config(ModelKind::Hybrid, Method::Random, s);
   c.pose_counts = {10, 10};

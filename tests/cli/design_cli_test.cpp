@@ -36,19 +36,21 @@ TEST_CASE("design selector options that cannot work give errors naming the optio
   TempDir d("cli-design-bad");
   REQUIRE(run_cli("sample --n 50 --seed 5 --out " + d.file("pool.csv")).status == 0);
   const std::string pool = " --pool " + d.file("pool.csv"), out = d.file("o.csv");
-  check_cli_fails("select --method maxdet --k 3 --seed 1 --features grad" + pool + " --out " + out,
-                  "--features: unknown feature map 'grad' (valid: auto, jacobian)", out);
+  check_cli_fails(
+      "select --method maxdet --k 3 --seed 1 --features gradient" + pool + " --out " + out,
+      "--features: unknown feature map 'gradient' (valid: auto, jacobian, grad, last, combined)",
+      out);
   check_cli_fails("select --method gsx --k 3 --seed 1 --features jacobian" + pool + " --out " + out,
-                  "--features jacobian: only --method maxdet and bait use features", out);
+                  "--features jacobian: only --method maxdet, bait and lcmd use features", out);
   check_cli_fails("select --method bait --k 3 --seed 1 --ridge 0" + pool + " --out " + out,
                   "--ridge 0", out);
   const std::string scenario = alcal::test::data_path("scenarios/geometric.toml");
-  check_cli_fails(
-      "calibrate --scenario " + scenario + " --model-kind mlp --method maxdet --out " + out,
-      "--method = maxdet; its features (auto: jacobian) need a DH model", out);
   check_cli_fails("calibrate --scenario " + scenario +
                       " --model-kind mlp --method bait --features jacobian --out " + out,
                   "--features = jacobian; model kind mlp has no DH model to linearize", out);
+  check_cli_fails("calibrate --scenario " + scenario +
+                      " --model-kind dh --method lcmd --features grad --out " + out,
+                  "--features = grad; model kind dh has no network", out);
   check_cli_fails(
       "calibrate --scenario " + scenario + " --model-kind dh --method bait --ridge -1 --out " + out,
       "--ridge = -1.000000; must be > 0", out);
@@ -56,9 +58,9 @@ TEST_CASE("design selector options that cannot work give errors naming the optio
   alcal::test::write_text(
       grid,
       "methods = [\"maxdet\"]\nmodes = [\"pool\"]\npools = [100]\npose_counts = [10]\n"
-      "features = \"grad\"\n");
+      "features = \"gradient\"\n");
   check_cli_fails("experiment --config " + grid + " --out " + d.file("e"),
-                  "field 'features': unknown feature map 'grad'", d.file("e/grid.toml"));
+                  "field 'features': unknown feature map 'gradient'", d.file("e/grid.toml"));
 }
 
 TEST_CASE(
@@ -80,15 +82,27 @@ TEST_CASE(
     CHECK(t.values(3, c) == doctest::Approx(t.values(4, c)).epsilon(0.5));  // measured vs predicted
     CHECK(t.values(4, c) < t.values(5, c));  // the mean norm is below the rms
   }
-  // The grid runs the design selectors for dh and hybrid, never for the plain MLP.
+  // The grid runs a design selector where the model kind has its features: with auto,
+  // maxdet and bait skip the plain MLP (as before grad features), lcmd does not.
   alcal::ExperimentGrid g;
-  g.methods = {"random", "maxdet", "bait"};
+  g.methods = {"random", "maxdet", "bait", "lcmd"};
   g.modes = {"pool"};
   g.pools = {100};
   g.batches = {{10, 1}};
   g.model_kinds = {"mlp", "hybrid", "dh"};
-  std::vector<std::string> ids;
-  for (const auto& c : alcal::grid_cells(g)) ids.push_back(c.model + ":" + c.method);
-  CHECK(ids == std::vector<std::string>{"mlp:random", "hybrid:random", "hybrid:maxdet",
-                                        "hybrid:bait", "dh:random", "dh:maxdet", "dh:bait"});
+  auto ids = [&] {
+    std::vector<std::string> out;
+    for (const auto& c : alcal::grid_cells(g)) out.push_back(c.model + ":" + c.method);
+    return out;
+  };
+  CHECK(ids() == std::vector<std::string>{"mlp:random", "mlp:lcmd", "hybrid:random",
+                                          "hybrid:maxdet", "hybrid:bait", "hybrid:lcmd",
+                                          "dh:random", "dh:maxdet", "dh:bait", "dh:lcmd"});
+  g.design.features = alcal::FeatureMap::Grad;
+  CHECK(ids() == std::vector<std::string>{"mlp:random", "mlp:maxdet", "mlp:bait", "mlp:lcmd",
+                                          "hybrid:random", "hybrid:maxdet", "hybrid:bait",
+                                          "hybrid:lcmd", "dh:random"});
+  g.design.features = alcal::FeatureMap::Combined;
+  CHECK(ids() == std::vector<std::string>{"mlp:random", "hybrid:random", "hybrid:maxdet",
+                                          "hybrid:bait", "hybrid:lcmd", "dh:random"});
 }

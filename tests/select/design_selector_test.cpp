@@ -1,9 +1,12 @@
-// maxdet and bait through the selector interfaces: pool and query mode on jacobian features.
+// The design selectors through the selector interfaces: pool and query mode.
 #include <doctest/doctest.h>
+
+#include <algorithm>
 
 #include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/kinematics/sampling.hpp"
+#include "alcal/model/model.hpp"
 #include "alcal/select/greedy_design.hpp"
 #include "alcal/select/query_selector.hpp"
 
@@ -116,13 +119,85 @@ TEST_CASE("design selectors reject missing models and bad settings by name") {
   SelectorOptions o;
   o.method = Method::MaxDet;
   CHECK_THROWS_WITH_AS(select_from_pool(o, pool, {}, 5, rng),
+                       "maxdet with auto features needs a kinematic model (jacobian) or a "
+                       "network (grad)",
+                       ConfigError);
+  o.design.features = FeatureMap::Jacobian;
+  CHECK_THROWS_WITH_AS(select_from_pool(o, pool, {}, 5, rng),
                        doctest::Contains("needs a kinematic model"), ConfigError);
+  o.design.features = FeatureMap::Grad;
+  CHECK_THROWS_WITH_AS(
+      select_from_pool(o, pool, {nullptr, nullptr, nullptr, nullptr, &robot}, 5, rng),
+      "maxdet with grad features needs a network (model kind mlp or hybrid)", ConfigError);
+  o.design.features = FeatureMap::Auto;
   o.design.ridge = -1;
   CHECK_THROWS_WITH_AS(
       select_from_pool(o, pool, {nullptr, nullptr, nullptr, nullptr, &robot}, 5, rng),
       "DesignSettings::ridge = -1.000000; must be > 0", ConfigError);
   CHECK_THROWS_WITH_AS(feature_map_from_string("grads"),
-                       "unknown feature map 'grads' (valid: auto, jacobian)", ConfigError);
+                       "unknown feature map 'grads' (valid: auto, jacobian, grad, last, combined)",
+                       ConfigError);
   CHECK(method_from_string("bait") == Method::Bait);
+  CHECK(method_from_string("lcmd") == Method::Lcmd);
+  o.method = Method::Lcmd;
+  o.design.exchange = true;
+  CHECK_THROWS_WITH_AS(
+      select_from_pool(o, pool, {nullptr, nullptr, nullptr, nullptr, &robot}, 5, rng),
+      doctest::Contains("exchange"), ConfigError);
   CHECK(to_string(Method::MaxDet) == "maxdet");
+}
+
+TEST_CASE(
+    "grad, last and combined features through the selectors: every design method in pool and "
+    "query mode, the same for 1 and 2 threads") {
+  const DhChain robot = default_robot();
+  Rng rng(12);
+  const Eigen::MatrixXd Q = sample_configurations(robot, 1500, rng);
+  const Eigen::MatrixXd TQ = sample_configurations(robot, 8, rng);
+  const Eigen::MatrixXd TY = robot.forward_batch(TQ);
+  Model hybrid = hybrid_model(MlpConfig{{7, 24, 16, 7}}, Q, robot, rng);
+  for (Eigen::Index i = 0; i < hybrid.net.params().size(); ++i)
+    hybrid.net.params()[i] = float(0.2 * rng.normal());
+  Eigen::MatrixXd D = 0.01 * Eigen::MatrixXd::Random(7, 20);
+  D.row(3).setOnes();
+  hybrid.output = correction_standardizer(D);
+  for (Method m : {Method::MaxDet, Method::Bait, Method::Lcmd})
+    for (FeatureMap f : {FeatureMap::Grad, FeatureMap::Last, FeatureMap::Combined}) {
+      CAPTURE(to_string(m));
+      CAPTURE(to_string(f));
+      std::vector<std::vector<Eigen::Index>> runs;
+      for (int run = 0; run < 3; ++run) {
+        SelectorOptions o;
+        o.method = m;
+        o.threads = run == 0 ? 1 : 2;
+        o.design.features = f;
+        o.design.sketch_dim = 64;
+        o.design.exchange = run == 2;
+        if (run == 2 && m == Method::Lcmd) break;
+        Pool pool(Q);
+        Rng sel(7);
+        const SelectionInputs in{&TQ, &TY, &hybrid, nullptr, &robot};
+        const Selection s = select_from_pool(o, pool, in, 12, sel);
+        CHECK(pool.available() == 1500 - 12);
+        std::vector<Eigen::Index> sorted = s.indices;
+        std::sort(sorted.begin(), sorted.end());
+        CHECK(std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end());
+        runs.push_back(s.indices);
+      }
+      CHECK(runs[0] == runs[1]);
+      QueryOptions qo;
+      qo.method = m;
+      qo.design.features = f;
+      qo.design.sketch_dim = 64;
+      qo.design.basis_sample = 200;
+      qo.design.bait_targets = 200;
+      qo.direct.max_evaluations = 200;
+      const SelectionInputs in{&TQ, &TY, &hybrid, nullptr, &robot};
+      Rng q1(9);
+      const Selection s = synthesize_queries(qo, robot.lower(), robot.upper(), in, 2, q1);
+      REQUIRE(s.Q.cols() == 2);
+      for (Eigen::Index c = 0; c < 2; ++c)
+        CHECK(((s.Q.col(c) - robot.lower()).minCoeff() >= 0 &&
+               (robot.upper() - s.Q.col(c)).minCoeff() >= 0));
+    }
 }

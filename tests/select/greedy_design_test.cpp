@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -165,4 +166,52 @@ TEST_CASE("greedy design rejects bad options and shapes") {
   o.criterion = DesignCriterion::MaxDet;
   CHECK_THROWS_WITH_AS(GreedyDesign(o, f, Eigen::MatrixXd::Zero(3, 5)),
                        doctest::Contains("columns"), ConfigError);
+}
+
+TEST_CASE("the exchange pass ends where no single swap improves the criterion") {
+  for (DesignCriterion c : {DesignCriterion::MaxDet, DesignCriterion::Bait})
+    for (Eigen::Index k : {Eigen::Index(1), Eigen::Index(7)}) {
+      CAPTURE(int(c));
+      CAPTURE(k);
+      Rng rng(21 + std::uint64_t(k));
+      const Eigen::Index p = 10, n = 50;
+      const BlockFeatures f = random_features(n, k, p, rng);
+      const Eigen::MatrixXd measured = gaussian(4, p, rng);
+      const Eigen::MatrixXd W = second_moment(f.Phi);
+      GreedyDesignOptions o;
+      o.criterion = c;
+      o.ridge = 1e-2;
+      GreedyDesign design(o, f, measured, W);
+      std::vector<std::uint8_t> taken(std::size_t(n), 0);
+      auto picks = greedy_picks(design, taken, 8);
+      // The criterion from scratch: log det A (maxdet) or −tr(A⁻¹W) (bait).
+      const double lambda = design.ridge();
+      auto value = [&](const std::vector<Eigen::Index>& S) {
+        const Eigen::MatrixXd A = information(lambda, f, measured, S);
+        return c == DesignCriterion::MaxDet ? logdet(A) : -A.llt().solve(W).trace();
+      };
+      const double greedy_value = value(picks);
+      exchange_picks(design, taken, picks, 50);
+      const double exchanged = value(picks);
+      CHECK(exchanged >= greedy_value - 1e-12 * std::abs(greedy_value));
+      // Brute force: no pick swapped for any unpicked candidate does better.
+      double best_swap = -std::numeric_limits<double>::infinity();
+      for (std::size_t t = 0; t < picks.size(); ++t)
+        for (Eigen::Index i = 0; i < n; ++i) {
+          if (std::find(picks.begin(), picks.end(), i) != picks.end()) continue;
+          auto S = picks;
+          S[t] = i;
+          best_swap = std::max(best_swap, value(S));
+        }
+      CHECK(best_swap <= exchanged + 1e-9 * std::abs(exchanged));
+      // The design after removals and additions is still the one of its picks.
+      const Eigen::MatrixXd A = information(lambda, f, measured, picks);
+      const Eigen::MatrixXd P = A.llt().solve(Eigen::MatrixXd::Identity(p, p));
+      CHECK((design.covariance() - P).norm() <= 1e-9 * P.norm());
+      CHECK((design.gains() - brute_gains(c, A, f, W)).cwiseAbs().maxCoeff() <=
+            1e-9 * design.gains().cwiseAbs().maxCoeff());
+      for (Eigen::Index i = 0; i < n; ++i)
+        CHECK(bool(taken[std::size_t(i)]) ==
+              (std::find(picks.begin(), picks.end(), i) != picks.end()));
+    }
 }

@@ -46,6 +46,9 @@ class GreedyDesign {
   void add(Eigen::Index i) { add_block(F_.block(i)); }
   // The same for any k × p block (a synthesized configuration, query mode).
   void add_block(const Eigen::Ref<const Eigen::MatrixXd>& Phi);
+  // Takes a measurement out of A again (the exchange pass): remove(i) undoes add(i).
+  void remove(Eigen::Index i) { remove_block(F_.block(i)); }
+  void remove_block(const Eigen::Ref<const Eigen::MatrixXd>& Phi);
   // The gain of measuring a block (k × p) next, computed directly: O(k p²).
   double gain_of_block(const Eigen::Ref<const Eigen::MatrixXd>& Phi) const;
   // A⁻¹, the posterior covariance of the parameters (unit noise).
@@ -54,6 +57,7 @@ class GreedyDesign {
 
  private:
   void refresh_gains(Eigen::Index lo, Eigen::Index hi);
+  void update(const Eigen::Ref<const Eigen::MatrixXd>& Phi, double sign);
 
   GreedyDesignOptions o_;
   const BlockFeatures& F_;
@@ -75,5 +79,13 @@ std::vector<Eigen::Index> greedy_picks(GreedyDesign& design, std::vector<std::ui
                                        Eigen::Index picks, double movement_penalty = 0,
                                        const Eigen::MatrixXd* Q = nullptr,
                                        const Eigen::VectorXd* previous = nullptr);
+
+// The exchange pass (Fedorov, DETMAX): for each pick in turn, take it out of the design
+// and put in the candidate of largest gain (the pick itself unless another gains more
+// than it, by a relative 1e-12), until a whole pass swaps nothing or after max_passes.
+// Each swap raises the criterion, so the pass ends. Updates picks and taken; returns the
+// number of swaps. The movement penalty plays no part here.
+Eigen::Index exchange_picks(GreedyDesign& design, std::vector<std::uint8_t>& taken,
+                            std::vector<Eigen::Index>& picks, int max_passes = 5);
 
 }  // namespace alcal

@@ -15,9 +15,15 @@
 //            pick maximizes log det of the information added to that of T ∪ B.
 //   BAIT    — I-optimal design: each pick most reduces the mean predicted variance over
 //            the pool (a seeded subsample of it).
-// Feature maps of MaxDet and BAIT: `jacobian` (jacobian_features.hpp), the pose Jacobian
-// with respect to the identifiable DH parameters at the current estimate
-// (SelectionInputs::kinematics), re-linearized at every call; `auto` picks it.
+//   LCMD    — largest-cluster maximum distance in feature space (lcmd.hpp), the measured
+//            poses as the first centres.
+// Feature maps of the design selectors (MaxDet, BAIT, LCMD): `jacobian`
+// (jacobian_features.hpp), the pose Jacobian with respect to the identifiable DH
+// parameters at the current estimate (SelectionInputs::kinematics), re-linearized at
+// every call; `grad` and `last` (network_features.hpp), the network's sketched parameter
+// gradients or last hidden layer (SelectionInputs::model); `combined`, [jacobian | grad]
+// of a hybrid model in one block. `auto`: jacobian wherever there is a kinematic model,
+// else grad.
 // GSx and iGS keep each pool point's current minimum and update it with the newly
 // picked point only: O(N·d) time per pick and O(N) memory, never an N×N matrix.
 // Argmax ties go to the lowest pool index, so every thread count gives the same picks.
@@ -33,17 +39,19 @@
 
 namespace alcal {
 
-enum class Method { Random, Gsx, Igs, Mcd, McdDiverse, MaxDet, Bait };
-// "random", "gsx", "igs", "mcd", "mcd-diverse", "maxdet", "bait"; throws ConfigError
+enum class Method { Random, Gsx, Igs, Mcd, McdDiverse, MaxDet, Bait, Lcmd };
+// "random", "gsx", "igs", "mcd", "mcd-diverse", "maxdet", "bait", "lcmd"; throws ConfigError
 Method method_from_string(const std::string& name);
 std::string to_string(Method m);
-// maxdet and bait: the selectors that value a pose by the information of its features.
-inline bool is_design_method(Method m) { return m == Method::MaxDet || m == Method::Bait; }
+// maxdet, bait and lcmd: the selectors that value a pose by its features.
+inline bool is_design_method(Method m) {
+  return m == Method::MaxDet || m == Method::Bait || m == Method::Lcmd;
+}
 
 // The features a design selector measures information in.
-enum class FeatureMap { Auto, Jacobian };
-FeatureMap feature_map_from_string(
-    const std::string& name);  // "auto", "jacobian"; throws ConfigError
+enum class FeatureMap { Auto, Jacobian, Grad, Last, Combined };
+// "auto", "jacobian", "grad", "last", "combined"; throws ConfigError
+FeatureMap feature_map_from_string(const std::string& name);
 std::string to_string(FeatureMap f);
 
 struct DesignSettings {
@@ -53,6 +61,8 @@ struct DesignSettings {
       2000;  // pool points whose mean predicted variance BAIT reduces (0: all)
   Eigen::Index basis_sample = 500;  // configurations that find the identifiable subspace
   JacobianFeatureOptions jacobian;  // noise σ of the rows' weights
+  Eigen::Index sketch_dim = 512;    // p of grad (and combined's grad part), >= 1
+  bool exchange = false;            // maxdet, bait: the exchange pass after the greedy batch
 };
 void validate(const DesignSettings& d);  // throws ConfigError naming the field
 // Whether a method reads the current model (predictions or MC-dropout passes).
