@@ -25,12 +25,13 @@ const BlockFeatures& pool_features() {
   return f;
 }
 
-void run_design(benchmark::State& state, DesignCriterion c) {
+void run_design(benchmark::State& state, DesignCriterion c, bool lazy = false) {
   const BlockFeatures& f = pool_features();
   const Eigen::MatrixXd W = f.Phi.topRows(6 * 2000).transpose() * f.Phi.topRows(6 * 2000) / 2000.0;
   GreedyDesignOptions o;
   o.criterion = c;
   o.threads = int(state.range(1));
+  o.lazy = lazy;
   for (auto _ : state) {
     GreedyDesign design(o, f, Eigen::MatrixXd(0, f.dimension()), W);
     std::vector<std::uint8_t> taken(std::size_t(f.candidates()), 0);
@@ -43,6 +44,15 @@ void run_design(benchmark::State& state, DesignCriterion c) {
 
 static void BM_MaxDetJacobian(benchmark::State& s) { run_design(s, DesignCriterion::MaxDet); }
 static void BM_BaitJacobian(benchmark::State& s) { run_design(s, DesignCriterion::Bait); }
+// What the selector runs for maxdet without a movement penalty or exchange pass.
+static void BM_MaxDetJacobianLazy(benchmark::State& s) {
+  run_design(s, DesignCriterion::MaxDet, true);
+}
+BENCHMARK(BM_MaxDetJacobianLazy)
+    ->ArgNames({"picks", "threads"})
+    ->Args({250, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(BM_MaxDetJacobian)
     ->ArgNames({"picks", "threads"})
     ->Args({250, 1})
@@ -102,12 +112,13 @@ const BlockFeatures& grad_features() {
   return f;
 }
 
-void run_grad(benchmark::State& state, DesignCriterion c) {
+void run_grad(benchmark::State& state, DesignCriterion c, bool lazy = false) {
   const BlockFeatures& f = grad_features();
   const Eigen::MatrixXd W = f.Phi.topRows(7 * 2000).transpose() * f.Phi.topRows(7 * 2000) / 2000.0;
   GreedyDesignOptions o;
   o.criterion = c;
   o.threads = int(state.range(1));
+  o.lazy = lazy;
   for (auto _ : state) {
     GreedyDesign design(o, f, Eigen::MatrixXd(0, f.dimension()), W);
     std::vector<std::uint8_t> taken(std::size_t(f.candidates()), 0);
@@ -133,6 +144,12 @@ void run_lcmd(benchmark::State& state, const BlockFeatures& f) {
 
 static void BM_MaxDetGrad(benchmark::State& s) { run_grad(s, DesignCriterion::MaxDet); }
 static void BM_BaitGrad(benchmark::State& s) { run_grad(s, DesignCriterion::Bait); }
+static void BM_MaxDetGradLazy(benchmark::State& s) { run_grad(s, DesignCriterion::MaxDet, true); }
+BENCHMARK(BM_MaxDetGradLazy)
+    ->ArgNames({"picks", "threads"})
+    ->Args({250, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 static void BM_LcmdGrad(benchmark::State& s) { run_lcmd(s, grad_features()); }
 static void BM_LcmdJacobian(benchmark::State& s) { run_lcmd(s, pool_features()); }
 BENCHMARK(BM_MaxDetGrad)

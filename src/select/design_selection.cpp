@@ -203,7 +203,9 @@ Selection select_by_design(const SelectorOptions& o, Pool& pool, const Selection
   } else {
     const Eigen::MatrixXd W =
         o.method == Method::Bait ? target_moment(f, o.design.bait_targets, rng) : Eigen::MatrixXd();
-    GreedyDesign design(design_options(o.method, o.design, o.threads), f, measured.Phi, W);
+    GreedyDesignOptions go = design_options(o.method, o.design, o.threads);
+    go.lazy = !o.design.exchange && !(o.movement_penalty > 0);
+    GreedyDesign design(go, f, measured.Phi, W);
     s.indices = greedy_picks(design, taken, k, o.movement_penalty, &Q, has_prev ? &prev : nullptr);
     if (o.design.exchange) exchange_picks(design, taken, s.indices);
   }
@@ -252,7 +254,9 @@ Selection synthesize_by_design(const QueryOptions& o, const BoxMinimizer& minimi
     return s;
   }
   const Eigen::MatrixXd W = o.method == Method::Bait ? target_moment(f, 0, rng) : Eigen::MatrixXd();
-  GreedyDesign design(design_options(o.method, o.design, 1), f, measured.Phi, W);
+  GreedyDesignOptions go = design_options(o.method, o.design, 1);
+  go.lazy = !o.design.exchange;  // the gains of the sample are never read here
+  GreedyDesign design(go, f, measured.Phi, W);
   for (Eigen::Index i = 0; i < k; ++i) {
     const Objective negative_gain = [&](const Eigen::VectorXd& q) {
       return -(design.gain_of_block(source.block(q)) - penalty(q));

@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -88,9 +89,26 @@ GreedyDesign::GreedyDesign(const GreedyDesignOptions& o, const BlockFeatures& f,
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(W_);
     R_ = es.eigenvectors() * es.eigenvalues().cwiseMax(0).cwiseSqrt().asDiagonal();
   }
+  lazy_ = o.lazy && !bait;
+  gains_.resize(n_);
+  if (lazy_) {
+    // Only the first gains, in the fixed chunks; without measurements A⁻¹ = I/λ.
+    const Eigen::Index chunks = (n_ + kChunk - 1) / kChunk;
+#pragma omp parallel for num_threads(o.threads) schedule(static) if (o.threads > 1)
+    for (Eigen::Index c = 0; c < chunks; ++c) {
+      const Eigen::Index lo = c * kChunk, hi = std::min(n_, lo + kChunk);
+      const auto rows = f.Phi.middleRows(lo * k_, (hi - lo) * k_);
+      const Eigen::MatrixXd T =
+          measured.rows() ? Eigen::MatrixXd(rows * P_) : Eigen::MatrixXd(rows / lambda_);
+      for (Eigen::Index i = lo; i < hi; ++i) {
+        const Eigen::MatrixXd G = T.middleRows((i - lo) * k_, k_) * f.block(i).transpose();
+        gains_[i] = gain_of(o.criterion, 0.5 * (G + G.transpose()), G);
+      }
+    }
+    return;
+  }
   G_.resize(k_, n_ * k_);
   if (bait) E_.resize(n_ * k_, p_);
-  gains_.resize(n_);
   const Eigen::MatrixXd PR = bait ? Eigen::MatrixXd(P_ * R_) : Eigen::MatrixXd();
   const Eigen::Index chunks = (n_ + kChunk - 1) / kChunk;
 #pragma omp parallel for num_threads(o.threads) schedule(static) if (o.threads > 1)
@@ -119,6 +137,12 @@ void GreedyDesign::refresh_gains(Eigen::Index lo, Eigen::Index hi) {
   }
 }
 
+double GreedyDesign::refresh(Eigen::Index i) {
+  const double g = gain_of_block(F_.block(i));
+  if (lazy_) gains_[i] = g;
+  return g;
+}
+
 double GreedyDesign::gain_of_block(const Eigen::Ref<const Eigen::MatrixXd>& Phi) const {
   const Eigen::MatrixXd T = Phi * P_;
   const Eigen::MatrixXd G = T * Phi.transpose();
@@ -129,6 +153,8 @@ double GreedyDesign::gain_of_block(const Eigen::Ref<const Eigen::MatrixXd>& Phi)
 
 void GreedyDesign::add_block(const Eigen::Ref<const Eigen::MatrixXd>& Phi_j) { update(Phi_j, 1.0); }
 void GreedyDesign::remove_block(const Eigen::Ref<const Eigen::MatrixXd>& Phi_j) {
+  if (lazy_)
+    throw ConfigError("GreedyDesign: a lazy design cannot remove measurements (lazy = false)");
   update(Phi_j, -1.0);
 }
 
@@ -145,6 +171,11 @@ void GreedyDesign::update(const Eigen::Ref<const Eigen::MatrixXd>& Phi_j, double
   M = 0.5 * (M + M.transpose());
   M.diagonal().array() += 1.0;
   const Eigen::MatrixXd Minv = sign * inverse_spd(M);
+  if (lazy_) {
+    P_.noalias() -= U * Minv * U.transpose();
+    P_ = 0.5 * (P_ + P_.transpose()).eval();
+    return;
+  }
   const Eigen::MatrixXd UR =
       bait ? Eigen::MatrixXd(U.transpose() * R_) : Eigen::MatrixXd();  // k × p
   const Eigen::Index chunks = (n_ + kChunk - 1) / kChunk;
@@ -172,6 +203,40 @@ std::vector<Eigen::Index> greedy_picks(GreedyDesign& design, std::vector<std::ui
     throw ConfigError("greedy_picks: the mask has " + std::to_string(taken.size()) +
                       " entries, the design " + std::to_string(n) + " candidates");
   std::vector<Eigen::Index> out;
+  if (design.lazy()) {
+    if (penalty > 0 && Q && previous)
+      throw ConfigError("greedy_picks: a lazy design has no movement penalty (lazy = false)");
+    // A max-heap of (bound, index), ties to the lower index; `fresh` marks the bounds
+    // computed at the current pick, which are exact.
+    struct Entry {
+      double bound;
+      Eigen::Index i, fresh;
+    };
+    auto below = [](const Entry& a, const Entry& b) {
+      return a.bound < b.bound || (a.bound == b.bound && a.i > b.i);
+    };
+    std::vector<Entry> heap;
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (!taken[std::size_t(i)]) heap.push_back({design.gains()[i], i, -1});
+    std::make_heap(heap.begin(), heap.end(), below);
+    for (Eigen::Index t = 0; t < picks; ++t) {
+      if (heap.empty())
+        throw ConfigError("greedy_picks: no candidate left for pick " + std::to_string(t + 1));
+      while (heap.front().fresh != t) {
+        std::pop_heap(heap.begin(), heap.end(), below);
+        heap.back().bound = design.refresh(heap.back().i);
+        heap.back().fresh = t;
+        std::push_heap(heap.begin(), heap.end(), below);
+      }
+      std::pop_heap(heap.begin(), heap.end(), below);
+      const Eigen::Index best = heap.back().i;
+      heap.pop_back();
+      taken[std::size_t(best)] = 1;
+      out.push_back(best);
+      design.add(best);
+    }
+    return out;
+  }
   Eigen::VectorXd prev = previous ? *previous : Eigen::VectorXd();
   for (Eigen::Index t = 0; t < picks; ++t) {
     const bool penalized = penalty > 0 && Q && prev.size() == Q->rows();

@@ -103,6 +103,13 @@ TEST_CASE("greedy maxdet and bait pick what a brute-force greedy recomputing fro
           const auto picks = greedy_picks(design, taken, 15);
           const auto reference = brute_greedy(c, absolute_ridge(f, o.ridge), f, measured, W, 15);
           CHECK(picks == reference);
+          if (c == DesignCriterion::MaxDet) {  // the lazy greedy picks the same
+            o.lazy = true;
+            GreedyDesign lazy(o, f, measured, W);
+            REQUIRE(lazy.lazy());
+            std::vector<std::uint8_t> lazy_taken(std::size_t(n), 0);
+            CHECK(greedy_picks(lazy, lazy_taken, 15) == reference);
+          }
         }
 }
 
@@ -128,6 +135,16 @@ TEST_CASE("rank-k updates equal full recomputation to 1e-9 after 100 picks") {
       // Relative to the largest gain: after 100 picks some gains are tiny differences.
       CHECK((design.gains() - g).cwiseAbs().maxCoeff() <= 1e-9 * g.cwiseAbs().maxCoeff());
       CHECK((design.gains() - g).cwiseAbs().maxCoeff() > 0);  // not the same computation
+      if (c == DesignCriterion::MaxDet) {  // lazy: the same picks, the same A⁻¹
+        o.lazy = true;
+        GreedyDesign lazy(o, f, measured, W);
+        std::vector<std::uint8_t> lazy_taken(std::size_t(n), 0);
+        CHECK(greedy_picks(lazy, lazy_taken, 100) == picks);
+        CHECK((lazy.covariance() - P).norm() <= 1e-9 * P.norm());
+        // Its stored gains bound the current ones from above (submodularity).
+        for (Eigen::Index i = 0; i < n; ++i)
+          CHECK(lazy.gains()[i] >= g[i] - 1e-9 * g.cwiseAbs().maxCoeff());
+      }
     }
 }
 
@@ -138,10 +155,12 @@ TEST_CASE("greedy design picks the same for 1 and 2 threads") {
   for (DesignCriterion c : {DesignCriterion::MaxDet, DesignCriterion::Bait}) {
     std::vector<std::vector<Eigen::Index>> runs;
     std::vector<Eigen::VectorXd> gains;
-    for (int threads : {1, 2}) {
+    for (int threads : {1, 2, -2}) {  // -2: lazy with 2 threads (maxdet)
       GreedyDesignOptions o;
       o.criterion = c;
-      o.threads = threads;
+      o.threads = std::abs(threads);
+      o.lazy = threads < 0;
+      if (o.lazy && c == DesignCriterion::Bait) continue;
       GreedyDesign design(o, f, Eigen::MatrixXd(0, 20), W);
       std::vector<std::uint8_t> taken(3000, 0);
       runs.push_back(greedy_picks(design, taken, 30));
@@ -149,6 +168,7 @@ TEST_CASE("greedy design picks the same for 1 and 2 threads") {
     }
     CHECK(runs[0] == runs[1]);
     CHECK(gains[0] == gains[1]);  // bitwise
+    if (runs.size() == 3) CHECK(runs[2] == runs[0]);
   }
 }
 

@@ -25,6 +25,12 @@ struct GreedyDesignOptions {
   // weighs like a thousandth of a measurement.
   double ridge = 1e-3;
   int threads = 1;
+  // maxdet only: lazy greedy. A gain only falls as A grows (log det is submodular), so a
+  // candidate's last computed gain bounds its current one, and a pick recomputes only the
+  // candidates whose bound is above the best current gain (Minoux). add() then updates A⁻¹
+  // alone, gains() holds those bounds, and remove() is not available (a removal raises
+  // gains): the exchange pass needs lazy = false.
+  bool lazy = false;
 };
 void validate(const GreedyDesignOptions& o);  // throws ConfigError naming the field
 
@@ -40,8 +46,11 @@ class GreedyDesign {
   GreedyDesign(const GreedyDesignOptions& options, const BlockFeatures& candidates,
                const Eigen::MatrixXd& measured_rows, const Eigen::MatrixXd& target = {});
 
-  // Every candidate's gain (measured or not: masking is the caller's).
+  // Every candidate's gain (measured or not: masking is the caller's); lazy: upper bounds.
   const Eigen::VectorXd& gains() const { return gains_; }
+  bool lazy() const { return lazy_; }
+  // Candidate i's current gain, computed directly (lazy: also stored in gains()).
+  double refresh(Eigen::Index i);
   // Adds measurement of candidate i to A and updates every gain.
   void add(Eigen::Index i) { add_block(F_.block(i)); }
   // The same for any k × p block (a synthesized configuration, query mode).
@@ -69,6 +78,7 @@ class GreedyDesign {
   Eigen::MatrixXd R_;  // bait: W = R Rᵀ
   Eigen::MatrixXd E_;  // bait: (N·k) × p, block i is Φ_i A⁻¹ R
   Eigen::VectorXd gains_;
+  bool lazy_ = false;
 };
 
 // The greedy batch: `picks` candidates not in `taken` (size N, 1 = unavailable), each
