@@ -58,7 +58,7 @@ configure_file(cmake/version.hpp.in ${PROJECT_BINARY_DIR}/include/alcal/version.
 alcal_area(core)
 alcal_area(data DEPS core)
 alcal_area(kinematics DEPS core)
-alcal_area(nn DEPS core)
+alcal_area(nn DEPS core FMA)
 alcal_area(opt DEPS core EXCLUDE nlopt_direct.cpp)
 alcal_area(model DEPS nn data kinematics)
 alcal_area(select DEPS model opt)

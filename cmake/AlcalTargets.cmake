@@ -36,11 +36,12 @@ set_property(GLOBAL PROPERTY ALCAL_AREA_GRAPH "")
 set_property(GLOBAL PROPERTY ALCAL_LIBRARY_TARGETS "")
 
 # alcal_area(NAME [DEPS area...] [AREA folder] [SOURCES file...] [EXTRA_SOURCES file...]
-#            [EXCLUDE file...])
+#            [EXCLUDE file...] [FMA])
 # The library alcal_NAME (alias alcal::NAME) from src/<folder>/*.cpp (folder = NAME
-# unless AREA says otherwise), linked PUBLIC to the libraries of its DEPS.
+# unless AREA says otherwise), linked PUBLIC to the libraries of its DEPS. FMA: the
+# compiler may contract a*b+c into fused multiply-adds in this area (see below).
 function(alcal_area name)
-  cmake_parse_arguments(PARSE_ARGV 1 A "" "AREA" "DEPS;SOURCES;EXTRA_SOURCES;EXCLUDE")
+  cmake_parse_arguments(PARSE_ARGV 1 A "FMA" "AREA" "DEPS;SOURCES;EXTRA_SOURCES;EXCLUDE")
   if(NOT A_AREA)
     set(A_AREA ${name})
   endif()
@@ -76,9 +77,16 @@ function(alcal_area name)
   alcal_eigen_settings(alcal_${name})
   # -fno-math-errno lets GCC vectorize sqrt in plain loops (Adam); nothing of ours reads
   # errno from math. -ffp-contract=off: no silent FMA contraction, so scalar arithmetic
-  # (DIRECT's hull tests, the bookkeeping of every selector) rounds the same on every
-  # machine and as in the reference implementations.
-  target_compile_options(alcal_${name} PRIVATE -fno-math-errno -ffp-contract=off)
+  # (DIRECT's hull tests, which must equal NLopt's; the bookkeeping of every selector)
+  # rounds the same on every machine and as in the reference implementations. The
+  # network's area (FMA) contracts: its loops are compared against references with
+  # tolerances, and its results stay the same for any thread count either way (a
+  # portable x86-64 build has no FMA instructions, so its bits do not change).
+  if(A_FMA)
+    target_compile_options(alcal_${name} PRIVATE -fno-math-errno -ffp-contract=fast)
+  else()
+    target_compile_options(alcal_${name} PRIVATE -fno-math-errno -ffp-contract=off)
+  endif()
   alcal_warnings(alcal_${name})
   add_dependencies(alcal_${name} alcal_layers)
   string(REPLACE ";" "+" deps "${A_DEPS}")

@@ -2,8 +2,10 @@
 
 #include <cmath>
 #include <string>
+#include <type_traits>
 
 #include "alcal/core/error.hpp"
+#include "alcal/nn/micro_kernel.hpp"
 
 namespace alcal {
 
@@ -93,6 +95,11 @@ MlpWorkspace<S>::MlpWorkspace(const Mlp<S>& net, Eigen::Index capacity) : capaci
   int widest = 0;
   for (int v : s) widest = std::max(widest, v);
   bits_.resize(std::size_t(widest + 1) / 2);
+  if (std::is_same_v<S, float> && kKernelVectorized) {
+    column_hash_.resize(std::size_t(capacity));
+    transposed_.resize(s.size() - 1);
+    for (std::size_t l = 1; l + 1 < s.size(); ++l) transposed_[l].resize(s[l], s[l + 1]);
+  }
 }
 
 namespace {
@@ -151,9 +158,50 @@ void hidden_epilogue(ZBlock&& Z, DBlock&& D, const BVec& b, Activation act, cons
 }  // namespace
 
 template <class S>
+void Mlp<S>::kernel_forward(const S* X, Eigen::Index n, const DropoutKey* key,
+                            const std::uint64_t* ids, MlpWorkspace<S>& ws, bool derivatives) const {
+  if constexpr (std::is_same_v<S, float>) {
+    const int L = num_layers();
+    const double p = config_.dropout;
+    const bool drop = key && p > 0;
+    for (int l = 0; l < L; ++l) {
+      const int in = config_.sizes[l], out = config_.sizes[l + 1];
+      KernelEpilogue e;
+      e.bias = params_.data() + b_offset_[l];
+      if (l + 1 < L) {
+        e.relu = true;
+        if (derivatives) e.deriv = ws.deriv_[l].data();
+        if (drop) {
+          for (Eigen::Index c = 0; c < n; ++c)
+            ws.column_hash_[std::size_t(c)] = counter_hash(
+                key->key, key->pass, ids ? ids[c] : std::uint64_t(c), std::uint64_t(l));
+          e.column_hash = ws.column_hash_.data();
+          e.threshold = static_cast<std::uint32_t>(std::min(p * 4294967296.0, 4294967295.0));
+          e.keep_scale = static_cast<float>(1.0 / (1.0 - p));
+        }
+      }
+      kernel_gemm(out, int(n), in, params_.data() + w_offset_[l], out,
+                  l == 0 ? X : ws.act_[l].data(), 1, in, ws.act_[l + 1].data(), out, e);
+    }
+  }
+}
+
+template <class S>
 void Mlp<S>::forward(const S* X, Eigen::Index n, const DropoutKey* key, const std::uint64_t* ids,
                      MlpWorkspace<S>& ws) const {
+  forward_pass(X, n, key, ids, ws, false);
+}
+
+template <class S>
+void Mlp<S>::forward_pass(const S* X, Eigen::Index n, const DropoutKey* key,
+                          const std::uint64_t* ids, MlpWorkspace<S>& ws, bool derivatives) const {
   ALCAL_ASSERT(n <= ws.capacity_);
+  // The micro-kernels where they are vectorized (ReLU networks of floats); elsewhere
+  // Eigen's products, whose bits the portable builds' recorded outputs pin.
+  if (std::is_same_v<S, float> && kKernelVectorized && config_.activation == Activation::Relu) {
+    kernel_forward(X, n, key, ids, ws, derivatives);
+    return;
+  }
   const int L = num_layers();
   for (int l = 0; l < L; ++l) {
     auto Z = ws.act_[l + 1].leftCols(n);
@@ -192,10 +240,9 @@ S loss_value(const Eigen::Ref<const typename Mlp<S>::Matrix>& P,
 }
 
 template <class S>
-S Mlp<S>::forward_and_deltas(const S* X, const S* T, Eigen::Index n, LossKind loss,
-                             const DropoutKey* key, const std::uint64_t* ids,
-                             MlpWorkspace<S>& ws) const {
-  forward(X, n, key, ids, ws);
+S Mlp<S>::forward_loss(const S* X, const S* T, Eigen::Index n, LossKind loss, const DropoutKey* key,
+                       const std::uint64_t* ids, MlpWorkspace<S>& ws) const {
+  forward_pass(X, n, key, ids, ws, true);
   const int L = num_layers();
   const auto Y = ws.act_[L].leftCols(n);
   const ConstMatrixMap Tm(T, output_size(), n);
@@ -217,12 +264,40 @@ S Mlp<S>::forward_and_deltas(const S* X, const S* T, Eigen::Index n, LossKind lo
       G = (Y - Tm).array().max(S(-1)).min(S(1)) * inv;
       break;
   }
+  return value;
+}
+
+template <class S>
+void Mlp<S>::backward_deltas(Eigen::Index n, MlpWorkspace<S>& ws) const {
+  const int L = num_layers();
+  if constexpr (std::is_same_v<S, float> && kKernelVectorized) {
+    if (config_.activation == Activation::Relu) {
+      // W_l^T packed (contiguous columns for the kernel), the product and the
+      // derivative in one pass.
+      for (int l = L - 1; l > 0; --l) {
+        const int in = config_.sizes[l], out = config_.sizes[l + 1];
+        kernel_transpose(out, in, params_.data() + w_offset_[l], out, ws.transposed_[l].data(), in);
+        KernelEpilogue e;
+        e.multiply = ws.deriv_[l - 1].data();
+        kernel_gemm(in, int(n), out, ws.transposed_[l].data(), in, ws.delta_[l].data(), 1, out,
+                    ws.delta_[l - 1].data(), in, e);
+      }
+      return;
+    }
+  }
   for (int l = L - 1; l > 0; --l) {
     auto Gp = ws.delta_[l - 1].leftCols(n);
     Gp.noalias() = W(l).transpose() * ws.delta_[l].leftCols(n);
     Gp.array() *= ws.deriv_[l - 1].leftCols(n).array();
   }
-  return value;
+}
+
+template <class S>
+void Mlp<S>::weight_gradients(const S* X, Eigen::Index n, S* grad, MlpWorkspace<S>& ws) const {
+  for (int l = 0; l < num_layers(); ++l) {
+    weight_gradient(X, n, l, 0, config_.sizes[l], grad, ws);
+    weight_gradient(X, n, l, -1, -1, grad, ws);
+  }
 }
 
 template <class S>
@@ -232,6 +307,13 @@ void Mlp<S>::weight_gradient(const S* X, Eigen::Index n, int l, Eigen::Index c0,
   const Eigen::Index rows = config_.sizes[l + 1];
   if (c0 < 0) {
     VectorMap(grad + b_offset_[l], rows) = Gl.rowwise().sum();
+    return;
+  }
+  if constexpr (std::is_same_v<S, float> && kKernelVectorized) {
+    // gW = G · A^T: A's rows [c0, c1) as the kernel's transposed operand.
+    const S* A = l == 0 ? X : ws.act_[l].data();
+    kernel_gemm(int(rows), int(c1 - c0), int(n), Gl.data(), rows, A + c0, config_.sizes[l], 1,
+                grad + w_offset_[l] + c0 * rows, rows);
     return;
   }
   MatrixMap gW(grad + w_offset_[l] + c0 * rows, rows, c1 - c0);
@@ -245,11 +327,9 @@ template <class S>
 S Mlp<S>::loss_and_gradient(const S* X, const S* T, Eigen::Index n, LossKind loss,
                             const DropoutKey* key, const std::uint64_t* ids, S* grad,
                             MlpWorkspace<S>& ws) const {
-  const S value = forward_and_deltas(X, T, n, loss, key, ids, ws);
-  for (int l = 0; l < num_layers(); ++l) {
-    weight_gradient(X, n, l, 0, config_.sizes[l], grad, ws);
-    weight_gradient(X, n, l, -1, -1, grad, ws);
-  }
+  const S value = forward_loss(X, T, n, loss, key, ids, ws);
+  backward_deltas(n, ws);
+  weight_gradients(X, n, grad, ws);
   return value;
 }
 
@@ -257,7 +337,8 @@ template <class S>
 S Mlp<S>::train_step(const S* X, const S* T, Eigen::Index n, LossKind loss, const DropoutKey* key,
                      const std::uint64_t* ids, Adam<S>& adam, double lr, S* grad,
                      MlpWorkspace<S>& ws, int threads) {
-  const S value = forward_and_deltas(X, T, n, loss, key, ids, ws);
+  const S value = forward_loss(X, T, n, loss, key, ids, ws);
+  backward_deltas(n, ws);
   adam.begin_step(lr);
   const Eigen::Index count = Eigen::Index(blocks_.size());
   (void)threads;

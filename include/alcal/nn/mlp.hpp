@@ -88,10 +88,22 @@ class Mlp {
                const std::uint64_t* ids, Adam<S>& adam, double lr, S* grad, MlpWorkspace<S>& ws,
                int threads = 1);
 
+  // The phases of loss_and_gradient and train_step, public for the phase benchmarks
+  // (bench/nn_bench.cpp), called in this order on one workspace: the forward pass with
+  // the activations' derivatives, the loss and dL/dY (returns the loss); the deltas of
+  // every hidden layer; the gradient of every weight and bias into grad.
+  S forward_loss(const S* X, const S* T, Eigen::Index n, LossKind loss, const DropoutKey* key,
+                 const std::uint64_t* ids, MlpWorkspace<S>& ws) const;
+  void backward_deltas(Eigen::Index n, MlpWorkspace<S>& ws) const;
+  void weight_gradients(const S* X, Eigen::Index n, S* grad, MlpWorkspace<S>& ws) const;
+
  private:
-  // Forward, loss, and the deltas of every layer (ws.delta_); returns the loss.
-  S forward_and_deltas(const S* X, const S* T, Eigen::Index n, LossKind loss, const DropoutKey* key,
-                       const std::uint64_t* ids, MlpWorkspace<S>& ws) const;
+  // The forward pass; `derivatives`: also the activations' derivatives (for backprop).
+  void forward_pass(const S* X, Eigen::Index n, const DropoutKey* key, const std::uint64_t* ids,
+                    MlpWorkspace<S>& ws, bool derivatives) const;
+  // The forward pass of a ReLU network of floats through the micro-kernels (kernel_gemm).
+  void kernel_forward(const S* X, Eigen::Index n, const DropoutKey* key, const std::uint64_t* ids,
+                      MlpWorkspace<S>& ws, bool derivatives) const;
   // dL/dW_l for columns [c0, c1) of layer l (c0 = c1 = -1: the bias) into grad.
   void weight_gradient(const S* X, Eigen::Index n, int l, Eigen::Index c0, Eigen::Index c1, S* grad,
                        MlpWorkspace<S>& ws) const;
@@ -124,6 +136,8 @@ class MlpWorkspace {
   std::vector<Matrix> deriv_;  // deriv_[l]: d act_[l+1] / d z for hidden layer l (mask included)
   std::vector<Matrix> delta_;  // backprop scratch, per layer output
   std::vector<std::uint64_t> bits_;
+  std::vector<std::uint64_t> column_hash_;  // the micro-kernels' dropout stream per column
+  std::vector<Matrix> transposed_;          // W_l^T, packed once per step for the deltas
 };
 
 // The loss of predictions P against targets T (outputs × n), mean over all entries.
