@@ -1,0 +1,1 @@
+build/bench/alcal-bench --benchmark_filter='BM_FmaPeak|BM_Sgemm|BM_TrainStep/|BM_Torch_TrainStep|BM_Predict|BM_Torch_Predict|BM_McdScore/n:20000/threads:1|BM_Torch_McdScore|BM_TrainPhases|BM_AdamStep|BM_LayerProduct' --benchmark_repetitions=3 --benchmark_min_time=0.3
