@@ -102,9 +102,21 @@ void Lcmd::add_block(const Eigen::Ref<const Eigen::MatrixXd>& Phi) {
   const Eigen::Index chunks = (n_ + kChunk - 1) / kChunk;
 #pragma omp parallel for num_threads(threads_) schedule(static) if (threads_ > 1)
   for (Eigen::Index ch = 0; ch < chunks; ++ch) {
-    const Eigen::Index lo = ch * kChunk, hi = std::min(n_, lo + kChunk);
+    const Eigen::Index lo = ch * kChunk, hi = std::min(n_, lo + kChunk), rows = (hi - lo) * k_;
+    // Column by column through the chunk's contiguous rows (a block's own rows lie a
+    // whole column apart): squared differences summed per row, then per block.
+    Eigen::VectorXd acc = Eigen::VectorXd::Zero(rows);
+    for (Eigen::Index j = 0; j < p_; ++j) {
+      const double* col = F_.Phi.col(j).data() + lo * k_;
+      const double* cj = centre.col(j).data();
+      for (Eigen::Index e = 0; e < rows; e += k_)
+        for (Eigen::Index r = 0; r < k_; ++r) {
+          const double t = col[e + r] - cj[r];
+          acc[e + r] += t * t;
+        }
+    }
     for (Eigen::Index i = lo; i < hi; ++i) {
-      const double di = (F_.block(i) - centre).squaredNorm();
+      const double di = acc.segment((i - lo) * k_, k_).sum();
       // The origin is the centre only while there is no other.
       if (c == 0 || di < d_[i]) d_[i] = di, nearest_[std::size_t(i)] = c;
     }
