@@ -61,7 +61,8 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
     std::vector<long> pose_counts;
     long batch = 250, pool = 20000, evals = kQueryEvaluations, diverse_m = 0;
     double uncertainty_weight = 1.0, movement_penalty = 0, design_ridge = 1e-3;
-    long bait_targets = 2000;
+    long bait_targets = 2000, sketch_dim = 512;
+    bool exchange = false;
     int iterations = 5, reps = 1, threads = 1;
     double seconds = 0;
     std::uint64_t seed = 1;
@@ -73,12 +74,19 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
   auto o = std::make_shared<Opts>();
   c->add_option("--preset", o->preset, "thesis | thesis-as-reported | default")
       ->capture_default_str();
-  c->add_option("--method", o->method, "random | gsx | igs | mcd | mcd-diverse | maxdet | bait")
+  c->add_option("--method", o->method,
+                "random | gsx | igs | mcd | mcd-diverse | maxdet | bait | lcmd")
       ->capture_default_str();
   c->add_option("--features", o->features,
-                "maxdet, bait: feature map, auto | jacobian (the identified DH model's pose "
-                "Jacobian; model kinds dh, hybrid)")
+                "maxdet, bait, lcmd: feature map, auto | jacobian (the identified DH model's pose "
+                "Jacobian; dh, hybrid; auto there) | grad (the network's sketched parameter "
+                "gradients; mlp, hybrid; auto for mlp) | last (its last hidden layer) | combined "
+                "(jacobian and grad; hybrid)")
       ->capture_default_str();
+  c->add_option("--sketch-dim", o->sketch_dim, "grad, combined: sketch dimension p")
+      ->capture_default_str();
+  c->add_flag("--exchange", o->exchange,
+              "maxdet, bait: improve each greedy batch by exchanges (Fedorov) until none helps");
   c->add_option("--ridge", o->design_ridge,
                 "maxdet, bait: prior precision, relative to one candidate's information")
       ->capture_default_str();
@@ -217,6 +225,8 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
          }
          cfg.design.ridge = o->design_ridge;
          cfg.design.bait_targets = o->bait_targets;
+         cfg.design.sketch_dim = o->sketch_dim;
+         cfg.design.exchange = o->exchange;
          cfg.noise = o->noise;
          cfg.threads = o->threads;
          std::optional<Scenario> scenario;
@@ -235,6 +245,8 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
                   : m == "design.ridge"        ? "--ridge"
                   : m == "design.features"     ? "--features"
                   : m == "design.bait_targets" ? "--bait-targets"
+                  : m == "design.sketch_dim"   ? "--sketch-dim"
+                  : m == "design.exchange"     ? "--exchange"
                                                : "";
          };
          try {

@@ -220,6 +220,11 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   g.design.ridge = r.number(root, "ridge", g.design.ridge);
   if (!(g.design.ridge > 0)) r.fail(*root.get("ridge"), "field 'ridge' must be > 0");
   g.design.bait_targets = r.integer<long>(root, "bait_targets", long(g.design.bait_targets), 0);
+  g.design.sketch_dim = r.integer<long>(root, "sketch_dim", long(g.design.sketch_dim), 1);
+  if (const toml::node* n = root.get("exchange")) {
+    if (!n->is_boolean()) r.fail(*n, "field 'exchange' must be true or false");
+    g.design.exchange = n->value_or(false);
+  }
   return g;
 }
 

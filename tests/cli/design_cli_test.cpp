@@ -51,6 +51,18 @@ TEST_CASE("design selector options that cannot work give errors naming the optio
   check_cli_fails("calibrate --scenario " + scenario +
                       " --model-kind dh --method lcmd --features grad --out " + out,
                   "--features = grad; model kind dh has no network", out);
+  check_cli_fails("calibrate --scenario " + scenario +
+                      " --model-kind mlp --method maxdet --sketch-dim 0 --out " + out,
+                  "--sketch-dim = 0; must be >= 1", out);
+  check_cli_fails(
+      "calibrate --scenario " + scenario + " --model-kind dh --method lcmd --exchange --out " + out,
+      "--exchange = true; lcmd has no exchange pass", out);
+  check_cli_fails("select --method lcmd --k 3 --seed 1 --exchange" + pool + " --out " + out,
+                  "--exchange: only --method maxdet and bait have an exchange pass", out);
+  check_cli_fails("select --method maxdet --k 3 --seed 1 --sketch-dim 0" + pool + " --out " + out,
+                  "--sketch-dim 0: must be >= 1", out);
+  check_cli_fails("select --method maxdet --k 3 --seed 1 --features grad" + pool + " --out " + out,
+                  "--features grad needs the network: --model", out);
   check_cli_fails(
       "calibrate --scenario " + scenario + " --model-kind dh --method bait --ridge -1 --out " + out,
       "--ridge = -1.000000; must be > 0", out);
@@ -61,6 +73,12 @@ TEST_CASE("design selector options that cannot work give errors naming the optio
       "features = \"gradient\"\n");
   check_cli_fails("experiment --config " + grid + " --out " + d.file("e"),
                   "field 'features': unknown feature map 'gradient'", d.file("e/grid.toml"));
+  alcal::test::write_text(
+      grid,
+      "methods = [\"maxdet\"]\nmodes = [\"pool\"]\npools = [100]\npose_counts = "
+      "[10]\nsketch_dim = 0\n");
+  check_cli_fails("experiment --config " + grid + " --out " + d.file("e"), "sketch_dim",
+                  d.file("e/grid.toml"));
 }
 
 TEST_CASE(
