@@ -14,6 +14,11 @@ endif()
 add_executable(alcal-tests test_main.cpp test_support.cpp allocation_counter.cpp embedded/result_digests.cpp
                ${ALCAL_TEST_SOURCES})
 target_include_directories(alcal-tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz)
+if(ALCAL_BUILD_CLI)  # the settings table's command-line end (cli/settings_table_test.cpp)
+  target_sources(alcal-tests PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/setting_options.cpp)
+  target_include_directories(alcal-tests PRIVATE ${PROJECT_SOURCE_DIR}/src/cli)
+  target_link_libraries(alcal-tests PRIVATE CLI11::CLI11)
+endif()
 if(CMAKE_CROSSCOMPILING)
   # doctest is header-only: its directory alone, not the build machine's /usr/include.
   find_path(ALCAL_DOCTEST_DIR doctest/doctest.h REQUIRED)

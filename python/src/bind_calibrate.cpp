@@ -4,10 +4,13 @@
 #include <map>
 #include <optional>
 #include <set>
+#include <type_traits>
+#include <variant>
 
 #include "alcal/calib/calibration.hpp"
 #include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
+#include "alcal/io/settings_table.hpp"
 #include "bindings.hpp"
 #include "convert.hpp"
 
@@ -17,45 +20,24 @@ using namespace pybind11::literals;
 
 namespace {
 
-// The settings, named as the CLI's options without the dashes (--pool-size: pool_size).
+// The settings table's rows by their Python name: the CLI's flag without the dashes
+// (--pool-size: pool_size).
+std::string python_name(const SettingRow& row) {
+  std::string n = std::string(row.flag).substr(2);
+  for (char& ch : n)
+    if (ch == '-') ch = '_';
+  return n;
+}
+
+// The table's settings and those naming robots and scenarios, which Python passes as
+// objects or paths.
 const std::set<std::string>& setting_names() {
-  static const std::set<std::string> names = {"preset",
-                                              "method",
-                                              "mode",
-                                              "batch",
-                                              "iterations",
-                                              "pool_size",
-                                              "reps",
-                                              "seed",
-                                              "robot",
-                                              "true_robot",
-                                              "base",
-                                              "tip",
-                                              "noise_pos",
-                                              "noise_rot",
-                                              "scenario",
-                                              "model_kind",
-                                              "hybrid_base",
-                                              "pose_counts",
-                                              "evals",
-                                              "seconds",
-                                              "optimizer",
-                                              "normalize",
-                                              "route",
-                                              "diverse_m",
-                                              "uncertainty_weight",
-                                              "movement_penalty",
-                                              "max_poses",
-                                              "target_mm",
-                                              "plateau",
-                                              "plateau_batches",
-                                              "uncertainty_below",
-                                              "pretrain_samples",
-                                              "pretrain_epochs",
-                                              "train_epochs",
-                                              "replay_ratio",
-                                              "train_steps",
-                                              "threads"};
+  static const std::set<std::string> names = [] {
+    std::set<std::string> n = {"robot", "true_robot", "base", "tip", "scenario"};
+    for (const auto& row : settings_table())
+      if (*row.flag) n.insert(python_name(row));
+    return n;
+  }();
   return names;
 }
 
@@ -85,13 +67,6 @@ class Settings {
   T value(const std::string& key, T fallback, const char* expected) const {
     return has(key) ? setting_cast<T>(values_.at(key), key, expected) : fallback;
   }
-  // A non-negative number, as the CLI's NonNegativeNumber check.
-  double non_negative(const std::string& key, double fallback = 0) const {
-    const double v = value<double>(key, fallback, "a number");
-    if (!(v >= 0))
-      throw py::value_error(key + ": must be a non-negative number, got " + std::to_string(v));
-    return v;
-  }
 
  private:
   std::map<std::string, py::object> values_;
@@ -111,79 +86,61 @@ DhChain robot_setting(const Settings& s, const std::string& key) {
   return setting_cast<DhChain>(v, key, "a Robot or a robot file path");
 }
 
+template <class T>
+const char* expected_type() {
+  if constexpr (std::is_same_v<T, bool>) return "a bool";
+  if constexpr (std::is_same_v<T, std::string>) return "a string";
+  if constexpr (std::is_same_v<T, std::vector<long>>) return "a list of integers";
+  if constexpr (std::is_same_v<T, std::uint64_t>) return "a non-negative integer";
+  if constexpr (std::is_same_v<T, double>) return "a number";
+  return "an integer";
+}
+
+// The check of a row (the command line's) on a Python value; "" when it passes.
+template <class T>
+std::string python_check(const SettingCheck& c, const T& v) {
+  if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) {
+    if (c.kind == SettingCheck::Kind::AtLeast && c.lo == 0 && std::is_floating_point_v<T>)
+      return v >= 0 ? "" : "must be a non-negative number, got " + std::to_string(v);
+    // Python has always taken seconds=0 for "no time budget", which the CLI says by
+    // leaving --seconds out: only a negative value is refused here.
+    if (c.kind == SettingCheck::Kind::Positive) return v >= 0 ? "" : "must be a positive number";
+    return check_failure(c, double(v));
+  }
+  return "";
+}
+
+// The given settings over the defaults, through the settings table.
+RunSettings run_settings(const Settings& s) {
+  RunSettings out;
+  for (const auto& row : settings_table()) {
+    if (!*row.flag) continue;
+    const std::string name = python_name(row);
+    if (!s.has(name)) continue;
+    std::visit(
+        [&](const auto& a) {
+          using T = std::decay_t<decltype(a.get(out))>;
+          const T v = s.value<T>(name, T{}, expected_type<T>());
+          if (const std::string why = python_check(row.cli, v); !why.empty())
+            throw py::value_error(name + ": " + why);
+          try {
+            a.set(out, v);
+          } catch (const ConfigError& e) {
+            throw ConfigError(name + ": " + e.what());
+          }
+        },
+        row.access);
+  }
+  return out;
+}
+
 py::dict calibrate(const py::dict& settings, py::object progress) {
   const Settings s(settings);
-  const std::string preset = s.value<std::string>("preset", "default", "a preset name");
-  const std::string method = s.value<std::string>("method", "gsx", "a method name");
-  const std::string mode = s.value<std::string>("mode", "pool", "'pool' or 'query'");
-  const std::string model_kind =
-      s.value<std::string>("model_kind", "mlp", "'mlp', 'hybrid' or 'dh'");
-  const std::string hybrid_base =
-      s.value<std::string>("hybrid_base", "identified", "'identified' or 'nominal'");
-
-  CalibrationConfig cfg;
-  cfg.preset = preset_by_name(preset);
-  PresetOverrides o;
-  o.pretrain_samples = s.value<int>("pretrain_samples", -1, "an integer");
-  o.pretrain_epochs = s.value<int>("pretrain_epochs", -1, "an integer");
-  o.train_epochs = s.value<int>("train_epochs", -1, "an integer");
-  o.replay_ratio = s.has("replay_ratio") ? s.non_negative("replay_ratio") : -1;
-  o.train_steps = s.value<long>("train_steps", -1, "an integer");
-  if (s.has("pretrain_samples") && o.pretrain_samples < 1)
-    throw py::value_error("pretrain_samples: must be >= 1");
-  if (s.has("pretrain_epochs") && o.pretrain_epochs < 0)
-    throw py::value_error("pretrain_epochs: must be >= 0");
-  if (s.has("train_epochs") && o.train_epochs < 0)
-    throw py::value_error("train_epochs: must be >= 0");
-  if (s.has("train_steps") && o.train_steps < 1) throw py::value_error("train_steps: must be >= 1");
-  apply(o, cfg.preset);
-  cfg.method = method_from_string(method);
-  cfg.model_kind = model_kind_from_string(model_kind);
-  if (hybrid_base != "identified" && hybrid_base != "nominal")
-    throw ConfigError("hybrid_base: unknown value '" + hybrid_base +
-                      "' (valid: identified, nominal)");
-  cfg.hybrid_on_nominal = hybrid_base == "nominal";
-  for (long c : s.value<std::vector<long>>("pose_counts", {}, "a list of integers"))
-    cfg.pose_counts.push_back(c);
-  if (mode != "pool" && mode != "query")
-    throw ConfigError("mode: unknown value '" + mode + "' (valid: pool, query)");
-  cfg.query_mode = mode == "query";
-  const long batch = s.value<long>("batch", 250, "an integer"),
-             pool = s.value<long>("pool_size", 20000, "an integer");
-  cfg.batch = batch;
-  cfg.iterations = s.value<int>("iterations", 5, "an integer");
-  cfg.pool_size = pool;
-  cfg.repetitions = s.value<int>("reps", 1, "an integer");
-  cfg.seed = s.value<std::uint64_t>("seed", 1, "a non-negative integer");
-  cfg.query_evaluations = s.value<long>("evals", 2000, "an integer");
-  cfg.query_seconds = s.value<double>("seconds", 0, "a number");
-  if (cfg.query_seconds < 0) throw py::value_error("seconds: must be a positive number");
-  cfg.minimizer = minimizer_by_name(
-      s.value<std::string>("optimizer", "direct", "an optimizer name"), cfg.direct_mode);
-  cfg.normalize_inputs = s.value<bool>("normalize", false, "a bool");
-  cfg.route_batches = s.value<bool>("route", false, "a bool");
-  cfg.stopping.max_poses = s.value<long>("max_poses", 0, "an integer");
-  if (cfg.stopping.max_poses < 0) throw py::value_error("max_poses: must be >= 0");
-  cfg.stopping.target_mm = s.non_negative("target_mm");
-  cfg.stopping.plateau_percent = s.non_negative("plateau");
-  cfg.stopping.plateau_batches = s.value<int>("plateau_batches", 0, "an integer");
-  if (cfg.stopping.plateau_batches < 0) throw py::value_error("plateau_batches: must be >= 0");
-  cfg.stopping.uncertainty_below = s.non_negative("uncertainty_below");
-  cfg.diverse_candidates = s.value<long>("diverse_m", 0, "an integer");
-  if (cfg.diverse_candidates < 0) throw py::value_error("diverse_m: must be >= 0");
-  cfg.uncertainty_weight = s.non_negative("uncertainty_weight", 1.0);
-  cfg.movement_penalty = s.non_negative("movement_penalty");
-  try {
-    cfg.design.features =
-        feature_map_from_string(s.value<std::string>("features", "auto", "'auto' or 'jacobian'"));
-  } catch (const ConfigError& e) {
-    throw ConfigError(std::string("features: ") + e.what());
-  }
-  cfg.design.ridge = s.value<double>("ridge", 1e-3, "a number");
-  cfg.design.bait_targets = s.value<long>("bait_targets", 2000, "an integer");
-  cfg.noise = {s.non_negative("noise_pos"), s.non_negative("noise_rot")};
-  cfg.threads = s.value<int>("threads", 1, "an integer");
-  if (cfg.threads < 1 || cfg.threads > 256) throw py::value_error("threads: must be in [1, 256]");
+  const RunSettings run = run_settings(s);
+  CalibrationConfig cfg = calibration_config(run);
+  cfg.minimizer = minimizer_by_name(run.optimizer, cfg.direct_mode);
+  const std::string method = to_string(cfg.method), mode = cfg.query_mode ? "query" : "pool",
+                    model_kind = to_string(cfg.model_kind);
 
   std::optional<ScenarioHandle> scenario;
   if (s.has("scenario")) {
@@ -201,12 +158,10 @@ py::dict calibrate(const py::dict& settings, py::object progress) {
   }
   try {
     validate(cfg);
-  } catch (const ConfigError& e) {  // name the setting, not the struct field
-    const std::string msg = e.what(), field = msg.substr(0, msg.find(' '));
-    const std::string key = field == "repetitions"         ? "reps"
-                            : field == "query_evaluations" ? "evals"
-                                                           : "";
-    throw ConfigError(key.empty() ? msg : key + msg.substr(field.size()));
+  } catch (const FieldError& e) {  // name the setting that sets the field
+    const SettingRow* row = setting_by_field(e.field());
+    if (!row || !*row->flag) throw;
+    throw ConfigError(python_name(*row) + e.detail());
   }
   if ((s.has("base") || s.has("tip")) &&
       !(s.has("robot") && py::isinstance<py::str>(s.get("robot"))))
@@ -262,7 +217,8 @@ py::dict calibrate(const py::dict& settings, py::object progress) {
     for (const auto& r : records) l.append(field(r));
     return l;
   };
-  const long key_batch = cfg.pose_counts.empty() ? batch : 0, key_pool = cfg.query_mode ? 0 : pool;
+  const long key_batch = cfg.pose_counts.empty() ? long(cfg.batch) : 0,
+             key_pool = cfg.query_mode ? 0 : long(cfg.pool_size);
   const std::string key_scenario = scenario ? scenario->stem : "none";
   py::dict out;
   out["method"] = texts([&](const IterationRecord&) { return method; });

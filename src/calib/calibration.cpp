@@ -47,7 +47,7 @@ Eigen::Index batch_size(const CalibrationConfig& c, int it) {
 
 void validate(const CalibrationConfig& c) {
   auto fail = [](const std::string& field, const std::string& value, const std::string& why) {
-    throw ConfigError(field + " = " + value + "; " + why);
+    throw FieldError(field, " = " + value + "; " + why);
   };
   for (std::size_t i = 0; i < c.pose_counts.size(); ++i)
     if (c.pose_counts[i] < 1 || (i && c.pose_counts[i] <= c.pose_counts[i - 1]))
@@ -92,8 +92,10 @@ void validate(const CalibrationConfig& c) {
     try {
       validate(c.design);
     } catch (const ConfigError& e) {
-      const std::string msg = e.what();
-      throw ConfigError("design." + msg.substr(msg.find("::") + 2));
+      // validate(DesignSettings) names "DesignSettings::field": the same field, as a member here.
+      const std::string msg = e.what(), tail = msg.substr(msg.find("::") + 2);
+      const auto end = tail.find(' ');
+      throw FieldError("design." + tail.substr(0, end), tail.substr(end));
     }
   }
   if (c.model_kind == ModelKind::Dh && c.stopping.uncertainty_below > 0)

@@ -9,7 +9,7 @@ namespace alcal {
 void validate(const StoppingRules& r) {
   auto nonneg = [](double v, const char* field) {
     if (!(v >= 0 && std::isfinite(v)))
-      throw ConfigError(std::string(field) + " = " + std::to_string(v) + "; must be >= 0");
+      throw FieldError(field, " = " + std::to_string(v) + "; must be >= 0");
   };
   nonneg(double(r.max_poses), "max_poses");
   nonneg(r.target_mm, "target_mm");

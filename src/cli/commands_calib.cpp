@@ -3,6 +3,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <functional>
+#include <map>
 #include <optional>
 
 #include "alcal/core/atomic_file.hpp"
@@ -12,6 +14,7 @@
 #include "alcal/io/scenario_file.hpp"
 #include "cli_common.hpp"
 #include "experiment_command.hpp"
+#include "setting_options.hpp"
 
 namespace alcal::cli {
 
@@ -53,137 +56,35 @@ void print_table(const std::vector<IterationRecord>& records) {
 void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
   auto* c = app.add_subcommand("calibrate",
                                "Active-learning calibration of a simulated robot (thesis §4.5)");
+  // The calibration settings come from the settings table; the robots, the scenario and
+  // the output are this command's own.
   struct Opts {
-    std::string preset = "default", method = "gsx", mode = "pool", true_robot, optimizer = "direct",
-                out;
+    std::string true_robot, scenario, out;
     RobotOption robot;
-    std::string scenario, model_kind = "mlp", hybrid_base = "identified", features = "auto";
-    std::vector<long> pose_counts;
-    long batch = 250, pool = 20000, evals = kQueryEvaluations, diverse_m = 0;
-    double uncertainty_weight = 1.0, movement_penalty = 0, design_ridge = 1e-3;
-    long bait_targets = 2000, sketch_dim = 512;
-    bool exchange = false;
-    int iterations = 5, reps = 1, threads = 1;
-    double seconds = 0;
-    std::uint64_t seed = 1;
-    bool normalize = false, route = false;
-    StoppingRules stopping;
-    MeasurementNoise noise;
-    PresetOverrides overrides;
   };
   auto o = std::make_shared<Opts>();
-  c->add_option("--preset", o->preset, "thesis | thesis-as-reported | default")
-      ->capture_default_str();
-  c->add_option("--method", o->method,
-                "random | gsx | igs | mcd | mcd-diverse | maxdet | bait | lcmd")
-      ->capture_default_str();
-  c->add_option("--features", o->features,
-                "maxdet, bait, lcmd: feature map, auto | jacobian (the identified DH model's pose "
-                "Jacobian; dh, hybrid; auto there) | grad (the network's sketched parameter "
-                "gradients; mlp, hybrid; auto for mlp) | last (its last hidden layer) | combined "
-                "(jacobian and grad; hybrid)")
-      ->capture_default_str();
-  c->add_option("--sketch-dim", o->sketch_dim, "grad, combined: sketch dimension p")
-      ->capture_default_str();
-  c->add_flag("--exchange", o->exchange,
-              "maxdet, bait: improve each greedy batch by exchanges (Fedorov) until none helps");
-  c->add_option("--ridge", o->design_ridge,
-                "maxdet, bait: prior precision, relative to one candidate's information")
-      ->capture_default_str();
-  c->add_option("--bait-targets", o->bait_targets,
-                "bait: pool points whose mean predicted variance it reduces (0: all)")
-      ->capture_default_str();
-  c->add_option("--mode", o->mode, "pool | query")->capture_default_str();
-  c->add_option("--batch", o->batch, "configurations measured per iteration (k)")
-      ->capture_default_str();
-  c->add_option("--iterations", o->iterations, "iterations")->capture_default_str();
-  c->add_option("--pool-size", o->pool, "pool size (pool mode)")->capture_default_str();
-  c->add_option("--reps", o->reps, "repetitions (seeds s, s+1, ...)")->capture_default_str();
-  c->add_option("--seed", o->seed, "random seed")->capture_default_str();
-  add_robot_option(c, o->robot, "nominal robot (pretraining)");
-  auto* true_robot =
-      c->add_option("--true-robot", o->true_robot,
-                    "the robot that is measured (default: the nominal robot, as the thesis)")
-          ->check(CLI::ExistingFile);
-  auto* noise_pos =
-      c->add_option("--noise-pos", o->noise.position_mm, "measurement noise on position [mm]")
-          ->check(CLI::NonNegativeNumber);
-  auto* noise_rot =
-      c->add_option("--noise-rot", o->noise.rotation_deg, "measurement noise on orientation [deg]")
-          ->check(CLI::NonNegativeNumber);
-  c->add_option("--scenario", o->scenario,
-                "scenario file (data/scenarios/*.toml): nominal robot, true robot's errors and "
-                "noise in one place")
-      ->check(CLI::ExistingFile)
-      ->excludes(true_robot)
-      ->excludes(noise_pos)
-      ->excludes(noise_rot)
-      ->excludes("--robot");
-  c->add_option("--model-kind", o->model_kind,
-                "mlp (the thesis) | hybrid (network corrects a DH model) | dh (DH identification)")
-      ->capture_default_str();
-  c->add_option("--hybrid-base", o->hybrid_base,
-                "hybrid: the DH model corrected: identified | nominal")
-      ->capture_default_str();
-  c->add_option(
-       "--pose-counts", o->pose_counts,
-       "measured poses after each iteration, e.g. 25,50,100,250 (replaces --batch/--iterations)")
-      ->delimiter(',');
-  c->add_option("--evals", o->evals, "query mode: DIRECT evaluations per pick")
-      ->capture_default_str();
-  c->add_option("--seconds", o->seconds,
-                "query mode: DIRECT seconds per pick instead (not reproducible)")
-      ->check(CLI::PositiveNumber);
-  c->add_option("--optimizer", o->optimizer,
-                "direct | direct-l | nlopt-orig-direct | nlopt-orig-direct-l")
-      ->capture_default_str();
-  c->add_flag("--normalize", o->normalize,
-              "selector distances on joints normalized by their range");
-  c->add_flag("--route", o->route,
-              "measure each batch along a short route (less joint travel) instead of pick order");
-  c->add_option("--diverse-m", o->diverse_m,
-                "mcd-diverse: candidates (the m most uncertain; default 5 x batch)")
-      ->check(CLI::NonNegativeNumber);
-  c->add_option("--uncertainty-weight", o->uncertainty_weight,
-                "mcd-diverse: exponent w in min-distance * u^w")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  c->add_option("--movement-penalty", o->movement_penalty,
-                "cost-sensitive selection: utility - lambda * ||dq|| [per rad]")
-      ->check(CLI::NonNegativeNumber);
-  c->add_option("--max-poses", o->stopping.max_poses, "stop once this many poses are measured")
-      ->check(CLI::NonNegativeNumber);
-  c->add_option("--target-mm", o->stopping.target_mm,
-                "stop when the error on held-out measured poses is <= this [mm]")
-      ->check(CLI::NonNegativeNumber);
-  c->add_option("--plateau", o->stopping.plateau_percent,
-                "stop when the held-out error improved by less than this [%] ...")
-      ->check(CLI::NonNegativeNumber);
-  c->add_option("--plateau-batches", o->stopping.plateau_batches,
-                "... over the last this many batches")
-      ->check(CLI::NonNegativeNumber);
-  c->add_option("--uncertainty-below", o->stopping.uncertainty_below,
-                "stop when McD's mean pool uncertainty is below this")
-      ->check(CLI::NonNegativeNumber);
-  c->add_option("--pretrain-samples", o->overrides.pretrain_samples,
-                "override the preset's pretraining set size")
-      ->check(CLI::Range(1, 100000000));
-  c->add_option("--pretrain-epochs", o->overrides.pretrain_epochs,
-                "override the preset's pretraining epochs")
-      ->check(CLI::Range(0, 1000000));
-  c->add_option("--train-epochs", o->overrides.train_epochs,
-                "override the preset's epochs after each batch")
-      ->check(CLI::Range(0, 1000000));
-  c->add_option("--replay-ratio", o->overrides.replay_ratio,
-                "override the preset's replay of pretraining samples (x |T|; 0 for a robot that is "
-                "not the nominal one)")
-      ->check(CLI::NonNegativeNumber);
-  c->add_option("--train-steps", o->overrides.train_steps,
-                "at least this many mini-batch steps after each batch (mlp, hybrid)")
-      ->check(CLI::Range(1L, 100000000L));
-  c->add_option("--threads", o->threads,
-                "threads for selectors and predictions (results do not depend on it)")
-      ->check(CLI::Range(1, 256));
+  CLI::Option* true_robot = nullptr;
+  auto settings = std::make_shared<SettingOptions>(
+      c, std::map<std::string, std::function<void()>>{
+             {"--noise-pos",
+              [&] {
+                add_robot_option(c, o->robot, "nominal robot (pretraining)");
+                true_robot =
+                    c->add_option(
+                         "--true-robot", o->true_robot,
+                         "the robot that is measured (default: the nominal robot, as the thesis)")
+                        ->check(CLI::ExistingFile);
+              }},
+             {"--model-kind", [&] {
+                c->add_option("--scenario", o->scenario,
+                              "scenario file (data/scenarios/*.toml): nominal robot, true robot's "
+                              "errors and noise in one place")
+                    ->check(CLI::ExistingFile)
+                    ->excludes(true_robot)
+                    ->excludes("--noise-pos")
+                    ->excludes("--noise-rot")
+                    ->excludes("--robot");
+              }}});
   c->add_option("--out", o->out,
                 "results CSV (timings go to <name>.timing.csv beside it; model kind dh: the "
                 "linearized prediction to "
@@ -191,71 +92,15 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
       ->required();
   out.push_back(
       {c, [=] {
-         CalibrationConfig cfg;
-         cfg.preset = preset_by_name(o->preset);
-         apply(o->overrides, cfg.preset);
-         cfg.method = method_from_string(o->method);
-         cfg.model_kind = model_kind_from_string(o->model_kind);
-         if (o->hybrid_base != "identified" && o->hybrid_base != "nominal")
-           throw ConfigError("--hybrid-base: unknown value '" + o->hybrid_base +
-                             "' (valid: identified, nominal)");
-         cfg.hybrid_on_nominal = o->hybrid_base == "nominal";
-         cfg.pose_counts.assign(o->pose_counts.begin(), o->pose_counts.end());
-         if (o->mode != "pool" && o->mode != "query")
-           throw ConfigError("--mode: unknown value '" + o->mode + "' (valid: pool, query)");
-         cfg.query_mode = o->mode == "query";
-         cfg.batch = o->batch;
-         cfg.iterations = o->iterations;
-         cfg.pool_size = o->pool;
-         cfg.repetitions = o->reps;
-         cfg.seed = o->seed;
-         cfg.query_evaluations = o->evals;
-         cfg.query_seconds = o->seconds;
-         cfg.minimizer = minimizer_by_name(o->optimizer, cfg.direct_mode);
-         cfg.normalize_inputs = o->normalize;
-         cfg.route_batches = o->route;
-         cfg.stopping = o->stopping;
-         cfg.diverse_candidates = o->diverse_m;
-         cfg.uncertainty_weight = o->uncertainty_weight;
-         cfg.movement_penalty = o->movement_penalty;
-         try {
-           cfg.design.features = feature_map_from_string(o->features);
-         } catch (const ConfigError& e) {
-           throw ConfigError(std::string("--features: ") + e.what());
-         }
-         cfg.design.ridge = o->design_ridge;
-         cfg.design.bait_targets = o->bait_targets;
-         cfg.design.sketch_dim = o->sketch_dim;
-         cfg.design.exchange = o->exchange;
-         cfg.noise = o->noise;
-         cfg.threads = o->threads;
+         const RunSettings s = settings->settings();
+         CalibrationConfig cfg = calibration_config(s);
+         cfg.minimizer = minimizer_by_name(s.optimizer, cfg.direct_mode);
          std::optional<Scenario> scenario;
          if (!o->scenario.empty()) {
            scenario = load_scenario(o->scenario);
            cfg.noise = scenario->noise;
          }
-         auto rename = [](const std::string& m) {
-           return m == "batch"                 ? "--batch"
-                  : m == "iterations"          ? "--iterations"
-                  : m == "pool_size"           ? "--pool-size"
-                  : m == "repetitions"         ? "--reps"
-                  : m == "query_evaluations"   ? "--evals"
-                  : m == "pose_counts"         ? "--pose-counts"
-                  : m == "method"              ? "--method"
-                  : m == "design.ridge"        ? "--ridge"
-                  : m == "design.features"     ? "--features"
-                  : m == "design.bait_targets" ? "--bait-targets"
-                  : m == "design.sketch_dim"   ? "--sketch-dim"
-                  : m == "design.exchange"     ? "--exchange"
-                                               : "";
-         };
-         try {
-           validate(cfg);
-         } catch (const ConfigError& e) {  // name the option, not the struct field
-           const std::string msg = e.what(), field = msg.substr(0, msg.find(' '));
-           const std::string opt = rename(field);
-           throw ConfigError(opt.empty() ? msg : opt + msg.substr(field.size()));
-         }
+         validate_naming_flags(cfg);
          const DhChain nominal = scenario ? scenario->nominal : load_robot_or_default(o->robot);
          const TrueRobot truth = scenario ? scenario->true_robot()
                                  : o->true_robot.empty()
@@ -274,12 +119,14 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
                                p.epochs ? fmt::format("epoch {}/{}", p.epoch, p.epochs) : ""));
              });
          bar.done();
-         const CellKey key{o->method,
-                           o->mode,
-                           cfg.pose_counts.empty() ? o->batch : 0,
-                           cfg.query_mode ? 0 : o->pool,
+         const std::string method = to_string(cfg.method), mode = cfg.query_mode ? "query" : "pool",
+                           model_kind = to_string(cfg.model_kind);
+         const CellKey key{method,
+                           mode,
+                           cfg.pose_counts.empty() ? long(cfg.batch) : 0,
+                           cfg.query_mode ? 0 : long(cfg.pool_size),
                            scenario ? std::filesystem::path(o->scenario).stem().string() : "none",
-                           o->model_kind};
+                           model_kind};
          write_file_atomically(o->out, results_header() + results_rows(key, records));
          write_file_atomically(timing_path(o->out), timing_header() + timing_rows(key, records));
          if (cfg.model_kind == ModelKind::Dh)
@@ -287,10 +134,9 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
          fmt::print(
              "{} {} calibration, model {}{}, preset {}, {}, {} repetition(s); mean ± SEM on {} "
              "test poses:\n",
-             o->method, o->mode, o->model_kind, scenario ? ", scenario " + scenario->name : "",
-             o->preset,
-             cfg.pose_counts.empty() ? fmt::format("batch {}", o->batch) : "pose-count schedule",
-             o->reps, cfg.test_size);
+             method, mode, model_kind, scenario ? ", scenario " + scenario->name : "", s.preset,
+             cfg.pose_counts.empty() ? fmt::format("batch {}", cfg.batch) : "pose-count schedule",
+             cfg.repetitions, cfg.test_size);
          print_table(records);
          for (const auto& r : records)
            if (!r.stopped_by.empty())

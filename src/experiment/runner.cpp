@@ -17,32 +17,20 @@ namespace alcal {
 
 CalibrationConfig cell_config(const ExperimentGrid& g, const Cell& c,
                               const MeasurementNoise& noise) {
-  CalibrationConfig cfg;
-  cfg.preset = preset_by_name(g.preset);
-  apply(g.overrides, cfg.preset);
+  CalibrationConfig cfg = calibration_config(g.base);
+  cfg.minimizer = minimizer_by_name(g.base.optimizer, cfg.direct_mode);
+  // The cell's axes.
   cfg.method = method_from_string(c.method);
   cfg.query_mode = c.mode == "query";
   cfg.batch = c.batch;
   cfg.iterations = c.iterations;
   if (!cfg.query_mode) cfg.pool_size = c.pool;
-  cfg.repetitions = 1;
-  cfg.seed = g.seed + std::uint64_t(c.rep);  // the same seed as repetition c.rep of one run
-  cfg.test_size = g.test_size;
-  cfg.query_evaluations = g.query_evaluations;
-  cfg.query_seconds = g.query_seconds;
-  cfg.minimizer = minimizer_by_name(g.optimizer, cfg.direct_mode);
-  cfg.normalize_inputs = g.normalize;
-  cfg.route_batches = g.route;
-  cfg.stopping = g.stopping;
-  cfg.diverse_candidates = g.diverse_m;
-  cfg.uncertainty_weight = g.uncertainty_weight;
-  cfg.movement_penalty = g.movement_penalty;
-  cfg.noise = noise;
-  cfg.threads = g.threads;
   cfg.model_kind = model_kind_from_string(c.model);
-  cfg.hybrid_on_nominal = g.hybrid_on_nominal;
-  if (is_design_method(cfg.method)) cfg.design = g.design;  // the others take no features
-  if (c.batch == 0) cfg.pose_counts.assign(g.pose_counts.begin(), g.pose_counts.end());
+  if (c.batch != 0) cfg.pose_counts.clear();  // batch 0: the base's pose_counts schedule
+  if (!is_design_method(cfg.method)) cfg.design = DesignSettings{};  // the others take none
+  cfg.repetitions = 1;
+  cfg.seed = g.base.config.seed + std::uint64_t(c.rep);  // as repetition c.rep of one run
+  cfg.noise = noise;
   return cfg;
 }
 
@@ -90,17 +78,22 @@ void remove_abandoned_temporaries(const fs::path& dir, double stale_after) {
 ShardReport run_experiment(const std::string& grid_path, const std::string& out_dir,
                            const RunnerOptions& options, const CellCallback& on_cell) {
   ExperimentGrid grid = load_grid(grid_path);
-  if (options.threads > 0) grid.threads = options.threads;
+  if (options.threads > 0) grid.base.config.threads = options.threads;
   const DhChain grid_nominal = grid.robot.empty() ? default_robot() : load_robot(grid.robot);
   const TrueRobot grid_truth = grid.true_robot.empty() ? grid_nominal : load_robot(grid.true_robot);
   const auto cells = grid_cells(grid);
   std::map<std::string, Scenario> scenarios;  // each file read once
   for (const auto& path : grid.scenarios) scenarios.emplace(path, load_scenario(path));
   auto config = [&](const Cell& cell) {
-    return cell_config(grid, cell,
-                       cell.scenario.empty() ? grid.noise : scenarios.at(cell.scenario).noise);
+    return cell_config(
+        grid, cell,
+        cell.scenario.empty() ? grid.base.config.noise : scenarios.at(cell.scenario).noise);
   };
-  for (const auto& cell : cells) validate(config(cell));  // fail before any work
+  for (const auto& cell : cells) try {  // fail before any work
+      validate(config(cell));
+    } catch (const ConfigError& e) {
+      throw grid_setting_error(grid, e);
+    }
   const fs::path dir(out_dir), cells_dir = dir / "cells", claims_dir = dir / "claims";
   fs::create_directories(cells_dir);
   fs::create_directories(claims_dir);

@@ -6,10 +6,13 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
 #include <tuple>
+#include <type_traits>
+#include <variant>
 
 #include "alcal/calib/preset.hpp"
 #include "alcal/core/atomic_file.hpp"
@@ -36,59 +39,73 @@ int method_rank(const std::string& m) {
 
 }  // namespace
 
+namespace {
+
+// The base settings: every row of the settings table with a grid key the file gives.
+void read_base_settings(const toml::table& root, const TomlReader& r, ExperimentGrid& g) {
+  for (const SettingRow& row : settings_table()) {
+    const toml::node* n = *row.key ? root.get(row.key) : nullptr;
+    if (!n) continue;
+    g.key_lines[row.key] = int(n->source().begin.line);
+    const std::string field = std::string("field '") + row.key + "'";
+    std::visit(
+        [&](const auto& a) {
+          using T = std::decay_t<decltype(a.get(g.base))>;
+          T v{};
+          if constexpr (std::is_same_v<T, bool>) {
+            if (!n->is_boolean()) r.fail(*n, field + " must be true or false");
+            v = n->value<bool>().value();
+          } else if constexpr (std::is_same_v<T, std::string>) {
+            v = r.string(root, row.key, "");
+          } else if constexpr (std::is_same_v<T, double>) {
+            v = r.number(root, row.key, 0);
+            if (row.grid.kind == SettingCheck::Kind::Positive && !(v > 0))
+              r.fail(*n, field + " must be > 0");
+          } else if constexpr (std::is_same_v<T, std::vector<long>>) {
+            const toml::array* arr = n->as_array();
+            if (!arr || arr->empty() || !arr->is_homogeneous(toml::node_type::integer))
+              r.fail(*n, field + " must be a non-empty array of integers");
+            for (const auto& e : *arr) v.push_back(long(e.value<std::int64_t>().value()));
+          } else {
+            const bool bounded = row.grid.kind == SettingCheck::Kind::AtLeast;
+            v = r.integer<T>(root, row.key, T{},
+                             bounded ? T(row.grid.lo) : std::numeric_limits<T>::lowest());
+          }
+          try {
+            a.set(g.base, v);
+          } catch (const ConfigError& e) {
+            r.fail(*n, field + ": " + e.what());
+          }
+        },
+        row.access);
+  }
+}
+
+}  // namespace
+
+ConfigError grid_setting_error(const ExperimentGrid& g, const ConfigError& e) {
+  const auto* fe = dynamic_cast<const FieldError*>(&e);
+  const SettingRow* row = fe ? setting_by_field(fe->field()) : nullptr;
+  if (!row || !*row->key || !g.key_lines.count(row->key))
+    return ConfigError(g.source + ": " + e.what());
+  return ConfigError(g.source + ":" + std::to_string(g.key_lines.at(row->key)) + ": field '" +
+                     row->key + "'" + fe->detail());
+}
+
 ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   const toml::table root = parse_toml(text, source);
   const TomlReader r{source};
-  static const std::set<std::string> known = {"name",
-                                              "preset",
-                                              "methods",
-                                              "modes",
-                                              "pools",
-                                              "repetitions",
-                                              "seed",
-                                              "query_evaluations",
-                                              "query_seconds",
-                                              "batch",
-                                              "robot",
-                                              "true_robot",
-                                              "noise_pos",
-                                              "noise_rot",
-                                              "normalize",
-                                              "test_size",
-                                              "optimizer",
-                                              "threads",
-                                              "pretrain_samples",
-                                              "pretrain_epochs",
-                                              "train_epochs",
-                                              "route",
-                                              "max_poses",
-                                              "target_mm",
-                                              "plateau_percent",
-                                              "plateau_batches",
-                                              "uncertainty_below",
-                                              "diverse_m",
-                                              "uncertainty_weight",
-                                              "movement_penalty",
-                                              "scenarios",
-                                              "model_kinds",
-                                              "hybrid_base",
-                                              "pose_counts",
-                                              "replay_ratio",
-                                              "train_steps",
-                                              "features",
-                                              "ridge",
-                                              "bait_targets"};
+  // The axes and the robots; every other key is a row of the settings table.
+  static const std::set<std::string> grid_keys = {"name",       "methods",   "modes",
+                                                  "pools",      "batch",     "robot",
+                                                  "true_robot", "scenarios", "model_kinds"};
   for (auto&& [k, v] : root)
-    if (!known.count(std::string(k.str())))
+    if (!grid_keys.count(std::string(k.str())) && !setting_by_key(std::string(k.str())))
       r.fail(v, "unknown field '" + std::string(k.str()) + "'");
   ExperimentGrid g;
+  g.source = source;
   g.name = r.string(root, "name", g.name);
-  g.preset = r.string(root, "preset", g.preset);
-  try {
-    preset_by_name(g.preset);
-  } catch (const ConfigError& e) {
-    r.fail(*root.get("preset"), std::string("field 'preset': ") + e.what());
-  }
+  read_base_settings(root, r, g);
   g.methods = r.strings(root, "methods");
   for (const auto& m : g.methods) try {
       method_from_string(m);
@@ -113,21 +130,17 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   }
   const toml::node* bn = root.get("batch");
   const toml::array* batches = bn ? bn->as_array() : nullptr;
+  const auto& pose_counts = g.base.config.pose_counts;
   if (const toml::node* n = root.get("pose_counts")) {
     if (bn) r.fail(*n, "field 'pose_counts' replaces the [[batch]] tables: give one or the other");
-    const toml::array* a = n->as_array();
-    if (!a || a->empty()) r.fail(*n, "field 'pose_counts' must be a non-empty array of integers");
-    for (const auto& e : *a) {
-      const long v = e.is_integer() ? long(e.value<std::int64_t>().value()) : 0;
-      if (v < 1 || (!g.pose_counts.empty() && v <= g.pose_counts.back()))
+    for (std::size_t i = 0; i < pose_counts.size(); ++i)
+      if (pose_counts[i] < 1 || (i && pose_counts[i] <= pose_counts[i - 1]))
         r.fail(*n, "field 'pose_counts': the counts must be integers >= 1, strictly increasing");
-      g.pose_counts.push_back(v);
-    }
     for (long p : g.pools)
-      if (pool_mode && g.pose_counts.back() > p)
-        r.fail(*n, "field 'pose_counts': " + std::to_string(g.pose_counts.back()) +
+      if (pool_mode && pose_counts.back() > p)
+        r.fail(*n, "field 'pose_counts': " + std::to_string(pose_counts.back()) +
                        " poses are more than the pool of " + std::to_string(p));
-    g.batches.push_back({0, int(g.pose_counts.size())});
+    g.batches.push_back({0, int(pose_counts.size())});
   } else if (!batches || batches->empty()) {
     throw ConfigError(source + ": no [[batch]] tables (each with size and iterations)");
   }
@@ -148,39 +161,11 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
                        " is larger than the pool of " + std::to_string(p));
     g.batches.push_back(b);
   }
-  g.repetitions = r.integer<int>(root, "repetitions", 1, 1);
-  g.threads = r.integer<int>(root, "threads", 1, 1);
-  g.seed = r.integer<std::uint64_t>(root, "seed", 1, 0);
-  g.query_evaluations = r.integer<long>(root, "query_evaluations", kQueryEvaluations, 1);
-  g.test_size = r.integer<long>(root, "test_size", 1000, 1);
-  g.query_seconds = r.number(root, "query_seconds", 0);
-  g.overrides.pretrain_samples = r.integer<int>(root, "pretrain_samples", -1, 1);
-  g.overrides.pretrain_epochs = r.integer<int>(root, "pretrain_epochs", -1, 0);
-  g.overrides.train_epochs = r.integer<int>(root, "train_epochs", -1, 0);
-  g.overrides.replay_ratio = root.get("replay_ratio") ? r.number(root, "replay_ratio", 0) : -1;
-  g.overrides.train_steps = r.integer<long>(root, "train_steps", -1, 1);
-  g.stopping.max_poses = r.integer<long>(root, "max_poses", 0, 0);
-  g.stopping.target_mm = r.number(root, "target_mm", 0);
-  g.stopping.plateau_percent = r.number(root, "plateau_percent", 0);
-  g.stopping.plateau_batches = r.integer<int>(root, "plateau_batches", 0, 0);
-  g.stopping.uncertainty_below = r.number(root, "uncertainty_below", 0);
   try {
-    validate(g.stopping);
+    validate(g.base.config.stopping);
   } catch (const ConfigError& e) {
-    throw ConfigError(source + ": " + e.what());
+    throw grid_setting_error(g, e);
   }
-  g.diverse_m = r.integer<long>(root, "diverse_m", 0, 0);
-  g.uncertainty_weight = r.number(root, "uncertainty_weight", 1.0);
-  g.movement_penalty = r.number(root, "movement_penalty", 0);
-  g.noise.position_mm = r.number(root, "noise_pos", 0);
-  g.noise.rotation_deg = r.number(root, "noise_rot", 0);
-  g.optimizer = r.string(root, "optimizer", g.optimizer);
-  for (auto [key, flag] :
-       {std::pair<const char*, bool*>{"normalize", &g.normalize}, {"route", &g.route}})
-    if (const toml::node* n = root.get(key)) {
-      if (!n->is_boolean()) r.fail(*n, std::string("field '") + key + "' must be true or false");
-      *flag = n->value<bool>().value();
-    }
   // Robot paths are relative to the grid file.
   const auto dir = std::filesystem::path(source).parent_path();
   auto path_field = [&](const char* key) {
@@ -206,24 +191,6 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
       } catch (const ConfigError& e) {
         r.fail(*root.get("model_kinds"), std::string("field 'model_kinds': ") + e.what());
       }
-  }
-  const std::string base = r.string(root, "hybrid_base", "identified");
-  if (base != "identified" && base != "nominal")
-    r.fail(*root.get("hybrid_base"),
-           "field 'hybrid_base': unknown value '" + base + "' (valid: identified, nominal)");
-  g.hybrid_on_nominal = base == "nominal";
-  if (const toml::node* n = root.get("features")) try {
-      g.design.features = feature_map_from_string(r.string(root, "features", "auto"));
-    } catch (const ConfigError& e) {
-      r.fail(*n, std::string("field 'features': ") + e.what());
-    }
-  g.design.ridge = r.number(root, "ridge", g.design.ridge);
-  if (!(g.design.ridge > 0)) r.fail(*root.get("ridge"), "field 'ridge' must be > 0");
-  g.design.bait_targets = r.integer<long>(root, "bait_targets", long(g.design.bait_targets), 0);
-  g.design.sketch_dim = r.integer<long>(root, "sketch_dim", long(g.design.sketch_dim), 1);
-  if (const toml::node* n = root.get("exchange")) {
-    if (!n->is_boolean()) r.fail(*n, "field 'exchange' must be true or false");
-    g.design.exchange = n->value_or(false);
   }
   return g;
 }
@@ -253,7 +220,7 @@ std::vector<Cell> grid_cells(const ExperimentGrid& g) {
               // (maxdet and bait with auto features skip the plain MLP, as before grad).
               const bool design = method == "maxdet" || method == "bait" || method == "lcmd";
               if (model == "dh" && method != "random" && method != "gsx" && !design) continue;
-              const FeatureMap f = g.design.features;
+              const FeatureMap f = g.base.config.design.features;
               const bool dh_features = f == FeatureMap::Jacobian || f == FeatureMap::Combined;
               const bool net_features =
                   f == FeatureMap::Grad || f == FeatureMap::Last || f == FeatureMap::Combined;
@@ -261,7 +228,7 @@ std::vector<Cell> grid_cells(const ExperimentGrid& g) {
                   (dh_features || (f == FeatureMap::Auto && method != "lcmd")))
                 continue;
               if (design && model == "dh" && net_features) continue;
-              for (int rep = 0; rep < g.repetitions; ++rep)
+              for (int rep = 0; rep < g.base.config.repetitions; ++rep)
                 cells.push_back(
                     {method, mode, b.size, pool, b.iterations, rep, scenario, name, model});
             }

@@ -116,11 +116,11 @@ TEST_CASE(
   CHECK(ids() == std::vector<std::string>{"mlp:random", "mlp:lcmd", "hybrid:random",
                                           "hybrid:maxdet", "hybrid:bait", "hybrid:lcmd",
                                           "dh:random", "dh:maxdet", "dh:bait", "dh:lcmd"});
-  g.design.features = alcal::FeatureMap::Grad;
+  g.base.config.design.features = alcal::FeatureMap::Grad;
   CHECK(ids() == std::vector<std::string>{"mlp:random", "mlp:maxdet", "mlp:bait", "mlp:lcmd",
                                           "hybrid:random", "hybrid:maxdet", "hybrid:bait",
                                           "hybrid:lcmd", "dh:random"});
-  g.design.features = alcal::FeatureMap::Combined;
+  g.base.config.design.features = alcal::FeatureMap::Combined;
   CHECK(ids() == std::vector<std::string>{"mlp:random", "hybrid:random", "hybrid:maxdet",
                                           "hybrid:bait", "hybrid:lcmd", "dh:random"});
 }

@@ -37,7 +37,7 @@ struct CalibrationConfig {
   bool hybrid_on_nominal =
       false;  // hybrid: correct the nominal robot instead of the identified one
   IdentificationOptions identification{.include_fixed_links = true};  // hybrid and dh
-  Preset preset = preset_by_name("thesis");
+  Preset preset = preset_by_name(kDefaultPreset);
   Method method = Method::Gsx;
   bool query_mode = false;   // query synthesis (DIRECT) instead of a pool
   Eigen::Index batch = 250;  // k: configurations measured per iteration

@@ -51,6 +51,9 @@ struct PresetOverrides {
 };
 void apply(const PresetOverrides& o, Preset& p);
 
+// The preset of a run that names none: the CLI, grid files, Python and CalibrationConfig.
+inline constexpr const char* kDefaultPreset = "default";
+
 // Throws ConfigError naming the valid presets.
 Preset preset_by_name(const std::string& name);
 std::vector<std::string> preset_names();

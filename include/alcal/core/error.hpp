@@ -11,6 +11,20 @@ struct ConfigError : std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
+// A ConfigError about one field of a settings struct, which it names as data: what() is
+// field() + detail() ("batch" + " = 0; must be >= 1"). The I/O layer's settings table maps
+// the field to the flag or grid key that set it (io/settings_table.hpp).
+class FieldError : public ConfigError {
+ public:
+  FieldError(const std::string& field, const std::string& detail)
+      : ConfigError(field + detail), field_(field), detail_(detail) {}
+  const std::string& field() const noexcept { return field_; }
+  const std::string& detail() const noexcept { return detail_; }
+
+ private:
+  std::string field_, detail_;
+};
+
 // A file that cannot be read or written, or whose contents are malformed.
 struct FileError : std::runtime_error {
   using std::runtime_error::runtime_error;

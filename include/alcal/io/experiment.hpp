@@ -15,58 +15,50 @@
 //   [[batch]]                              # batch sizes with their iterations
 //   size = 250
 //   iterations = 5
-//   # optional: robot, true_robot (paths relative to the grid file), noise_pos [mm],
-//   # noise_rot [deg], normalize (bool), test_size, optimizer, threads,
-//   # pretrain_samples, pretrain_epochs, train_epochs, replay_ratio, train_steps
-//   # (override the preset's sizes),
-//   # route (bool: measure each batch along a short route), stopping rules max_poses,
-//   # target_mm, plateau_percent, plateau_batches, uncertainty_below, and mcd-diverse's
-//   # diverse_m and uncertainty_weight, movement_penalty
+//   # optional: robot, true_robot (paths relative to the grid file), and any base
+//   # setting of the settings table (io/settings_table.hpp; docs/cli.md's calibrate
+//   # options): preset, noise_pos, noise_rot, normalize, test_size, optimizer, threads,
+//   # pretrain_samples, pretrain_epochs, train_epochs, replay_ratio, train_steps, route,
+//   # max_poses, target_mm, plateau_percent, plateau_batches, uncertainty_below,
+//   # diverse_m, uncertainty_weight, movement_penalty, hybrid_base, features, ridge,
+//   # bait_targets, pose_counts (measured poses after each iteration, instead of the
+//   # [[batch]] tables)
 //   # Realistic studies (docs/studies/realistic-robot.md):
 //   # scenarios = ["scenarios/compliant.toml"] (relative to the grid file; instead of
-//   # robot, true_robot and noise), model_kinds = ["mlp", "hybrid", "dh"],
-//   # hybrid_base = "identified" | "nominal", and pose_counts = [25, 50, 100] (measured
-//   # poses after each iteration) instead of the [[batch]] tables
-//   # Design selectors (docs/selectors.md): features = "auto" | "jacobian", ridge,
-//   # bait_targets
+//   # robot, true_robot and noise), model_kinds = ["mlp", "hybrid", "dh"]
+#include <map>
 #include <string>
 #include <vector>
 
 #include "alcal/calib/calibration.hpp"
 #include "alcal/io/results_file.hpp"
+#include "alcal/io/settings_table.hpp"
 
 namespace alcal {
 
+// A grid is base settings (the settings table's keys: io/settings_table.hpp) and axes;
+// a cell is one value of each axis and one repetition.
 struct ExperimentGrid {
   struct Batch {
     long size = 0;
     int iterations = 0;
   };
-  std::string name = "experiment", preset = "thesis", optimizer = "direct";
+  std::string name = "experiment";
+  std::string source;                    // the file it was read from
+  RunSettings base;                      // every cell's settings before its axes
+  std::map<std::string, int> key_lines;  // the line of each key the file gives
+  std::string robot, true_robot;         // empty: the embedded iCub right arm
+  // The axes. batches: one {0, n} when base.config.pose_counts holds the schedule.
   std::vector<std::string> methods, modes;
   std::vector<long> pools;
   std::vector<Batch> batches;
-  int repetitions = 1, threads = 1;
-  std::uint64_t seed = 1;
-  long query_evaluations = kQueryEvaluations, test_size = 1000;
-  double query_seconds = 0;
-  std::string robot, true_robot;  // empty: the embedded iCub right arm
-  MeasurementNoise noise;
-  bool normalize = false;
-  bool route = false;  // measure batches along a short route
-  PresetOverrides overrides;
-  StoppingRules
-      stopping;        // max_poses, target_mm, plateau_percent, plateau_batches, uncertainty_below
-  long diverse_m = 0;  // mcd-diverse candidates (0: 5·batch)
-  double uncertainty_weight = 1.0;  // mcd-diverse exponent
-  double movement_penalty = 0;      // cost-sensitive selection λ
-  std::vector<std::string>
-      scenarios;  // scenario file paths (resolved); empty: robot/true_robot/noise
+  std::vector<std::string> scenarios;  // scenario file paths (resolved); empty: robot/true_robot
   std::vector<std::string> model_kinds{"mlp"};
-  bool hybrid_on_nominal = false;
-  std::vector<long> pose_counts;  // set: one schedule instead of the batches (Batch size 0)
-  DesignSettings design;          // maxdet, bait: features, ridge, bait_targets
 };
+
+// A library error about a cell's settings, naming the grid file, and the key and its line
+// when a key of the file sets the field at fault.
+ConfigError grid_setting_error(const ExperimentGrid& g, const ConfigError& e);
 
 // Throws ConfigError naming the file, line and field: unknown keys, an unknown method,
 // mode or preset, sizes < 1, zero iterations, a batch larger than a pool, ...

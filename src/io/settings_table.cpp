@@ -1,0 +1,275 @@
+#include "alcal/io/settings_table.hpp"
+
+#include <cstdio>
+#include <cstring>
+
+#include "alcal/select/selector.hpp"
+
+namespace alcal {
+
+CalibrationConfig calibration_config(const RunSettings& s) {
+  CalibrationConfig c = s.config;
+  c.preset = preset_by_name(s.preset);
+  apply(s.overrides, c.preset);
+  return c;
+}
+
+namespace {
+
+// A row's accessor from a getter and a setter written as captureless lambdas.
+template <class T, class Get, class Set>
+SettingAccessor access(Get get, Set set) {
+  return SettingAccess<T>{+get, +set};
+}
+
+using Check = SettingCheck;
+
+std::vector<SettingRow> make_table() {
+  using S = RunSettings;
+  const Check none = Check::none(), nonneg = Check::at_least(0);
+  return {
+      {"--preset", "preset", "", "thesis | thesis-as-reported | default",
+       access<std::string>([](const S& s) { return s.preset; },
+                           [](S& s, const std::string& v) {
+                             preset_by_name(v);  // an unknown name fails here, naming the valid
+                             s.preset = v;
+                           }),
+       none, none},
+      {"--method", "", "method", "random | gsx | igs | mcd | mcd-diverse | maxdet | bait | lcmd",
+       access<std::string>(
+           [](const S& s) { return to_string(s.config.method); },
+           [](S& s, const std::string& v) { s.config.method = method_from_string(v); }),
+       none, none},
+      {"--features", "features", "design.features",
+       "maxdet, bait, lcmd: feature map, auto | jacobian (the identified DH model's pose "
+       "Jacobian; dh, hybrid; auto there) | grad (the network's sketched parameter "
+       "gradients; mlp, hybrid; auto for mlp) | last (its last hidden layer) | combined "
+       "(jacobian and grad; hybrid)",
+       access<std::string>([](const S& s) { return to_string(s.config.design.features); },
+                           [](S& s, const std::string& v) {
+                             s.config.design.features = feature_map_from_string(v);
+                           }),
+       none, none},
+      {"--sketch-dim", "sketch_dim", "design.sketch_dim", "grad, combined: sketch dimension p",
+       access<long>([](const S& s) { return long(s.config.design.sketch_dim); },
+                    [](S& s, const long& v) { s.config.design.sketch_dim = v; }),
+       none, Check::at_least(1)},
+      {"--exchange", "exchange", "design.exchange",
+       "maxdet, bait: improve each greedy batch by exchanges (Fedorov) until none helps",
+       access<bool>([](const S& s) { return s.config.design.exchange; },
+                    [](S& s, const bool& v) { s.config.design.exchange = v; }),
+       none, none, false},
+      {"--ridge", "ridge", "design.ridge",
+       "maxdet, bait: prior precision, relative to one candidate's information",
+       access<double>([](const S& s) { return s.config.design.ridge; },
+                      [](S& s, const double& v) { s.config.design.ridge = v; }),
+       none, Check::positive()},
+      {"--bait-targets", "bait_targets", "design.bait_targets",
+       "bait: pool points whose mean predicted variance it reduces (0: all)",
+       access<long>([](const S& s) { return long(s.config.design.bait_targets); },
+                    [](S& s, const long& v) { s.config.design.bait_targets = v; }),
+       none, nonneg},
+      {"--mode", "", "", "pool | query",
+       access<std::string>(
+           [](const S& s) { return std::string(s.config.query_mode ? "query" : "pool"); },
+           [](S& s, const std::string& v) {
+             if (v != "pool" && v != "query")
+               throw ConfigError("unknown value '" + v + "' (valid: pool, query)");
+             s.config.query_mode = v == "query";
+           }),
+       none, none},
+      {"--batch", "", "batch", "configurations measured per iteration (k)",
+       access<long>([](const S& s) { return long(s.config.batch); },
+                    [](S& s, const long& v) { s.config.batch = v; }),
+       none, none},
+      {"--iterations", "", "iterations", "iterations",
+       access<int>([](const S& s) { return s.config.iterations; },
+                   [](S& s, const int& v) { s.config.iterations = v; }),
+       none, none},
+      {"--pool-size", "", "pool_size", "pool size (pool mode)",
+       access<long>([](const S& s) { return long(s.config.pool_size); },
+                    [](S& s, const long& v) { s.config.pool_size = v; }),
+       none, none},
+      {"--reps", "repetitions", "repetitions", "repetitions (seeds s, s+1, ...)",
+       access<int>([](const S& s) { return s.config.repetitions; },
+                   [](S& s, const int& v) { s.config.repetitions = v; }),
+       none, Check::at_least(1)},
+      {"--seed", "seed", "", "random seed",
+       access<std::uint64_t>([](const S& s) { return s.config.seed; },
+                             [](S& s, const std::uint64_t& v) { s.config.seed = v; }),
+       none, nonneg},
+      {"--noise-pos", "noise_pos", "", "measurement noise on position [mm]",
+       access<double>([](const S& s) { return s.config.noise.position_mm; },
+                      [](S& s, const double& v) { s.config.noise.position_mm = v; }),
+       nonneg, nonneg, false},
+      {"--noise-rot", "noise_rot", "", "measurement noise on orientation [deg]",
+       access<double>([](const S& s) { return s.config.noise.rotation_deg; },
+                      [](S& s, const double& v) { s.config.noise.rotation_deg = v; }),
+       nonneg, nonneg, false},
+      {"--model-kind", "", "model_kind",
+       "mlp (the thesis) | hybrid (network corrects a DH model) | dh (DH identification)",
+       access<std::string>(
+           [](const S& s) { return to_string(s.config.model_kind); },
+           [](S& s, const std::string& v) { s.config.model_kind = model_kind_from_string(v); }),
+       none, none},
+      {"--hybrid-base", "hybrid_base", "", "hybrid: the DH model corrected: identified | nominal",
+       access<std::string>(
+           [](const S& s) {
+             return std::string(s.config.hybrid_on_nominal ? "nominal" : "identified");
+           },
+           [](S& s, const std::string& v) {
+             if (v != "identified" && v != "nominal")
+               throw ConfigError("unknown value '" + v + "' (valid: identified, nominal)");
+             s.config.hybrid_on_nominal = v == "nominal";
+           }),
+       none, none},
+      {"--pose-counts", "pose_counts", "pose_counts",
+       "measured poses after each iteration, e.g. 25,50,100,250 (replaces --batch/--iterations)",
+       access<std::vector<long>>(
+           [](const S& s) {
+             return std::vector<long>(s.config.pose_counts.begin(), s.config.pose_counts.end());
+           },
+           [](S& s, const std::vector<long>& v) {
+             s.config.pose_counts.assign(v.begin(), v.end());
+           }),
+       none, none, false},
+      {"--evals", "query_evaluations", "query_evaluations",
+       "query mode: DIRECT evaluations per pick",
+       access<long>([](const S& s) { return s.config.query_evaluations; },
+                    [](S& s, const long& v) { s.config.query_evaluations = v; }),
+       none, Check::at_least(1)},
+      {"--seconds", "query_seconds", "",
+       "query mode: DIRECT seconds per pick instead (not reproducible)",
+       access<double>([](const S& s) { return s.config.query_seconds; },
+                      [](S& s, const double& v) { s.config.query_seconds = v; }),
+       Check::positive(), none, false},
+      {"--optimizer", "optimizer", "",
+       "direct | direct-l | nlopt-orig-direct | nlopt-orig-direct-l",
+       access<std::string>([](const S& s) { return s.optimizer; },
+                           [](S& s, const std::string& v) { s.optimizer = v; }),
+       none, none},
+      {"--normalize", "normalize", "", "selector distances on joints normalized by their range",
+       access<bool>([](const S& s) { return s.config.normalize_inputs; },
+                    [](S& s, const bool& v) { s.config.normalize_inputs = v; }),
+       none, none, false},
+      {"--route", "route", "",
+       "measure each batch along a short route (less joint travel) instead of pick order",
+       access<bool>([](const S& s) { return s.config.route_batches; },
+                    [](S& s, const bool& v) { s.config.route_batches = v; }),
+       none, none, false},
+      {"--diverse-m", "diverse_m", "",
+       "mcd-diverse: candidates (the m most uncertain; default 5 x batch)",
+       access<long>([](const S& s) { return long(s.config.diverse_candidates); },
+                    [](S& s, const long& v) { s.config.diverse_candidates = v; }),
+       nonneg, nonneg, false},
+      {"--uncertainty-weight", "uncertainty_weight", "",
+       "mcd-diverse: exponent w in min-distance * u^w",
+       access<double>([](const S& s) { return s.config.uncertainty_weight; },
+                      [](S& s, const double& v) { s.config.uncertainty_weight = v; }),
+       nonneg, nonneg},
+      {"--movement-penalty", "movement_penalty", "",
+       "cost-sensitive selection: utility - lambda * ||dq|| [per rad]",
+       access<double>([](const S& s) { return s.config.movement_penalty; },
+                      [](S& s, const double& v) { s.config.movement_penalty = v; }),
+       nonneg, nonneg, false},
+      {"--max-poses", "max_poses", "max_poses", "stop once this many poses are measured",
+       access<long>([](const S& s) { return s.config.stopping.max_poses; },
+                    [](S& s, const long& v) { s.config.stopping.max_poses = v; }),
+       nonneg, nonneg, false},
+      {"--target-mm", "target_mm", "target_mm",
+       "stop when the error on held-out measured poses is <= this [mm]",
+       access<double>([](const S& s) { return s.config.stopping.target_mm; },
+                      [](S& s, const double& v) { s.config.stopping.target_mm = v; }),
+       nonneg, nonneg, false},
+      {"--plateau", "plateau_percent", "plateau_percent",
+       "stop when the held-out error improved by less than this [%] ...",
+       access<double>([](const S& s) { return s.config.stopping.plateau_percent; },
+                      [](S& s, const double& v) { s.config.stopping.plateau_percent = v; }),
+       nonneg, nonneg, false},
+      {"--plateau-batches", "plateau_batches", "plateau_batches",
+       "... over the last this many batches",
+       access<int>([](const S& s) { return s.config.stopping.plateau_batches; },
+                   [](S& s, const int& v) { s.config.stopping.plateau_batches = v; }),
+       nonneg, nonneg, false},
+      {"--uncertainty-below", "uncertainty_below", "uncertainty_below",
+       "stop when McD's mean pool uncertainty is below this",
+       access<double>([](const S& s) { return s.config.stopping.uncertainty_below; },
+                      [](S& s, const double& v) { s.config.stopping.uncertainty_below = v; }),
+       nonneg, nonneg, false},
+      {"--pretrain-samples", "pretrain_samples", "", "override the preset's pretraining set size",
+       access<int>([](const S& s) { return s.overrides.pretrain_samples; },
+                   [](S& s, const int& v) { s.overrides.pretrain_samples = v; }),
+       Check::range(1, 100000000), Check::at_least(1), false},
+      {"--pretrain-epochs", "pretrain_epochs", "", "override the preset's pretraining epochs",
+       access<int>([](const S& s) { return s.overrides.pretrain_epochs; },
+                   [](S& s, const int& v) { s.overrides.pretrain_epochs = v; }),
+       Check::range(0, 1000000), nonneg, false},
+      {"--train-epochs", "train_epochs", "", "override the preset's epochs after each batch",
+       access<int>([](const S& s) { return s.overrides.train_epochs; },
+                   [](S& s, const int& v) { s.overrides.train_epochs = v; }),
+       Check::range(0, 1000000), nonneg, false},
+      {"--replay-ratio", "replay_ratio", "",
+       "override the preset's replay of pretraining samples (x |T|; 0 for a robot that is not "
+       "the nominal one)",
+       access<double>([](const S& s) { return s.overrides.replay_ratio; },
+                      [](S& s, const double& v) { s.overrides.replay_ratio = v; }),
+       nonneg, nonneg, false},
+      {"--train-steps", "train_steps", "",
+       "at least this many mini-batch steps after each batch (mlp, hybrid)",
+       access<long>([](const S& s) { return s.overrides.train_steps; },
+                    [](S& s, const long& v) { s.overrides.train_steps = v; }),
+       Check::range(1, 100000000), Check::at_least(1), false},
+      {"--threads", "threads", "threads",
+       "threads for selectors and predictions (results do not depend on it)",
+       access<int>([](const S& s) { return s.config.threads; },
+                   [](S& s, const int& v) { s.config.threads = v; }),
+       Check::range(1, 256), Check::at_least(1), false},
+      {"", "test_size", "test_size", "random test configurations of the true robot",
+       access<long>([](const S& s) { return long(s.config.test_size); },
+                    [](S& s, const long& v) { s.config.test_size = v; }),
+       none, Check::at_least(1)},
+  };
+}
+
+template <class Pick>
+const SettingRow* find_row(const std::string& name, Pick pick) {
+  if (name.empty()) return nullptr;
+  for (const auto& row : settings_table())
+    if (name == pick(row)) return &row;
+  return nullptr;
+}
+
+}  // namespace
+
+const std::vector<SettingRow>& settings_table() {
+  static const std::vector<SettingRow> table = make_table();
+  return table;
+}
+
+const SettingRow* setting_by_flag(const std::string& flag) {
+  return find_row(flag, [](const SettingRow& r) { return r.flag; });
+}
+const SettingRow* setting_by_key(const std::string& key) {
+  return find_row(key, [](const SettingRow& r) { return r.key; });
+}
+const SettingRow* setting_by_field(const std::string& field) {
+  return find_row(field, [](const SettingRow& r) { return r.field; });
+}
+
+std::string check_failure(const SettingCheck& c, double v) {
+  switch (c.kind) {
+    case SettingCheck::Kind::None:
+      return "";
+    case SettingCheck::Kind::AtLeast:
+      return v >= double(c.lo) ? "" : "must be >= " + std::to_string(c.lo);
+    case SettingCheck::Kind::Positive:
+      return v > 0 ? "" : "must be > 0";
+    case SettingCheck::Kind::Range:
+      return v >= double(c.lo) && v <= double(c.hi)
+                 ? ""
+                 : "must be in [" + std::to_string(c.lo) + ", " + std::to_string(c.hi) + "]";
+  }
+  return "";
+}
+
+}  // namespace alcal
