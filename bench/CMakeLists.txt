@@ -22,3 +22,8 @@ add_executable(alcal-scale-bench scale.cpp)
 target_link_libraries(alcal-scale-bench PRIVATE alcal_io benchmark::benchmark_main)
 alcal_eigen_settings(alcal-scale-bench)
 alcal_warnings(alcal-scale-bench)
+# The pretraining-accuracy study behind the default preset (tools/pretrain-study).
+add_executable(alcal-pretrain-study pretrain_study.cpp)
+target_link_libraries(alcal-pretrain-study PRIVATE alcal_io)
+alcal_eigen_settings(alcal-pretrain-study)
+alcal_warnings(alcal-pretrain-study)

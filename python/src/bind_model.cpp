@@ -133,7 +133,7 @@ Model train_model(py::object q, py::object poses, std::uint64_t seed,
   Model model = !fresh    ? *start
                 : !hybrid ? Model{Mlp<float>(preset.network, rng), Standardizer::fit(Q.values),
                                   Standardizer::fit(Y.values)}
-                          : hybrid_model(preset.network, Q.values, *hybrid, rng);
+                          : hybrid_model(preset.residual_network, Q.values, *hybrid, rng);
   if (hybrid) model.output = correction_standardizer(model.network_targets(Q.values, Y.values));
   check_joints(model, robot);
   TrainOptions t = model.base ? preset.residual : fresh ? preset.pretrain : preset.calibrate;

@@ -133,6 +133,7 @@ void validate(const CalibrationConfig& c) {
     fail("preset.standardizer_samples", std::to_string(c.preset.standardizer_samples),
          "must be >= 2");
   validate(c.preset.network);
+  validate(c.preset.residual_network);
   validate(c.preset.pretrain);
   validate(c.preset.calibrate);
   validate(c.preset.residual);

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "alcal/kinematics/dh_identification.hpp"
+#include "alcal/kinematics/quaternion_lift.hpp"
 #include "alcal/select/jacobian_features.hpp"
 
 namespace alcal {
@@ -54,10 +55,13 @@ JacobianFeatureOptions noise_weights(const MeasurementNoise& noise) {
 
 // The thesis's model: a network pretrained on the nominal robot, then trained on the
 // measured set plus replay_ratio·|T| pretraining samples, one Adam state throughout.
+// With the preset's continuous_quaternions, every target quaternion is put on the
+// nominal chain's continuous branch first (kinematics/quaternion_lift.hpp).
 class MlpStrategy final : public ModelStrategy {
  public:
   explicit MlpStrategy(const StrategyContext& x)
       : c_(x.config),
+        nominal_(x.nominal),
         rng_(x.train),
         model_(initial_model(x)),
         adam_(model_.net.num_params(), c_.preset.adam) {}
@@ -65,11 +69,11 @@ class MlpStrategy final : public ModelStrategy {
   void pretrain(const Eigen::MatrixXd& Q, const Eigen::MatrixXd& Y,
                 const EpochCallback& on_epoch) override {
     Qp_ = Q;
-    Yp_ = Y;
+    Yp_ = targets(nominal_, Q, Y, c_);
     TrainOptions o = c_.preset.pretrain;
     o.threads = c_.threads;
     Adam<float> adam(model_.net.num_params(), c_.preset.adam);
-    train(model_.net, adam, model_.standardize_inputs(Q), model_.standardize_outputs(Y), o, rng_,
+    train(model_.net, adam, model_.standardize_inputs(Q), model_.standardize_outputs(Yp_), o, rng_,
           on_epoch);
   }
 
@@ -80,7 +84,7 @@ class MlpStrategy final : public ModelStrategy {
         Qp_.cols(), Eigen::Index(c_.preset.replay_ratio * double(TQ.cols())));
     Eigen::MatrixXd XQ(TQ.rows(), TQ.cols() + replay), XY(7, TQ.cols() + replay);
     XQ << TQ, Qp_.leftCols(replay);
-    XY << TY, Yp_.leftCols(replay);
+    XY << targets(nominal_, TQ, TY, c_), Yp_.leftCols(replay);
     TrainOptions o = c_.preset.calibrate;
     o.threads = c_.threads;
     o.epochs = std::max(
@@ -99,11 +103,19 @@ class MlpStrategy final : public ModelStrategy {
     Rng init = x.init;
     const Eigen::MatrixXd& Qs = x.standardizer_samples;
     return {Mlp<float>(x.config.preset.network, init), Standardizer::fit(Qs),
-            Standardizer::fit(x.nominal.forward_batch(Qs))};
+            Standardizer::fit(targets(x.nominal, Qs, x.nominal.forward_batch(Qs), x.config))};
+  }
+
+  // What the network learns for poses Y at Q: Y, or Y on the continuous branch.
+  static Eigen::MatrixXd targets(const DhChain& nominal, const Eigen::MatrixXd& Q,
+                                 Eigen::MatrixXd Y, const CalibrationConfig& c) {
+    if (c.preset.continuous_quaternions) lift_quaternions(nominal, Q, Y);
+    return Y;
   }
 
  private:
   const CalibrationConfig& c_;
+  const DhChain& nominal_;
   Rng rng_;
   Model model_;
   Adam<float> adam_;
@@ -173,7 +185,7 @@ class HybridStrategy final : public ModelStrategy {
     // continuing from the last one (docs/model-kinds.md).
     Rng fresh = init_.fork(std::uint64_t(iteration));
     const Standardizer scale = model_.output;
-    model_ = hybrid_model(c_.preset.network, Qs_, *model_.base, fresh);
+    model_ = hybrid_model(c_.preset.residual_network, Qs_, *model_.base, fresh);
     model_.output = scale;
     Adam<float> adam(model_.net.num_params(), c_.preset.adam);
     train_correction(model_, adam, TQ, TY, o, c_.preset.residual_holdout, rng_, on_epoch);
@@ -194,7 +206,7 @@ class HybridStrategy final : public ModelStrategy {
   static Model first_model(const StrategyContext& x) {
     Rng init = x.init;
     const Mlp<float> unused(x.config.preset.network, init);
-    return hybrid_model(x.config.preset.network, x.standardizer_samples, x.nominal, init);
+    return hybrid_model(x.config.preset.residual_network, x.standardizer_samples, x.nominal, init);
   }
 
   const CalibrationConfig& c_;

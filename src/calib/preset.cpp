@@ -15,6 +15,7 @@ Preset thesis() {
   p.calibrate.batch_size = 10;
   p.calibrate.learning_rate = 1e-7;
   // Not in the thesis (it has no hybrid model): ours, shared by every preset.
+  p.residual_network = p.network;
   p.residual.batch_size = 32;
   p.residual.learning_rate = 1e-3;
   p.residual.dropout = false;
@@ -53,10 +54,15 @@ Preset preset_by_name(const std::string& name) {
     // measurements refine the map instead of overwriting it. A light dropout (0.05,
     // off in training) keeps MC-dropout uncertainty available to McD.
     p.name = name;
-    p.network.dropout = 0.05;
+    // tanh and the continuous quaternion branch: a smooth network for a smooth map
+    // (docs/model-kinds.md, "Presets": 4.7 → 2.3 mm, 2.0° → 0.74° after pretraining).
+    p.network.activation = Activation::Tanh;
+    p.continuous_quaternions = true;
+    p.network.dropout = p.residual_network.dropout = 0.05;
     p.pretrain_samples = 20000;
     p.pretrain.dropout = p.calibrate.dropout = false;
-    p.pretrain.epochs = 100;
+    p.pretrain.epochs =
+        75;  // tanh costs more than ReLU: the run stays within the ReLU preset's time
     p.pretrain.batch_size = 64;
     p.pretrain.learning_rate = 3e-3;
     p.pretrain.schedule = LrSchedule::Cosine;

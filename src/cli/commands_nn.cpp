@@ -60,11 +60,12 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
            const Dataset data = read_dataset(o->labeled, robot, {.require_labels = true});
            Rng rng(o->seed);
            const bool fresh = o->model.empty();
-           Model model = !fresh ? load_model(o->model)
-                         : o->hybrid.empty()
-                             ? Model{Mlp<float>(preset.network, rng), Standardizer::fit(data.Q),
-                                     Standardizer::fit(data.Y)}
-                             : hybrid_model(preset.network, data.Q, load_robot(o->hybrid), rng);
+           Model model =
+               !fresh ? load_model(o->model)
+               : o->hybrid.empty()
+                   ? Model{Mlp<float>(preset.network, rng), Standardizer::fit(data.Q),
+                           Standardizer::fit(data.Y)}
+                   : hybrid_model(preset.residual_network, data.Q, load_robot(o->hybrid), rng);
            if (!o->hybrid.empty())
              model.output = correction_standardizer(model.network_targets(data.Q, data.Y));
            if (model.joints() != robot.dof())

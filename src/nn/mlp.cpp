@@ -5,6 +5,7 @@
 #include <type_traits>
 
 #include "alcal/core/error.hpp"
+#include "alcal/nn/activation.hpp"
 #include "alcal/nn/micro_kernel.hpp"
 
 namespace alcal {
@@ -133,7 +134,7 @@ void hidden_epilogue(ZBlock&& Z, DBlock&& D, const BVec& b, Activation act, cons
         }
       } else {
         for (Eigen::Index u = 0; u < h; ++u) {
-          const S a = std::tanh(z[u] + b[u]);
+          const S a = tanh_unit(z[u] + b[u]);
           const S m = r32[u] >= threshold ? keep_scale : S(0);
           d[u] = (S(1) - a * a) * m;
           z[u] = a * m;
@@ -147,7 +148,7 @@ void hidden_epilogue(ZBlock&& Z, DBlock&& D, const BVec& b, Activation act, cons
       }
     } else {
       for (Eigen::Index u = 0; u < h; ++u) {
-        const S a = std::tanh(z[u] + b[u]);
+        const S a = tanh_unit(z[u] + b[u]);
         d[u] = S(1) - a * a;
         z[u] = a;
       }
@@ -168,6 +169,15 @@ void Mlp<S>::kernel_forward(const S* X, Eigen::Index n, const DropoutKey* key,
       const int in = config_.sizes[l], out = config_.sizes[l + 1];
       KernelEpilogue e;
       e.bias = params_.data() + b_offset_[l];
+      if (l + 1 < L && config_.activation == Activation::Tanh) {
+        // tanh is not in the kernel's registers: the product, then bias, tanh, mask and
+        // derivative in one vectorized pass over the (cache-resident) block.
+        kernel_gemm(out, int(n), in, params_.data() + w_offset_[l], out,
+                    l == 0 ? X : ws.act_[l].data(), 1, in, ws.act_[l + 1].data(), out);
+        hidden_epilogue<S>(ws.act_[l + 1].leftCols(n), ws.deriv_[l].leftCols(n), b(l),
+                           config_.activation, key, ids, l, p, ws.bits_);
+        continue;
+      }
       if (l + 1 < L) {
         e.relu = true;
         if (derivatives) e.deriv = ws.deriv_[l].data();
@@ -196,9 +206,9 @@ template <class S>
 void Mlp<S>::forward_pass(const S* X, Eigen::Index n, const DropoutKey* key,
                           const std::uint64_t* ids, MlpWorkspace<S>& ws, bool derivatives) const {
   ALCAL_ASSERT(n <= ws.capacity_);
-  // The micro-kernels where they are vectorized (ReLU networks of floats); elsewhere
+  // The micro-kernels where they are vectorized (float networks); elsewhere
   // Eigen's products, whose bits the portable builds' recorded outputs pin.
-  if (std::is_same_v<S, float> && kKernelVectorized && config_.activation == Activation::Relu) {
+  if (std::is_same_v<S, float> && kKernelVectorized) {
     kernel_forward(X, n, key, ids, ws, derivatives);
     return;
   }
@@ -271,19 +281,17 @@ template <class S>
 void Mlp<S>::backward_deltas(Eigen::Index n, MlpWorkspace<S>& ws) const {
   const int L = num_layers();
   if constexpr (std::is_same_v<S, float> && kKernelVectorized) {
-    if (config_.activation == Activation::Relu) {
-      // W_l^T packed (contiguous columns for the kernel), the product and the
-      // derivative in one pass.
-      for (int l = L - 1; l > 0; --l) {
-        const int in = config_.sizes[l], out = config_.sizes[l + 1];
-        kernel_transpose(out, in, params_.data() + w_offset_[l], out, ws.transposed_[l].data(), in);
-        KernelEpilogue e;
-        e.multiply = ws.deriv_[l - 1].data();
-        kernel_gemm(in, int(n), out, ws.transposed_[l].data(), in, ws.delta_[l].data(), 1, out,
-                    ws.delta_[l - 1].data(), in, e);
-      }
-      return;
+    // W_l^T packed (contiguous columns for the kernel), the product and the derivative
+    // (of any activation, stored by the forward pass) in one pass.
+    for (int l = L - 1; l > 0; --l) {
+      const int in = config_.sizes[l], out = config_.sizes[l + 1];
+      kernel_transpose(out, in, params_.data() + w_offset_[l], out, ws.transposed_[l].data(), in);
+      KernelEpilogue e;
+      e.multiply = ws.deriv_[l - 1].data();
+      kernel_gemm(in, int(n), out, ws.transposed_[l].data(), in, ws.delta_[l].data(), 1, out,
+                  ws.delta_[l - 1].data(), in, e);
     }
+    return;
   }
   for (int l = L - 1; l > 0; --l) {
     auto Gp = ws.delta_[l - 1].leftCols(n);

@@ -134,40 +134,43 @@ TEST_CASE("dropout keeps units at the rate the threshold sets") {
 }
 
 TEST_CASE("the float network's gradient equals the double network's with the same masks") {
-  // The float path (micro-kernels where vectorized, else Eigen) against Mlp<double>,
-  // whose backprop the central-difference test checks.
-  Rng rng(8);
-  const MlpConfig cfg{{7, 256, 128, 64, 7}, Activation::Relu, 0.5};
-  const Mlp<float> net(cfg, rng);
-  const Mlp<double> ref(cfg, Mlp<double>::Vector(net.params().cast<double>()));
-  for (Eigen::Index n : {1, 10, 25}) {
-    CAPTURE(n);
-    const Mlp<double>::Matrix Xd = Mlp<double>::Matrix::Random(7, n),
-                              Td = Mlp<double>::Matrix::Random(7, n);
-    const Eigen::MatrixXf X = Xd.cast<float>(), T = Td.cast<float>();
-    const Mlp<double>::Matrix Xr = X.cast<double>(), Tr = T.cast<double>();
-    MlpWorkspace<float> ws(net, n);
-    MlpWorkspace<double> wsd(ref, n);
-    const DropoutKey key{99, 3};
-    std::vector<float> g(std::size_t(net.num_params()));
-    std::vector<double> gd(g.size());
-    const float loss =
-        net.loss_and_gradient(X.data(), T.data(), n, LossKind::Mse, &key, nullptr, g.data(), ws);
-    const double lossd = ref.loss_and_gradient(Xr.data(), Tr.data(), n, LossKind::Mse, &key,
-                                               nullptr, gd.data(), wsd);
-    CHECK(double(loss) == doctest::Approx(lossd).epsilon(1e-5));
-    double worst = 0, largest = 0;
-    for (std::size_t i = 0; i < g.size(); ++i) {
-      worst = std::max(worst, std::abs(double(g[i]) - gd[i]));
-      largest = std::max(largest, std::abs(gd[i]));
+  // The float path (micro-kernels where vectorized, else Eigen; the float tanh) against
+  // Mlp<double>, whose backprop the central-difference test checks.
+  for (Activation act : {Activation::Relu, Activation::Tanh}) {
+    CAPTURE(int(act));
+    Rng rng(8);
+    const MlpConfig cfg{{7, 256, 128, 64, 7}, act, 0.5};
+    const Mlp<float> net(cfg, rng);
+    const Mlp<double> ref(cfg, Mlp<double>::Vector(net.params().cast<double>()));
+    for (Eigen::Index n : {1, 10, 25}) {
+      CAPTURE(n);
+      const Mlp<double>::Matrix Xd = Mlp<double>::Matrix::Random(7, n),
+                                Td = Mlp<double>::Matrix::Random(7, n);
+      const Eigen::MatrixXf X = Xd.cast<float>(), T = Td.cast<float>();
+      const Mlp<double>::Matrix Xr = X.cast<double>(), Tr = T.cast<double>();
+      MlpWorkspace<float> ws(net, n);
+      MlpWorkspace<double> wsd(ref, n);
+      const DropoutKey key{99, 3};
+      std::vector<float> g(std::size_t(net.num_params()));
+      std::vector<double> gd(g.size());
+      const float loss =
+          net.loss_and_gradient(X.data(), T.data(), n, LossKind::Mse, &key, nullptr, g.data(), ws);
+      const double lossd = ref.loss_and_gradient(Xr.data(), Tr.data(), n, LossKind::Mse, &key,
+                                                 nullptr, gd.data(), wsd);
+      CHECK(double(loss) == doctest::Approx(lossd).epsilon(1e-5));
+      double worst = 0, largest = 0;
+      for (std::size_t i = 0; i < g.size(); ++i) {
+        worst = std::max(worst, std::abs(double(g[i]) - gd[i]));
+        largest = std::max(largest, std::abs(gd[i]));
+      }
+      CHECK(worst <= 1e-4 * largest);
+      // The forward pass without dropout as well.
+      Eigen::MatrixXf Y(7, n);
+      net.predict(X.data(), n, Y.data(), ws);
+      Mlp<double>::Matrix Yd(7, n);
+      ref.predict(Xr.data(), n, Yd.data(), wsd);
+      CHECK((Y.cast<double>() - Yd).cwiseAbs().maxCoeff() <= 1e-5 * (1 + Yd.cwiseAbs().maxCoeff()));
     }
-    CHECK(worst <= 1e-4 * largest);
-    // The forward pass without dropout as well.
-    Eigen::MatrixXf Y(7, n);
-    net.predict(X.data(), n, Y.data(), ws);
-    Mlp<double>::Matrix Yd(7, n);
-    ref.predict(Xr.data(), n, Yd.data(), wsd);
-    CHECK((Y.cast<double>() - Yd).cwiseAbs().maxCoeff() <= 1e-5 * (1 + Yd.cwiseAbs().maxCoeff()));
   }
 }
 

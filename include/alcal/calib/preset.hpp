@@ -17,8 +17,8 @@ namespace alcal {
 
 struct Preset {
   std::string name;
-  MlpConfig network;                // 7-256-128-64-7, ReLU, dropout 0.5 (thesis Table 4.3)
-  AdamOptions adam;                 // thesis §3.2.2
+  MlpConfig network;  // plain models: 7-256-128-64-7, ReLU, dropout 0.5 (thesis Table 4.3)
+  AdamOptions adam;   // thesis §3.2.2
   int standardizer_samples = 1000;  // thesis §4.2.2
   int pretrain_samples = 3000;      // thesis §4.2.3
   TrainOptions pretrain;            // thesis Table 4.4: 200 epochs, batch 25, lr 1e-5
@@ -32,8 +32,10 @@ struct Preset {
   // Plain networks train for at least this many mini-batch steps after each batch
   // (more epochs when |T| is small); 0: calibrate.epochs as given.
   long calibrate_min_steps = 0;
-  // Hybrid models: training of the correction network on the measured set after each
-  // batch, for at least residual_steps mini-batch steps (epochs follow from |T|).
+  // Hybrid models: the correction network (its input size becomes 2·dof, sin/cos
+  // features), and its training on the measured set after each batch, for at least
+  // residual_steps mini-batch steps (epochs follow from |T|).
+  MlpConfig residual_network;
   TrainOptions residual;
   long residual_steps = 3000;
   // Every residual_holdout-th measured pose (>= 2 of them) validates the correction
@@ -41,6 +43,10 @@ struct Preset {
   // correction to learn (a DH table suffices) this stops the network fitting the noise.
   // 0: train on every pose for residual_steps.
   int residual_holdout = 5;
+  // Plain networks learn each quaternion on the nominal chain's continuous branch
+  // instead of the qw >= 0 one, which jumps where the hand's rotation crosses qw = 0
+  // (kinematics/quaternion_lift.hpp). false: the thesis's targets.
+  bool continuous_quaternions = false;
 };
 
 // Overrides of a preset's sizes, for quick studies and tests (negative = keep).
