@@ -73,7 +73,8 @@ int main(int argc, char** argv) {
       {"relu + sin/cos + continuous q", Activation::Relu, InputFeatures::SinCos, true, 100},
       {"tanh", Activation::Tanh, InputFeatures::Angles, false, 100},
       {"tanh + sin/cos + continuous q", Activation::Tanh, InputFeatures::SinCos, true, 100},
-      {"tanh + continuous q (the default preset)", Activation::Tanh, InputFeatures::Angles, true, 75},
+      {"tanh + continuous q (the default preset)", Activation::Tanh, InputFeatures::Angles, true,
+       75},
       {"tanh + continuous q", Activation::Tanh, InputFeatures::Angles, true, 50},
       {"tanh + continuous q", Activation::Tanh, InputFeatures::Angles, true, 100},
   };

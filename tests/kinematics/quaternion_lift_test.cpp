@@ -27,8 +27,8 @@ PathSteps steps_along(const SerialChain& chain, const Eigen::VectorXd& a, const 
   PathSteps s;
   s.joint_rad = (b - a).cwiseAbs().sum() / steps;
   for (int k = 0; k < steps; ++k) {
-    s.canonical = std::max(
-        s.canonical, (canonical.col(k + 1).tail<4>() - canonical.col(k).tail<4>()).norm());
+    s.canonical =
+        std::max(s.canonical, (canonical.col(k + 1).tail<4>() - canonical.col(k).tail<4>()).norm());
     s.lifted = std::max(s.lifted, (P.col(k + 1).tail<4>() - P.col(k).tail<4>()).norm());
   }
   return s;

@@ -13,9 +13,8 @@ TEST_CASE("the float tanh is within a few ulp of the exact tanh, odd, and satura
     const float x = float(i) * 5e-5f;  // [-20, 20], dense around the 1/8 switch
     const double exact = std::tanh(double(x));
     const float got = tanh_unit(x);
-    const double ulp =
-        std::max(std::abs(exact) * std::numeric_limits<float>::epsilon(),
-                 double(std::numeric_limits<float>::denorm_min()));
+    const double ulp = std::max(std::abs(exact) * std::numeric_limits<float>::epsilon(),
+                                double(std::numeric_limits<float>::denorm_min()));
     worst_ulps = std::max(worst_ulps, std::abs(double(got) - exact) / ulp);
     REQUIRE(tanh_unit(-x) == -got);
   }

@@ -26,7 +26,9 @@ inline float tanh_unit(float x) {
   const auto n = static_cast<float>(ni);
   const float r = (y - n * 0.693145751953125f) - n * 1.42860677e-06f;  // ln 2 in two parts
   const float p =
-      1 + r * (1 + r * (0.5f + r * (1.f / 6 + r * (1.f / 24 + r * (1.f / 120 + r * (1.f / 720 + r * (1.f / 5040)))))));
+      1 + r * (1 + r * (0.5f +
+                        r * (1.f / 6 + r * (1.f / 24 + r * (1.f / 120 +
+                                                            r * (1.f / 720 + r * (1.f / 5040)))))));
   const float e = p * std::bit_cast<float>((ni + 127) << 23);
   const float x2 = ax * ax;
   const float series =
