@@ -25,9 +25,12 @@ const BlockFeatures& pool_features() {
   return f;
 }
 
-void run_design(benchmark::State& state, DesignCriterion c, bool lazy = false) {
-  const BlockFeatures& f = pool_features();
-  const Eigen::MatrixXd W = f.Phi.topRows(6 * 2000).transpose() * f.Phi.topRows(6 * 2000) / 2000.0;
+// Greedy picks of `state.range(0)` poses from the pool features f, the prior W from the
+// first 2000 candidates' blocks; items: picks × items_per_pick.
+void run_greedy(benchmark::State& state, const BlockFeatures& f, DesignCriterion c, bool lazy,
+                std::int64_t items_per_pick) {
+  const Eigen::Index rows = f.rows_per_candidate * 2000;
+  const Eigen::MatrixXd W = f.Phi.topRows(rows).transpose() * f.Phi.topRows(rows) / 2000.0;
   GreedyDesignOptions o;
   o.criterion = c;
   o.threads = int(state.range(1));
@@ -38,7 +41,11 @@ void run_design(benchmark::State& state, DesignCriterion c, bool lazy = false) {
     const auto picks = greedy_picks(design, taken, state.range(0));
     benchmark::DoNotOptimize(picks.data());
   }
-  state.SetItemsProcessed(state.iterations() * state.range(0));
+  state.SetItemsProcessed(state.iterations() * state.range(0) * items_per_pick);
+}
+
+void run_design(benchmark::State& state, DesignCriterion c, bool lazy = false) {
+  run_greedy(state, pool_features(), c, lazy, 1);
 }
 }  // namespace
 
@@ -114,18 +121,7 @@ const BlockFeatures& grad_features() {
 
 void run_grad(benchmark::State& state, DesignCriterion c, bool lazy = false) {
   const BlockFeatures& f = grad_features();
-  const Eigen::MatrixXd W = f.Phi.topRows(7 * 2000).transpose() * f.Phi.topRows(7 * 2000) / 2000.0;
-  GreedyDesignOptions o;
-  o.criterion = c;
-  o.threads = int(state.range(1));
-  o.lazy = lazy;
-  for (auto _ : state) {
-    GreedyDesign design(o, f, Eigen::MatrixXd(0, f.dimension()), W);
-    std::vector<std::uint8_t> taken(std::size_t(f.candidates()), 0);
-    const auto picks = greedy_picks(design, taken, state.range(0));
-    benchmark::DoNotOptimize(picks.data());
-  }
-  state.SetItemsProcessed(state.iterations() * state.range(0) * f.candidates());
+  run_greedy(state, f, c, lazy, f.candidates());
 }
 
 void run_lcmd(benchmark::State& state, const BlockFeatures& f) {
