@@ -26,7 +26,7 @@ double number(const Context& ctx, const toml::table& t, const std::string& key,
   const toml::node* n = t.get(key);
   if (present) *present = n != nullptr;
   if (!n) {
-    if (present) return 0;
+    if (present != nullptr) return 0;
     throw ConfigError(ctx.where(t) + owner + ": missing field '" + key + "'");
   }
   std::optional<double> v = n->value<double>();

@@ -135,7 +135,7 @@ Eigen::VectorXd TrueRobot::load_torques(const double* q) const {
     chain_.joint_axis(i, ws, z, o);
     Eigen::Vector3d moment = Eigen::Vector3d::Zero();
     for (int k = i; k < L; ++k)
-      moment += ((ws.frames[std::size_t(k + 1)].t - o) * 1e-3)
+      moment += ((ws.frames[std::size_t(k) + 1].t - o) * 1e-3)
                     .cross(mass_[std::size_t(k)] * errors_.gravity);
     tau[j] = z.dot(moment);
   }

@@ -21,7 +21,8 @@ inline float tanh_unit(float x) {
   const float ax = std::bit_cast<float>(std::min(bits, std::bit_cast<std::int32_t>(9.0f)));
   const float y = 2 * ax;
   // The nearest integer to y / ln 2 (y >= 0, so truncation is floor; std::floor would
-  // not vectorize).
+  // not vectorize, nor would std::lround).
+  // NOLINTNEXTLINE(bugprone-incorrect-roundings): y >= 0, so + 0.5 and truncation round.
   const auto ni = static_cast<std::int32_t>(y * 1.44269504f + 0.5f);
   const auto n = static_cast<float>(ni);
   const float r = (y - n * 0.693145751953125f) - n * 1.42860677e-06f;  // ln 2 in two parts
