@@ -153,14 +153,16 @@ def select(method: str, pool: ArrayLike, k: int, *, measured: Measured | None = 
            true_robot: TrueRobot | Robot | None = None, noise_pos: float = 0.0, noise_rot: float = 0.0,
            normalize: bool = False, diverse_m: int = 0, uncertainty_weight: float = 1.0,
            movement_penalty: float = 0.0, threads: int = 1, clamp: bool = False, order: str = "pick",
-           features: str = "auto", ridge: float = 1e-3, bait_targets: int = 2000) -> IndexArray:
+           features: str = "auto", ridge: float = 1e-3, bait_targets: int = 2000,
+           sketch_dim: int = 512, exchange: bool = False) -> IndexArray:
     """The k pool rows to measure next (pool-based active learning)."""
 
 def query(method: str, k: int, *, measured: Measured | None = None, model: Model | None = None, seed: int = 1,
           robot: Robot | None = None, true_robot: TrueRobot | Robot | None = None, noise_pos: float = 0.0,
           noise_rot: float = 0.0, normalize: bool = False, movement_penalty: float = 0.0, evals: int = 2000,
           seconds: float = 0.0, optimizer: str = "direct", clamp: bool = False, order: str = "pick",
-          features: str = "auto", ridge: float = 1e-3, bait_targets: int = 2000) -> FloatArray:
+          features: str = "auto", ridge: float = 1e-3, bait_targets: int = 2000,
+          sketch_dim: int = 512, exchange: bool = False) -> FloatArray:
     """k configurations [deg] synthesized with DIRECT (query-synthesis active learning)."""
 
 @overload

@@ -9,6 +9,7 @@
 
 #include "alcal/calib/calibration.hpp"
 #include "alcal/core/error.hpp"
+#include "alcal/io/results_file.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/io/settings_table.hpp"
 #include "bindings.hpp"
@@ -134,13 +135,25 @@ RunSettings run_settings(const Settings& s) {
   return out;
 }
 
+}  // namespace
+
+void validate_naming_keywords(const std::function<void()>& check) {
+  try {
+    check();
+  } catch (const FieldError& e) {  // name the setting that sets the field
+    const SettingRow* row = setting_by_field(e.field());
+    if (!row || !*row->flag) throw;
+    throw ConfigError(python_name(*row) + e.detail());
+  }
+}
+
+namespace {
+
 py::dict calibrate(const py::dict& settings, py::object progress) {
   const Settings s(settings);
   const RunSettings run = run_settings(s);
   CalibrationConfig cfg = calibration_config(run);
-  cfg.minimizer = minimizer_by_name(run.optimizer, cfg.direct_mode);
-  const std::string method = to_string(cfg.method), mode = cfg.query_mode ? "query" : "pool",
-                    model_kind = to_string(cfg.model_kind);
+  cfg.selection.query.minimizer = minimizer_by_name(run.optimizer, cfg.selection.query.direct_mode);
 
   std::optional<ScenarioHandle> scenario;
   if (s.has("scenario")) {
@@ -156,13 +169,7 @@ py::dict calibrate(const py::dict& settings, py::object progress) {
     }
     cfg.noise = scenario->scenario.noise;
   }
-  try {
-    validate(cfg);
-  } catch (const FieldError& e) {  // name the setting that sets the field
-    const SettingRow* row = setting_by_field(e.field());
-    if (!row || !*row->flag) throw;
-    throw ConfigError(python_name(*row) + e.detail());
-  }
+  validate_naming_keywords([&] { validate(cfg); });
   if ((s.has("base") || s.has("tip")) &&
       !(s.has("robot") && py::isinstance<py::str>(s.get("robot"))))
     throw py::value_error(
@@ -217,14 +224,12 @@ py::dict calibrate(const py::dict& settings, py::object progress) {
     for (const auto& r : records) l.append(field(r));
     return l;
   };
-  const long key_batch = cfg.pose_counts.empty() ? long(cfg.batch) : 0,
-             key_pool = cfg.query_mode ? 0 : long(cfg.pool_size);
-  const std::string key_scenario = scenario ? scenario->stem : "none";
+  const CellKey key = results_key(cfg, scenario ? scenario->stem : "none");
   py::dict out;
-  out["method"] = texts([&](const IterationRecord&) { return method; });
-  out["mode"] = texts([&](const IterationRecord&) { return mode; });
-  out["batch"] = ints([&](const IterationRecord&) { return key_batch; });
-  out["pool"] = ints([&](const IterationRecord&) { return key_pool; });
+  out["method"] = texts([&](const IterationRecord&) { return key.method; });
+  out["mode"] = texts([&](const IterationRecord&) { return key.mode; });
+  out["batch"] = ints([&](const IterationRecord&) { return key.batch; });
+  out["pool"] = ints([&](const IterationRecord&) { return key.pool; });
   out["rep"] = ints([](const IterationRecord& r) { return r.repetition; });
   out["iteration"] = ints([](const IterationRecord& r) { return r.iteration; });
   out["n_train"] = ints([](const IterationRecord& r) { return r.n_train; });
@@ -235,8 +240,8 @@ py::dict calibrate(const py::dict& settings, py::object progress) {
   out["validation_mm"] = reals([](const IterationRecord& r) { return r.validation_mm; });
   out["uncertainty"] = reals([](const IterationRecord& r) { return r.uncertainty; });
   out["stopped_by"] = texts([](const IterationRecord& r) { return r.stopped_by; });
-  out["scenario"] = texts([&](const IterationRecord&) { return key_scenario; });
-  out["model"] = texts([&](const IterationRecord&) { return model_kind; });
+  out["scenario"] = texts([&](const IterationRecord&) { return key.scenario; });
+  out["model"] = texts([&](const IterationRecord&) { return key.model; });
   out["predicted_mm"] = reals([](const IterationRecord& r) { return r.predicted_mm; });
   out["predicted_rms_mm"] = reals([](const IterationRecord& r) { return r.predicted_rms_mm; });
   out["select_s"] = reals([](const IterationRecord& r) { return r.seconds_select; });

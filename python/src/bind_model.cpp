@@ -207,13 +207,13 @@ base robot's pose.)")
 robot: whose joint limits q is checked against (default: the embedded iCub arm, as
 the CLI's --robot). clip: the thesis's quaternion clip before normalizing.
 threads: the result does not depend on it.)")
-      .def("mc_predict", &mc_predict, "q"_a, py::kw_only(), "passes"_a = 25, "key"_a = 0,
+      .def("mc_predict", &mc_predict, "q"_a, py::kw_only(), "passes"_a = kMcPasses, "key"_a = 0,
            "robot"_a = py::none(), "clamp"_a = false, "threads"_a = 1,
            R"(Monte-Carlo dropout (thesis Eq. 3.42): `passes` stochastic forward passes with
 dropout on, masks keyed by `key` and the row index (the same for any thread count).
 Returns (mean, std), each (N, 7), of the network outputs in output units: the pose
 (plain models; quaternion not normalized) or its correction (hybrid models).)")
-      .def("uncertainty", &uncertainty, "q"_a, py::kw_only(), "passes"_a = 25, "key"_a = 0,
+      .def("uncertainty", &uncertainty, "q"_a, py::kw_only(), "passes"_a = kMcPasses, "key"_a = 0,
            "robot"_a = py::none(), "clamp"_a = false, "threads"_a = 1,
            "McD's utility of each configuration: the summed standardized std of the outputs over "
            "the passes, "

@@ -2,6 +2,7 @@
 #include <memory>
 #include <optional>
 
+#include "alcal/calib/calibration.hpp"
 #include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/select/query_selector.hpp"
@@ -24,7 +25,6 @@ struct Request {
   Columns TQ, TY;
   const Model* model = nullptr;
   std::unique_ptr<Labeler> labeler;
-  Eigen::VectorXd scale;
   SelectionInputs inputs() const {
     const bool have = TQ.values.cols() > 0;
     // maxdet and bait linearize the robot: the current estimate (e.g. an identified robot).
@@ -39,7 +39,7 @@ void check_model(Method method, const Model* model) {
 }
 
 void prepare(Request& r, const std::optional<DhChain>& robot, py::object measured,
-             const Model* model, bool normalize, bool clamp, int threads) {
+             const Model* model, bool clamp, int threads) {
   if (threads < 1 || threads > 256)
     throw py::value_error("threads: must be in [1, 256], got " + std::to_string(threads));
   if (robot)
@@ -59,7 +59,6 @@ void prepare(Request& r, const std::optional<DhChain>& robot, py::object measure
   if (model && model->joints() != r.robot->dof())
     throw py::value_error("model takes " + std::to_string(model->joints()) +
                           " joints, the robot has " + std::to_string(r.robot->dof()));
-  if (normalize) r.scale = (r.robot->upper() - r.robot->lower()).cwiseInverse();
 }
 
 void simulated_labeler(Request& r, const std::optional<TrueRobot>& true_robot, double noise_pos,
@@ -84,26 +83,37 @@ std::vector<Eigen::Index> visiting_order(const std::string& order, const Selecti
   return out;
 }
 
-// maxdet and bait, as `alcal select`: the feature map, ridge, BAIT's targets, and the
-// Jacobian rows weighted by the simulated noise when one is given.
-DesignSettings design_settings(Method method, const std::string& features, double ridge,
-                               long long bait_targets, double noise_pos, double noise_rot) {
-  DesignSettings d;
+// The selection settings both modes share, as `alcal select` takes them; checked by the
+// engine, its errors naming the keywords.
+CalibrationConfig selection_config(const std::string& method, SelectionMode mode,
+                                   const std::string& features, double ridge,
+                                   long long bait_targets, long long sketch_dim, bool exchange,
+                                   double noise_pos, double noise_rot, bool normalize,
+                                   double movement_penalty) {
+  CalibrationConfig c;
+  SelectionSettings& s = c.selection;
+  s.method = method_from_string(method);  // new engine methods pass straight through
+  s.mode = mode;
   try {
-    d.features = feature_map_from_string(features);
+    s.design.features = feature_map_from_string(features);
   } catch (const ConfigError& e) {
     throw ConfigError(std::string("features: ") + e.what());
   }
-  if (d.features != FeatureMap::Auto && !is_design_method(method))
-    throw ConfigError("features " + features + ": only the methods maxdet and bait use features");
-  if (!(ridge > 0)) throw ConfigError("ridge " + std::to_string(ridge) + ": must be > 0");
-  if (bait_targets < 0)
-    throw ConfigError("bait_targets " + std::to_string(bait_targets) + ": must be >= 0");
-  d.ridge = ridge;
-  d.bait_targets = bait_targets;
-  if (noise_pos > 0) d.jacobian.position_sigma_mm = noise_pos;
-  if (noise_rot > 0) d.jacobian.rotation_sigma_rad = noise_rot * 3.14159265358979323846 / 180;
-  return d;
+  s.design.ridge = ridge;
+  s.design.bait_targets = bait_targets;
+  s.design.sketch_dim = sketch_dim;
+  s.design.exchange = exchange;
+  s.normalize_inputs = normalize;
+  s.movement_penalty = movement_penalty;
+  c.noise = {noise_pos, noise_rot};
+  return c;
+}
+
+void check_selection(const CalibrationConfig& c) {
+  validate_naming_keywords([&] {
+    validate_member("selection", [&] { validate(c.selection); });
+    validate(c.noise);
+  });
 }
 
 void check_k(long long k) {
@@ -118,17 +128,19 @@ py::array_t<std::int64_t> select(const std::string& method_name, py::object pool
                                  double noise_rot, bool normalize, long long diverse_m,
                                  double uncertainty_weight, double movement_penalty, int threads,
                                  bool clamp, const std::string& order, const std::string& features,
-                                 double ridge, long long bait_targets) {
-  // New engine methods pass straight through the engine's parser.
-  const Method method = method_from_string(method_name);
-  const DesignSettings design =
-      design_settings(method, features, ridge, bait_targets, noise_pos, noise_rot);
+                                 double ridge, long long bait_targets, long long sketch_dim,
+                                 bool exchange) {
+  CalibrationConfig c =
+      selection_config(method_name, SelectionMode::Pool, features, ridge, bait_targets, sketch_dim,
+                       exchange, noise_pos, noise_rot, normalize, movement_penalty);
+  c.selection.diverse_candidates = diverse_m;
+  c.selection.uncertainty_weight = uncertainty_weight;
+  c.threads = threads;
+  check_selection(c);
+  const Method method = c.selection.method;
   check_k(k);
-  if (diverse_m < 0) throw py::value_error("diverse_m: must be >= 0");
-  if (!(uncertainty_weight >= 0)) throw py::value_error("uncertainty_weight: must be >= 0");
-  if (!(movement_penalty >= 0)) throw py::value_error("movement_penalty: must be >= 0");
   Request r;
-  prepare(r, robot, measured, model, normalize, clamp, threads);
+  prepare(r, robot, measured, model, clamp, threads);
   Columns pool = read_angles(pool_array, *r.robot, "pool", clamp);
   Rng rng(seed);
   if (!labels.is_none()) {
@@ -142,20 +154,12 @@ py::array_t<std::int64_t> select(const std::string& method_name, py::object pool
   } else {
     simulated_labeler(r, true_robot, noise_pos, noise_rot, rng);
   }
-  SelectorOptions so;
-  so.method = method;
-  so.input_scale = r.scale;
-  so.threads = threads;
-  so.diverse_candidates = diverse_m;
-  so.uncertainty_weight = uncertainty_weight;
-  so.movement_penalty = movement_penalty;
-  so.design = design;
   check_model(method, model);
   Selection s;
   {
     py::gil_scoped_release nogil;
-    Pool p(std::move(pool.values));
-    s = select_from_pool(so, p, r.inputs(), k, rng);
+    std::optional<Pool> p(std::move(pool.values));
+    s = select_batch(c, *r.robot, p, r.inputs(), method, k, rng);
   }
   std::vector<Eigen::Index> picks;
   for (Eigen::Index c : visiting_order(order, s, r)) picks.push_back(s.indices[std::size_t(c)]);
@@ -167,35 +171,28 @@ py::array query(const std::string& method_name, long long k, py::object measured
                 const std::optional<TrueRobot>& true_robot, double noise_pos, double noise_rot,
                 bool normalize, double movement_penalty, long long evals, double seconds,
                 const std::string& optimizer, bool clamp, const std::string& order,
-                const std::string& features, double ridge, long long bait_targets) {
-  const Method method = method_from_string(method_name);
-  const DesignSettings design =
-      design_settings(method, features, ridge, bait_targets, noise_pos, noise_rot);
+                const std::string& features, double ridge, long long bait_targets,
+                long long sketch_dim, bool exchange) {
+  CalibrationConfig c =
+      selection_config(method_name, SelectionMode::Query, features, ridge, bait_targets, sketch_dim,
+                       exchange, noise_pos, noise_rot, normalize, movement_penalty);
+  QueryBudget& q = c.selection.query;
+  q.evaluations = evals;
+  q.seconds = seconds;
+  q.minimizer = minimizer_by_name(optimizer, q.direct_mode);
+  check_selection(c);
+  const Method method = c.selection.method;
   check_k(k);
-  if (evals < 1) throw py::value_error("evals: must be at least 1");
-  if (!(seconds >= 0)) throw py::value_error("seconds: must be >= 0");
-  if (!(movement_penalty >= 0)) throw py::value_error("movement_penalty: must be >= 0");
   Request r;
-  prepare(r, robot, measured, model, normalize, clamp, 1);
+  prepare(r, robot, measured, model, clamp, 1);
   Rng rng(seed);
   simulated_labeler(r, true_robot, noise_pos, noise_rot, rng);
-  QueryOptions qo;
-  qo.method = method;
-  qo.input_scale = r.scale;
-  qo.movement_penalty = movement_penalty;
-  qo.design = design;
-  qo.minimizer = minimizer_by_name(optimizer, qo.direct.mode);
-  if (seconds > 0) {
-    qo.direct.max_evaluations = 0;
-    qo.direct.max_seconds = seconds;
-  } else {
-    qo.direct.max_evaluations = evals;
-  }
   check_model(method, model);
   Selection s;
   {
     py::gil_scoped_release nogil;
-    s = synthesize_queries(qo, r.robot->lower(), r.robot->upper(), r.inputs(), k, rng);
+    std::optional<Pool> no_pool;
+    s = select_batch(c, *r.robot, no_pool, r.inputs(), method, k, rng);
   }
   const std::vector<Eigen::Index> rows = visiting_order(order, s, r);
   const double kDegPerRad = 180.0 / 3.14159265358979323846;  // as `alcal select` writes picks
@@ -213,8 +210,8 @@ void bind_select(py::module_& m) {
       "model"_a = py::none(), "seed"_a = 1, "robot"_a = py::none(), "labels"_a = py::none(),
       "true_robot"_a = py::none(), "noise_pos"_a = 0.0, "noise_rot"_a = 0.0, "normalize"_a = false,
       "diverse_m"_a = 0, "uncertainty_weight"_a = 1.0, "movement_penalty"_a = 0.0, "threads"_a = 1,
-      "clamp"_a = false, "order"_a = "pick", "features"_a = "auto", "ridge"_a = 1e-3,
-      "bait_targets"_a = 2000,
+      "clamp"_a = false, "order"_a = "pick", "features"_a = "auto", "ridge"_a = kDesignRidge,
+      "bait_targets"_a = kBaitTargets, "sketch_dim"_a = kSketchDim, "exchange"_a = false,
       R"(Pool-based active learning: the k pool rows to measure next (as `alcal select --mode pool`).
 
 method: a selector name of the engine: 'random', 'gsx' (greedy sampling on the inputs),
@@ -234,21 +231,24 @@ diverse_m, uncertainty_weight: mcd-diverse's candidates m (0: 5k) and exponent w
 movement_penalty: cost-sensitive selection, utility - lambda * ||dq|| [per rad].
 threads: the picks do not depend on it.
 order: 'pick' (selection order) or 'route' (a short route from the last measured row).
-features, ridge, bait_targets: maxdet and bait's feature map ('auto' or 'jacobian': the pose
-  Jacobian of `robot`, the current estimate), prior precision and BAIT's target points.
+features, ridge, bait_targets, sketch_dim, exchange: the design selectors' (maxdet, bait,
+  lcmd) feature map ('auto', 'jacobian': the pose Jacobian of `robot`, the current
+  estimate; 'grad', 'last', 'combined': of `model`), prior precision, BAIT's target points,
+  the gradient sketch's dimension, and the exchange pass (maxdet, bait).
 Returns the picked pool row indices, shape (k,), int64 - the CLI's index column.)");
 
   m.def("query", &query, "method"_a, "k"_a, py::kw_only(), "measured"_a = py::none(),
         "model"_a = py::none(), "seed"_a = 1, "robot"_a = py::none(), "true_robot"_a = py::none(),
         "noise_pos"_a = 0.0, "noise_rot"_a = 0.0, "normalize"_a = false, "movement_penalty"_a = 0.0,
-        "evals"_a = 2000, "seconds"_a = 0.0, "optimizer"_a = "direct", "clamp"_a = false,
-        "order"_a = "pick", "features"_a = "auto", "ridge"_a = 1e-3, "bait_targets"_a = 2000,
+        "evals"_a = kQueryEvaluations, "seconds"_a = 0.0, "optimizer"_a = "direct",
+        "clamp"_a = false, "order"_a = "pick", "features"_a = "auto", "ridge"_a = kDesignRidge,
+        "bait_targets"_a = kBaitTargets, "sketch_dim"_a = kSketchDim, "exchange"_a = false,
         R"(Query-synthesis active learning: k new configurations [deg], shape (k, dof), each
 maximizing the selector's utility over the whole joint box with DIRECT
 (as `alcal select --mode query`).
 
 method, measured, model, seed, robot, true_robot, noise_pos, noise_rot, normalize,
-movement_penalty, order, features, ridge, bait_targets: as for select.
+movement_penalty, order, features, ridge, bait_targets, sketch_dim, exchange: as for select.
 evals: DIRECT evaluations per pick (reproducible); seconds > 0: a time budget instead.
 optimizer: 'direct', 'direct-l', 'nlopt-orig-direct' or 'nlopt-orig-direct-l'.)");
 }

@@ -2,6 +2,7 @@
 // The parts of the Python module alcal, one function per area; module.cpp calls them in order.
 #include <pybind11/pybind11.h>
 
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -24,8 +25,9 @@ struct ScenarioHandle {
 DhChain robot_from_file(const std::string& path, const std::optional<std::string>& base,
                         const std::optional<std::string>& tip);
 
-// The DIRECT backend named `name` (direct, direct-l, nlopt-orig-direct, nlopt-orig-direct-l); sets
-// `mode`.
+// Runs check(); a library error about a field (FieldError) is rethrown naming the keyword
+// that sets it (the settings table's flag without "--", '-' as '_').
+void validate_naming_keywords(const std::function<void()>& check);
 
 void bind_kinematics(py::module_& m);  // Robot, TrueRobot, Scenario, Identification, pose_errors
 void bind_model(py::module_& m);       // Model, train, presets

@@ -16,129 +16,55 @@
 
 namespace alcal {
 
-ModelKind model_kind_from_string(const std::string& name) {
-  if (name == "mlp") return ModelKind::Mlp;
-  if (name == "hybrid") return ModelKind::Hybrid;
-  if (name == "dh") return ModelKind::Dh;
-  throw ConfigError("unknown model kind '" + name + "' (valid: mlp, hybrid, dh)");
-}
-
-std::string to_string(ModelKind k) {
-  switch (k) {
-    case ModelKind::Mlp:
-      return "mlp";
-    case ModelKind::Hybrid:
-      return "hybrid";
-    case ModelKind::Dh:
-      return "dh";
-  }
-  return "?";
-}
-
-int iteration_count(const CalibrationConfig& c) {
-  return c.pose_counts.empty() ? c.iterations : int(c.pose_counts.size());
-}
-
-Eigen::Index batch_size(const CalibrationConfig& c, int it) {
-  if (c.pose_counts.empty()) return c.batch;
-  const auto i = std::size_t(it - 1);
-  return c.pose_counts[i] - (i ? c.pose_counts[i - 1] : 0);
-}
-
 void validate(const CalibrationConfig& c) {
   auto fail = [](const std::string& field, const std::string& value, const std::string& why) {
     throw FieldError(field, " = " + value + "; " + why);
   };
-  for (std::size_t i = 0; i < c.pose_counts.size(); ++i)
-    if (c.pose_counts[i] < 1 || (i && c.pose_counts[i] <= c.pose_counts[i - 1]))
-      fail("pose_counts", std::to_string(c.pose_counts[i]),
-           "the counts must be >= 1 and strictly increasing");
-  if (c.pose_counts.empty()) {
-    if (c.batch < 1) fail("batch", std::to_string(c.batch), "must be >= 1");
-    if (c.iterations < 1) fail("iterations", std::to_string(c.iterations), "must be >= 1");
-  }
-  if (c.model_kind == ModelKind::Dh && c.method != Method::Random && c.method != Method::Gsx &&
-      !is_design_method(c.method))
-    fail("method", to_string(c.method),
+  validate_member("schedule", [&] { validate(c.schedule); });
+  const Method method = c.selection.method;
+  const ModelKind kind = c.model.kind;
+  if (kind == ModelKind::Dh && method != Method::Random && method != Method::Gsx &&
+      !is_design_method(method))
+    fail("selection.method", to_string(method),
          "model kind dh has no network to predict with or drop out of: use random, gsx, maxdet, "
          "bait or lcmd");
-  if (!is_design_method(c.method) && c.design.features != FeatureMap::Auto)
-    fail("design.features", to_string(c.design.features),
-         "only maxdet, bait and lcmd use features");
-  if (!is_design_method(c.method) && c.design.exchange)
-    fail("design.exchange", "true", "only maxdet and bait have an exchange pass");
-  if (c.method == Method::Lcmd && c.design.exchange)
-    fail("design.exchange", "true", "lcmd has no exchange pass (maxdet and bait have)");
-  if (is_design_method(c.method)) {
-    const FeatureMap f = c.design.features;
+  validate_member("selection", [&] { validate(c.selection); });
+  if (is_design_method(method)) {
+    const FeatureMap f = c.selection.design.features;
     const bool wants_dh = f == FeatureMap::Jacobian || f == FeatureMap::Combined;
     const bool wants_net =
         f == FeatureMap::Grad || f == FeatureMap::Last || f == FeatureMap::Combined;
-    if (c.model_kind == ModelKind::Mlp && wants_dh)
-      fail("design.features", to_string(f),
+    if (kind == ModelKind::Mlp && wants_dh)
+      fail("selection.design.features", to_string(f),
            "model kind mlp has no DH model to linearize: use grad or last (or model kind dh or "
            "hybrid)");
-    if (c.model_kind == ModelKind::Dh && wants_net)
-      fail("design.features", to_string(f),
+    if (kind == ModelKind::Dh && wants_net)
+      fail("selection.design.features", to_string(f),
            "model kind dh has no network: use jacobian (or model kind mlp or hybrid)");
     // auto: jacobian for dh and hybrid, grad for mlp.
-    const bool needs_dh = wants_dh || (f == FeatureMap::Auto && c.model_kind != ModelKind::Mlp);
-    if (c.model_kind == ModelKind::Hybrid && c.hybrid_on_nominal && needs_dh)
-      fail("design.features", to_string(f),
+    const bool needs_dh = wants_dh || (f == FeatureMap::Auto && kind != ModelKind::Mlp);
+    if (kind == ModelKind::Hybrid && !c.model.identifies_dh() && needs_dh)
+      fail("selection.design.features", to_string(f),
            "hybrid on the nominal base identifies no DH parameters to design for: use grad or "
            "last");
   }
-  if (is_design_method(c.method)) {
-    try {
-      validate(c.design);
-    } catch (const ConfigError& e) {
-      // validate(DesignSettings) names "DesignSettings::field": the same field, as a member here.
-      const std::string msg = e.what(), tail = msg.substr(msg.find("::") + 2);
-      const auto end = tail.find(' ');
-      throw FieldError("design." + tail.substr(0, end), tail.substr(end));
-    }
-  }
-  if (c.model_kind == ModelKind::Dh && c.stopping.uncertainty_below > 0)
-    fail("uncertainty_below", std::to_string(c.stopping.uncertainty_below),
+  if (kind == ModelKind::Dh && c.stopping.uncertainty_below > 0)
+    fail("stopping.uncertainty_below", std::to_string(c.stopping.uncertainty_below),
          "model kind dh has no MC-dropout uncertainty");
-  if (c.preset.calibrate_min_steps < 0)
-    fail("preset.calibrate_min_steps", std::to_string(c.preset.calibrate_min_steps),
-         "must be >= 0");
-  if (!(c.preset.replay_ratio >= 0))
-    fail("preset.replay_ratio", std::to_string(c.preset.replay_ratio), "must be >= 0");
-  if (c.preset.residual_holdout < 0 || c.preset.residual_holdout == 1)
-    fail("preset.residual_holdout", std::to_string(c.preset.residual_holdout),
-         "must be 0 (off) or >= 2");
-  if (c.preset.residual_steps < 1)
-    fail("preset.residual_steps", std::to_string(c.preset.residual_steps), "must be >= 1");
-  if (c.repetitions < 1) fail("repetitions", std::to_string(c.repetitions), "must be >= 1");
-  if (c.test_size < 1) fail("test_size", std::to_string(c.test_size), "must be >= 1");
-  if (!c.query_mode) {
-    if (c.pool_size < 1) fail("pool_size", std::to_string(c.pool_size), "must be >= 1");
-    if (!c.pose_counts.empty() && c.pose_counts.back() > c.pool_size)
-      fail("pose_counts", std::to_string(c.pose_counts.back()),
-           "more poses than the pool holds (" + std::to_string(c.pool_size) + ")");
-    if (c.pose_counts.empty() && c.batch * c.iterations > c.pool_size)
-      fail("batch", std::to_string(c.batch),
-           "batch x iterations (" + std::to_string(c.batch * c.iterations) +
-               ") is larger than the pool (" + std::to_string(c.pool_size) + ")");
+  validate_member("preset", [&] { validate(c.preset); });
+  const ScheduleSettings& sch = c.schedule;
+  const Eigen::Index pool = c.selection.pool_size;
+  if (c.selection.mode == SelectionMode::Pool && total_poses(sch) > pool) {
+    if (!sch.pose_counts.empty())
+      fail("schedule.pose_counts", std::to_string(sch.pose_counts.back()),
+           "more poses than the pool holds (" + std::to_string(pool) + ")");
+    fail("schedule.batch", std::to_string(sch.batch),
+         "batch x iterations (" + std::to_string(sch.batch * sch.iterations) +
+             ") is larger than the pool (" + std::to_string(pool) + ")");
   }
-  if (c.query_mode && c.query_evaluations < 1 && !(c.query_seconds > 0))
-    fail("query_evaluations", std::to_string(c.query_evaluations),
-         "must be >= 1 (or set query_seconds)");
   if (c.threads < 1) fail("threads", std::to_string(c.threads), "must be >= 1");
-  if (c.preset.pretrain_samples < 1)
-    fail("preset.pretrain_samples", std::to_string(c.preset.pretrain_samples), "must be >= 1");
-  if (c.preset.standardizer_samples < 2)
-    fail("preset.standardizer_samples", std::to_string(c.preset.standardizer_samples),
-         "must be >= 2");
-  validate(c.preset.network);
-  validate(c.preset.residual_network);
-  validate(c.preset.pretrain);
-  validate(c.preset.calibrate);
-  validate(c.preset.residual);
   validate(c.noise);
-  validate(c.stopping);
+  validate_member("stopping", [&] { validate(c.stopping); });
 }
 
 namespace {
@@ -167,8 +93,8 @@ void set_common(Options& o, const CalibrationConfig& c, Method method,
   o.method = method;
   o.input_scale = scale;
   o.mc_passes = c.preset.mc_passes;
-  o.movement_penalty = c.movement_penalty;
-  o.design = c.design;
+  o.movement_penalty = c.selection.movement_penalty;
+  o.design = c.selection.design;
   if (c.noise.position_mm > 0) o.design.jacobian.position_sigma_mm = c.noise.position_mm;
   if (c.noise.rotation_deg > 0)
     o.design.jacobian.rotation_sigma_rad = c.noise.rotation_deg * 3.14159265358979323846 / 180;
@@ -180,21 +106,22 @@ Selection select_batch(const CalibrationConfig& c, const DhChain& nominal,
                        std::optional<Pool>& pool, const SelectionInputs& in, Method method,
                        Eigen::Index batch, Rng& rng) {
   Eigen::VectorXd scale;
-  if (c.normalize_inputs) scale = (nominal.upper() - nominal.lower()).cwiseInverse();
+  const SelectionSettings& sel = c.selection;
+  if (sel.normalize_inputs) scale = (nominal.upper() - nominal.lower()).cwiseInverse();
   if (pool) {
     SelectorOptions so;
     set_common(so, c, method, scale);
     so.threads = c.threads;
-    so.diverse_candidates = c.diverse_candidates;
-    so.uncertainty_weight = c.uncertainty_weight;
+    so.diverse_candidates = sel.diverse_candidates;
+    so.uncertainty_weight = sel.uncertainty_weight;
     return select_from_pool(so, *pool, in, batch, rng);
   }
   QueryOptions qo;
   set_common(qo, c, method, scale);
-  qo.minimizer = c.minimizer;
-  qo.direct.mode = c.direct_mode;
-  qo.direct.max_evaluations = c.query_seconds > 0 ? 0 : c.query_evaluations;
-  qo.direct.max_seconds = c.query_seconds;
+  qo.minimizer = sel.query.minimizer;
+  qo.direct.mode = sel.query.direct_mode;
+  qo.direct.max_evaluations = sel.query.seconds > 0 ? 0 : sel.query.evaluations;
+  qo.direct.max_seconds = sel.query.seconds;
   return synthesize_queries(qo, nominal.lower(), nominal.upper(), in, batch, rng);
 }
 
@@ -209,12 +136,13 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
     throw ConfigError("preset network sizes do not match the robot: input must be " +
                       std::to_string(nominal.dof()) + " and output 7");
   std::vector<IterationRecord> out;
-  const int iterations = iteration_count(c);
-  for (int rep = 0; rep < c.repetitions; ++rep) {
-    const Rng root(c.seed + std::uint64_t(rep));
+  const ScheduleSettings& schedule = c.schedule;
+  const int iterations = iteration_count(schedule);
+  for (int rep = 0; rep < schedule.repetitions; ++rep) {
+    const Rng root(schedule.seed + std::uint64_t(rep));
     auto stream = [&](Stream s) { return root.fork(s); };
     auto report = [&](int it, int epoch, int epochs, const char* stage) {
-      if (progress) progress({rep, c.repetitions, it, iterations, epoch, epochs, stage});
+      if (progress) progress({rep, schedule.repetitions, it, iterations, epoch, epochs, stage});
     };
 
     // The model kind's strategy; standardizers from random samples of the nominal robot
@@ -230,7 +158,7 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
 
     // The fixed test set: noise-free poses of the true robot (the error to the real hand).
     Rng rtest = stream(kTest);
-    const Eigen::MatrixXd Qtest = sample_configurations(nominal, c.test_size, rtest);
+    const Eigen::MatrixXd Qtest = sample_configurations(nominal, schedule.test_size, rtest);
     const Eigen::MatrixXd Ytest = truth.poses(Qtest, c.threads);
     auto evaluate = [&](IterationRecord& rec) {
       const auto t0 = std::chrono::steady_clock::now();
@@ -245,14 +173,15 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
 
     Rng rpool = stream(kPool);
     std::optional<Pool> pool;
-    if (!c.query_mode) pool.emplace(sample_configurations(nominal, c.pool_size, rpool));
+    if (c.selection.mode == SelectionMode::Pool)
+      pool.emplace(sample_configurations(nominal, c.selection.pool_size, rpool));
     SimulatedLabeler labeler(truth, c.noise, stream(kNoise).key());
     Rng rsel = stream(kSelect);
     MeasuredSet measured(nominal.dof(), c.stopping);
     std::vector<double> validation_history;
 
     for (int it = 1; it <= iterations; ++it) {
-      const Eigen::Index wanted = batch_size(c, it);
+      const Eigen::Index wanted = batch_size(schedule, it);
       const Eigen::Index batch =
           c.stopping.max_poses > 0
               ? std::min<Eigen::Index>(wanted, c.stopping.max_poses - measured.count())
@@ -266,12 +195,13 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
       const Eigen::MatrixXd& TY = measured.train_y();
       const SelectionInputs in{TQ.cols() ? &TQ : nullptr, TY.cols() ? &TY : nullptr,
                                strategy->network(), &labeler, strategy->identified()};
-      const bool mcd = c.method == Method::Mcd || c.method == Method::McdDiverse;
-      const Method method =
-          mcd && !strategy->has_uncertainty(TQ.cols()) ? Method::Random : c.method;
+      const Method chosen = c.selection.method;
+      const bool mcd = chosen == Method::Mcd || chosen == Method::McdDiverse;
+      const Method method = mcd && !strategy->has_uncertainty(TQ.cols()) ? Method::Random : chosen;
       Selection s = select_batch(c, nominal, pool, in, method, batch, rsel);
       const Eigen::VectorXd last = measured.last();
-      if (c.route_batches) s = along_short_route(std::move(s), last.size() ? &last : nullptr);
+      if (c.selection.route_batches)
+        s = along_short_route(std::move(s), last.size() ? &last : nullptr);
       rec.travel_deg =
           joint_travel(s.Q, {}, last.size() ? &last : nullptr) * 180.0 / 3.14159265358979323846;
       rec.seconds_select = seconds_since(t0);
@@ -303,7 +233,7 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
         const Eigen::MatrixXd& U =
             pool ? pool->candidates() : Qtest;  // query mode: the test configurations
         McDropoutOptions mo{c.preset.mc_passes,
-                            counter_hash(c.seed, std::uint64_t(rep), std::uint64_t(it), 7),
+                            counter_hash(schedule.seed, std::uint64_t(rep), std::uint64_t(it), 7),
                             c.threads};
         rec.uncertainty =
             double(mc_dropout_uncertainty(model.net, model.standardize_inputs(U), mo).mean());

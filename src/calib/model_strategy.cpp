@@ -130,7 +130,7 @@ class DhStrategy final : public ModelStrategy {
 
   void fit(const Eigen::MatrixXd& TQ, const Eigen::MatrixXd& TY, int,
            const EpochCallback&) override {
-    identified_ = identify_dh(nominal_, TQ, TY, c_.identification).chain;
+    identified_ = identify_dh(nominal_, TQ, TY, c_.model.identification).chain;
   }
   Eigen::MatrixXd predict(const Eigen::MatrixXd& Q) const override {
     return identified_.forward_batch(Q, c_.threads);
@@ -170,8 +170,8 @@ class HybridStrategy final : public ModelStrategy {
 
   void fit(const Eigen::MatrixXd& TQ, const Eigen::MatrixXd& TY, int iteration,
            const EpochCallback& on_epoch) override {
-    if (!c_.hybrid_on_nominal) {
-      identified_ = identify_dh(nominal_, TQ, TY, c_.identification).chain;
+    if (c_.model.identifies_dh()) {
+      identified_ = identify_dh(nominal_, TQ, TY, c_.model.identification).chain;
       model_.base = identified_;
     }
     if (!corrections_scaled_) {
@@ -196,7 +196,7 @@ class HybridStrategy final : public ModelStrategy {
   }
   const Model* network() const override { return &model_; }
   const DhChain* identified() const override {
-    return c_.hybrid_on_nominal ? nullptr : &identified_;
+    return c_.model.identifies_dh() ? &identified_ : nullptr;
   }
   bool has_uncertainty(Eigen::Index measured) const override { return measured > 0; }
 
@@ -221,7 +221,7 @@ class HybridStrategy final : public ModelStrategy {
 }  // namespace
 
 std::unique_ptr<ModelStrategy> make_model_strategy(const StrategyContext& x) {
-  switch (x.config.model_kind) {
+  switch (x.config.model.kind) {
     case ModelKind::Mlp:
       return std::make_unique<MlpStrategy>(x);
     case ModelKind::Hybrid:

@@ -33,6 +33,28 @@ void apply(const PresetOverrides& o, Preset& p) {
   if (o.train_steps >= 0) p.calibrate_min_steps = p.residual_steps = o.train_steps;
 }
 
+void validate(const Preset& p) {
+  auto fail = [](const std::string& field, const std::string& value, const std::string& why) {
+    throw FieldError(field, " = " + value + "; " + why);
+  };
+  if (p.calibrate_min_steps < 0)
+    fail("calibrate_min_steps", std::to_string(p.calibrate_min_steps), "must be >= 0");
+  if (!(p.replay_ratio >= 0)) fail("replay_ratio", std::to_string(p.replay_ratio), "must be >= 0");
+  if (p.residual_holdout < 0 || p.residual_holdout == 1)
+    fail("residual_holdout", std::to_string(p.residual_holdout), "must be 0 (off) or >= 2");
+  if (p.residual_steps < 1)
+    fail("residual_steps", std::to_string(p.residual_steps), "must be >= 1");
+  if (p.pretrain_samples < 1)
+    fail("pretrain_samples", std::to_string(p.pretrain_samples), "must be >= 1");
+  if (p.standardizer_samples < 2)
+    fail("standardizer_samples", std::to_string(p.standardizer_samples), "must be >= 2");
+  validate(p.network);
+  validate(p.residual_network);
+  validate(p.pretrain);
+  validate(p.calibrate);
+  validate(p.residual);
+}
+
 std::vector<std::string> preset_names() { return {"thesis", "thesis-as-reported", "default"}; }
 
 Preset preset_by_name(const std::string& name) {

@@ -94,7 +94,8 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
       {c, [=] {
          const RunSettings s = settings->settings();
          CalibrationConfig cfg = calibration_config(s);
-         cfg.minimizer = minimizer_by_name(s.optimizer, cfg.direct_mode);
+         cfg.selection.query.minimizer =
+             minimizer_by_name(s.optimizer, cfg.selection.query.direct_mode);
          std::optional<Scenario> scenario;
          if (!o->scenario.empty()) {
            scenario = load_scenario(o->scenario);
@@ -119,24 +120,18 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
                                p.epochs ? fmt::format("epoch {}/{}", p.epoch, p.epochs) : ""));
              });
          bar.done();
-         const std::string method = to_string(cfg.method), mode = cfg.query_mode ? "query" : "pool",
-                           model_kind = to_string(cfg.model_kind);
-         const CellKey key{method,
-                           mode,
-                           cfg.pose_counts.empty() ? long(cfg.batch) : 0,
-                           cfg.query_mode ? 0 : long(cfg.pool_size),
-                           scenario ? std::filesystem::path(o->scenario).stem().string() : "none",
-                           model_kind};
+         const CellKey key = results_key(
+             cfg, scenario ? std::filesystem::path(o->scenario).stem().string() : "none");
          write_file_atomically(o->out, results_header() + results_rows(key, records));
          write_file_atomically(timing_path(o->out), timing_header() + timing_rows(key, records));
-         if (cfg.model_kind == ModelKind::Dh)
-           write_file_atomically(linearized_path(o->out), linearized_table(records));
+         const bool dh = cfg.model.kind == ModelKind::Dh;
+         if (dh) write_file_atomically(linearized_path(o->out), linearized_table(records));
          fmt::print(
              "{} {} calibration, model {}{}, preset {}, {}, {} repetition(s); mean ± SEM on {} "
              "test poses:\n",
-             method, mode, model_kind, scenario ? ", scenario " + scenario->name : "", s.preset,
-             cfg.pose_counts.empty() ? fmt::format("batch {}", cfg.batch) : "pose-count schedule",
-             cfg.repetitions, cfg.test_size);
+             key.method, key.mode, key.model, scenario ? ", scenario " + scenario->name : "",
+             s.preset, key.batch ? fmt::format("batch {}", key.batch) : "pose-count schedule",
+             cfg.schedule.repetitions, cfg.schedule.test_size);
          print_table(records);
          for (const auto& r : records)
            if (!r.stopped_by.empty())
@@ -149,9 +144,7 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
                      : fmt::format(", held-out error {:.3f} mm", r.validation_mm),
                  r.errors.position_mm);
          fmt::print("wrote {} and {}{}\n", o->out, timing_path(o->out),
-                    cfg.model_kind == ModelKind::Dh
-                        ? " (and the linearized prediction: " + linearized_path(o->out) + ")"
-                        : "");
+                    dh ? " (and the linearized prediction: " + linearized_path(o->out) + ")" : "");
          return 0;
        }});
   register_experiment_commands(app, out);

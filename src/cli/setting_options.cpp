@@ -32,10 +32,11 @@ void add_check(CLI::Option* opt, const SettingCheck& c) {
 }  // namespace
 
 SettingOptions::SettingOptions(CLI::App* app,
-                               const std::map<std::string, std::function<void()>>& before) {
+                               const std::map<std::string, std::function<void()>>& before,
+                               const std::set<std::string>& only) {
   const RunSettings defaults;
   for (const SettingRow& row : settings_table()) {
-    if (!*row.flag) continue;
+    if (!*row.flag || (!only.empty() && !only.count(row.flag))) continue;
     if (auto hook = before.find(row.flag); hook != before.end()) hook->second();
     CLI::Option* opt = std::visit(
         [&](const auto& a) {
@@ -82,14 +83,30 @@ CLI::Option* SettingOptions::option(const std::string& flag) const {
   throw std::logic_error("no setting option " + flag);
 }
 
-void validate_naming_flags(const CalibrationConfig& c) {
+namespace {
+
+template <class Check>
+void naming_flags(Check&& check) {
   try {
-    validate(c);
+    check();
   } catch (const FieldError& e) {
     const SettingRow* row = setting_by_field(e.field());
     if (!row || !*row->flag) throw;
     throw ConfigError(row->flag + e.detail());
   }
+}
+
+}  // namespace
+
+void validate_naming_flags(const CalibrationConfig& c) {
+  naming_flags([&] { validate(c); });
+}
+
+void validate_selection_naming_flags(const CalibrationConfig& c) {
+  naming_flags([&] {
+    validate_member("selection", [&] { validate(c.selection); });
+    validate(c.noise);
+  });
 }
 
 }  // namespace alcal::cli

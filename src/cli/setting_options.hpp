@@ -5,6 +5,7 @@
 #include <deque>
 #include <functional>
 #include <map>
+#include <set>
 #include <string>
 #include <utility>
 #include <variant>
@@ -17,9 +18,11 @@ namespace alcal::cli {
 class SettingOptions {
  public:
   // Adds the options in table order; before[flag] runs just before that flag's option is
-  // added (for a command's own options, so --help keeps one order).
+  // added (for a command's own options, so --help keeps one order). With `only`, just the
+  // rows of those flags (a command that takes a part of the settings).
   explicit SettingOptions(CLI::App* app,
-                          const std::map<std::string, std::function<void()>>& before = {});
+                          const std::map<std::string, std::function<void()>>& before = {},
+                          const std::set<std::string>& only = {});
   // The defaults with every option given applied; throws ConfigError naming the flag.
   RunSettings settings() const;
   CLI::Option* option(const std::string& flag) const;
@@ -33,5 +36,7 @@ class SettingOptions {
 
 // validate(c), a library error about a field rethrown naming the flag that sets it.
 void validate_naming_flags(const CalibrationConfig& c);
+// The same for the selection part of c alone (`alcal select`).
+void validate_selection_naming_flags(const CalibrationConfig& c);
 
 }  // namespace alcal::cli

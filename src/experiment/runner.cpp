@@ -18,18 +18,20 @@ namespace alcal {
 CalibrationConfig cell_config(const ExperimentGrid& g, const Cell& c,
                               const MeasurementNoise& noise) {
   CalibrationConfig cfg = calibration_config(g.base);
-  cfg.minimizer = minimizer_by_name(g.base.optimizer, cfg.direct_mode);
+  SelectionSettings& sel = cfg.selection;
+  sel.query.minimizer = minimizer_by_name(g.base.optimizer, sel.query.direct_mode);
   // The cell's axes.
-  cfg.method = method_from_string(c.method);
-  cfg.query_mode = c.mode == "query";
-  cfg.batch = c.batch;
-  cfg.iterations = c.iterations;
-  if (!cfg.query_mode) cfg.pool_size = c.pool;
-  cfg.model_kind = model_kind_from_string(c.model);
-  if (c.batch != 0) cfg.pose_counts.clear();  // batch 0: the base's pose_counts schedule
-  if (!is_design_method(cfg.method)) cfg.design = DesignSettings{};  // the others take none
-  cfg.repetitions = 1;
-  cfg.seed = g.base.config.seed + std::uint64_t(c.rep);  // as repetition c.rep of one run
+  sel.method = c.method;
+  sel.mode = c.mode;
+  if (sel.mode == SelectionMode::Pool) sel.pool_size = c.pool;
+  if (!is_design_method(sel.method)) sel.design = DesignSettings{};  // the others take none
+  cfg.model.kind = c.model;
+  ScheduleSettings& sch = cfg.schedule;
+  sch.batch = c.batch;
+  sch.iterations = c.iterations;
+  if (c.batch != 0) sch.pose_counts.clear();  // batch 0: the base's pose_counts schedule
+  sch.repetitions = 1;
+  sch.seed = g.base.config.schedule.seed + std::uint64_t(c.rep);  // as repetition c.rep of one run
   cfg.noise = noise;
   return cfg;
 }

@@ -106,17 +106,20 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   g.source = source;
   g.name = r.string(root, "name", g.name);
   read_base_settings(root, r, g);
-  g.methods = r.strings(root, "methods");
-  for (const auto& m : g.methods) try {
-      method_from_string(m);
-    } catch (const ConfigError& e) {
-      r.fail(*root.get("methods"), std::string("field 'methods': ") + e.what());
-    }
-  g.modes = r.strings(root, "modes");
-  for (const auto& m : g.modes)
-    if (m != "pool" && m != "query")
-      r.fail(*root.get("modes"), "field 'modes': unknown mode '" + m + "' (valid: pool, query)");
-  const bool pool_mode = std::find(g.modes.begin(), g.modes.end(), "pool") != g.modes.end();
+  // Each axis's names, as the engine's enums: name -> value, or the file's line and why.
+  auto names_of = [&](const char* key, auto from_string) {
+    std::vector<decltype(from_string(std::string()))> out;
+    for (const auto& name : r.strings(root, key)) try {
+        out.push_back(from_string(name));
+      } catch (const ConfigError& e) {
+        r.fail(*root.get(key), std::string("field '") + key + "': " + e.what());
+      }
+    return out;
+  };
+  g.methods = names_of("methods", method_from_string);
+  g.modes = names_of("modes", selection_mode_from_string);
+  const bool pool_mode =
+      std::find(g.modes.begin(), g.modes.end(), SelectionMode::Pool) != g.modes.end();
   if (const toml::node* n = root.get("pools")) {
     const toml::array* a = n->as_array();
     if (!a || a->empty()) r.fail(*n, "field 'pools' must be a non-empty array of integers");
@@ -130,7 +133,7 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   }
   const toml::node* bn = root.get("batch");
   const toml::array* batches = bn ? bn->as_array() : nullptr;
-  const auto& pose_counts = g.base.config.pose_counts;
+  const auto& pose_counts = g.base.config.schedule.pose_counts;
   if (const toml::node* n = root.get("pose_counts")) {
     if (bn) r.fail(*n, "field 'pose_counts' replaces the [[batch]] tables: give one or the other");
     for (std::size_t i = 0; i < pose_counts.size(); ++i)
@@ -162,7 +165,7 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
     g.batches.push_back(b);
   }
   try {
-    validate(g.base.config.stopping);
+    validate_member("stopping", [&] { validate(g.base.config.stopping); });
   } catch (const ConfigError& e) {
     throw grid_setting_error(g, e);
   }
@@ -184,22 +187,16 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
       g.scenarios.push_back(std::filesystem::path(s).is_absolute() ? s : (dir / s).string());
     }
   }
-  if (root.get("model_kinds")) {
-    g.model_kinds = r.strings(root, "model_kinds");
-    for (const auto& k : g.model_kinds) try {
-        model_kind_from_string(k);
-      } catch (const ConfigError& e) {
-        r.fail(*root.get("model_kinds"), std::string("field 'model_kinds': ") + e.what());
-      }
-  }
+  if (root.get("model_kinds")) g.model_kinds = names_of("model_kinds", model_kind_from_string);
   return g;
 }
 
 ExperimentGrid load_grid(const std::string& path) { return parse_grid(read_file(path), path); }
 
 std::string Cell::id() const {
-  return (scenario.empty() ? "" : scenario_name + "_") + (model == "mlp" ? "" : model + "_") +
-         method + "_" + mode + "_b" + std::to_string(batch) + "_p" + std::to_string(pool) + "_r" +
+  return (scenario.empty() ? "" : scenario_name + "_") +
+         (model == ModelKind::Mlp ? "" : to_string(model) + "_") + to_string(method) + "_" +
+         to_string(mode) + "_b" + std::to_string(batch) + "_p" + std::to_string(pool) + "_r" +
          std::to_string(rep);
 }
 
@@ -207,28 +204,31 @@ std::vector<Cell> grid_cells(const ExperimentGrid& g) {
   std::vector<Cell> cells;
   const std::vector<std::string> scenarios =
       g.scenarios.empty() ? std::vector<std::string>{""} : g.scenarios;
+  const FeatureMap f = g.base.config.selection.design.features;
+  const bool dh_features = f == FeatureMap::Jacobian || f == FeatureMap::Combined;
+  const bool net_features =
+      f == FeatureMap::Grad || f == FeatureMap::Last || f == FeatureMap::Combined;
   for (const auto& scenario : scenarios) {
     const std::string name = std::filesystem::path(scenario).stem().string();
-    for (const auto& model : g.model_kinds)
-      for (const auto& mode : g.modes)
+    for (const ModelKind model : g.model_kinds)
+      for (const SelectionMode mode : g.modes)
         for (const auto& b : g.batches) {
-          const std::vector<long> pools = mode == "pool" ? g.pools : std::vector<long>{0};
+          const std::vector<long> pools =
+              mode == SelectionMode::Pool ? g.pools : std::vector<long>{0};
           for (long pool : pools)
-            for (const auto& method : g.methods) {
+            for (const Method method : g.methods) {
               // DH identification has no network: only random, gsx and the design selectors
               // select for it; a design selector runs where the model has its features
               // (maxdet and bait with auto features skip the plain MLP, as before grad).
-              const bool design = method == "maxdet" || method == "bait" || method == "lcmd";
-              if (model == "dh" && method != "random" && method != "gsx" && !design) continue;
-              const FeatureMap f = g.base.config.design.features;
-              const bool dh_features = f == FeatureMap::Jacobian || f == FeatureMap::Combined;
-              const bool net_features =
-                  f == FeatureMap::Grad || f == FeatureMap::Last || f == FeatureMap::Combined;
-              if (design && model == "mlp" &&
-                  (dh_features || (f == FeatureMap::Auto && method != "lcmd")))
+              const bool design = is_design_method(method);
+              if (model == ModelKind::Dh && method != Method::Random && method != Method::Gsx &&
+                  !design)
                 continue;
-              if (design && model == "dh" && net_features) continue;
-              for (int rep = 0; rep < g.base.config.repetitions; ++rep)
+              if (design && model == ModelKind::Mlp &&
+                  (dh_features || (f == FeatureMap::Auto && method != Method::Lcmd)))
+                continue;
+              if (design && model == ModelKind::Dh && net_features) continue;
+              for (int rep = 0; rep < g.base.config.schedule.repetitions; ++rep)
                 cells.push_back(
                     {method, mode, b.size, pool, b.iterations, rep, scenario, name, model});
             }

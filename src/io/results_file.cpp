@@ -17,6 +17,16 @@ std::string prefix(const CellKey& k, const IterationRecord& r) {
 std::string suffix(const CellKey& k) { return "," + k.scenario + "," + k.model + "\n"; }
 }  // namespace
 
+CellKey results_key(const CalibrationConfig& c, const std::string& scenario) {
+  const bool pool = c.selection.mode == SelectionMode::Pool;
+  return {to_string(c.selection.method),
+          to_string(c.selection.mode),
+          c.schedule.pose_counts.empty() ? long(c.schedule.batch) : 0,
+          pool ? long(c.selection.pool_size) : 0,
+          scenario,
+          to_string(c.model.kind)};
+}
+
 std::string results_header() {
   return "method,mode,batch,pool,rep,iteration,n_train,position_mm,angular_rad,geodesic_deg,travel_"
          "deg,validation_mm,uncertainty,stopped_by,scenario,model\n";

@@ -38,17 +38,13 @@ std::string to_string(FeatureMap f) {
 }
 
 void validate(const DesignSettings& d) {
-  if (!(d.ridge > 0))
-    throw ConfigError("DesignSettings::ridge = " + std::to_string(d.ridge) + "; must be > 0");
+  if (!(d.ridge > 0)) throw FieldError("ridge", " = " + std::to_string(d.ridge) + "; must be > 0");
   if (d.bait_targets < 0)
-    throw ConfigError("DesignSettings::bait_targets = " + std::to_string(d.bait_targets) +
-                      "; must be >= 0");
+    throw FieldError("bait_targets", " = " + std::to_string(d.bait_targets) + "; must be >= 0");
   if (d.basis_sample < 1)
-    throw ConfigError("DesignSettings::basis_sample = " + std::to_string(d.basis_sample) +
-                      "; must be >= 1");
+    throw FieldError("basis_sample", " = " + std::to_string(d.basis_sample) + "; must be >= 1");
   if (d.sketch_dim < 1)
-    throw ConfigError("DesignSettings::sketch_dim = " + std::to_string(d.sketch_dim) +
-                      "; must be >= 1");
+    throw FieldError("sketch_dim", " = " + std::to_string(d.sketch_dim) + "; must be >= 1");
   validate(d.jacobian);
 }
 

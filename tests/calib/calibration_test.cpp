@@ -17,14 +17,14 @@ CalibrationConfig small_config(Method m, bool query) {
   c.preset.calibrate.epochs = 25;
   c.preset.calibrate.learning_rate = 2e-3;
   c.preset.replay_ratio = 0;
-  c.method = m;
-  c.query_mode = query;
-  c.batch = 150;
-  c.iterations = 2;
-  c.pool_size = 1500;
-  c.test_size = 300;
-  c.query_evaluations = 60;
-  c.seed = 3;
+  c.selection.method = m;
+  c.selection.mode = query ? SelectionMode::Query : SelectionMode::Pool;
+  c.schedule.batch = 150;
+  c.schedule.iterations = 2;
+  c.selection.pool_size = 1500;
+  c.schedule.test_size = 300;
+  c.selection.query.evaluations = 60;
+  c.schedule.seed = 3;
   return c;
 }
 }  // namespace
@@ -61,17 +61,18 @@ TEST_CASE("calibration results do not depend on the thread count") {
 TEST_CASE("bad calibration configurations name their field") {
   const DhChain robot = default_robot();
   auto c = small_config(Method::Gsx, false);
-  c.iterations = 0;
-  CHECK_THROWS_WITH_AS(run_calibration(c, robot, robot), "iterations = 0; must be >= 1",
+  c.schedule.iterations = 0;
+  CHECK_THROWS_WITH_AS(run_calibration(c, robot, robot), "schedule.iterations = 0; must be >= 1",
                        ConfigError);
   c = small_config(Method::Gsx, false);
-  c.batch = 1000;
-  CHECK_THROWS_WITH_AS(run_calibration(c, robot, robot),
-                       "batch = 1000; batch x iterations (2000) is larger than the pool (1500)",
-                       ConfigError);
+  c.schedule.batch = 1000;
+  CHECK_THROWS_WITH_AS(
+      run_calibration(c, robot, robot),
+      "schedule.batch = 1000; batch x iterations (2000) is larger than the pool (1500)",
+      ConfigError);
   c = small_config(Method::Gsx, false);
-  c.pool_size = -5;
-  CHECK_THROWS_WITH_AS(run_calibration(c, robot, robot), "pool_size = -5; must be >= 1",
+  c.selection.pool_size = -5;
+  CHECK_THROWS_WITH_AS(run_calibration(c, robot, robot), "selection.pool_size = -5; must be >= 1",
                        ConfigError);
 }
 
@@ -79,7 +80,7 @@ TEST_CASE("routing a batch measures the same kind of batch with less joint trave
   const DhChain robot = default_robot();
   auto c = small_config(Method::Gsx, false);
   const auto picked = run_calibration(c, robot, robot);
-  c.route_batches = true;
+  c.selection.route_batches = true;
   const auto routed = run_calibration(c, robot, robot);
   for (std::size_t i = 1; i < picked.size(); ++i) {
     CAPTURE(i);

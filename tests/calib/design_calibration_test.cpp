@@ -12,13 +12,13 @@ namespace {
 CalibrationConfig dh_config(Method method, const Scenario& s) {
   CalibrationConfig c;
   c.preset = preset_by_name("default");
-  c.model_kind = ModelKind::Dh;
-  c.method = method;
-  c.pose_counts = {20, 40, 60};
-  c.pool_size = 2000;
-  c.test_size = 300;
+  c.model.kind = ModelKind::Dh;
+  c.selection.method = method;
+  c.schedule.pose_counts = {20, 40, 60};
+  c.selection.pool_size = 2000;
+  c.schedule.test_size = 300;
   c.noise = s.noise;
-  c.seed = 3;
+  c.schedule.seed = 3;
   return c;
 }
 }  // namespace
@@ -31,7 +31,7 @@ TEST_CASE(
   double random_error = 0, random_predicted = 0;
   {
     auto c = dh_config(Method::Random, s);
-    c.repetitions = 2;
+    c.schedule.repetitions = 2;
     const auto recs = run_calibration(c, s.nominal, truth);
     for (const auto& r : recs)
       if (r.iteration == 3)
@@ -40,7 +40,7 @@ TEST_CASE(
   for (Method m : {Method::MaxDet, Method::Bait}) {
     CAPTURE(to_string(m));
     auto c = dh_config(m, s);
-    c.repetitions = 2;
+    c.schedule.repetitions = 2;
     const auto recs = run_calibration(c, s.nominal, truth);
     double error = 0, predicted = 0;
     for (const auto& r : recs)
@@ -62,9 +62,9 @@ TEST_CASE(
   const Scenario s = load_scenario(test::data_path("scenarios/geometric.toml"));
   for (bool query : {false, true}) {
     auto a = dh_config(Method::Bait, s), b = a;
-    a.query_mode = b.query_mode = query;
-    a.query_evaluations = b.query_evaluations = 200;
-    a.pose_counts = b.pose_counts = {10, 20};
+    a.selection.mode = b.selection.mode = query ? SelectionMode::Query : SelectionMode::Pool;
+    a.selection.query.evaluations = b.selection.query.evaluations = 200;
+    a.schedule.pose_counts = b.schedule.pose_counts = {10, 20};
     b.threads = 2;
     const auto ra = run_calibration(a, s.nominal, s.true_robot()),
                rb = run_calibration(b, s.nominal, s.true_robot());
@@ -80,38 +80,41 @@ TEST_CASE(
 TEST_CASE("design selector settings that cannot work are named") {
   const Scenario s = load_scenario(test::data_path("scenarios/geometric.toml"));
   auto c = dh_config(Method::MaxDet, s);
-  c.model_kind = ModelKind::Mlp;
-  c.design.features = FeatureMap::Jacobian;
+  c.model.kind = ModelKind::Mlp;
+  c.selection.design.features = FeatureMap::Jacobian;
+  CHECK_THROWS_WITH_AS(
+      run_calibration(c, s.nominal, s.true_robot()),
+      "selection.design.features = jacobian; model kind mlp has no DH model to linearize: "
+      "use grad or last (or model kind dh or hybrid)",
+      ConfigError);
+  c.selection.design.features = FeatureMap::Combined;
   CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
-                       "design.features = jacobian; model kind mlp has no DH model to linearize: "
-                       "use grad or last (or model kind dh or hybrid)",
-                       ConfigError);
-  c.design.features = FeatureMap::Combined;
-  CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
-                       doctest::Contains("design.features = combined; model kind mlp"),
+                       doctest::Contains("selection.design.features = combined; model kind mlp"),
                        ConfigError);
   c = dh_config(Method::Lcmd, s);
-  c.design.features = FeatureMap::Grad;
-  CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
-                       "design.features = grad; model kind dh has no network: use jacobian (or "
-                       "model kind mlp or hybrid)",
-                       ConfigError);
+  c.selection.design.features = FeatureMap::Grad;
+  CHECK_THROWS_WITH_AS(
+      run_calibration(c, s.nominal, s.true_robot()),
+      "selection.design.features = grad; model kind dh has no network: use jacobian (or "
+      "model kind mlp or hybrid)",
+      ConfigError);
   c = dh_config(Method::Gsx, s);
-  c.design.features = FeatureMap::Jacobian;
-  CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
-                       "design.features = jacobian; only maxdet, bait and lcmd use features",
-                       ConfigError);
+  c.selection.design.features = FeatureMap::Jacobian;
+  CHECK_THROWS_WITH_AS(
+      run_calibration(c, s.nominal, s.true_robot()),
+      "selection.design.features = jacobian; only maxdet, bait and lcmd use features", ConfigError);
   c = dh_config(Method::Lcmd, s);
-  c.design.exchange = true;
-  CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
-                       doctest::Contains("design.exchange = true; lcmd has no exchange pass"),
-                       ConfigError);
+  c.selection.design.exchange = true;
+  CHECK_THROWS_WITH_AS(
+      run_calibration(c, s.nominal, s.true_robot()),
+      doctest::Contains("selection.design.exchange = true; lcmd has no exchange pass"),
+      ConfigError);
   c = dh_config(Method::Bait, s);
-  c.design.ridge = 0;
+  c.selection.design.ridge = 0;
   CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
-                       "design.ridge = 0.000000; must be > 0", ConfigError);
+                       "selection.design.ridge = 0.000000; must be > 0", ConfigError);
   c = dh_config(Method::MaxDet, s);
-  c.design.sketch_dim = 0;
+  c.selection.design.sketch_dim = 0;
   CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
-                       "design.sketch_dim = 0; must be >= 1", ConfigError);
+                       "selection.design.sketch_dim = 0; must be >= 1", ConfigError);
 }

@@ -13,13 +13,13 @@ CalibrationConfig realistic_config(ModelKind kind, Method method, const Scenario
   CalibrationConfig c;
   c.preset = preset_by_name("default");
   c.preset.residual_steps = 600;
-  c.model_kind = kind;
-  c.method = method;
-  c.pose_counts = {20, 60, 150};
-  c.pool_size = 2000;
-  c.test_size = 300;
+  c.model.kind = kind;
+  c.selection.method = method;
+  c.schedule.pose_counts = {20, 60, 150};
+  c.selection.pool_size = 2000;
+  c.schedule.test_size = 300;
   c.noise = s.noise;
-  c.seed = 5;
+  c.schedule.seed = 5;
   return c;
 }
 }  // namespace
@@ -57,7 +57,7 @@ TEST_CASE(
       run_calibration(realistic_config(ModelKind::Hybrid, Method::Random, s), s.nominal, truth);
   const auto nominal_base = [&] {
     auto c = realistic_config(ModelKind::Hybrid, Method::Random, s);
-    c.hybrid_on_nominal = true;
+    c.model.base = HybridBase::Nominal;
     return run_calibration(c, s.nominal, truth);
   }();
   auto c = realistic_config(ModelKind::Mlp, Method::Random, s);
@@ -76,7 +76,7 @@ TEST_CASE("hybrid and DH runs are deterministic and do not depend on the thread 
   const Scenario s = load_scenario(test::data_path("scenarios/compliant.toml"));
   for (Method m : {Method::Igs, Method::Mcd}) {
     auto a = realistic_config(ModelKind::Hybrid, m, s), b = a;
-    a.pose_counts = b.pose_counts = {10, 30};
+    a.schedule.pose_counts = b.schedule.pose_counts = {10, 30};
     a.preset.residual_steps = b.preset.residual_steps = 100;
     b.threads = 2;
     const auto ra = run_calibration(a, s.nominal, s.true_robot()),
@@ -91,9 +91,9 @@ TEST_CASE("query-mode selectors synthesize poses for the hybrid model") {
   const Scenario s = load_scenario(test::data_path("scenarios/compliant.toml"));
   for (Method m : {Method::Igs, Method::Mcd}) {
     auto c = realistic_config(ModelKind::Hybrid, m, s);
-    c.query_mode = true;
-    c.query_evaluations = 40;
-    c.pose_counts = {10, 20};
+    c.selection.mode = SelectionMode::Query;
+    c.selection.query.evaluations = 40;
+    c.schedule.pose_counts = {10, 20};
     c.preset.residual_steps = 50;
     const auto recs = run_calibration(c, s.nominal, s.true_robot());
     REQUIRE(recs.size() == 3);
@@ -105,18 +105,20 @@ TEST_CASE("query-mode selectors synthesize poses for the hybrid model") {
 TEST_CASE("model kind settings are checked") {
   const Scenario s = load_scenario(test::data_path("scenarios/geometric.toml"));
   auto c = realistic_config(ModelKind::Dh, Method::Igs, s);
-  CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
-                       "method = igs; model kind dh has no network to predict with or drop out of: "
-                       "use random, gsx, maxdet, bait or lcmd",
-                       ConfigError);
+  CHECK_THROWS_WITH_AS(
+      run_calibration(c, s.nominal, s.true_robot()),
+      "selection.method = igs; model kind dh has no network to predict with or drop out of: "
+      "use random, gsx, maxdet, bait or lcmd",
+      ConfigError);
   c = realistic_config(ModelKind::Hybrid, Method::Random, s);
-  c.pose_counts = {10, 10};
+  c.schedule.pose_counts = {10, 10};
   CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
-                       "pose_counts = 10; the counts must be >= 1 and strictly increasing",
+                       "schedule.pose_counts = 10; the counts must be >= 1 and strictly increasing",
                        ConfigError);
-  c.pose_counts = {10, 5000};
+  c.schedule.pose_counts = {10, 5000};
   CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
-                       "pose_counts = 5000; more poses than the pool holds (2000)", ConfigError);
+                       "schedule.pose_counts = 5000; more poses than the pool holds (2000)",
+                       ConfigError);
   CHECK_THROWS_WITH_AS(model_kind_from_string("gp"),
                        "unknown model kind 'gp' (valid: mlp, hybrid, dh)", ConfigError);
 }

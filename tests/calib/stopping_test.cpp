@@ -45,11 +45,11 @@ TEST_CASE("a calibration stops at its pose budget and reports the rule and the t
   c.preset.pretrain_samples = 100;
   c.preset.pretrain.epochs = 1;
   c.preset.calibrate.epochs = 2;
-  c.method = Method::Random;
-  c.batch = 40;
-  c.iterations = 10;
-  c.pool_size = 500;
-  c.test_size = 100;
+  c.selection.method = Method::Random;
+  c.schedule.batch = 40;
+  c.schedule.iterations = 10;
+  c.selection.pool_size = 500;
+  c.schedule.test_size = 100;
   c.stopping.max_poses = 100;
   c.stopping.target_mm = 0.001;  // never reached: exercises the held-out validation
   const auto recs = run_calibration(c, default_robot(), default_robot());

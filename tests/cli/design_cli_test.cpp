@@ -41,9 +41,9 @@ TEST_CASE("design selector options that cannot work give errors naming the optio
       "--features: unknown feature map 'gradient' (valid: auto, jacobian, grad, last, combined)",
       out);
   check_cli_fails("select --method gsx --k 3 --seed 1 --features jacobian" + pool + " --out " + out,
-                  "--features jacobian: only --method maxdet, bait and lcmd use features", out);
+                  "--features = jacobian; only maxdet, bait and lcmd use features", out);
   check_cli_fails("select --method bait --k 3 --seed 1 --ridge 0" + pool + " --out " + out,
-                  "--ridge 0", out);
+                  "--ridge = 0.000000; must be > 0", out);
   const std::string scenario = alcal::test::data_path("scenarios/geometric.toml");
   check_cli_fails("calibrate --scenario " + scenario +
                       " --model-kind mlp --method bait --features jacobian --out " + out,
@@ -58,9 +58,9 @@ TEST_CASE("design selector options that cannot work give errors naming the optio
       "calibrate --scenario " + scenario + " --model-kind dh --method lcmd --exchange --out " + out,
       "--exchange = true; lcmd has no exchange pass", out);
   check_cli_fails("select --method lcmd --k 3 --seed 1 --exchange" + pool + " --out " + out,
-                  "--exchange: only --method maxdet and bait have an exchange pass", out);
+                  "--exchange = true; lcmd has no exchange pass", out);
   check_cli_fails("select --method maxdet --k 3 --seed 1 --sketch-dim 0" + pool + " --out " + out,
-                  "--sketch-dim 0: must be >= 1", out);
+                  "--sketch-dim = 0; must be >= 1", out);
   check_cli_fails("select --method maxdet --k 3 --seed 1 --features grad" + pool + " --out " + out,
                   "--features grad needs the network: --model", out);
   check_cli_fails(
@@ -103,24 +103,26 @@ TEST_CASE(
   // The grid runs a design selector where the model kind has its features: with auto,
   // maxdet and bait skip the plain MLP (as before grad features), lcmd does not.
   alcal::ExperimentGrid g;
-  g.methods = {"random", "maxdet", "bait", "lcmd"};
-  g.modes = {"pool"};
+  g.methods = {alcal::Method::Random, alcal::Method::MaxDet, alcal::Method::Bait,
+               alcal::Method::Lcmd};
+  g.modes = {alcal::SelectionMode::Pool};
   g.pools = {100};
   g.batches = {{10, 1}};
-  g.model_kinds = {"mlp", "hybrid", "dh"};
+  g.model_kinds = {alcal::ModelKind::Mlp, alcal::ModelKind::Hybrid, alcal::ModelKind::Dh};
   auto ids = [&] {
     std::vector<std::string> out;
-    for (const auto& c : alcal::grid_cells(g)) out.push_back(c.model + ":" + c.method);
+    for (const auto& c : alcal::grid_cells(g))
+      out.push_back(to_string(c.model) + ":" + to_string(c.method));
     return out;
   };
   CHECK(ids() == std::vector<std::string>{"mlp:random", "mlp:lcmd", "hybrid:random",
                                           "hybrid:maxdet", "hybrid:bait", "hybrid:lcmd",
                                           "dh:random", "dh:maxdet", "dh:bait", "dh:lcmd"});
-  g.base.config.design.features = alcal::FeatureMap::Grad;
+  g.base.config.selection.design.features = alcal::FeatureMap::Grad;
   CHECK(ids() == std::vector<std::string>{"mlp:random", "mlp:maxdet", "mlp:bait", "mlp:lcmd",
                                           "hybrid:random", "hybrid:maxdet", "hybrid:bait",
                                           "hybrid:lcmd", "dh:random"});
-  g.base.config.design.features = alcal::FeatureMap::Combined;
+  g.base.config.selection.design.features = alcal::FeatureMap::Combined;
   CHECK(ids() == std::vector<std::string>{"mlp:random", "hybrid:random", "hybrid:maxdet",
                                           "hybrid:bait", "hybrid:lcmd", "dh:random"});
 }

@@ -122,19 +122,19 @@ TEST_CASE("a flag and its grid key give the same settings, different from the de
   // A few members by hand, not through the table's getters.
   const auto s = from_flags({"--reps", "4", "--plateau", "2.5", "--mode", "query", "--normalize",
                              "--pose-counts", "5,9", "--train-steps", "7"});
-  CHECK(s.config.repetitions == 4);
+  CHECK(s.config.schedule.repetitions == 4);
   CHECK(s.config.stopping.plateau_percent == 2.5);
-  CHECK(s.config.query_mode);
-  CHECK(s.config.normalize_inputs);
-  CHECK(s.config.pose_counts == std::vector<Eigen::Index>{5, 9});
+  CHECK(s.config.selection.mode == alcal::SelectionMode::Query);
+  CHECK(s.config.selection.normalize_inputs);
+  CHECK(s.config.schedule.pose_counts == std::vector<Eigen::Index>{5, 9});
   CHECK(s.overrides.train_steps == 7);
   const auto g = from_grid(
       "repetitions = 4\nplateau_percent = 2.5\nplateau_batches = 1\n"
       "query_evaluations = 99\ntest_size = 7\n");
-  CHECK(g.base.config.repetitions == 4);
+  CHECK(g.base.config.schedule.repetitions == 4);
   CHECK(g.base.config.stopping.plateau_percent == 2.5);
-  CHECK(g.base.config.query_evaluations == 99);
-  CHECK(g.base.config.test_size == 7);
+  CHECK(g.base.config.selection.query.evaluations == 99);
+  CHECK(g.base.config.schedule.test_size == 7);
 }
 
 TEST_CASE("the default preset is one: CalibrationConfig's, the command line's and a grid's") {

@@ -51,7 +51,8 @@ inline bool grid_input(const std::string& text) {
     const ExperimentGrid g = parse_grid(text, "fuzz.toml");
     // Bound the enumeration: a grid may legitimately name very many cells.
     if (double(g.methods.size()) * double(g.modes.size()) * double(g.batches.size()) *
-            double(g.base.config.repetitions) * double(std::max<std::size_t>(1, g.pools.size())) *
+            double(g.base.config.schedule.repetitions) *
+            double(std::max<std::size_t>(1, g.pools.size())) *
             double(std::max<std::size_t>(1, g.scenarios.size())) * double(g.model_kinds.size()) <
         1e5)
       (void)grid_cells(g);

@@ -6,7 +6,7 @@ import pytest
 import alcal
 from conftest import RAD_PER_DEG, g17, read_csv, write_configs, write_labeled
 
-METHODS = ["random", "gsx", "igs", "mcd", "mcd-diverse", "maxdet", "bait"]
+METHODS = ["random", "gsx", "igs", "mcd", "mcd-diverse", "maxdet", "bait", "lcmd"]
 
 
 @pytest.fixture(scope="module")
@@ -52,6 +52,9 @@ def test_options_pass_through_as_on_the_cli(cli, setup):
          dict(method="mcd-diverse", diverse_m=20, uncertainty_weight=0.5)),
         (["--method", "mcd", "--movement-penalty", 0.3], dict(method="mcd", movement_penalty=0.3)),
         (["--method", "igs", "--labels", d / "pool_labeled.csv"], dict(method="igs", labels="table")),
+        (["--method", "maxdet", "--exchange", "--ridge", 0.01], dict(method="maxdet", exchange=True, ridge=0.01)),
+        (["--method", "bait", "--features", "grad", "--sketch-dim", 64, "--bait-targets", 50],
+         dict(method="bait", features="grad", sketch_dim=64, bait_targets=50)),
     ]
     labels = read_csv(d / "pool_labeled.csv")[1][:, 7:]
     for args, kw in cases:

@@ -133,7 +133,7 @@ TEST_CASE("design selectors reject missing models and bad settings by name") {
   o.design.ridge = -1;
   CHECK_THROWS_WITH_AS(
       select_from_pool(o, pool, {nullptr, nullptr, nullptr, nullptr, &robot}, 5, rng),
-      "DesignSettings::ridge = -1.000000; must be > 0", ConfigError);
+      "ridge = -1.000000; must be > 0", ConfigError);
   CHECK_THROWS_WITH_AS(feature_map_from_string("grads"),
                        "unknown feature map 'grads' (valid: auto, jacobian, grad, last, combined)",
                        ConfigError);

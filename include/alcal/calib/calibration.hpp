@@ -5,12 +5,8 @@
 // training set, train on the whole training set and evaluate on a fixed test set of
 // random configurations of the true robot. Repetitions use seeds s, s+1, ...
 //
-// Model kinds (docs/model-kinds.md):
-//   mlp    — the thesis: the network predicts the pose, pretrained on the nominal robot.
-//   hybrid — the network predicts the correction of a kinematic model's pose: the DH
-//            parameters identified from the measured poses so far (or the nominal robot);
-//            no pretraining (a zero network is the kinematic model).
-//   dh     — classical calibration: DH parameters identified from the measured poses.
+// The settings are composed of parts (calib/model_settings.hpp, selection_settings.hpp,
+// schedule.hpp, preset.hpp, stopping.hpp), each with its defaults and its validate().
 #include <functional>
 #include <limits>
 #include <optional>
@@ -18,58 +14,28 @@
 #include <vector>
 
 #include "alcal/calib/metrics.hpp"
+#include "alcal/calib/model_settings.hpp"
 #include "alcal/calib/preset.hpp"
+#include "alcal/calib/schedule.hpp"
+#include "alcal/calib/selection_settings.hpp"
 #include "alcal/calib/stopping.hpp"
 #include "alcal/kinematics/dh_chain.hpp"
-#include "alcal/kinematics/dh_identification.hpp"
 #include "alcal/kinematics/true_robot.hpp"
-#include "alcal/select/query_selector.hpp"
 
 namespace alcal {
 
-enum class ModelKind { Mlp, Hybrid, Dh };
-ModelKind model_kind_from_string(
-    const std::string& name);  // "mlp", "hybrid", "dh"; throws ConfigError
-std::string to_string(ModelKind k);
-
 struct CalibrationConfig {
-  ModelKind model_kind = ModelKind::Mlp;
-  bool hybrid_on_nominal =
-      false;  // hybrid: correct the nominal robot instead of the identified one
-  IdentificationOptions identification{.include_fixed_links = true};  // hybrid and dh
+  ModelSettings model;
   Preset preset = preset_by_name(kDefaultPreset);
-  Method method = Method::Gsx;
-  bool query_mode = false;   // query synthesis (DIRECT) instead of a pool
-  Eigen::Index batch = 250;  // k: configurations measured per iteration
-  int iterations = 5;
-  // Measured poses after each iteration (strictly increasing, e.g. 25, 50, 100, 250):
-  // when set, replaces batch and iterations (iteration i measures counts[i] - counts[i-1]).
-  std::vector<Eigen::Index> pose_counts;
-  Eigen::Index pool_size = 20000;  // pool mode (thesis: 10000 or 20000)
-  int repetitions = 1;
-  std::uint64_t seed = 1;                      // repetition r uses seed + r
-  Eigen::Index test_size = 1000;               // thesis §4.4
-  long query_evaluations = kQueryEvaluations;  // DIRECT budget per synthesized pick
-  double query_seconds = 0;                    // > 0: a time budget instead (the thesis: 1 s)
-  BoxMinimizer minimizer;                      // empty: our DIRECT
-  DirectMode direct_mode = DirectMode::Jones;
-  bool normalize_inputs = false;        // selector distances on joints scaled to their range
-  Eigen::Index diverse_candidates = 0;  // mcd-diverse: m (0: 5·batch)
-  double uncertainty_weight = 1.0;      // mcd-diverse: w
-  double movement_penalty = 0;  // cost-sensitive selection λ (SelectorOptions::movement_penalty)
-  // maxdet and bait: features and criterion settings. Their jacobian features linearize
-  // the identified DH model (dh; the base of hybrid) with rows weighted by 1/σ of `noise`
-  // (a zero σ: the scenarios' 0.1 mm and 0.05°).
-  DesignSettings design;
-  bool route_batches =
-      false;  // measure each batch along a short route (short_route), not in pick order
+  SelectionSettings selection;
+  ScheduleSettings schedule;
   MeasurementNoise noise;  // on the labels of the true robot
-  StoppingRules stopping;  // optional early stops (iterations stays the maximum)
+  StoppingRules stopping;  // optional early stops (the schedule stays the maximum)
   int threads = 1;         // selectors, predictions and training steps (same results for any count)
 };
-void validate(const CalibrationConfig& c);  // throws ConfigError naming the field
-int iteration_count(const CalibrationConfig& c);
-Eigen::Index batch_size(const CalibrationConfig& c, int iteration);  // 1-based
+// Validates each part and how they combine; throws FieldError naming the member's path
+// ("schedule.batch", "selection.design.ridge"), or ConfigError.
+void validate(const CalibrationConfig& c);
 
 // One evaluated state: iteration 0 is the pretrained network.
 struct IterationRecord {

@@ -56,6 +56,7 @@ struct PresetOverrides {
   long train_steps = -1;  // sets calibrate_min_steps and residual_steps
 };
 void apply(const PresetOverrides& o, Preset& p);
+void validate(const Preset& p);  // throws FieldError naming the member, or ConfigError
 
 // The preset of a run that names none: the CLI, grid files, Python and CalibrationConfig.
 inline constexpr const char* kDefaultPreset = "default";

@@ -3,6 +3,7 @@
 // that names the file, line, field or option at fault.
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace alcal {
 
@@ -24,6 +25,17 @@ class FieldError : public ConfigError {
  private:
   std::string field_, detail_;
 };
+
+// Runs check(); a FieldError it throws names its field as a member of `owner`
+// ("design" and "ridge" give "design.ridge"), so nested settings name their full path.
+template <class Check>
+void validate_member(const std::string& owner, Check&& check) {
+  try {
+    std::forward<Check>(check)();
+  } catch (const FieldError& e) {
+    throw FieldError(owner + "." + e.field(), e.detail());
+  }
+}
 
 // A file that cannot be read or written, or whose contents are malformed.
 struct FileError : std::runtime_error {

@@ -49,11 +49,12 @@ struct ExperimentGrid {
   std::map<std::string, int> key_lines;  // the line of each key the file gives
   std::string robot, true_robot;         // empty: the embedded iCub right arm
   // The axes. batches: one {0, n} when base.config.pose_counts holds the schedule.
-  std::vector<std::string> methods, modes;
+  std::vector<Method> methods;
+  std::vector<SelectionMode> modes;
   std::vector<long> pools;
   std::vector<Batch> batches;
   std::vector<std::string> scenarios;  // scenario file paths (resolved); empty: robot/true_robot
-  std::vector<std::string> model_kinds{"mlp"};
+  std::vector<ModelKind> model_kinds{ModelKind::Mlp};
 };
 
 // A library error about a cell's settings, naming the grid file, and the key and its line
@@ -66,21 +67,25 @@ ExperimentGrid parse_grid(const std::string& toml_text, const std::string& sourc
 ExperimentGrid load_grid(const std::string& path);
 
 struct Cell {
-  std::string method, mode;
+  Method method = Method::Random;
+  SelectionMode mode = SelectionMode::Pool;
   long batch = 0, pool = 0;  // pool 0 in query mode; batch 0: the grid's pose_counts
   int iterations = 0, rep = 0;
   std::string scenario,
       scenario_name;  // path and file stem; empty: the grid's robot and true robot
-  std::string model = "mlp";
+  ModelKind model = ModelKind::Mlp;
   // File stem, e.g. "gsx_pool_b250_p20000_r3" or "compliant_hybrid_gsx_pool_b0_p20000_r3".
   std::string id() const;
   CellKey key() const {
-    return {method, mode, batch, pool, scenario.empty() ? "none" : scenario_name, model};
+    return {
+        to_string(method), to_string(mode), batch, pool, scenario.empty() ? "none" : scenario_name,
+        to_string(model)};
   }
 };
 // Every cell of the grid in a fixed order (scenario, model, mode, batch, pool, method, rep);
-// model kind dh runs only with the methods that need no network (random, gsx, maxdet,
-// bait); model kind mlp not with maxdet and bait (no DH model for their features).
+// model kind dh runs only with the methods that need no network (random, gsx and the
+// design selectors); a design selector only where the model has the features it asks for
+// (with auto features, maxdet and bait skip model kind mlp).
 std::vector<Cell> grid_cells(const ExperimentGrid& g);
 
 // One parsed row of a results table.

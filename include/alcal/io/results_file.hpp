@@ -17,6 +17,8 @@ struct CellKey {
   std::string scenario = "none";  // the scenario file's name (none: --true-robot or nominal)
   std::string model = "mlp";      // model kind
 };
+// The key of a run of `c` (scenario: the scenario file's stem, or "none").
+CellKey results_key(const CalibrationConfig& c, const std::string& scenario);
 
 std::string results_header();
 std::string timing_header();

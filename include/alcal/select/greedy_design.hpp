@@ -16,6 +16,8 @@
 
 namespace alcal {
 
+inline constexpr double kDesignRidge = 1e-3;
+
 enum class DesignCriterion { MaxDet, Bait };
 
 struct GreedyDesignOptions {
@@ -23,7 +25,7 @@ struct GreedyDesignOptions {
   // Prior precision λ = ridge · (mean diagonal entry of one candidate's information
   // Φ_iᵀ Φ_i): relative, so the same value suits features in any units. Small: 1e-3
   // weighs like a thousandth of a measurement.
-  double ridge = 1e-3;
+  double ridge = kDesignRidge;
   int threads = 1;
   // maxdet only: lazy greedy. A gain only falls as A grows (log det is submodular), so a
   // candidate's last computed gain bounds its current one, and a pick recomputes only the

@@ -27,8 +27,10 @@
 
 namespace alcal {
 
+inline constexpr Eigen::Index kSketchDim = 512;
+
 struct GradientSketchOptions {
-  Eigen::Index dimension = 512;  // p, >= 1
+  Eigen::Index dimension = kSketchDim;  // p, >= 1
   std::uint64_t seed = 0x5eedf00d;
 };
 void validate(const GradientSketchOptions& o);  // throws ConfigError naming the field

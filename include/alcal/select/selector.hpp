@@ -34,8 +34,10 @@
 #include "alcal/core/rng.hpp"
 #include "alcal/model/model.hpp"
 #include "alcal/nn/mc_dropout.hpp"
+#include "alcal/select/greedy_design.hpp"
 #include "alcal/select/jacobian_features.hpp"
 #include "alcal/select/labeler.hpp"
+#include "alcal/select/network_features.hpp"
 
 namespace alcal {
 
@@ -54,17 +56,19 @@ enum class FeatureMap { Auto, Jacobian, Grad, Last, Combined };
 FeatureMap feature_map_from_string(const std::string& name);
 std::string to_string(FeatureMap f);
 
+inline constexpr Eigen::Index kBaitTargets = 2000;
+
 struct DesignSettings {
   FeatureMap features = FeatureMap::Auto;
-  double ridge = 1e-3;  // relative prior precision (GreedyDesignOptions::ridge)
-  Eigen::Index bait_targets =
-      2000;  // pool points whose mean predicted variance BAIT reduces (0: all)
-  Eigen::Index basis_sample = 500;  // configurations that find the identifiable subspace
-  JacobianFeatureOptions jacobian;  // noise σ of the rows' weights
-  Eigen::Index sketch_dim = 512;    // p of grad (and combined's grad part), >= 1
-  bool exchange = false;            // maxdet, bait: the exchange pass after the greedy batch
+  double ridge = kDesignRidge;  // relative prior precision (GreedyDesignOptions::ridge)
+  Eigen::Index bait_targets = kBaitTargets;  // pool points whose mean predicted variance
+                                             // BAIT reduces (0: all)
+  Eigen::Index basis_sample = 500;           // configurations that find the identifiable subspace
+  JacobianFeatureOptions jacobian;           // noise σ of the rows' weights
+  Eigen::Index sketch_dim = kSketchDim;      // p of grad (and combined's grad part), >= 1
+  bool exchange = false;  // maxdet, bait: the exchange pass after the greedy batch
 };
-void validate(const DesignSettings& d);  // throws ConfigError naming the field
+void validate(const DesignSettings& d);  // throws FieldError naming the member
 // Whether a method reads the current model (predictions or MC-dropout passes).
 bool needs_model(Method m);
 
