@@ -52,16 +52,8 @@ void validate(const CalibrationConfig& c) {
     fail("stopping.uncertainty_below", std::to_string(c.stopping.uncertainty_below),
          "model kind dh has no MC-dropout uncertainty");
   validate_member("preset", [&] { validate(c.preset); });
-  const ScheduleSettings& sch = c.schedule;
-  const Eigen::Index pool = c.selection.pool_size;
-  if (c.selection.mode == SelectionMode::Pool && total_poses(sch) > pool) {
-    if (!sch.pose_counts.empty())
-      fail("schedule.pose_counts", std::to_string(sch.pose_counts.back()),
-           "more poses than the pool holds (" + std::to_string(pool) + ")");
-    fail("schedule.batch", std::to_string(sch.batch),
-         "batch x iterations (" + std::to_string(sch.batch * sch.iterations) +
-             ") is larger than the pool (" + std::to_string(pool) + ")");
-  }
+  if (c.selection.mode == SelectionMode::Pool)
+    validate_member("schedule", [&] { validate_fits_pool(c.schedule, c.selection.pool_size); });
   if (c.threads < 1) fail("threads", std::to_string(c.threads), "must be >= 1");
   validate(c.noise);
   validate_member("stopping", [&] { validate(c.stopping); });

@@ -22,6 +22,17 @@ void validate(const ScheduleSettings& s) {
   if (s.test_size < 1) fail("test_size", std::to_string(s.test_size), "must be >= 1");
 }
 
+void validate_fits_pool(const ScheduleSettings& s, Eigen::Index pool) {
+  if (total_poses(s) <= pool) return;
+  if (!s.pose_counts.empty())
+    throw FieldError("pose_counts", " = " + std::to_string(s.pose_counts.back()) +
+                                        "; more poses than the pool holds (" +
+                                        std::to_string(pool) + ")");
+  throw FieldError("batch", " = " + std::to_string(s.batch) + "; batch x iterations (" +
+                                std::to_string(s.batch * s.iterations) +
+                                ") is larger than the pool (" + std::to_string(pool) + ")");
+}
+
 int iteration_count(const ScheduleSettings& s) {
   return s.pose_counts.empty() ? s.iterations : int(s.pose_counts.size());
 }

@@ -133,17 +133,23 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   }
   const toml::node* bn = root.get("batch");
   const toml::array* batches = bn ? bn->as_array() : nullptr;
-  const auto& pose_counts = g.base.config.schedule.pose_counts;
+  // The schedule of every cell with every pool, checked by the library as the cells will be;
+  // its error names the key or [[batch]] table that gave the schedule.
+  auto check_schedule = [&](const toml::node& at, const std::string& what,
+                            const ScheduleSettings& schedule) {
+    try {
+      validate(schedule);
+      for (long p : g.pools)
+        if (pool_mode) validate_fits_pool(schedule, p);
+    } catch (const FieldError& e) {
+      r.fail(at, what + e.detail());
+    }
+  };
+  const ScheduleSettings& base_schedule = g.base.config.schedule;
   if (const toml::node* n = root.get("pose_counts")) {
     if (bn) r.fail(*n, "field 'pose_counts' replaces the [[batch]] tables: give one or the other");
-    for (std::size_t i = 0; i < pose_counts.size(); ++i)
-      if (pose_counts[i] < 1 || (i && pose_counts[i] <= pose_counts[i - 1]))
-        r.fail(*n, "field 'pose_counts': the counts must be integers >= 1, strictly increasing");
-    for (long p : g.pools)
-      if (pool_mode && pose_counts.back() > p)
-        r.fail(*n, "field 'pose_counts': " + std::to_string(pose_counts.back()) +
-                       " poses are more than the pool of " + std::to_string(p));
-    g.batches.push_back({0, int(pose_counts.size())});
+    check_schedule(*n, "field 'pose_counts'", base_schedule);
+    g.batches.push_back({0, int(base_schedule.pose_counts.size())});
   } else if (!batches || batches->empty()) {
     throw ConfigError(source + ": no [[batch]] tables (each with size and iterations)");
   }
@@ -157,11 +163,10 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
       r.fail(*t, "batch " + std::to_string(i) + ": needs 'size' and 'iterations'");
     ExperimentGrid::Batch b{r.integer<long>(*t, "size", 0, 1),
                             r.integer<int>(*t, "iterations", 0, 1)};
-    for (long p : g.pools)
-      if (pool_mode && b.size * b.iterations > p)
-        r.fail(*t, "batch " + std::to_string(i) +
-                       ": size x iterations = " + std::to_string(b.size * b.iterations) +
-                       " is larger than the pool of " + std::to_string(p));
+    ScheduleSettings schedule = base_schedule;
+    schedule.batch = b.size;
+    schedule.iterations = b.iterations;
+    check_schedule(*t, "batch " + std::to_string(i) + ": size", schedule);
     g.batches.push_back(b);
   }
   try {

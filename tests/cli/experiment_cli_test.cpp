@@ -130,7 +130,11 @@ TEST_CASE("bad grids and options give errors naming the field, and write no resu
   fails(
       "methods = [\"gsx\"]\nmodes = [\"pool\"]\npools = [100]\n[[batch]]\nsize = 60\niterations = "
       "2\n",
-      "is larger than the pool of 100");
+      "batch 0: size = 60; batch x iterations (120) is larger than the pool (100)");
+  fails("methods = [\"gsx\"]\nmodes = [\"pool\"]\npools = [100]\npose_counts = [10, 5]\n",
+        "g.toml:4: field 'pose_counts' = 5; the counts must be >= 1 and strictly increasing");
+  fails("methods = [\"gsx\"]\nmodes = [\"pool\"]\npools = [100]\npose_counts = [10, 200]\n",
+        "g.toml:4: field 'pose_counts' = 200; more poses than the pool holds (100)");
   fails(ok + "colour = 3\n", "unknown field 'colour'");
   fails("methods = [\"gsx\"\n", "g.toml:1:");
   const auto r =

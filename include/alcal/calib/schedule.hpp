@@ -21,6 +21,9 @@ struct ScheduleSettings {
   Eigen::Index test_size = kTestSize;  // random test configurations of the true robot
 };
 void validate(const ScheduleSettings& s);  // throws FieldError naming the member
+// Throws FieldError (pose_counts or batch) when the schedule measures more poses than a
+// pool of `pool` candidates holds.
+void validate_fits_pool(const ScheduleSettings& s, Eigen::Index pool);
 int iteration_count(const ScheduleSettings& s);
 Eigen::Index batch_size(const ScheduleSettings& s, int iteration);  // 1-based
 // The poses measured once every iteration has run.
