@@ -110,10 +110,7 @@ CalibrationConfig selection_config(const std::string& method, SelectionMode mode
 }
 
 void check_selection(const CalibrationConfig& c) {
-  validate_naming_keywords([&] {
-    validate_member("selection", [&] { validate(c.selection); });
-    validate(c.noise);
-  });
+  validate_naming_keywords([&] { validate_selection(c); });
 }
 
 void check_k(long long k) {

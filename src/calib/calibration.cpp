@@ -59,6 +59,11 @@ void validate(const CalibrationConfig& c) {
   validate_member("stopping", [&] { validate(c.stopping); });
 }
 
+void validate_selection(const CalibrationConfig& c) {
+  validate_member("selection", [&] { validate(c.selection); });
+  validate(c.noise);
+}
+
 namespace {
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {

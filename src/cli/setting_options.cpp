@@ -103,10 +103,7 @@ void validate_naming_flags(const CalibrationConfig& c) {
 }
 
 void validate_selection_naming_flags(const CalibrationConfig& c) {
-  naming_flags([&] {
-    validate_member("selection", [&] { validate(c.selection); });
-    validate(c.noise);
-  });
+  naming_flags([&] { validate_selection(c); });
 }
 
 }  // namespace alcal::cli

@@ -36,6 +36,9 @@ struct CalibrationConfig {
 // Validates each part and how they combine; throws FieldError naming the member's path
 // ("schedule.batch", "selection.design.ridge"), or ConfigError.
 void validate(const CalibrationConfig& c);
+// Validates only what select_batch reads of c beyond the preset: the selection settings
+// (under "selection") and the noise (`alcal select`, Python's select and query).
+void validate_selection(const CalibrationConfig& c);
 
 // One evaluated state: iteration 0 is the pretrained network.
 struct IterationRecord {
