@@ -35,13 +35,16 @@ void run_greedy(benchmark::State& state, const BlockFeatures& f, DesignCriterion
   o.criterion = c;
   o.threads = int(state.range(1));
   o.lazy = lazy;
+  double recomputed = 0;
   for (auto _ : state) {
     GreedyDesign design(o, f, Eigen::MatrixXd(0, f.dimension()), W);
     std::vector<std::uint8_t> taken(std::size_t(f.candidates()), 0);
     const auto picks = greedy_picks(design, taken, state.range(0));
     benchmark::DoNotOptimize(picks.data());
+    recomputed = double(design.recomputed());
   }
   state.SetItemsProcessed(state.iterations() * state.range(0) * items_per_pick);
+  if (lazy) state.counters["recomputed_per_pick"] = recomputed / double(state.range(0));
 }
 
 void run_design(benchmark::State& state, DesignCriterion c, bool lazy = false) {
@@ -143,6 +146,7 @@ static void BM_BaitGrad(benchmark::State& s) { run_grad(s, DesignCriterion::Bait
 static void BM_MaxDetGradLazy(benchmark::State& s) { run_grad(s, DesignCriterion::MaxDet, true); }
 BENCHMARK(BM_MaxDetGradLazy)
     ->ArgNames({"picks", "threads"})
+    ->Args({250, 1})
     ->Args({250, 2})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();

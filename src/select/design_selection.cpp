@@ -200,10 +200,10 @@ Selection select_by_design(const SelectorOptions& o, Pool& pool, const Selection
     const Eigen::MatrixXd W =
         o.method == Method::Bait ? target_moment(f, o.design.bait_targets, rng) : Eigen::MatrixXd();
     GreedyDesignOptions go = design_options(o.method, o.design, o.threads);
-    // Lazy evaluations cost O(k p²) each, a full update O(k² p) per candidate: lazy pays
-    // for few columns (jacobian features), not for sketched gradients (measured in bench/).
-    go.lazy = !o.design.exchange && !(o.movement_penalty > 0) &&
-              f.dimension() <= 8 * f.rows_per_candidate;
+    // Lazy recomputes only the candidates near the top, each at most at the cost an eager
+    // update spends on every candidate (measured in bench/); a penalty that moves with
+    // the previous pick, or an exchange pass, needs every gain current.
+    go.lazy = !o.design.exchange && !(o.movement_penalty > 0);
     GreedyDesign design(go, f, measured.Phi, W);
     s.indices = greedy_picks(design, taken, k, o.movement_penalty, &Q, has_prev ? &prev : nullptr);
     if (o.design.exchange) exchange_picks(design, taken, s.indices);

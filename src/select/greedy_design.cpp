@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "alcal/core/error.hpp"
 
@@ -15,9 +16,87 @@ namespace {
 
 // Fixed candidate chunks: the same products and sums for any thread count.
 constexpr Eigen::Index kChunk = 512;
+// Lazy greedy: stale bounds recomputed together, enough to share among threads; a few
+// more recomputations per pick than one at a time would need.
+constexpr Eigen::Index kRefreshBatch = 32;
+constexpr double kParallelWork = 4e6;
 
 // Small k × k matrices without heap use for the usual block heights (pose rows, outputs).
 using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, 8, 8>;
+
+// out(r, c) = u_r · v_c for `rows` vectors u_r (stride ldu) and NC vectors v_c (stride ldv)
+// of length n, four u_r at a time: 4 × NC accumulators of 4 lanes stay in registers, so
+// each loaded vector serves NC or 4 products (a general product would pack the operands
+// first and has kernels for far more than the k ≤ 7 columns here).
+template <int NC>
+void dot_columns(Eigen::Index rows, Eigen::Index n, const double* u, Eigen::Index ldu,
+                 const double* v, Eigen::Index ldv, double* out, Eigen::Index ldo) {
+  using Lane = Eigen::Array4d;
+  const Eigen::Index n4 = n - n % 4;
+  Eigen::Index r = 0;
+  for (; r + 4 <= rows; r += 4) {
+    Lane acc[4][NC];
+    for (auto& row : acc)
+      for (Lane& a : row) a.setZero();
+    for (Eigen::Index j = 0; j < n4; j += 4) {
+      Lane x[4];
+      for (int q = 0; q < 4; ++q) x[q] = Eigen::Map<const Lane>(u + (r + q) * ldu + j);
+      for (int c = 0; c < NC; ++c) {
+        const Lane y = Eigen::Map<const Lane>(v + c * ldv + j);
+        for (int q = 0; q < 4; ++q) acc[q][c] += x[q] * y;
+      }
+    }
+    for (int q = 0; q < 4; ++q)
+      for (int c = 0; c < NC; ++c) {
+        double sum = acc[q][c].sum();
+        for (Eigen::Index j = n4; j < n; ++j) sum += u[(r + q) * ldu + j] * v[c * ldv + j];
+        out[r + q + c * ldo] = sum;
+      }
+  }
+  for (; r < rows; ++r)
+    for (int c = 0; c < NC; ++c) {
+      Lane acc = Lane::Zero();
+      for (Eigen::Index j = 0; j < n4; j += 4)
+        acc += Eigen::Map<const Lane>(u + r * ldu + j) * Eigen::Map<const Lane>(v + c * ldv + j);
+      double sum = acc.sum();
+      for (Eigen::Index j = n4; j < n; ++j) sum += u[r * ldu + j] * v[c * ldv + j];
+      out[r + c * ldo] = sum;
+    }
+}
+
+// out (rows × cols, column-major) = U Vᵀ for U rows × n with row stride ldu and V cols × n
+// with row stride ldv: the products of a few long vectors, in a fixed order (the same
+// bits wherever and on whichever thread they are computed).
+void dot_products(Eigen::Index rows, Eigen::Index cols, Eigen::Index n, const double* u,
+                  Eigen::Index ldu, const double* v, Eigen::Index ldv, double* out) {
+  for (Eigen::Index c = 0; c < cols; c += 7) {
+    const double* vc = v + c * ldv;
+    double* oc = out + c * rows;
+    switch (std::min<Eigen::Index>(7, cols - c)) {
+      case 7:
+        dot_columns<7>(rows, n, u, ldu, vc, ldv, oc, rows);
+        break;
+      case 6:
+        dot_columns<6>(rows, n, u, ldu, vc, ldv, oc, rows);
+        break;
+      case 5:
+        dot_columns<5>(rows, n, u, ldu, vc, ldv, oc, rows);
+        break;
+      case 4:
+        dot_columns<4>(rows, n, u, ldu, vc, ldv, oc, rows);
+        break;
+      case 3:
+        dot_columns<3>(rows, n, u, ldu, vc, ldv, oc, rows);
+        break;
+      case 2:
+        dot_columns<2>(rows, n, u, ldu, vc, ldv, oc, rows);
+        break;
+      default:
+        dot_columns<1>(rows, n, u, ldu, vc, ldv, oc, rows);
+        break;
+    }
+  }
+}
 
 template <class Mat>
 double block_gain(DesignCriterion c, const Eigen::Ref<const Eigen::MatrixXd>& G,
@@ -91,23 +170,33 @@ GreedyDesign::GreedyDesign(const GreedyDesignOptions& o, const BlockFeatures& f,
   }
   lazy_ = o.lazy && !bait;
   gains_.resize(n_);
+  G_.resize(k_, n_ * k_);
   if (lazy_) {
-    // Only the first gains, in the fixed chunks; without measurements A⁻¹ = I/λ.
+    applied_.assign(std::size_t(n_), 0);
+    PhiT_.resize(p_, n_ * k_);
     const Eigen::Index chunks = (n_ + kChunk - 1) / kChunk;
 #pragma omp parallel for num_threads(o.threads) schedule(static) if (o.threads > 1)
     for (Eigen::Index c = 0; c < chunks; ++c) {
       const Eigen::Index lo = c * kChunk, hi = std::min(n_, lo + kChunk);
-      const auto rows = f.Phi.middleRows(lo * k_, (hi - lo) * k_);
-      const Eigen::MatrixXd T =
-          measured.rows() ? Eigen::MatrixXd(rows * P_) : Eigen::MatrixXd(rows / lambda_);
-      for (Eigen::Index i = lo; i < hi; ++i) {
-        const Eigen::MatrixXd G = T.middleRows((i - lo) * k_, k_) * f.block(i).transpose();
-        gains_[i] = gain_of(o.criterion, 0.5 * (G + G.transpose()), G);
+      // Transposed in strips of rows that stay in cache (a whole-matrix transpose would
+      // write one element per cache line).
+      for (Eigen::Index r = lo * k_; r < hi * k_; r += 64) {
+        const Eigen::Index strip = std::min<Eigen::Index>(64, hi * k_ - r);
+        PhiT_.middleCols(r, strip) = f.Phi.middleRows(r, strip).transpose();
       }
+      // Without measurements A⁻¹ = I/λ, and no p × p product.
+      const Eigen::MatrixXd T =
+          measured.rows() ? Eigen::MatrixXd(P_ * PhiT_.middleCols(lo * k_, (hi - lo) * k_))
+                          : Eigen::MatrixXd(PhiT_.middleCols(lo * k_, (hi - lo) * k_) / lambda_);
+      for (Eigen::Index i = lo; i < hi; ++i) {
+        auto G = G_.middleCols(i * k_, k_);
+        dot_products(k_, k_, p_, T.col((i - lo) * k_).data(), p_, PhiT_.col(i * k_).data(), p_,
+                     G.data());
+      }
+      refresh_gains(lo, hi);
     }
     return;
   }
-  G_.resize(k_, n_ * k_);
   if (bait) E_.resize(n_ * k_, p_);
   const Eigen::MatrixXd PR = bait ? Eigen::MatrixXd(P_ * R_) : Eigen::MatrixXd();
   const Eigen::Index chunks = (n_ + kChunk - 1) / kChunk;
@@ -138,9 +227,78 @@ void GreedyDesign::refresh_gains(Eigen::Index lo, Eigen::Index hi) {
 }
 
 double GreedyDesign::refresh(Eigen::Index i) {
-  const double g = gain_of_block(F_.block(i));
-  if (lazy_) gains_[i] = g;
-  return g;
+  if (!lazy_) return gain_of_block(F_.block(i));
+  ++recomputed_;
+  return bring_up_to_date(i);
+}
+
+double GreedyDesign::bring_up_to_date(Eigen::Index i) {
+  Eigen::Index& applied = applied_[std::size_t(i)];
+  const Eigen::Index due = updates_ - applied;
+  auto G = G_.middleCols(i * k_, k_);
+  if (due > 0) {
+    const auto PhiT = PhiT_.middleCols(i * k_, k_);  // Φ_iᵀ
+    if (due * k_ <= p_) {
+      // Φ_i A_t⁻¹ Φ_iᵀ = Φ_i A_{t-1}⁻¹ Φ_iᵀ − (Φ_i U_t) M_t (Φ_i U_t)ᵀ for each update due.
+      // Products with the k-row block on the right: k is too few rows for the kernels.
+      Eigen::MatrixXd Zt(due * k_, k_);
+      dot_products(due * k_, k_, p_, U_history_.row(applied * k_).data(), p_, PhiT.data(), p_,
+                   Zt.data());
+      for (Eigen::Index t = 0; t < due; ++t) {
+        const auto Z = Zt.middleRows(t * k_, k_);  // (Φ_i U_t)ᵀ
+        const auto M = M_history_.middleCols((applied + t) * k_, k_);
+        if (k_ <= 8) {
+          const Small ZM = Z.transpose() * M;
+          G.noalias() -= ZM * Z;
+        } else {
+          G.noalias() -= Z.transpose() * M * Z;
+        }
+      }
+    } else {
+      // P_ is symmetric: its columns are its rows.
+      Eigen::MatrixXd T(p_, k_);
+      dot_products(p_, k_, p_, P_.data(), p_, PhiT.data(), p_, T.data());
+      G.noalias() = PhiT.transpose() * T;
+    }
+    G = 0.5 * (G + G.transpose()).eval();
+    applied = updates_;
+  }
+  return gains_[i] = gain_of(o_.criterion, G, G);
+}
+
+void GreedyDesign::refresh(const std::vector<Eigen::Index>& candidates) {
+  if (!lazy_) throw ConfigError("GreedyDesign: refreshing a batch needs a lazy design");
+  const auto m = std::int64_t(candidates.size());
+  recomputed_ += m;
+  // By size alone, never by thread count, so the bits are the same for any threads.
+  if (double(m * k_) * double(p_ * p_) <= kParallelWork) {
+    // Little arithmetic: no threads (a fork and join costs microseconds, and much more on
+    // a loaded machine), and one product for every stale block (a product per block would
+    // spend its time packing A⁻¹, and the deferred terms theirs on small temporaries).
+    std::vector<Eigen::Index> anew;
+    for (Eigen::Index i : candidates)
+      if (applied_[std::size_t(i)] < updates_) anew.push_back(i);
+    if (!anew.empty()) {
+      const auto cols = Eigen::Index(anew.size()) * k_;
+      Eigen::MatrixXd stacked(p_, cols);  // [Φ_iᵀ ...]
+      for (std::size_t j = 0; j < anew.size(); ++j)
+        stacked.middleCols(Eigen::Index(j) * k_, k_) = PhiT_.middleCols(anew[j] * k_, k_);
+      const Eigen::MatrixXd T = P_ * stacked;
+      for (std::size_t j = 0; j < anew.size(); ++j) {
+        const Eigen::Index i = anew[j];
+        auto G = G_.middleCols(i * k_, k_);
+        G.noalias() = stacked.middleCols(Eigen::Index(j) * k_, k_).transpose() *
+                      T.middleCols(Eigen::Index(j) * k_, k_);
+        G = 0.5 * (G + G.transpose()).eval();
+        applied_[std::size_t(i)] = updates_;
+      }
+    }
+    for (Eigen::Index i : candidates) bring_up_to_date(i);
+    return;
+  }
+  // Each candidate's arithmetic is its own.
+#pragma omp parallel for num_threads(o_.threads) schedule(static) if (o_.threads > 1)
+  for (std::int64_t j = 0; j < m; ++j) bring_up_to_date(candidates[std::size_t(j)]);
 }
 
 double GreedyDesign::gain_of_block(const Eigen::Ref<const Eigen::MatrixXd>& Phi) const {
@@ -172,6 +330,14 @@ void GreedyDesign::update(const Eigen::Ref<const Eigen::MatrixXd>& Phi_j, double
   M.diagonal().array() += 1.0;
   const Eigen::MatrixXd Minv = sign * inverse_spd(M);
   if (lazy_) {
+    if (U_history_.rows() < (updates_ + 1) * k_) {  // grows by doubling
+      const Eigen::Index n = std::max<Eigen::Index>(2 * U_history_.rows(), 16 * k_);
+      U_history_.conservativeResize(n, p_);
+      M_history_.conservativeResize(k_, n);
+    }
+    U_history_.middleRows(updates_ * k_, k_) = U.transpose();
+    M_history_.middleCols(updates_ * k_, k_) = Minv;
+    ++updates_;
     P_.noalias() -= U * Minv * U.transpose();
     P_ = 0.5 * (P_ + P_.transpose()).eval();
     return;
@@ -216,17 +382,28 @@ std::vector<Eigen::Index> greedy_picks(GreedyDesign& design, std::vector<std::ui
       return a.bound < b.bound || (a.bound == b.bound && a.i > b.i);
     };
     std::vector<Entry> heap;
+    std::vector<Eigen::Index> batch;
     for (Eigen::Index i = 0; i < n; ++i)
       if (!taken[std::size_t(i)]) heap.push_back({design.gains()[i], i, -1});
     std::make_heap(heap.begin(), heap.end(), below);
     for (Eigen::Index t = 0; t < picks; ++t) {
       if (heap.empty())
         throw ConfigError("greedy_picks: no candidate left for pick " + std::to_string(t + 1));
+      // Recompute the stale bounds on top a batch at a time (in parallel); the batch's size
+      // is fixed, so which candidates get recomputed when does not depend on the threads.
       while (heap.front().fresh != t) {
-        std::pop_heap(heap.begin(), heap.end(), below);
-        heap.back().bound = design.refresh(heap.back().i);
-        heap.back().fresh = t;
-        std::push_heap(heap.begin(), heap.end(), below);
+        batch.clear();
+        while (!heap.empty() && heap.front().fresh != t &&
+               Eigen::Index(batch.size()) < kRefreshBatch) {
+          std::pop_heap(heap.begin(), heap.end(), below);
+          batch.push_back(heap.back().i);
+          heap.pop_back();
+        }
+        design.refresh(batch);
+        for (Eigen::Index i : batch) {
+          heap.push_back({design.gains()[i], i, t});
+          std::push_heap(heap.begin(), heap.end(), below);
+        }
       }
       std::pop_heap(heap.begin(), heap.end(), below);
       const Eigen::Index best = heap.back().i;

@@ -144,6 +144,13 @@ TEST_CASE("rank-k updates equal full recomputation to 1e-9 after 100 picks") {
         // Its stored gains bound the current ones from above (submodularity).
         for (Eigen::Index i = 0; i < n; ++i)
           CHECK(lazy.gains()[i] >= g[i] - 1e-9 * g.cwiseAbs().maxCoeff());
+        CHECK(lazy.recomputed() < 100 * n);  // laziness saved work
+        // Brought up to date, by the deferred rank-k terms (candidates recomputed a few
+        // picks ago) or anew (long ago, or never): the gains from scratch.
+        std::vector<Eigen::Index> all(static_cast<std::size_t>(n));
+        for (Eigen::Index i = 0; i < n; ++i) all[std::size_t(i)] = i;
+        lazy.refresh(all);
+        CHECK((lazy.gains() - g).cwiseAbs().maxCoeff() <= 1e-9 * g.cwiseAbs().maxCoeff());
       }
     }
 }
@@ -155,7 +162,7 @@ TEST_CASE("greedy design picks the same for 1 and 2 threads") {
   for (DesignCriterion c : {DesignCriterion::MaxDet, DesignCriterion::Bait}) {
     std::vector<std::vector<Eigen::Index>> runs;
     std::vector<Eigen::VectorXd> gains;
-    for (int threads : {1, 2, -2}) {  // -2: lazy with 2 threads (maxdet)
+    for (int threads : {1, 2, -1, -2}) {  // negative: lazy (maxdet)
       GreedyDesignOptions o;
       o.criterion = c;
       o.threads = std::abs(threads);
@@ -168,7 +175,11 @@ TEST_CASE("greedy design picks the same for 1 and 2 threads") {
     }
     CHECK(runs[0] == runs[1]);
     CHECK(gains[0] == gains[1]);  // bitwise
-    if (runs.size() == 3) CHECK(runs[2] == runs[0]);
+    if (runs.size() == 4) {
+      CHECK(runs[2] == runs[0]);
+      CHECK(runs[3] == runs[2]);
+      CHECK(gains[3] == gains[2]);
+    }
   }
 }
 

@@ -30,7 +30,9 @@ struct GreedyDesignOptions {
   // maxdet only: lazy greedy. A gain only falls as A grows (log det is submodular), so a
   // candidate's last computed gain bounds its current one, and a pick recomputes only the
   // candidates whose bound is above the best current gain (Minoux). add() then updates A⁻¹
-  // alone, gains() holds those bounds, and remove() is not available (a removal raises
+  // and keeps its rank-k term; a recomputation applies the terms since the candidate's
+  // last one (O(k² p) each) or, when more than p / k are due, forms Φ_i A⁻¹ Φ_iᵀ anew
+  // (O(k p²)). gains() holds the bounds, and remove() is not available (a removal raises
   // gains): the exchange pass needs lazy = false.
   bool lazy = false;
 };
@@ -51,8 +53,12 @@ class GreedyDesign {
   // Every candidate's gain (measured or not: masking is the caller's); lazy: upper bounds.
   const Eigen::VectorXd& gains() const { return gains_; }
   bool lazy() const { return lazy_; }
-  // Candidate i's current gain, computed directly (lazy: also stored in gains()).
+  // Candidate i's current gain (lazy: brought up to date and stored in gains()).
   double refresh(Eigen::Index i);
+  // The same for several candidates at once, in parallel (lazy designs).
+  void refresh(const std::vector<Eigen::Index>& candidates);
+  // How many gains the lazy greedy recomputed so far (what laziness saves: bench/).
+  Eigen::Index recomputed() const { return recomputed_; }
   // Adds measurement of candidate i to A and updates every gain.
   void add(Eigen::Index i) { add_block(F_.block(i)); }
   // The same for any k × p block (a synthesized configuration, query mode).
@@ -68,6 +74,7 @@ class GreedyDesign {
 
  private:
   void refresh_gains(Eigen::Index lo, Eigen::Index hi);
+  double bring_up_to_date(Eigen::Index i);  // lazy
   void update(const Eigen::Ref<const Eigen::MatrixXd>& Phi, double sign);
 
   GreedyDesignOptions o_;
@@ -81,6 +88,15 @@ class GreedyDesign {
   Eigen::MatrixXd E_;  // bait: (N·k) × p, block i is Φ_i A⁻¹ R
   Eigen::VectorXd gains_;
   bool lazy_ = false;
+  // lazy: the rank-k terms of every update so far (update t: U_tᵀ = Φ_t A⁻¹ before it, k × p,
+  // and M_t = sign · (I + sign Φ_t U_t)⁻¹, k × k), and how many of them each block of G_ has.
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> U_history_;
+  Eigen::MatrixXd M_history_;
+  Eigen::Index updates_ = 0;
+  std::vector<Eigen::Index> applied_;
+  // lazy: Φᵀ, so that each block is one run of memory (Φ's blocks are k rows strided by N k).
+  Eigen::MatrixXd PhiT_;
+  Eigen::Index recomputed_ = 0;
 };
 
 // The greedy batch: `picks` candidates not in `taken` (size N, 1 = unavailable), each
