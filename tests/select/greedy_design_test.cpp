@@ -183,6 +183,45 @@ TEST_CASE("greedy design picks the same for 1 and 2 threads") {
   }
 }
 
+TEST_CASE("lazy maxdet on wide blocks and long features picks the same, on 1 and 2 threads") {
+  // Odd shapes for the blocks' products (p not a multiple of the kernel's 4 lanes, k above
+  // its 7 columns and the small matrices' 8 rows) and a p large enough that a batch of
+  // recomputations goes to the threads.
+  struct Shape {
+    Eigen::Index n, k, p, picks;
+  };
+  for (const Shape s : {Shape{80, 9, 13, 20}, Shape{60, 3, 37, 30}, Shape{400, 7, 161, 40}}) {
+    CAPTURE(s.k);
+    CAPTURE(s.p);
+    Rng rng(std::uint64_t(31 + s.p));
+    const BlockFeatures f = random_features(s.n, s.k, s.p, rng);
+    const Eigen::MatrixXd measured = gaussian(3, s.p, rng);
+    GreedyDesignOptions o;
+    o.ridge = 1e-2;
+    GreedyDesign eager(o, f, measured);
+    std::vector<std::uint8_t> eager_taken(std::size_t(s.n), 0);
+    const auto reference = greedy_picks(eager, eager_taken, s.picks);
+    if (s.n <= 80)
+      CHECK(reference == brute_greedy(DesignCriterion::MaxDet, absolute_ridge(f, o.ridge), f,
+                                      measured, Eigen::MatrixXd(), s.picks));
+    std::vector<Eigen::VectorXd> gains;
+    for (int threads : {1, 2}) {
+      o.lazy = true;
+      o.threads = threads;
+      GreedyDesign lazy(o, f, measured);
+      std::vector<std::uint8_t> taken(std::size_t(s.n), 0);
+      CHECK(greedy_picks(lazy, taken, s.picks) == reference);
+      gains.push_back(lazy.gains());
+      std::vector<Eigen::Index> all(static_cast<std::size_t>(s.n));
+      for (Eigen::Index i = 0; i < s.n; ++i) all[std::size_t(i)] = i;
+      lazy.refresh(all);
+      const Eigen::VectorXd& g = eager.gains();
+      CHECK((lazy.gains() - g).cwiseAbs().maxCoeff() <= 1e-9 * g.cwiseAbs().maxCoeff());
+    }
+    CHECK(gains[0] == gains[1]);  // bitwise
+  }
+}
+
 TEST_CASE("greedy design rejects bad options and shapes") {
   Rng rng(1);
   const BlockFeatures f = random_features(10, 2, 4, rng);
