@@ -258,7 +258,7 @@ double GreedyDesign::bring_up_to_date(Eigen::Index i) {
       // P_ is symmetric: its columns are its rows.
       Eigen::MatrixXd T(p_, k_);
       dot_products(p_, k_, p_, P_.data(), p_, PhiT.data(), p_, T.data());
-      G.noalias() = PhiT.transpose() * T;
+      dot_products(k_, k_, p_, PhiT.data(), p_, T.data(), p_, G.data());
     }
     G = 0.5 * (G + G.transpose()).eval();
     applied = updates_;
@@ -287,8 +287,8 @@ void GreedyDesign::refresh(const std::vector<Eigen::Index>& candidates) {
       for (std::size_t j = 0; j < anew.size(); ++j) {
         const Eigen::Index i = anew[j];
         auto G = G_.middleCols(i * k_, k_);
-        G.noalias() = stacked.middleCols(Eigen::Index(j) * k_, k_).transpose() *
-                      T.middleCols(Eigen::Index(j) * k_, k_);
+        dot_products(k_, k_, p_, stacked.col(Eigen::Index(j) * k_).data(), p_,
+                     T.col(Eigen::Index(j) * k_).data(), p_, G.data());
         G = 0.5 * (G + G.transpose()).eval();
         applied_[std::size_t(i)] = updates_;
       }
