@@ -24,21 +24,30 @@ constexpr double kParallelWork = 4e6;
 // Small k × k matrices without heap use for the usual block heights (pose rows, outputs).
 using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, 8, 8>;
 
+// Lanes of the dot kernel: the widest vector the build targets (AVX-512: 8 doubles; 4
+// fill one AVX register, or two SSE or NEON ones).
+#ifdef __AVX512F__
+constexpr int kLanes = 8;
+#else
+constexpr int kLanes = 4;
+#endif
+
 // out(r, c) = u_r · v_c for `rows` vectors u_r (stride ldu) and NC vectors v_c (stride ldv)
-// of length n, four u_r at a time: 4 × NC accumulators of 4 lanes stay in registers, so
-// each loaded vector serves NC or 4 products (a general product would pack the operands
-// first and has kernels for far more than the k ≤ 7 columns here).
+// of length n, four u_r at a time: 4 × NC accumulators of kLanes lanes stay in registers,
+// so each loaded vector serves NC or 4 products (a general product would pack the
+// operands first and has kernels for far more than the k ≤ 7 columns here).
+
 template <int NC>
 void dot_columns(Eigen::Index rows, Eigen::Index n, const double* u, Eigen::Index ldu,
                  const double* v, Eigen::Index ldv, double* out, Eigen::Index ldo) {
-  using Lane = Eigen::Array4d;
-  const Eigen::Index n4 = n - n % 4;
+  using Lane = Eigen::Array<double, kLanes, 1>;
+  const Eigen::Index n4 = n - n % kLanes;
   Eigen::Index r = 0;
   for (; r + 4 <= rows; r += 4) {
     Lane acc[4][NC];
     for (auto& row : acc)
       for (Lane& a : row) a.setZero();
-    for (Eigen::Index j = 0; j < n4; j += 4) {
+    for (Eigen::Index j = 0; j < n4; j += kLanes) {
       Lane x[4];
       for (int q = 0; q < 4; ++q) x[q] = Eigen::Map<const Lane>(u + (r + q) * ldu + j);
       for (int c = 0; c < NC; ++c) {
@@ -56,7 +65,7 @@ void dot_columns(Eigen::Index rows, Eigen::Index n, const double* u, Eigen::Inde
   for (; r < rows; ++r)
     for (int c = 0; c < NC; ++c) {
       Lane acc = Lane::Zero();
-      for (Eigen::Index j = 0; j < n4; j += 4)
+      for (Eigen::Index j = 0; j < n4; j += kLanes)
         acc += Eigen::Map<const Lane>(u + r * ldu + j) * Eigen::Map<const Lane>(v + c * ldv + j);
       double sum = acc.sum();
       for (Eigen::Index j = n4; j < n; ++j) sum += u[r * ldu + j] * v[c * ldv + j];
