@@ -78,32 +78,14 @@ void dot_columns(Eigen::Index rows, Eigen::Index n, const double* u, Eigen::Inde
 // bits wherever and on whichever thread they are computed).
 void dot_products(Eigen::Index rows, Eigen::Index cols, Eigen::Index n, const double* u,
                   Eigen::Index ldu, const double* v, Eigen::Index ldv, double* out) {
+  using Kernel = void (*)(Eigen::Index, Eigen::Index, const double*, Eigen::Index, const double*,
+                          Eigen::Index, double*, Eigen::Index);
+  static constexpr Kernel kByColumns[] = {dot_columns<1>, dot_columns<2>, dot_columns<3>,
+                                          dot_columns<4>, dot_columns<5>, dot_columns<6>,
+                                          dot_columns<7>};
   for (Eigen::Index c = 0; c < cols; c += 7) {
-    const double* vc = v + c * ldv;
-    double* oc = out + c * rows;
-    switch (std::min<Eigen::Index>(7, cols - c)) {
-      case 7:
-        dot_columns<7>(rows, n, u, ldu, vc, ldv, oc, rows);
-        break;
-      case 6:
-        dot_columns<6>(rows, n, u, ldu, vc, ldv, oc, rows);
-        break;
-      case 5:
-        dot_columns<5>(rows, n, u, ldu, vc, ldv, oc, rows);
-        break;
-      case 4:
-        dot_columns<4>(rows, n, u, ldu, vc, ldv, oc, rows);
-        break;
-      case 3:
-        dot_columns<3>(rows, n, u, ldu, vc, ldv, oc, rows);
-        break;
-      case 2:
-        dot_columns<2>(rows, n, u, ldu, vc, ldv, oc, rows);
-        break;
-      default:
-        dot_columns<1>(rows, n, u, ldu, vc, ldv, oc, rows);
-        break;
-    }
+    const Eigen::Index nc = std::min<Eigen::Index>(7, cols - c);
+    kByColumns[nc - 1](rows, n, u, ldu, v + c * ldv, ldv, out + c * rows, rows);
   }
 }
 
