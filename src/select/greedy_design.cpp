@@ -36,7 +36,6 @@ constexpr int kLanes = 4;
 // of length n, four u_r at a time: 4 × NC accumulators of kLanes lanes stay in registers,
 // so each loaded vector serves NC or 4 products (a general product would pack the
 // operands first and has kernels for far more than the k ≤ 7 columns here).
-
 template <int NC>
 void dot_columns(Eigen::Index rows, Eigen::Index n, const double* u, Eigen::Index ldu,
                  const double* v, Eigen::Index ldv, double* out, Eigen::Index ldo) {
