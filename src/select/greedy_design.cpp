@@ -19,7 +19,7 @@ constexpr Eigen::Index kChunk = 512;
 // Lazy greedy: stale bounds recomputed together, enough to share among threads; a few
 // more recomputations per pick than one at a time would need.
 constexpr Eigen::Index kRefreshBatch = 32;
-constexpr double kParallelWork = 4e6;
+constexpr double kParallelWork = 4e6;  // multiply-adds of a batch worth two threads
 
 // Small k × k matrices without heap use for the usual block heights (pose rows, outputs).
 using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, 8, 8>;
@@ -214,12 +214,6 @@ void GreedyDesign::refresh_gains(Eigen::Index lo, Eigen::Index hi) {
       gains_[i] = gain_of(o_.criterion, G, G);
     }
   }
-}
-
-double GreedyDesign::refresh(Eigen::Index i) {
-  if (!lazy_) return gain_of_block(F_.block(i));
-  ++recomputed_;
-  return bring_up_to_date(i);
 }
 
 double GreedyDesign::bring_up_to_date(Eigen::Index i) {

@@ -31,9 +31,9 @@ struct GreedyDesignOptions {
   // candidate's last computed gain bounds its current one, and a pick recomputes only the
   // candidates whose bound is above the best current gain (Minoux). add() then updates A⁻¹
   // and keeps its rank-k term; a recomputation applies the terms since the candidate's
-  // last one (O(k² p) each) or, when more than p / k are due, forms Φ_i A⁻¹ Φ_iᵀ anew
-  // (O(k p²)). gains() holds the bounds, and remove() is not available (a removal raises
-  // gains): the exchange pass needs lazy = false.
+  // last one (O(k² p) each) or, when more than p / k are due or p is small, forms
+  // Φ_i A⁻¹ Φ_iᵀ anew (O(k p²)). gains() holds the bounds, and remove() is not available (a removal
+  // raises gains): the exchange pass needs lazy = false.
   bool lazy = false;
 };
 void validate(const GreedyDesignOptions& o);  // throws ConfigError naming the field
@@ -53,9 +53,8 @@ class GreedyDesign {
   // Every candidate's gain (measured or not: masking is the caller's); lazy: upper bounds.
   const Eigen::VectorXd& gains() const { return gains_; }
   bool lazy() const { return lazy_; }
-  // Candidate i's current gain (lazy: brought up to date and stored in gains()).
-  double refresh(Eigen::Index i);
-  // The same for several candidates at once, in parallel (lazy designs).
+  // Lazy designs: brings these candidates' gains in gains() up to date (in parallel when
+  // the work pays for threads).
   void refresh(const std::vector<Eigen::Index>& candidates);
   // How many gains the lazy greedy recomputed so far (what laziness saves: bench/).
   Eigen::Index recomputed() const { return recomputed_; }
