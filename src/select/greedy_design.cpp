@@ -20,6 +20,9 @@ constexpr Eigen::Index kChunk = 512;
 // more recomputations per pick than one at a time would need.
 constexpr Eigen::Index kRefreshBatch = 32;
 constexpr double kParallelWork = 4e6;  // multiply-adds of a batch worth two threads
+// Lazy greedy up to this dimension: recomputations through A⁻¹'s Cholesky factor, which
+// costs O(p³) per update (for p = 512 it would cost more than it saves).
+constexpr Eigen::Index kFactorMaxDim = 128;
 
 // Small k × k matrices without heap use for the usual block heights (pose rows, outputs).
 using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, 8, 8>;
@@ -27,34 +30,37 @@ using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMa
 // Lanes of the dot kernel: the widest vector the build targets (AVX-512: 8 doubles; 4
 // fill one AVX register, or two SSE or NEON ones).
 #ifdef __AVX512F__
-constexpr int kLanes = 8;
+constexpr int kLanes = 8, kRegisters = 32;
 #else
-constexpr int kLanes = 4;
+constexpr int kLanes = 4, kRegisters = 16;
 #endif
 
 // out(r, c) = u_r · v_c for `rows` vectors u_r (stride ldu) and NC vectors v_c (stride ldv)
-// of length n, four u_r at a time: 4 × NC accumulators of kLanes lanes stay in registers,
-// so each loaded vector serves NC or 4 products (a general product would pack the
+// of length n, four (or three) u_r at a time: their NC accumulators of kLanes lanes each stay in
+// registers, so each loaded vector serves NC or 4 products (a general product would pack the
 // operands first and has kernels for far more than the k ≤ 7 columns here).
 template <int NC>
 void dot_columns(Eigen::Index rows, Eigen::Index n, const double* u, Eigen::Index ldu,
                  const double* v, Eigen::Index ldv, double* out, Eigen::Index ldo) {
   using Lane = Eigen::Array<double, kLanes, 1>;
+  // Rows at a time: 4, or 3 where 4 × NC accumulators would not leave registers for the
+  // operands (the same sums in the same order either way).
+  constexpr int R = 4 * NC + 5 > kRegisters && 3 * NC + 4 <= kRegisters ? 3 : 4;
   const Eigen::Index n4 = n - n % kLanes;
   Eigen::Index r = 0;
-  for (; r + 4 <= rows; r += 4) {
-    Lane acc[4][NC];
+  for (; r + R <= rows; r += R) {
+    Lane acc[R][NC];
     for (auto& row : acc)
       for (Lane& a : row) a.setZero();
     for (Eigen::Index j = 0; j < n4; j += kLanes) {
-      Lane x[4];
-      for (int q = 0; q < 4; ++q) x[q] = Eigen::Map<const Lane>(u + (r + q) * ldu + j);
+      Lane x[R];
+      for (int q = 0; q < R; ++q) x[q] = Eigen::Map<const Lane>(u + (r + q) * ldu + j);
       for (int c = 0; c < NC; ++c) {
         const Lane y = Eigen::Map<const Lane>(v + c * ldv + j);
-        for (int q = 0; q < 4; ++q) acc[q][c] += x[q] * y;
+        for (int q = 0; q < R; ++q) acc[q][c] += x[q] * y;
       }
     }
-    for (int q = 0; q < 4; ++q)
+    for (int q = 0; q < R; ++q)
       for (int c = 0; c < NC; ++c) {
         double sum = acc[q][c].sum();
         for (Eigen::Index j = n4; j < n; ++j) sum += u[(r + q) * ldu + j] * v[c * ldv + j];
@@ -88,6 +94,56 @@ void dot_products(Eigen::Index rows, Eigen::Index cols, Eigen::Index n, const do
   }
 }
 
+// G (K × K, column-major) = X Xᵀ with X = Φ L, for a K × p block Φ (row-major) and the
+// lower-triangular factor L (p × pp row-major, zero above the diagonal and in the columns
+// past p; pp a multiple of kLanes). Column block c of X needs L's rows m ≥ c only, half
+// the work of Φ A⁻¹; each block's products are summed lane-wise, so X is never stored and
+// each of the K (K + 1) / 2 entries of G is reduced across lanes once.
+template <int K>
+void gram_of_lower_product(Eigen::Index p, Eigen::Index pp, const double* phi, const double* L,
+                           double* G) {
+  using Lane = Eigen::Array<double, kLanes, 1>;
+  Lane gram[K * (K + 1) / 2];  // the lower triangle, row by row
+  for (Lane& g : gram) g.setZero();
+  for (Eigen::Index c = 0; c < pp; c += kLanes) {
+    Lane x[K];
+    for (Lane& a : x) a.setZero();
+    for (Eigen::Index m = c; m < p; ++m) {
+      const Lane l = Eigen::Map<const Lane>(L + m * pp + c);
+      for (int r = 0; r < K; ++r) x[r] += phi[r * p + m] * l;
+    }
+    for (int r = 0, e = 0; r < K; ++r)
+      for (int s = 0; s <= r; ++s, ++e) gram[e] += x[r] * x[s];
+  }
+  for (int r = 0, e = 0; r < K; ++r)
+    for (int s = 0; s <= r; ++s, ++e) {
+      // Lane by lane: Eigen's AVX-512 reduction trips GCC 12's -Wuninitialized here.
+      double sum = 0;
+      for (int q = 0; q < kLanes; ++q) sum += gram[e][q];
+      G[r + s * K] = G[s + r * K] = sum;
+    }
+}
+
+// log det(I + G) for a K × K block G (column-major) by an LDLᵀ factorization in registers:
+// the product of the pivots, one logarithm (every pivot is ≥ 1 for G ⪰ 0).
+template <int K>
+double logdet_plus_identity(const double* g) {
+  double L[K][K], d[K];
+  double product = 1;
+  for (int j = 0; j < K; ++j) {
+    double pivot = 1.0 + g[j + j * K];
+    for (int q = 0; q < j; ++q) pivot -= L[j][q] * L[j][q] * d[q];
+    d[j] = pivot;
+    product *= pivot;
+    for (int i = j + 1; i < K; ++i) {
+      double v = g[i + j * K];
+      for (int q = 0; q < j; ++q) v -= L[i][q] * L[j][q] * d[q];
+      L[i][j] = v / pivot;
+    }
+  }
+  return std::log(product);
+}
+
 template <class Mat>
 double block_gain(DesignCriterion c, const Eigen::Ref<const Eigen::MatrixXd>& G,
                   const Eigen::Ref<const Eigen::MatrixXd>& H) {
@@ -107,6 +163,14 @@ double block_gain(DesignCriterion c, const Eigen::Ref<const Eigen::MatrixXd>& G,
 
 double gain_of(DesignCriterion c, const Eigen::Ref<const Eigen::MatrixXd>& G,
                const Eigen::Ref<const Eigen::MatrixXd>& H) {
+  if (c == DesignCriterion::MaxDet && G.outerStride() == G.rows()) {
+    using LogDet = double (*)(const double*);
+    static constexpr LogDet kByRows[] = {logdet_plus_identity<1>, logdet_plus_identity<2>,
+                                         logdet_plus_identity<3>, logdet_plus_identity<4>,
+                                         logdet_plus_identity<5>, logdet_plus_identity<6>,
+                                         logdet_plus_identity<7>, logdet_plus_identity<8>};
+    if (G.rows() <= 8) return kByRows[G.rows() - 1](G.data());
+  }
   return G.rows() <= 8 ? block_gain<Small>(c, G, H) : block_gain<Eigen::MatrixXd>(c, G, H);
 }
 
@@ -165,6 +229,7 @@ GreedyDesign::GreedyDesign(const GreedyDesignOptions& o, const BlockFeatures& f,
     R_ = es.eigenvectors() * es.eigenvalues().cwiseMax(0).cwiseSqrt().asDiagonal();
   }
   lazy_ = o.lazy && !bait;
+  factored_ = lazy_ && p_ <= kFactorMaxDim && k_ <= 8;
   gains_.resize(n_);
   G_.resize(k_, n_ * k_);
   if (lazy_) {
@@ -173,14 +238,20 @@ GreedyDesign::GreedyDesign(const GreedyDesignOptions& o, const BlockFeatures& f,
 #pragma omp parallel for num_threads(o.threads) schedule(static) if (o.threads > 1)
     for (Eigen::Index c = 0; c < chunks; ++c) {
       const Eigen::Index lo = c * kChunk, hi = std::min(n_, lo + kChunk);
-      const auto PhiT = f.Phi.middleRows(lo * k_, (hi - lo) * k_).transpose();
-      // Without measurements A⁻¹ = I/λ, and no p × p product.
-      const Eigen::MatrixXd T =
-          measured.rows() ? Eigen::MatrixXd(P_ * PhiT) : Eigen::MatrixXd(PhiT / lambda_);
+      // T = A⁻¹ Φᵀ for the chunk, in a buffer each thread keeps: a fresh one per chunk
+      // would be fresh pages, and first touching memory is slow (for grad features 40
+      // chunks of 15 MB). Without measurements A⁻¹ = I/λ: no p × p product, and T only
+      // block by block.
+      thread_local Eigen::MatrixXd T;
+      if (measured.rows()) T.noalias() = P_ * f.Phi.middleRows(lo * k_, (hi - lo) * k_).transpose();
       for (Eigen::Index i = lo; i < hi; ++i) {
         auto G = G_.middleCols(i * k_, k_);
-        dot_products(k_, k_, p_, T.col((i - lo) * k_).data(), p_, f.Phi.row(i * k_).data(), p_,
-                     G.data());
+        const double* Ti = T.data() + (i - lo) * k_ * p_;
+        if (!measured.rows()) {
+          T = f.block(i).transpose() / lambda_;
+          Ti = T.data();
+        }
+        dot_products(k_, k_, p_, Ti, p_, f.Phi.row(i * k_).data(), p_, G.data());
       }
       refresh_gains(lo, hi);
     }
@@ -223,7 +294,15 @@ double GreedyDesign::bring_up_to_date(Eigen::Index i) {
     const double* PhiT = F_.Phi.row(i * k_).data();  // Φ_i's rows, one run of memory
     // Scratch for either way, reused: no allocation per candidate (at most p × k).
     thread_local std::vector<double> buffer;
-    if (due * k_ <= p_) {
+    if (factored_ && 2 * due * k_ > p_) {
+      // Φ_i A⁻¹ Φ_iᵀ = X Xᵀ with X = Φ_i L, A⁻¹ = L Lᵀ.
+      using Kernel = void (*)(Eigen::Index, Eigen::Index, const double*, const double*, double*);
+      static constexpr Kernel kByRows[] = {gram_of_lower_product<1>, gram_of_lower_product<2>,
+                                           gram_of_lower_product<3>, gram_of_lower_product<4>,
+                                           gram_of_lower_product<5>, gram_of_lower_product<6>,
+                                           gram_of_lower_product<7>, gram_of_lower_product<8>};
+      kByRows[k_ - 1](p_, factor_.cols(), PhiT, factor_.data(), G.data());
+    } else if (due * k_ <= p_) {
       // Φ_i A_t⁻¹ Φ_iᵀ = Φ_i A_{t-1}⁻¹ Φ_iᵀ − (Φ_i U_t) M_t (Φ_i U_t)ᵀ for each update due.
       // Products with the k-row block on the right: k is too few rows for the kernels.
       buffer.resize(std::size_t(due * k_ * k_));
@@ -256,7 +335,22 @@ void GreedyDesign::refresh(const std::vector<Eigen::Index>& candidates) {
   if (!lazy_) throw ConfigError("GreedyDesign: refreshing a batch needs a lazy design");
   const auto m = std::int64_t(candidates.size());
   recomputed_ += m;
+  if (factored_ && factored_at_ != updates_) {
+    // A⁻¹ = L Lᵀ once per update (O(p³), small p only), for the anew recomputations.
+    const Eigen::LLT<Eigen::MatrixXd> llt(P_);
+    const Eigen::Index pp = (p_ + kLanes - 1) / kLanes * kLanes;
+    factor_.setZero(p_, pp);
+    factor_.leftCols(p_) = llt.matrixL();
+    factored_at_ = updates_;
+    // A⁻¹ is positive definite (the ridge keeps it so); if rounding says otherwise, the
+    // products through A⁻¹ itself from here on.
+    if (llt.info() != Eigen::Success) factored_ = false;
+  }
   // By size alone, never by thread count, so the bits are the same for any threads.
+  if (factored_ && double(m * k_) * double(p_ * p_) <= kParallelWork) {
+    for (Eigen::Index i : candidates) bring_up_to_date(i);
+    return;
+  }
   if (double(m * k_) * double(p_ * p_) <= kParallelWork) {
     // Little arithmetic: no threads (a fork and join costs microseconds, and much more on
     // a loaded machine), and one product for every stale block (a product per block would

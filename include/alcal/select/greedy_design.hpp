@@ -93,6 +93,11 @@ class GreedyDesign {
   Eigen::MatrixXd M_history_;
   Eigen::Index updates_ = 0;
   std::vector<Eigen::Index> applied_;
+  // lazy, small p: the Cholesky factor L of A⁻¹ (row-major, columns padded with zeros to
+  // the kernel's vector width), for recomputations at half the cost of Φ_i A⁻¹ Φ_iᵀ.
+  bool factored_ = false;
+  Eigen::Index factored_at_ = -1;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> factor_;
   Eigen::Index recomputed_ = 0;
 };
 
