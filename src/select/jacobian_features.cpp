@@ -68,6 +68,7 @@ BlockFeatures JacobianFeatures::features(const Eigen::MatrixXd& Q, int threads) 
   BlockFeatures f;
   f.rows_per_candidate = 6;
   f.Phi.resize(6 * Q.cols(), B_.cols());
+  (void)threads;  // unused without OpenMP
 #pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
   for (Eigen::Index n = 0; n < Q.cols(); ++n) f.block(n) = block(Q.col(n).data());
   return f;
@@ -91,6 +92,7 @@ LinearizedError predicted_position_error(const JacobianFeatures& jf, const Eigen
   Rng rng(20240611);
   for (Eigen::Index i = 0; i < Z.size(); ++i) Z.data()[i] = rng.normal();
   Eigen::VectorXd mean_norm(Qt.cols()), trace(Qt.cols());
+  (void)threads;  // unused without OpenMP
 #pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
   for (Eigen::Index t = 0; t < Qt.cols(); ++t) {
     const Eigen::MatrixXd Jp = jf.position_rows(Qt.col(t).data());  // 3 × r

@@ -144,6 +144,7 @@ BlockFeatures GradientSketch::features(const Model& m, const Eigen::MatrixXd& Q,
   f.rows_per_candidate = k;
   f.Phi.resize(n * k, p_);
   const Eigen::Index chunks = (n + kChunk - 1) / kChunk;
+  (void)threads;  // unused without OpenMP
 #pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
   for (Eigen::Index c = 0; c < chunks; ++c) {
     const Eigen::Index lo = c * kChunk, hi = std::min(n, lo + kChunk);
@@ -191,6 +192,7 @@ BlockFeatures last_layer_features(const Model& m, const Eigen::MatrixXd& Q, int 
   f.rows_per_candidate = 1;
   f.Phi.resize(n, h + 1);
   const Eigen::Index chunks = (n + kChunk - 1) / kChunk;
+  (void)threads;  // unused without OpenMP
 #pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
   for (Eigen::Index c = 0; c < chunks; ++c) {
     const Eigen::Index lo = c * kChunk, hi = std::min(n, lo + kChunk);
