@@ -4,6 +4,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <vector>
@@ -454,9 +455,12 @@ std::vector<Eigen::Index> greedy_picks(GreedyDesign& design, std::vector<std::ui
       throw ConfigError("greedy_picks: a lazy design has no movement penalty (lazy = false)");
     // A max-heap of (bound, index), ties to the lower index; `fresh` marks the bounds
     // computed at the current pick, which are exact.
-    struct Entry {
+    if (n > std::numeric_limits<std::int32_t>::max() ||
+        picks > std::numeric_limits<std::int32_t>::max())
+      throw ConfigError("greedy_picks: a lazy design takes fewer than 2^31 candidates and picks");
+    struct Entry {  // 16 bytes: the heap of a pool of 20 000 stays in cache
       double bound;
-      Eigen::Index i, fresh;
+      std::int32_t i, fresh;
     };
     auto below = [](const Entry& a, const Entry& b) {
       return a.bound < b.bound || (a.bound == b.bound && a.i > b.i);
@@ -464,7 +468,7 @@ std::vector<Eigen::Index> greedy_picks(GreedyDesign& design, std::vector<std::ui
     std::vector<Entry> heap;
     std::vector<Eigen::Index> batch;
     for (Eigen::Index i = 0; i < n; ++i)
-      if (!taken[std::size_t(i)]) heap.push_back({design.gains()[i], i, -1});
+      if (!taken[std::size_t(i)]) heap.push_back({design.gains()[i], std::int32_t(i), -1});
     std::make_heap(heap.begin(), heap.end(), below);
     for (Eigen::Index t = 0; t < picks; ++t) {
       if (heap.empty())
@@ -481,7 +485,7 @@ std::vector<Eigen::Index> greedy_picks(GreedyDesign& design, std::vector<std::ui
         }
         design.refresh(batch);
         for (Eigen::Index i : batch) {
-          heap.push_back({design.gains()[i], i, t});
+          heap.push_back({design.gains()[i], std::int32_t(i), std::int32_t(t)});
           std::push_heap(heap.begin(), heap.end(), below);
         }
       }
