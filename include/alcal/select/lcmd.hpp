@@ -45,7 +45,7 @@ class Lcmd {
 
  private:
   const BlockFeatures& F_;
-  int threads_;
+  [[maybe_unused]] int threads_;  // read by the OpenMP loop only
   Eigen::Index k_, n_, p_;
   std::vector<BlockFeatures::Matrix> centres_;  // k × p each
   Eigen::VectorXd d_;
