@@ -348,17 +348,15 @@ void GreedyDesign::refresh(const std::vector<Eigen::Index>& candidates) {
     if (llt.info() != Eigen::Success) factored_ = false;
   }
   // By size alone, never by thread count, so the bits are the same for any threads.
-  if (factored_ && double(m * k_) * double(p_ * p_) <= kParallelWork) {
-    for (Eigen::Index i : candidates) bring_up_to_date(i);
-    return;
-  }
   if (double(m * k_) * double(p_ * p_) <= kParallelWork) {
     // Little arithmetic: no threads (a fork and join costs microseconds, and much more on
-    // a loaded machine), and one product for every stale block (a product per block would
-    // spend its time packing A⁻¹, and the deferred terms theirs on small temporaries).
+    // a loaded machine). Without the factor, one product for every stale block (a product
+    // per block would spend its time packing A⁻¹, and the deferred terms theirs on small
+    // temporaries); with it, each block through L on its own.
     std::vector<Eigen::Index> anew;
-    for (Eigen::Index i : candidates)
-      if (applied_[std::size_t(i)] < updates_) anew.push_back(i);
+    if (!factored_)
+      for (Eigen::Index i : candidates)
+        if (applied_[std::size_t(i)] < updates_) anew.push_back(i);
     if (!anew.empty()) {
       const auto cols = Eigen::Index(anew.size()) * k_;
       Eigen::MatrixXd stacked(p_, cols);  // [Φ_iᵀ ...]
