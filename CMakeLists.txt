@@ -62,7 +62,8 @@ alcal_area(nn DEPS core FMA)
 alcal_area(opt DEPS core EXCLUDE nlopt_direct.cpp)
 alcal_area(model DEPS nn data kinematics)
 alcal_area(select DEPS model opt)
-alcal_area(calib DEPS select)
+alcal_area(measure DEPS kinematics)
+alcal_area(calib DEPS select measure)
 alcal_area(export DEPS model)
 
 # --- io: files (CSV, robot TOML and URDF, experiment grids), atomic writes.

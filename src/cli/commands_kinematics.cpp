@@ -14,6 +14,7 @@
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/kinematics/true_robot.hpp"
 #include "cli_common.hpp"
+#include "measurement_commands.hpp"
 
 namespace alcal::cli {
 
@@ -52,6 +53,7 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
       std::uint64_t seed = 1;
       bool label = false, noise_free = false;
       MeasurementNoise noise;
+      std::string cell;
     };
     auto o = std::make_shared<Opts>();
     add_robot_option(c, o->robot);
@@ -84,42 +86,51 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
     c->add_flag(
         "--noise-free", o->noise_free,
         "with --scenario: the exact poses of its true robot, without its noise (a test set)");
+    c->add_option("--cell", o->cell,
+                  "with --label: write what this cell's sensor measures (a measurement CSV of its "
+                  "targets in the sensor frame, the noise per target) instead of poses")
+        ->check(CLI::ExistingFile);
     c->add_option("--out", o->out, "output CSV")->required();
-    out.push_back({c, [=] {
-                     if (o->n == 0 && o->in.empty()) throw ConfigError("--n or --in is required");
-                     if (o->noise_free && o->scenario.empty())
-                       throw ConfigError("--noise-free needs --scenario");
-                     std::optional<Scenario> scenario;
-                     if (!o->scenario.empty()) scenario = load_scenario(o->scenario);
-                     const DhChain chain =
-                         scenario ? scenario->nominal : load_robot_or_default(o->robot);
-                     Rng rng(o->seed);
-                     Dataset d;
-                     d.Q = o->in.empty() ? sample_configurations(chain, o->n, rng)
-                                         : read_dataset(o->in, chain).Q;
-                     if (o->label) {
-                       const TrueRobot truth =
-                           scenario ? scenario->true_robot()
-                           : o->true_robot.empty()
-                               ? TrueRobot(chain)
-                               : TrueRobot(load_robot_file(o->true_robot, o->robot).chain);
-                       if (truth.chain().dof() != chain.dof())
-                         throw ConfigError("--true-robot " + o->true_robot + " has " +
-                                           std::to_string(truth.chain().dof()) +
-                                           " joints, --robot has " + std::to_string(chain.dof()));
-                       const MeasurementNoise noise = o->noise_free ? MeasurementNoise{}
-                                                      : scenario    ? scenario->noise
-                                                                    : o->noise;
-                       Rng noise_rng = rng.fork(1);
-                       d.Y = measure_batch(truth, d.Q, noise, noise_rng);
-                     } else if (!o->true_robot.empty() || !o->scenario.empty() ||
-                                o->noise.position_mm > 0 || o->noise.rotation_deg > 0) {
-                       throw ConfigError(
-                           "--true-robot, --scenario, --noise-pos and --noise-rot need --label");
-                     }
-                     write_dataset(o->out, d);
-                     return 0;
-                   }});
+    out.push_back(
+        {c, [=] {
+           if (o->n == 0 && o->in.empty()) throw ConfigError("--n or --in is required");
+           if (!o->cell.empty() && !o->label) throw ConfigError("--cell needs --label");
+           if (o->noise_free && o->scenario.empty())
+             throw ConfigError("--noise-free needs --scenario");
+           std::optional<Scenario> scenario;
+           if (!o->scenario.empty()) scenario = load_scenario(o->scenario);
+           const DhChain chain = scenario ? scenario->nominal : load_robot_or_default(o->robot);
+           Rng rng(o->seed);
+           Dataset d;
+           d.Q = o->in.empty() ? sample_configurations(chain, o->n, rng)
+                               : read_dataset(o->in, chain).Q;
+           if (o->label) {
+             const TrueRobot truth =
+                 scenario ? scenario->true_robot()
+                 : o->true_robot.empty()
+                     ? TrueRobot(chain)
+                     : TrueRobot(load_robot_file(o->true_robot, o->robot).chain);
+             if (truth.chain().dof() != chain.dof())
+               throw ConfigError("--true-robot " + o->true_robot + " has " +
+                                 std::to_string(truth.chain().dof()) + " joints, --robot has " +
+                                 std::to_string(chain.dof()));
+             const MeasurementNoise noise = o->noise_free ? MeasurementNoise{}
+                                            : scenario    ? scenario->noise
+                                                          : o->noise;
+             Rng noise_rng = rng.fork(1);
+             if (!o->cell.empty()) {
+               write_output(o->out, simulate_measurements(truth, d.Q, o->cell, noise, noise_rng));
+               return 0;
+             }
+             d.Y = measure_batch(truth, d.Q, noise, noise_rng);
+           } else if (!o->true_robot.empty() || !o->scenario.empty() || o->noise.position_mm > 0 ||
+                      o->noise.rotation_deg > 0) {
+             throw ConfigError(
+                 "--true-robot, --scenario, --noise-pos and --noise-rot need --label");
+           }
+           write_dataset(o->out, d);
+           return 0;
+         }});
   }
   {
     auto* c = app.add_subcommand("perturb",
@@ -156,18 +167,23 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
   {
     auto* c = app.add_subcommand(
         "identify",
-        "Classical calibration: identify DH parameters from measured poses (Levenberg-Marquardt)");
+        "Classical calibration: identify the kinematic parameters (and the sensor frame and "
+        "target offsets) from measured poses or sensor-frame measurements (Levenberg-Marquardt)");
     struct Opts {
       RobotOption robot;
       std::string labeled, out;
       bool active_only = false;
       IdentificationOptions id{.include_fixed_links = true};
+      IdentifyMeasurementOptions measured;
     };
     auto o = std::make_shared<Opts>();
     add_robot_option(c, o->robot, "nominal robot description (the starting point)");
-    c->add_option("--labeled", o->labeled, "measured poses CSV (q0..q6, x,y,z,qw,qx,qy,qz)")
-        ->required()
-        ->check(CLI::ExistingFile);
+    auto* labeled =
+        c->add_option("--labeled", o->labeled,
+                      "measured poses CSV in the base frame (q0..q6, x,y,z,qw,qx,qy,qz)")
+            ->check(CLI::ExistingFile);
+    add_identify_measurement_options(c, o->measured);
+    labeled->excludes("--measurements");
     c->add_flag("--active-only", o->active_only,
                 "identify the active links only (default: the fixed links too)");
     c->add_option("--orientation-weight", o->id.orientation_weight,
@@ -175,10 +191,16 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
     c->add_option("--out", o->out,
-                  "identified robot: a .urdf (--robot's URDF, joint origins rewritten) or TOML")
-        ->required();
+                  "identified robot: a .urdf (--robot's URDF, joint origins rewritten) or TOML; "
+                  "with --measurements its stem names <stem>.observability.json");
     out.push_back(
         {c, [=] {
+           if (!o->measured.in.measurements.empty()) {
+             o->measured.id.include_fixed_links = !o->active_only;
+             return identify_measurements(o->robot, o->measured, o->out);
+           }
+           if (o->labeled.empty()) throw ConfigError("--labeled or --measurements is required");
+           if (o->out.empty()) throw ConfigError("--out is required");
            const RobotSource robot = load_robot_file(o->robot.path, o->robot);
            const DhChain& nominal = robot.chain;
            const Dataset d = read_dataset(o->labeled, nominal, {.require_labels = true});

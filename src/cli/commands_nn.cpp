@@ -9,6 +9,7 @@
 #include "alcal/io/robot_file.hpp"
 #include "alcal/model/model.hpp"
 #include "cli_common.hpp"
+#include "measurement_commands.hpp"
 
 namespace alcal::cli {
 
@@ -143,10 +144,13 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
   }
   {
     auto* c = app.add_subcommand(
-        "eval", "Errors of a model, or of a robot description's kinematics, on a labeled test set");
+        "eval",
+        "Errors of a model, or of a robot description's kinematics, on a labeled test set or on "
+        "sensor-frame measurements through a cell");
     struct Opts {
-      std::string model, test;
+      std::string model, test, out;
       RobotOption robot;
+      MeasurementOptions measured;
     };
     auto o = std::make_shared<Opts>();
     add_robot_option(c, o->robot,
@@ -155,8 +159,18 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
     c->add_option("--model", o->model,
                   "model file (.alm); omitted: the forward kinematics of --robot")
         ->check(CLI::ExistingFile);
-    c->add_option("--test", o->test, "labeled test set CSV")->required()->check(CLI::ExistingFile);
+    auto* test = c->add_option("--test", o->test, "labeled test set CSV")->check(CLI::ExistingFile);
+    add_measurement_options(c, o->measured,
+                            "with --measurements: the cell (e.g. from identify --cell-out)");
+    test->excludes("--measurements");
+    c->add_option("--out", o->out,
+                  "with --measurements: per-target errors CSV "
+                  "(target,n,mean_mm,rms_mm,p95_mm,max_mm,mean_deg,p95_deg,max_deg)");
     out.push_back({c, [=] {
+                     if (!o->measured.measurements.empty())
+                       return eval_measurements(o->robot, o->measured, o->model, o->out);
+                     if (o->test.empty()) throw ConfigError("--test or --measurements is required");
+                     if (!o->out.empty()) throw ConfigError("--out needs --measurements");
                      const DhChain robot = load_robot_or_default(o->robot);
                      const Dataset d = read_dataset(o->test, robot, {.require_labels = true});
                      const Eigen::MatrixXd predicted =

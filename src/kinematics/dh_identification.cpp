@@ -100,6 +100,48 @@ DhChain with_parameters(const DhChain& base, const DhChain& current,
   return DhChain(std::move(links), base.base(), base.name());
 }
 
+}  // namespace
+
+DhChain with_parameter_step(const DhChain& nominal, const DhChain& current,
+                            const std::vector<DhParameter>& params, const Eigen::VectorXd& total,
+                            const Eigen::VectorXd& step) {
+  return with_parameters(nominal, current, params, total, step);
+}
+
+void point_jacobian(const DhChain& chain, const FkWorkspace& ws, const Eigen::Vector3d& point,
+                    const std::vector<DhParameter>& params, Eigen::Ref<Eigen::MatrixXd> J) {
+  // pose_jacobian's columns about `point`; kept apart so that pose_jacobian's rounding (and
+  // every identification's output bytes) stays as it was.
+  J.setZero();
+  for (std::size_t c = 0; c < params.size(); ++c) {
+    const int i = params[c].link;
+    const DhLink& l = chain.links()[std::size_t(i)];
+    const int kind = params[c].kind;
+    Eigen::Vector3d w, at;
+    bool translation;
+    if (l.shape == LinkShape::Origin) {
+      const Pose A = ws.frames[std::size_t(i)].compose(l.origin);
+      w = kind == 3 ? Eigen::Vector3d(A.R * l.axis)
+                    : Eigen::Vector3d(A.R.col((kind - kOriginTranslationX) % 3));
+      at = A.t;
+      translation =
+          (kind == 3 && l.prismatic) || (kind >= kOriginTranslationX && kind < kOriginRotationX);
+    } else {
+      const Pose& before = ws.frames[std::size_t(i)];
+      const Pose& after = ws.frames[std::size_t(i) + 1];
+      w = kind == 0 || kind == 2 ? after.R.col(0) : before.R.col(2);
+      at = kind == 2 ? after.t : before.t;
+      translation = kind < 2;
+    }
+    if (translation)
+      J.col(Eigen::Index(c)).head<3>() = w;
+    else
+      J.col(Eigen::Index(c)) << w.cross(point - at), w;
+  }
+}
+
+namespace {
+
 // Rotation vector of R (log map), accurate for small angles.
 Eigen::Vector3d rotation_log(const Eigen::Matrix3d& R) {
   const Eigen::AngleAxisd aa(R);

@@ -47,6 +47,17 @@ std::vector<DhParameter> identified_parameters(const DhChain& chain,
 // [rad] rows 3–5, world frame) with respect to `params` (a, d [mm]; alpha, offset [rad]).
 Eigen::MatrixXd pose_jacobian(const DhChain& chain, const double* q,
                               const std::vector<DhParameter>& params);
+// The same for a point rigidly attached to the end frame, at `point` (world frame), from
+// frames that forward_frames filled (rows 3–5 are the frame's rotation as above).
+void point_jacobian(const DhChain& chain, const FkWorkspace& ws, const Eigen::Vector3d& point,
+                    const std::vector<DhParameter>& params, Eigen::Ref<Eigen::MatrixXd> J);
+
+// `nominal` with the parameters moved: DH parameters and joint offsets to nominal +
+// total, origin parameters (a local change) composed onto `current`'s origins with `step`
+// (total = the sum of the accepted steps + step).
+DhChain with_parameter_step(const DhChain& nominal, const DhChain& current,
+                            const std::vector<DhParameter>& params, const Eigen::VectorXd& total,
+                            const Eigen::VectorXd& step);
 
 // Identifies from measured poses Y (7 × N: x,y,z,qw,qx,qy,qz) at configurations Q
 // (dof × N [rad]), starting from `nominal`.

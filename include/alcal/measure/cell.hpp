@@ -1,0 +1,72 @@
+#pragma once
+// The cell: what lies outside the arm. Each sensor station's frame T_base_sensor (maps
+// sensor coordinates into the robot's base frame, p_base = R·p_sensor + t) and each
+// target's offset on its link (the tip, or the base for a reflector watching the
+// tracker's drift). Each block is known, unknown (identified with the arm) or a prior
+// (a value with a standard deviation).
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "alcal/kinematics/pose.hpp"
+#include "alcal/measure/measurement.hpp"
+
+namespace alcal {
+
+enum class BlockState : std::uint8_t { Known, Unknown, Prior };
+const char* block_state_name(BlockState state);
+
+// What identification made of a block, for the cell it writes back.
+enum class BlockOutcome : std::uint8_t { Given, Identified, Unidentifiable };
+
+struct SensorStation {
+  int station = 0;
+  Pose base_from_sensor;
+  BlockState state = BlockState::Unknown;
+  double sigma_mm = 0, sigma_deg = 0;  // of a prior
+  // After identification: the standard deviations of the translation [mm] and of the
+  // rotation about the base axes [deg].
+  BlockOutcome outcome = BlockOutcome::Given;
+  Eigen::Vector3d std_mm = Eigen::Vector3d::Zero(), std_deg = Eigen::Vector3d::Zero();
+};
+
+enum class TargetLink : std::uint8_t { Tip, Base };
+
+struct Target {
+  int id = 0;
+  TargetKind kind = TargetKind::Point;
+  TargetLink link = TargetLink::Tip;
+  Pose offset;  // in the link's frame; a point target uses the translation only
+  BlockState state = BlockState::Unknown;
+  double sigma_mm = 0, sigma_deg = 0;  // of a prior
+  BlockOutcome outcome = BlockOutcome::Given;
+  Eigen::Vector3d std_mm = Eigen::Vector3d::Zero(), std_deg = Eigen::Vector3d::Zero();
+};
+
+struct Cell {
+  std::vector<SensorStation> stations;
+  std::vector<Target> targets;
+
+  const SensorStation* station(int id) const;
+  const Target* target(int id) const;
+  SensorStation* station(int id);
+  Target* target(int id);
+};
+
+// The cell a measurement set needs when the user gives none: every station and target
+// it uses unknown, at the identity and the tip's origin.
+Cell unknown_cell(const MeasurementSet& m);
+
+// `cell` with a block added, unknown, for every station and target of `m` it lacks.
+// Throws ConfigError naming `cell_source` for a target whose kind is not the file's.
+Cell complete_cell(Cell cell, const MeasurementSet& m, const std::string& cell_source);
+
+// The base-frame position (and rotation) where `cell` says target row r of `m` is
+// measured: the station's frame applied to the observation.
+Pose measured_in_base(const Cell& cell, const MeasurementSet& m, Eigen::Index r);
+
+// Where the model puts target `t` in the base frame when its link's frame is `tip`
+// (ignored for a target on the base).
+Pose predicted_in_base(const Target& t, const Pose& tip);
+
+}  // namespace alcal

@@ -1,0 +1,237 @@
+#include "measurement_commands.hpp"
+
+#include <fmt/core.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "alcal/core/atomic_file.hpp"
+#include "alcal/core/error.hpp"
+#include "alcal/core/rng.hpp"
+#include "alcal/io/identification_report.hpp"
+#include "alcal/io/measurement_csv.hpp"
+#include "alcal/io/sensor_cell_file.hpp"
+#include "alcal/measure/simulated_cell.hpp"
+#include "alcal/model/model.hpp"
+#include "alcal/version.hpp"
+
+namespace alcal::cli {
+
+namespace {
+
+// Per chain link the name reports use: the URDF joint (or "tool"), else "link<i>".
+std::vector<std::string> link_names(const RobotSource& robot) {
+  std::vector<std::string> names;
+  for (int i = 0; i < robot.chain.num_links(); ++i) {
+    std::string name = "link" + std::to_string(i);
+    if (robot.urdf && std::size_t(i) < robot.urdf->joints.size() &&
+        !robot.urdf->joints[std::size_t(i)].empty())
+      name = robot.chain.links()[std::size_t(i)].fixed ? "tool"
+                                                       : robot.urdf->joints[std::size_t(i)].back();
+    names.push_back(name);
+  }
+  return names;
+}
+
+std::vector<std::string> joint_names(const RobotSource& robot) {
+  const auto names = link_names(robot);
+  std::vector<std::string> joints;
+  if (!robot.urdf) return joints;
+  for (int j = 0; j < robot.chain.dof(); ++j)
+    joints.push_back(names[std::size_t(robot.chain.active_link(j))]);
+  return joints;
+}
+
+MeasurementFile read_measurement_option(const MeasurementOptions& o, const RobotSource& robot) {
+  double scale = 1;
+  try {
+    scale = length_unit_scale(o.length_unit);
+  } catch (const ConfigError& e) {
+    throw ConfigError(std::string("--length-unit: ") + e.what());
+  }
+  MeasurementFile f = read_measurements(
+      o.measurements,
+      {.dof = robot.chain.dof(), .joint_names = joint_names(robot), .length_scale = scale});
+  for (const std::string& c : f.unused_columns)
+    fmt::print(stderr, "{}: column '{}' is not read\n", o.measurements, c);
+  return f;
+}
+
+std::string stem_path(const std::string& path) {
+  const std::filesystem::path p(path);
+  return (p.parent_path() / p.stem()).string();
+}
+
+void print_report(const CellIdentificationResult& r, const MeasurementSet& m,
+                  const CellIdentificationOptions& o) {
+  const Observability& ob = r.observability;
+  for (int j : r.still_joints)
+    fmt::print(
+        "joint {} ({}) never moves (range {:.4f} deg < {} deg): its zero is held at nominal\n", j,
+        o.link_names.empty() ? "q" + std::to_string(j)
+                             : o.link_names[std::size_t(r.chain.active_link(j))],
+        (m.Q.row(j).maxCoeff() - m.Q.row(j).minCoeff()) * 180 / 3.14159265358979323846,
+        o.still_joint_deg);
+  std::vector<std::string> held;
+  for (const ParameterReport& p : r.parameters)
+    if (p.role == ParameterRole::HeldGauge) held.push_back(p.name);
+  if (!held.empty()) {
+    std::string list;
+    for (const auto& h : held) list += (list.empty() ? "" : ", ") + h;
+    fmt::print("held at nominal by the gauge (the cell's frames take them): {}\n", list);
+  }
+  fmt::print(
+      "observability: rank {} of {} estimated parameters, scaled condition number {:.4g}, "
+      "O1 {:.4g}\n",
+      ob.rank, ob.parameters, ob.condition, ob.o1);
+  for (std::size_t d = 0; d < ob.unidentifiable.size(); ++d) {
+    std::string terms;
+    for (const auto& [name, w] : ob.unidentifiable[d])
+      terms += fmt::format("{}{:+.2f} {}", terms.empty() ? "" : " ", w, name);
+    fmt::print("  unidentifiable direction {}: {}\n", d + 1, terms.empty() ? "(spread)" : terms);
+  }
+  if (!r.rejected.empty()) {
+    fmt::print("rejected {} rows beyond {} sigma:\n", r.rejected.size(), o.reject_sigma);
+    for (const RejectedRow& row : r.rejected)
+      fmt::print("  {}: {:.3f} mm{} ({:.1f} sigma)\n", m.where(row.row), row.residual_mm,
+                 m.kind == TargetKind::Pose ? fmt::format(", {:.3f} deg", row.residual_deg) : "",
+                 row.sigmas);
+  }
+  for (const std::string& w : r.warnings) fmt::print(stderr, "warning: {}\n", w);
+}
+
+}  // namespace
+
+void add_measurement_options(CLI::App* c, MeasurementOptions& o, const char* cell_help) {
+  c->add_option("--measurements", o.measurements,
+                "measurement CSV: q0..q{n-1},target,x,y,z[,qw,qx,qy,qz] in the sensor's frame "
+                "(docs/file-formats.md)")
+      ->check(CLI::ExistingFile);
+  c->add_option("--cell", o.cell, cell_help)->check(CLI::ExistingFile);
+  c->add_option("--length-unit", o.length_unit, "length unit of the measurement CSV: mm, m or in")
+      ->capture_default_str();
+}
+
+void add_identify_measurement_options(CLI::App* c, IdentifyMeasurementOptions& o) {
+  add_measurement_options(
+      c, o.in,
+      "cell file (TOML: sensor frame, targets, each known, unknown or prior); omitted: the "
+      "sensor frame and every target offset unknown");
+  c->add_option(
+      "--cell-out", o.cell_out,
+      "with --measurements: the identified cell (TOML), written with standard deviations");
+  c->add_flag("--hold-kinematics", o.id.hold_kinematics,
+              "with --measurements: fit the cell only, the arm at nominal (the error before "
+              "calibration, or registering another tracker station)");
+  c->add_option("--reject-sigma", o.id.reject_sigma,
+                "with --measurements: drop rows whose residual exceeds this many sigma after the "
+                "fit (0 keeps every row)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  c->add_option("--loss", o.loss, "with --measurements: huber | cauchy | none (robust weights)")
+      ->check(CLI::IsMember({"huber", "cauchy", "none"}))
+      ->capture_default_str();
+}
+
+int identify_measurements(const RobotOption& robot_option, const IdentifyMeasurementOptions& o,
+                          const std::string& out) {
+  if (o.cell_out.empty()) throw ConfigError("--measurements needs --cell-out");
+  if (out.empty() && !o.id.hold_kinematics) throw ConfigError("--out is required");
+  const RobotSource robot = load_robot_file(robot_option.path, robot_option);
+  const MeasurementFile f = read_measurement_option(o.in, robot);
+  const MeasurementSet& m = f.set;
+  Cell cell;
+  if (!o.in.cell.empty()) cell = load_sensor_cell(o.in.cell);
+  cell = complete_cell(cell, m, o.in.cell.empty() ? "the cell" : o.in.cell);
+  CellIdentificationOptions id = o.id;
+  id.loss = o.loss == "cauchy" ? RobustLoss::Cauchy
+            : o.loss == "none" ? RobustLoss::None
+                               : RobustLoss::Huber;
+  id.link_names = link_names(robot);
+  if (id.reject_sigma > 0 && id.reject_sigma < 1)
+    throw ConfigError("--reject-sigma must be 0 or >= 1");
+  const CellIdentificationResult r = identify_with_cell(robot.chain, m, cell, id);
+  const auto configs = configuration_ids(m).size();
+  fmt::print("{} {} from {} configurations ({} {} rows) in {} iterations\n",
+             o.id.hold_kinematics ? "fitted the cell of the nominal arm"
+                                  : "identified the arm and the cell",
+             o.id.hold_kinematics ? "" : fmt::format("({} parameters)", r.observability.parameters),
+             configs, m.size(), target_kind_name(m.kind), r.iterations);
+  print_report(r, m, id);
+  fmt::print(
+      "registration of the nominal arm: {:.3f} mm median distance; after the fit: rms "
+      "{:.4f} mm{} over {} kept rows (residual scale {:.4f} mm per axis)\n",
+      r.registration.median_mm, r.rms_mm,
+      m.kind == TargetKind::Pose ? fmt::format(" / {:.4f} deg", r.rms_deg) : "",
+      r.observability.measurements, r.residual_scale_mm);
+  const std::string header = fmt::format(
+      "identified by alcal {} identify from {}\nstate known: the values identified; std_mm and "
+      "std_deg their standard deviations",
+      ALCAL_VERSION, m.source);
+  // Everything is formatted before the first file is written.
+  const std::string robot_text = out.empty() ? "" : robot_source_text(robot, r.chain, out);
+  Cell written = r.cell;
+  for (auto& s : written.stations) s.state = BlockState::Known;
+  for (auto& t : written.targets) t.state = BlockState::Known;
+  const std::string cell_text = format_sensor_cell(written, header);
+  const std::string json = observability_json(r, m);
+  const std::string json_path = stem_path(out.empty() ? o.cell_out : out) + ".observability.json";
+  if (!out.empty()) write_file_atomically(out, robot_text);
+  write_file_atomically(o.cell_out, cell_text);
+  write_file_atomically(json_path, json);
+  fmt::print("wrote {}{}, {}\n", out.empty() ? "" : out + ", ", o.cell_out, json_path);
+  return 0;
+}
+
+int eval_measurements(const RobotOption& robot_option, const MeasurementOptions& o,
+                      const std::string& model_path, const std::string& out) {
+  if (o.cell.empty())
+    throw ConfigError("--measurements needs --cell (e.g. from identify --cell-out)");
+  const RobotSource robot = load_robot_file(robot_option.path, robot_option);
+  const MeasurementFile f = read_measurement_option(o, robot);
+  const MeasurementSet& m = f.set;
+  const Cell cell = load_sensor_cell(o.cell);
+  for (Eigen::Index r = 0; r < m.size(); ++r) {
+    if (!cell.station(m.station[std::size_t(r)]))
+      throw ConfigError(m.where(r) + ": station " + std::to_string(m.station[std::size_t(r)]) +
+                        " is not in --cell " + o.cell);
+    if (!cell.target(m.target[std::size_t(r)]))
+      throw ConfigError(m.where(r) + ": target " + std::to_string(m.target[std::size_t(r)]) +
+                        " is not in --cell " + o.cell);
+  }
+  Eigen::MatrixXd tips;
+  if (model_path.empty()) {
+    tips = robot.chain.forward_batch(m.Q);
+  } else {
+    const Model model = load_model(model_path);
+    tips = model.predict_poses(m.Q);
+  }
+  const auto rows = summarize_target_errors(target_errors(tips, m, cell), m);
+  fmt::print("{:>6} {:>6} {:>10} {:>10} {:>10} {:>10}{}\n", "target", "n", "mean_mm", "rms_mm",
+             "p95_mm", "max_mm",
+             m.kind == TargetKind::Pose
+                 ? fmt::format(" {:>10} {:>10} {:>10}", "mean_deg", "p95_deg", "max_deg")
+                 : "");
+  for (const auto& r : rows)
+    fmt::print("{:>6} {:>6} {:>10.4f} {:>10.4f} {:>10.4f} {:>10.4f}{}\n",
+               r.target < 0 ? "all" : std::to_string(r.target), r.n, r.mean_mm, r.rms_mm, r.p95_mm,
+               r.max_mm,
+               m.kind == TargetKind::Pose
+                   ? fmt::format(" {:>10.4f} {:>10.4f} {:>10.4f}", r.mean_deg, r.p95_deg, r.max_deg)
+                   : "");
+  if (!out.empty()) write_file_atomically(out, format_target_errors(rows));
+  return 0;
+}
+
+std::string simulate_measurements(const TrueRobot& truth, const Eigen::MatrixXd& Q,
+                                  const std::string& cell_path, const MeasurementNoise& noise,
+                                  Rng& rng) {
+  try {
+    return format_measurements(
+        alcal::simulate_measurements(truth, Q, load_sensor_cell(cell_path), noise, rng));
+  } catch (const ConfigError& e) {
+    throw ConfigError("--cell " + cell_path + ": " + e.what());
+  }
+}
+
+}  // namespace alcal::cli

@@ -1,0 +1,40 @@
+#pragma once
+// The measurement side of `alcal identify`, `alcal eval` and `alcal sample`: tracker and
+// camera logs in the sensor's frame with the cell (sensor frames, target offsets).
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "alcal/core/rng.hpp"
+#include "alcal/kinematics/true_robot.hpp"
+#include "alcal/measure/cell_identification.hpp"
+#include "cli_common.hpp"
+
+namespace alcal::cli {
+
+struct MeasurementOptions {
+  std::string measurements, cell, length_unit = "mm";
+};
+// --measurements, --cell, --length-unit.
+void add_measurement_options(CLI::App* c, MeasurementOptions& o, const char* cell_help);
+
+struct IdentifyMeasurementOptions {
+  MeasurementOptions in;
+  std::string cell_out;
+  std::string loss = "huber";
+  CellIdentificationOptions id;
+};
+void add_identify_measurement_options(CLI::App* c, IdentifyMeasurementOptions& o);
+int identify_measurements(const RobotOption& robot, const IdentifyMeasurementOptions& o,
+                          const std::string& out);
+
+// eval: per-target errors of --robot's kinematics (or --model's poses) through the cell.
+int eval_measurements(const RobotOption& robot, const MeasurementOptions& o,
+                      const std::string& model, const std::string& out);
+
+// sample --label --cell: the targets of `cell` seen from its first station, with
+// `noise` per target.
+std::string simulate_measurements(const TrueRobot& truth, const Eigen::MatrixXd& Q,
+                                  const std::string& cell_path, const MeasurementNoise& noise,
+                                  Rng& rng);
+
+}  // namespace alcal::cli

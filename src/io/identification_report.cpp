@@ -1,0 +1,105 @@
+#include "alcal/io/identification_report.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace alcal {
+
+namespace {
+
+std::string number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
+const char* parameter_role_name(ParameterRole role) {
+  switch (role) {
+    case ParameterRole::Estimated:
+      return "estimated";
+    case ParameterRole::HeldGauge:
+      return "held: gauge";
+    case ParameterRole::HeldStillJoint:
+      return "held: joint never moves";
+    case ParameterRole::HeldDuplicate:
+      return "held: duplicates the joint zero or the next origin";
+    default:
+      return "held: kinematics held";
+  }
+}
+
+std::string observability_json(const CellIdentificationResult& r, const MeasurementSet& m) {
+  const Observability& o = r.observability;
+  std::ostringstream s;
+  s << "{\n  \"rank\": " << o.rank << ",\n  \"parameters\": " << o.parameters
+    << ",\n  \"measurements\": " << o.measurements << ",\n  \"residual_rows\": " << o.rows
+    << ",\n  \"condition_number\": " << number(o.condition) << ",\n  \"o1\": " << number(o.o1)
+    << ",\n  \"singular_values\": [";
+  for (Eigen::Index k = 0; k < o.singular_values.size(); ++k)
+    s << (k ? ", " : "") << number(o.singular_values[k]);
+  s << "],\n  \"unidentifiable_directions\": [";
+  for (std::size_t d = 0; d < o.unidentifiable.size(); ++d) {
+    s << (d ? "," : "") << "\n    {";
+    for (std::size_t k = 0; k < o.unidentifiable[d].size(); ++k)
+      s << (k ? ", " : "") << quoted(o.unidentifiable[d][k].first) << ": "
+        << number(o.unidentifiable[d][k].second);
+    s << "}";
+  }
+  s << (o.unidentifiable.empty() ? "" : "\n  ") << "],\n  \"still_joints\": [";
+  for (std::size_t j = 0; j < r.still_joints.size(); ++j) s << (j ? ", " : "") << r.still_joints[j];
+  s << "],\n  \"parameters_detail\": [";
+  for (std::size_t k = 0; k < r.parameters.size(); ++k) {
+    const ParameterReport& p = r.parameters[k];
+    s << (k ? "," : "") << "\n    {\"name\": " << quoted(p.name)
+      << ", \"block\": " << quoted(p.block)
+      << ", \"role\": " << quoted(parameter_role_name(p.role));
+    if (p.role == ParameterRole::Estimated) {
+      s << ", \"identifiable\": " << (p.identifiable ? "true" : "false");
+      if (p.block == "kinematic") s << ", \"change\": " << number(p.change);
+      if (p.identifiable) s << ", \"std\": " << number(p.std);
+    }
+    s << "}";
+  }
+  s << "\n  ],\n  \"rejected_rows\": [";
+  for (std::size_t k = 0; k < r.rejected.size(); ++k) {
+    const RejectedRow& row = r.rejected[k];
+    s << (k ? "," : "") << "\n    {\"where\": " << quoted(m.where(row.row))
+      << ", \"residual_mm\": " << number(row.residual_mm)
+      << ", \"residual_deg\": " << number(row.residual_deg)
+      << ", \"sigmas\": " << number(row.sigmas) << "}";
+  }
+  s << (r.rejected.empty() ? "" : "\n  ")
+    << "],\n  \"residual_scale_mm\": " << number(r.residual_scale_mm)
+    << ",\n  \"rms_mm\": " << number(r.rms_mm) << ",\n  \"rms_deg\": " << number(r.rms_deg)
+    << ",\n  \"registration_median_mm\": " << number(r.registration.median_mm) << "\n}\n";
+  return s.str();
+}
+
+std::string format_target_errors(const std::vector<TargetErrorSummary>& rows) {
+  std::string out = "target,n,mean_mm,rms_mm,p95_mm,max_mm,mean_deg,p95_deg,max_deg\n";
+  const auto num = [](double v) {
+    if (std::isnan(v)) return std::string("nan");
+    char b[32];
+    std::snprintf(b, sizeof b, "%.17g", v);
+    return std::string(b);
+  };
+  for (const TargetErrorSummary& r : rows)
+    out += std::to_string(r.target) + "," + std::to_string(r.n) + "," + num(r.mean_mm) + "," +
+           num(r.rms_mm) + "," + num(r.p95_mm) + "," + num(r.max_mm) + "," + num(r.mean_deg) + "," +
+           num(r.p95_deg) + "," + num(r.max_deg) + "\n";
+  return out;
+}
+
+}  // namespace alcal

@@ -1,0 +1,79 @@
+#include "alcal/measure/cell.hpp"
+
+#include <algorithm>
+
+#include "alcal/core/error.hpp"
+
+namespace alcal {
+
+const char* block_state_name(BlockState state) {
+  switch (state) {
+    case BlockState::Known:
+      return "known";
+    case BlockState::Unknown:
+      return "unknown";
+    default:
+      return "prior";
+  }
+}
+
+const SensorStation* Cell::station(int id) const {
+  for (const auto& s : stations)
+    if (s.station == id) return &s;
+  return nullptr;
+}
+SensorStation* Cell::station(int id) {
+  return const_cast<SensorStation*>(std::as_const(*this).station(id));
+}
+const Target* Cell::target(int id) const {
+  for (const auto& t : targets)
+    if (t.id == id) return &t;
+  return nullptr;
+}
+Target* Cell::target(int id) { return const_cast<Target*>(std::as_const(*this).target(id)); }
+
+Cell unknown_cell(const MeasurementSet& m) { return complete_cell({}, m, "the cell"); }
+
+Cell complete_cell(Cell cell, const MeasurementSet& m, const std::string& cell_source) {
+  for (Eigen::Index r = 0; r < m.size(); ++r) {
+    const int s = m.station[std::size_t(r)], t = m.target[std::size_t(r)];
+    if (!cell.station(s)) {
+      SensorStation station;
+      station.station = s;
+      cell.stations.push_back(station);
+    }
+    if (const Target* known = cell.target(t)) {
+      if (known->kind != m.kind)
+        throw ConfigError(cell_source + ": target " + std::to_string(t) + " is a " +
+                          target_kind_name(known->kind) + " target, but " + m.source +
+                          " measures " + target_kind_name(m.kind) + "s");
+    } else {
+      Target target;
+      target.id = t;
+      target.kind = m.kind;
+      cell.targets.push_back(target);
+    }
+  }
+  std::sort(cell.stations.begin(), cell.stations.end(),
+            [](const auto& a, const auto& b) { return a.station < b.station; });
+  std::sort(cell.targets.begin(), cell.targets.end(),
+            [](const auto& a, const auto& b) { return a.id < b.id; });
+  return cell;
+}
+
+Pose measured_in_base(const Cell& cell, const MeasurementSet& m, Eigen::Index r) {
+  const SensorStation* s = cell.station(m.station[std::size_t(r)]);
+  if (!s)
+    throw ConfigError(m.where(r) + ": station " + std::to_string(m.station[std::size_t(r)]) +
+                      " is not in the cell");
+  Pose y;
+  y.t = m.Y.col(r).head<3>();
+  if (m.kind == TargetKind::Pose) y.R = rotation_from_quaternion(m.Y.col(r).tail<4>());
+  return s->base_from_sensor.compose(y);
+}
+
+Pose predicted_in_base(const Target& t, const Pose& tip) {
+  return t.link == TargetLink::Base ? t.offset : tip.compose(t.offset);
+}
+
+}  // namespace alcal

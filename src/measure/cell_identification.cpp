@@ -1,0 +1,650 @@
+#include "alcal/measure/cell_identification.hpp"
+
+#include <Eigen/Geometry>
+#include <Eigen/QR>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+
+#include "alcal/core/error.hpp"
+
+namespace alcal {
+
+void CellIdentificationOptions::validate() const {
+  if (!(reject_sigma == 0 || reject_sigma >= 1))
+    throw FieldError("reject_sigma", " = " + std::to_string(reject_sigma) + "; must be 0 or >= 1");
+  if (max_iterations < 1) throw FieldError("max_iterations", " must be >= 1");
+  if (!(singular_cutoff > 0 && singular_cutoff < 1))
+    throw FieldError("singular_cutoff", " must be in (0, 1)");
+  if (!(still_joint_deg >= 0)) throw FieldError("still_joint_deg", " must be >= 0");
+}
+
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180;
+// Median of the norm of a 3-D standard normal vector: turns a median distance into a
+// per-axis standard deviation.
+constexpr double kChi3Median = 1.5381722;
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d S;
+  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return S;
+}
+Eigen::Matrix3d exp_so3(const Eigen::Vector3d& r) {
+  const double a = r.norm();
+  return a > 0 ? Eigen::AngleAxisd(a, r / a).toRotationMatrix() : Eigen::Matrix3d::Identity();
+}
+Eigen::Vector3d log_so3(const Eigen::Matrix3d& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
+}
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const auto mid = v.begin() + std::ptrdiff_t(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+// A cell block among the unknowns: a station or a target, its first column and size.
+struct CellBlock {
+  bool station;
+  std::size_t index;  // into cell.stations or cell.targets
+  Eigen::Index column;
+  int size;  // 6 for a station or a pose target, 3 for a point target
+};
+
+// The problem: which parameters move, where their columns are, the rows in use and their
+// whitening. Parameters: the free kinematic ones, then the cell blocks.
+struct Problem {
+  Problem(const SerialChain& n, const MeasurementSet& set, const Cell& given)
+      : nominal(n), m(set), start(given) {}
+  const SerialChain& nominal;
+  const MeasurementSet& m;
+  const Cell& start;  // the priors' values
+  std::vector<DhParameter> kinematic;
+  std::vector<CellBlock> blocks;
+  Eigen::Index columns = 0;
+  std::vector<Eigen::Index> rows;                          // measurement rows in use
+  Eigen::VectorXd position_sigma, rotation_sigma, robust;  // per row of m [mm], [rad], weight
+  Eigen::Index prior_rows = 0;
+
+  Eigen::Index residual_size() const {
+    return Eigen::Index(rows.size()) * residual_rows(m.kind) + prior_rows;
+  }
+};
+
+struct State {
+  SerialChain chain;
+  Eigen::VectorXd total;  // accumulated kinematic steps
+  Cell cell;
+};
+
+// Residuals (whitened) and, when J is given, their Jacobian at `s`.
+Eigen::VectorXd evaluate(const Problem& p, const State& s, Eigen::MatrixXd* J) {
+  const int k = residual_rows(p.m.kind);
+  const Eigen::Index K = Eigen::Index(p.kinematic.size());
+  Eigen::VectorXd e(p.residual_size());
+  if (J) J->setZero(p.residual_size(), p.columns);
+  FkWorkspace ws(s.chain);
+  Eigen::MatrixXd Jk(6, K);
+  // Column of each station's and target's block (-1: not estimated).
+  std::vector<Eigen::Index> station_col(s.cell.stations.size(), -1),
+      target_col(s.cell.targets.size(), -1);
+  for (const CellBlock& b : p.blocks) (b.station ? station_col : target_col)[b.index] = b.column;
+  for (std::size_t n = 0; n < p.rows.size(); ++n) {
+    const Eigen::Index r = p.rows[n], row = Eigen::Index(n) * k;
+    s.chain.forward_frames(p.m.Q.col(r).data(), ws);
+    const std::size_t ti = std::size_t(
+        std::find_if(s.cell.targets.begin(), s.cell.targets.end(),
+                     [&](const Target& t) { return t.id == p.m.target[std::size_t(r)]; }) -
+        s.cell.targets.begin());
+    const std::size_t si =
+        std::size_t(std::find_if(s.cell.stations.begin(), s.cell.stations.end(),
+                                 [&](const SensorStation& st) {
+                                   return st.station == p.m.station[std::size_t(r)];
+                                 }) -
+                    s.cell.stations.begin());
+    const Target& t = s.cell.targets[ti];
+    const Pose pred = predicted_in_base(t, ws.frames.back());
+    const Pose meas = measured_in_base(s.cell, p.m, r);
+    const double wp = std::sqrt(p.robust[r]) / p.position_sigma[r];
+    const double wr =
+        p.m.kind == TargetKind::Pose ? std::sqrt(p.robust[r]) / p.rotation_sigma[r] : 0;
+    e.segment<3>(row) = wp * (pred.t - meas.t);
+    if (k == 6) e.segment<3>(row + 3) = wr * log_so3(pred.R * meas.R.transpose());
+    if (!J) continue;
+    if (K > 0 && t.link == TargetLink::Tip) {
+      point_jacobian(s.chain, ws, pred.t, p.kinematic, Jk);
+      J->block(row, 0, 3, K) = wp * Jk.topRows(3);
+      if (k == 6) J->block(row + 3, 0, 3, K) = wr * Jk.bottomRows(3);
+    }
+    if (const Eigen::Index c = station_col[si]; c >= 0) {
+      J->block<3, 3>(row, c) = -wp * Eigen::Matrix3d::Identity();
+      J->block<3, 3>(row, c + 3) = wp * skew(meas.t);
+      if (k == 6) J->block<3, 3>(row + 3, c + 3) = -wr * Eigen::Matrix3d::Identity();
+    }
+    if (const Eigen::Index c = target_col[ti]; c >= 0) {
+      const Eigen::Matrix3d R_link =
+          t.link == TargetLink::Base ? Eigen::Matrix3d::Identity() : ws.frames.back().R;
+      J->block<3, 3>(row, c) = wp * R_link;
+      if (k == 6) J->block<3, 3>(row + 3, c + 3) = wr * pred.R;
+    }
+  }
+  // Priors: each prior block's deviation from its given value over its σ.
+  Eigen::Index row = Eigen::Index(p.rows.size()) * k;
+  for (const CellBlock& b : p.blocks) {
+    const bool station = b.station;
+    const SensorStation* st = station ? &s.cell.stations[b.index] : nullptr;
+    const Target* tg = station ? nullptr : &s.cell.targets[b.index];
+    const BlockState state = station ? st->state : tg->state;
+    if (state != BlockState::Prior) continue;
+    const double sm = station ? st->sigma_mm : tg->sigma_mm;
+    const double sr = (station ? st->sigma_deg : tg->sigma_deg) * kDeg;
+    const Pose now = station ? st->base_from_sensor : tg->offset;
+    const Pose given =
+        station ? p.start.station(st->station)->base_from_sensor : p.start.target(tg->id)->offset;
+    e.segment<3>(row) = (now.t - given.t) / sm;
+    if (J) {
+      J->block<3, 3>(row, b.column) = Eigen::Matrix3d::Identity() / sm;
+      if (station) J->block<3, 3>(row, b.column + 3) = -skew(now.t) / sm;
+    }
+    row += 3;
+    if (b.size == 6) {
+      e.segment<3>(row) = log_so3(now.R * given.R.transpose()) / sr;
+      if (J)
+        J->block<3, 3>(row, b.column + 3) =
+            (station ? Eigen::Matrix3d::Identity() : Eigen::Matrix3d(now.R)) / sr;
+      row += 3;
+    }
+  }
+  return e;
+}
+
+State apply_step(const Problem& p, const State& s, const Eigen::VectorXd& step) {
+  const Eigen::Index K = Eigen::Index(p.kinematic.size());
+  State out{s.chain, s.total, s.cell};
+  if (K > 0) {
+    out.total = s.total + step.head(K);
+    out.chain = with_parameter_step(p.nominal, s.chain, p.kinematic, out.total, step.head(K));
+  }
+  for (const CellBlock& b : p.blocks) {
+    const Eigen::Vector3d dt = step.segment<3>(b.column);
+    if (b.station) {
+      Pose& T = out.cell.stations[b.index].base_from_sensor;
+      const Eigen::Matrix3d dR = exp_so3(step.segment<3>(b.column + 3));
+      T.R = Eigen::Quaterniond(dR * T.R).normalized().toRotationMatrix();
+      T.t = dR * T.t + dt;
+    } else {
+      Pose& o = out.cell.targets[b.index].offset;
+      o.t += dt;
+      if (b.size == 6)
+        o.R = Eigen::Quaterniond(o.R * exp_so3(step.segment<3>(b.column + 3)))
+                  .normalized()
+                  .toRotationMatrix();
+    }
+  }
+  return out;
+}
+
+// The column-scaled, truncated SVD of J: J·D⁻¹ = Q·R, R = U·S·Vᵀ.
+struct Decomposition {
+  Eigen::VectorXd scale;  // D
+  Eigen::MatrixXd U, V;
+  Eigen::VectorXd s;
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr;
+  int rank = 0;
+};
+
+Decomposition decompose(const Eigen::MatrixXd& J, double cutoff) {
+  Decomposition d;
+  const Eigen::Index P = J.cols();
+  d.scale = J.colwise().norm().transpose();
+  for (Eigen::Index c = 0; c < P; ++c)
+    if (!(d.scale[c] > 0)) d.scale[c] = 1;
+  Eigen::MatrixXd Js = J * d.scale.cwiseInverse().asDiagonal();
+  if (Js.rows() < P) Js.conservativeResize(P, P), Js.bottomRows(P - J.rows()).setZero();
+  d.qr.compute(Js);
+  const Eigen::MatrixXd R = d.qr.matrixQR().topRows(P).triangularView<Eigen::Upper>();
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  d.U = svd.matrixU();
+  d.V = svd.matrixV();
+  d.s = svd.singularValues();
+  for (Eigen::Index k = 0; k < d.s.size(); ++k)
+    if (d.s[k] > cutoff * d.s[0]) ++d.rank;
+  return d;
+}
+
+// The damped step for residual e (scaled back to parameter units).
+Eigen::VectorXd lm_step(const Decomposition& d, const Eigen::VectorXd& e, double lambda) {
+  const Eigen::Index P = d.V.rows();
+  Eigen::VectorXd qe = e;
+  if (qe.size() < P) qe.conservativeResize(P), qe.tail(P - e.size()).setZero();
+  qe = d.qr.householderQ().transpose() * qe;
+  const Eigen::VectorXd ut = d.U.transpose() * qe.head(P);
+  Eigen::VectorXd coef = Eigen::VectorXd::Zero(P);
+  for (int k = 0; k < d.rank; ++k) coef[k] = -d.s[k] / (d.s[k] * d.s[k] + lambda) * ut[k];
+  return (d.V * coef).cwiseQuotient(d.scale);
+}
+
+// Levenberg–Marquardt at fixed weights; returns the iterations taken.
+int solve(const Problem& p, State& s, const CellIdentificationOptions& o) {
+  if (p.columns == 0) return 0;
+  Eigen::MatrixXd J;
+  Eigen::VectorXd e = evaluate(p, s, &J);
+  double cost = e.squaredNorm(), lambda = 1e-6;
+  int it = 0;
+  while (it < o.max_iterations) {
+    const Decomposition d = decompose(J, o.singular_cutoff);
+    bool accepted = false;
+    while (it < o.max_iterations && !accepted) {
+      ++it;
+      const Eigen::VectorXd step = lm_step(d, e, lambda);
+      State trial = apply_step(p, s, step);
+      const Eigen::VectorXd e_trial = evaluate(p, trial, nullptr);
+      const double c_trial = e_trial.squaredNorm();
+      if (std::isfinite(c_trial) && c_trial <= cost) {
+        const double scaled = step.cwiseProduct(d.scale).norm();
+        const double gain = cost - c_trial;
+        s = std::move(trial);
+        e = evaluate(p, s, &J);
+        cost = e.squaredNorm();
+        lambda = std::max(lambda / 10, 1e-15);
+        accepted = true;
+        if (scaled < 1e-12 || gain <= 1e-15 * cost) return it;
+      } else {
+        lambda *= 10;
+        if (lambda > 1e12) return it;
+      }
+    }
+  }
+  return it;
+}
+
+}  // namespace
+
+CellIdentificationResult identify_with_cell(const SerialChain& nominal,
+                                            const MeasurementSet& measured, const Cell& given,
+                                            const CellIdentificationOptions& o) {
+  o.validate();
+  MeasurementSet m = measured;
+  if (m.size() == 0) throw ConfigError(m.source + ": no measurements");
+  if (m.dof() != nominal.dof())
+    throw ConfigError(m.source + ": " + std::to_string(m.dof()) + " joint columns, the robot has " +
+                      std::to_string(nominal.dof()) + " joints");
+  const Cell start = complete_cell(given, m, "the cell");
+  for (const auto& s : start.stations)
+    if (s.state == BlockState::Prior && !(s.sigma_mm > 0 && s.sigma_deg > 0))
+      throw ConfigError("station " + std::to_string(s.station) +
+                        ": a prior needs sigma_mm > 0 and sigma_deg > 0");
+  for (const auto& t : start.targets)
+    if (t.state == BlockState::Prior &&
+        !(t.sigma_mm > 0 && (t.kind == TargetKind::Point || t.sigma_deg > 0)))
+      throw ConfigError("target " + std::to_string(t.id) + ": a prior needs sigma_mm > 0" +
+                        (t.kind == TargetKind::Pose ? " and sigma_deg > 0" : ""));
+
+  CellIdentificationResult out(nominal);
+  const auto link_name = [&](int i) {
+    return std::size_t(i) < o.link_names.size() && !o.link_names[std::size_t(i)].empty()
+               ? o.link_names[std::size_t(i)]
+               : "link" + std::to_string(i);
+  };
+
+  // Joints that never move, and the first and last that do.
+  int first_moving = -1, last_moving = -1;
+  for (int j = 0; j < nominal.dof(); ++j) {
+    const double range = m.Q.row(j).maxCoeff() - m.Q.row(j).minCoeff();
+    if (range < o.still_joint_deg * kDeg) {
+      out.still_joints.push_back(j);
+      continue;
+    }
+    if (first_moving < 0) first_moving = j;
+    last_moving = j;
+  }
+  if (first_moving < 0) throw ConfigError(m.source + ": no joint moves in the measurements");
+  // A joint that never moved reads its encoder's noise: at its mean value its parameters
+  // trade exactly with its neighbours' (and are held), instead of nearly.
+  for (int j : out.still_joints) m.Q.row(j).setConstant(measured.Q.row(j).mean());
+  const int first_link = nominal.active_link(first_moving);
+  const int last_link = nominal.active_link(last_moving);
+
+  // The gauge: which kinematic parameters are held, and why.
+  bool every_station_unknown = true, every_tip_target_unknown = true, any_tip_target = false;
+  for (const auto& s : start.stations) every_station_unknown &= s.state == BlockState::Unknown;
+  for (const auto& t : start.targets)
+    if (t.link == TargetLink::Tip) {
+      any_tip_target = true;
+      every_tip_target_unknown &= t.state == BlockState::Unknown;
+    }
+  // The next origin's translation along the first moving joint's axis commutes with that
+  // motion, and its rotation about that direction is one about the axis and a translation
+  // the origin has anyway: both trade with the sensor frame too.
+  int next_along_first_axis = -1;
+  if (first_link + 1 < nominal.num_links()) {
+    const ChainLink& l0 = nominal.links()[std::size_t(first_link)];
+    const ChainLink& l1 = nominal.links()[std::size_t(first_link) + 1];
+    if (l0.shape == LinkShape::Origin && l1.shape == LinkShape::Origin) {
+      const Eigen::Vector3d a = l1.origin.R.transpose() * l0.axis.normalized();
+      for (int k = 0; k < 3; ++k)
+        if (std::abs(a[k]) > 1 - 1e-9) next_along_first_axis = k;
+    }
+  }
+  const auto role_of = [&](const DhParameter& q) {
+    const ChainLink& l = nominal.links()[std::size_t(q.link)];
+    const bool origin = l.shape == LinkShape::Origin;
+    if (o.hold_kinematics) return ParameterRole::HeldKinematics;
+    if (every_station_unknown) {
+      if (q.link < first_link) return ParameterRole::HeldGauge;
+      // Before (or commuting with) the first moving joint's motion: origin and zero; DH d, θ.
+      if (q.link == first_link && (origin || q.kind == 1 || q.kind == 3))
+        return ParameterRole::HeldGauge;
+      if (q.link == first_link + 1 && next_along_first_axis >= 0 &&
+          (q.kind == kOriginTranslationX + next_along_first_axis ||
+           q.kind == kOriginRotationX + next_along_first_axis))
+        return ParameterRole::HeldGauge;
+    }
+    if (any_tip_target && every_tip_target_unknown) {
+      if (q.link > last_link) return ParameterRole::HeldGauge;
+      if (q.link == last_link) {
+        if (!origin || q.kind == 3) return ParameterRole::HeldGauge;
+        // An origin's translation along, and rotation about, the joint axis commute with
+        // the motion: a target offset takes them.
+        for (int a = 0; a < 3; ++a)
+          if (std::abs(l.axis[a]) > 1 - 1e-12 &&
+              (q.kind == kOriginTranslationX + a || q.kind == kOriginRotationX + a))
+            return ParameterRole::HeldGauge;
+      }
+    }
+    // A revolute origin's rotation about its own axis is the joint's zero, its translation
+    // along it the next origin's translation: exact duplicates, held so that the remaining
+    // redundancies are linear and identification cannot drift along them.
+    if (origin && !l.fixed && !l.prismatic && q.link + 1 < nominal.num_links() &&
+        nominal.links()[std::size_t(q.link) + 1].shape == LinkShape::Origin)
+      for (int a = 0; a < 3; ++a)
+        if (std::abs(l.axis[a]) > 1 - 1e-12 &&
+            (q.kind == kOriginTranslationX + a || q.kind == kOriginRotationX + a))
+          return ParameterRole::HeldDuplicate;
+    if (!l.fixed && q.kind == 3)
+      for (int j : out.still_joints)
+        if (nominal.active_link(j) == q.link) return ParameterRole::HeldStillJoint;
+    return ParameterRole::Estimated;
+  };
+  static const char* dh_kind[] = {"a", "d", "alpha", "theta"};
+  static const char* origin_kind[] = {"origin.tx", "origin.ty", "origin.tz",
+                                      "origin.rx", "origin.ry", "origin.rz"};
+  const auto kinematic_name = [&](const DhParameter& q) {
+    const std::string kind =
+        q.kind < 4 ? dh_kind[q.kind] : origin_kind[q.kind - kOriginTranslationX];
+    return link_name(q.link) + "." + kind;
+  };
+
+  Problem p(nominal, m, start);
+  std::vector<std::size_t> report_of_column;
+  IdentificationOptions kin_options;
+  kin_options.include_fixed_links = o.include_fixed_links;
+  for (const DhParameter& q : identified_parameters(nominal, kin_options)) {
+    const ParameterRole role = role_of(q);
+    out.parameters.push_back({kinematic_name(q), "kinematic", role});
+    if (role != ParameterRole::Estimated) continue;
+    p.kinematic.push_back(q);
+    report_of_column.push_back(out.parameters.size() - 1);
+  }
+  p.columns = Eigen::Index(p.kinematic.size());
+  static const char* axis6[] = {"tx", "ty", "tz", "rx", "ry", "rz"};
+  static const char* point3[] = {"x", "y", "z"};
+  for (std::size_t i = 0; i < start.stations.size(); ++i) {
+    const SensorStation& s = start.stations[i];
+    if (s.state == BlockState::Known) continue;
+    p.blocks.push_back({true, i, p.columns, 6});
+    if (s.state == BlockState::Prior) p.prior_rows += 6;
+    for (int a = 0; a < 6; ++a) {
+      out.parameters.push_back({"sensor" + std::to_string(s.station) + "." + axis6[a], "sensor"});
+      report_of_column.push_back(out.parameters.size() - 1);
+    }
+    p.columns += 6;
+  }
+  for (std::size_t i = 0; i < start.targets.size(); ++i) {
+    const Target& t = start.targets[i];
+    if (t.state == BlockState::Known) continue;
+    const int size = t.kind == TargetKind::Pose ? 6 : 3;
+    p.blocks.push_back({false, i, p.columns, size});
+    if (t.state == BlockState::Prior) p.prior_rows += size;
+    for (int a = 0; a < size; ++a) {
+      out.parameters.push_back(
+          {"target" + std::to_string(t.id) + "." + (size == 6 ? axis6[a] : point3[a]), "target"});
+      report_of_column.push_back(out.parameters.size() - 1);
+    }
+    p.columns += size;
+  }
+
+  // The start: the nominal arm with the cell registered.
+  out.registration = register_cell(nominal, m, start);
+  State s{nominal, Eigen::VectorXd::Zero(Eigen::Index(p.kinematic.size())), out.registration.cell};
+  if (out.registration.median_mm > 10)
+    out.warnings.push_back(
+        "the registered nominal arm is " + std::to_string(out.registration.median_mm) +
+        " mm (median) from the measured points: the length unit or the joint order of the "
+        "measurements are probably wrong");
+
+  const Eigen::Index M = m.size();
+  std::vector<char> kept(std::size_t(M), 1);
+  p.position_sigma.resize(M);
+  p.rotation_sigma.resize(M);
+  p.robust = Eigen::VectorXd::Ones(M);
+  const bool pose = m.kind == TargetKind::Pose;
+  // The row's own σ, or 0.
+  const auto given_sigma_mm = [&](Eigen::Index r) {
+    return m.sigma_mm.size() ? m.sigma_mm[r] : 0.0;
+  };
+  const auto given_sigma_rad = [&](Eigen::Index r) {
+    return m.sigma_deg.size() ? m.sigma_deg[r] * kDeg : 0.0;
+  };
+  // Unwhitened residuals of every row at `s`: distance [mm] and angle [rad].
+  const auto row_errors = [&](const State& st, Eigen::VectorXd& dist, Eigen::VectorXd& angle) {
+    dist.resize(M);
+    angle.setZero(M);
+    FkWorkspace ws(st.chain);
+    for (Eigen::Index r = 0; r < M; ++r) {
+      st.chain.forward_frames(m.Q.col(r).data(), ws);
+      const Pose pred =
+          predicted_in_base(*st.cell.target(m.target[std::size_t(r)]), ws.frames.back());
+      const Pose meas = measured_in_base(st.cell, m, r);
+      dist[r] = (pred.t - meas.t).norm();
+      if (pose) angle[r] = log_so3(pred.R * meas.R.transpose()).norm();
+    }
+  };
+  // σ of each row: its own, widened by the residual scale the fit cannot explain; then the
+  // M-estimator's weight.
+  const auto reweigh = [&](const Eigen::VectorXd& dist, const Eigen::VectorXd& angle) {
+    std::vector<double> d, a, gm, ga;
+    for (Eigen::Index r = 0; r < M; ++r)
+      if (kept[std::size_t(r)]) {
+        d.push_back(dist[r]);
+        a.push_back(angle[r]);
+        gm.push_back(given_sigma_mm(r) * given_sigma_mm(r));
+        ga.push_back(given_sigma_rad(r) * given_sigma_rad(r));
+      }
+    const double sp = median(d) / kChi3Median, sa = median(a) / kChi3Median;
+    const double extra_p = std::max(0.0, sp * sp - median(gm));
+    const double extra_a = std::max(0.0, sa * sa - median(ga));
+    out.residual_scale_mm = sp;
+    double change = 0;
+    for (Eigen::Index r = 0; r < M; ++r) {
+      p.position_sigma[r] =
+          std::max(std::sqrt(given_sigma_mm(r) * given_sigma_mm(r) + extra_p), 1e-6);
+      p.rotation_sigma[r] =
+          std::max(std::sqrt(given_sigma_rad(r) * given_sigma_rad(r) + extra_a), 1e-8);
+      double u = dist[r] / p.position_sigma[r];
+      if (pose) u = std::hypot(u, angle[r] / p.rotation_sigma[r]);
+      const double k = 2 * std::sqrt(double(residual_rows(m.kind)));
+      double w = 1;
+      if (o.loss == RobustLoss::Huber && u > k) w = k / u;
+      if (o.loss == RobustLoss::Cauchy) w = 1 / (1 + (u / k) * (u / k));
+      change = std::max(change, std::abs(w - p.robust[r]));
+      p.robust[r] = w;
+    }
+    return change;
+  };
+  const auto fit = [&] {
+    p.rows.clear();
+    for (Eigen::Index r = 0; r < M; ++r)
+      if (kept[std::size_t(r)]) p.rows.push_back(r);
+    Eigen::VectorXd dist, angle;
+    for (int round = 0; round < 10; ++round) {
+      row_errors(s, dist, angle);
+      const double change = reweigh(dist, angle);
+      if (round > 0 && change < 1e-3) break;
+      out.iterations += solve(p, s, o);
+    }
+    row_errors(s, dist, angle);
+    reweigh(dist, angle);
+    return std::pair{dist, angle};
+  };
+  auto [dist, angle] = fit();
+  // Rows beyond K σ: dropped, reported, and the fit repeated without them.
+  for (int pass = 0; pass < 3 && o.reject_sigma > 0; ++pass) {
+    bool dropped = false;
+    for (Eigen::Index r = 0; r < M; ++r) {
+      if (!kept[std::size_t(r)]) continue;
+      double u = dist[r] / p.position_sigma[r];
+      if (pose) u = std::max(u, angle[r] / p.rotation_sigma[r]);
+      if (u > o.reject_sigma) {
+        kept[std::size_t(r)] = 0;
+        out.rejected.push_back({r, dist[r], angle[r] / kDeg, u});
+        dropped = true;
+      }
+    }
+    if (!dropped) break;
+    std::tie(dist, angle) = fit();
+  }
+  std::sort(out.rejected.begin(), out.rejected.end(),
+            [](const RejectedRow& a, const RejectedRow& b) { return a.row < b.row; });
+
+  // The observability report and the standard deviations, at the solution.
+  p.robust = Eigen::VectorXd::Ones(M);
+  Observability& ob = out.observability;
+  ob.parameters = int(p.columns);
+  ob.measurements = int(p.rows.size());
+  ob.rows = int(p.residual_size());
+  if (p.columns > 0) {
+    Eigen::MatrixXd J;
+    evaluate(p, s, &J);
+    const Decomposition d = decompose(J, o.singular_cutoff);
+    ob.rank = d.rank;
+    ob.singular_values = d.s;
+    ob.condition = d.rank ? d.s[0] / d.s[d.rank - 1] : 0;
+    double log_sum = 0;
+    for (int k = 0; k < d.rank; ++k) log_sum += std::log(d.s[k]);
+    ob.o1 = d.rank ? std::exp(log_sum / d.rank) / std::sqrt(double(ob.measurements)) : 0;
+    for (Eigen::Index k = d.rank; k < d.s.size(); ++k) {
+      std::vector<std::pair<std::string, double>> direction;
+      for (Eigen::Index c = 0; c < p.columns; ++c)
+        if (std::abs(d.V(c, k)) >= 0.1)
+          direction.push_back({out.parameters[report_of_column[std::size_t(c)]].name, d.V(c, k)});
+      std::sort(direction.begin(), direction.end(), [](const auto& a, const auto& b) {
+        return std::abs(a.second) > std::abs(b.second);
+      });
+      ob.unidentifiable.push_back(direction);
+    }
+    const Eigen::MatrixXd Vk = d.V.leftCols(d.rank);
+    for (Eigen::Index c = 0; c < p.columns; ++c) {
+      ParameterReport& rep = out.parameters[report_of_column[std::size_t(c)]];
+      const double null_part =
+          d.rank < p.columns ? d.V.row(c).tail(p.columns - d.rank).norm() : 0.0;
+      rep.identifiable = null_part < 1e-3;
+      const Eigen::VectorXd v = Vk.row(c).transpose().cwiseQuotient(d.s.head(d.rank));
+      rep.std = rep.identifiable ? v.norm() / d.scale[c] : 0.0;
+      if (c < Eigen::Index(p.kinematic.size())) rep.change = s.total[c];
+    }
+  }
+  // The cell's blocks: values, outcome and standard deviations.
+  for (const CellBlock& b : p.blocks) {
+    bool identifiable = true;
+    Eigen::Vector3d std_t, std_r = Eigen::Vector3d::Zero();
+    for (int a = 0; a < b.size; ++a) {
+      ParameterReport& rep = out.parameters[report_of_column[std::size_t(b.column + a)]];
+      identifiable &= rep.identifiable;
+      (a < 3 ? std_t[a] : std_r[a - 3]) = a < 3 ? rep.std : rep.std / kDeg;
+    }
+    const BlockOutcome outcome =
+        identifiable ? BlockOutcome::Identified : BlockOutcome::Unidentifiable;
+    if (b.station) {
+      SensorStation& st = s.cell.stations[b.index];
+      st.outcome = outcome;
+      st.std_mm = std_t;
+      st.std_deg = std_r;
+    } else {
+      Target& tg = s.cell.targets[b.index];
+      tg.outcome = outcome;
+      tg.std_mm = std_t;
+      tg.std_deg = std_r;
+    }
+  }
+  double sp = 0, sa = 0;
+  for (Eigen::Index r : p.rows) {
+    sp += dist[r] * dist[r];
+    sa += angle[r] * angle[r];
+  }
+  const double n = std::max<double>(1, double(p.rows.size()));
+  out.rms_mm = std::sqrt(sp / n);
+  out.rms_deg = std::sqrt(sa / n) / kDeg;
+  if (double(ob.rows) < double(ob.parameters))
+    out.warnings.push_back("fewer residuals (" + std::to_string(ob.rows) + ") than parameters (" +
+                           std::to_string(ob.parameters) + "): measure more poses");
+  out.chain = s.chain;
+  out.cell = s.cell;
+  return out;
+}
+
+namespace {
+
+// Every station and target of `cell` free, unit weights.
+Problem free_problem(const SerialChain& chain, const MeasurementSet& m, const Cell& cell,
+                     const std::vector<DhParameter>& params) {
+  Problem p(chain, m, cell);
+  p.kinematic = params;
+  p.columns = Eigen::Index(params.size());
+  for (std::size_t i = 0; i < cell.stations.size(); ++i) {
+    p.blocks.push_back({true, i, p.columns, 6});
+    p.columns += 6;
+  }
+  for (std::size_t i = 0; i < cell.targets.size(); ++i) {
+    const int size = cell.targets[i].kind == TargetKind::Pose ? 6 : 3;
+    p.blocks.push_back({false, i, p.columns, size});
+    p.columns += size;
+  }
+  for (Eigen::Index r = 0; r < m.size(); ++r) p.rows.push_back(r);
+  p.position_sigma = p.rotation_sigma = p.robust = Eigen::VectorXd::Ones(m.size());
+  return p;
+}
+
+Cell without_priors(Cell cell) {
+  for (auto& s : cell.stations) s.state = BlockState::Unknown;
+  for (auto& t : cell.targets) t.state = BlockState::Unknown;
+  return cell;
+}
+
+}  // namespace
+
+MeasurementLinearization linearize_measurements(const SerialChain& chain, const MeasurementSet& m,
+                                                const Cell& cell,
+                                                const std::vector<DhParameter>& params) {
+  const Cell free = without_priors(complete_cell(cell, m, "the cell"));
+  const Problem p = free_problem(chain, m, free, params);
+  MeasurementLinearization out;
+  out.residual = evaluate(p, State{chain, Eigen::VectorXd::Zero(Eigen::Index(params.size())), free},
+                          &out.jacobian);
+  return out;
+}
+
+std::pair<SerialChain, Cell> step_measurement_model(const SerialChain& chain, const Cell& cell,
+                                                    const std::vector<DhParameter>& params,
+                                                    const Eigen::VectorXd& step) {
+  const MeasurementSet none;
+  const Problem p = free_problem(chain, none, cell, params);
+  const State s =
+      apply_step(p, State{chain, Eigen::VectorXd::Zero(Eigen::Index(params.size())), cell}, step);
+  return {s.chain, s.cell};
+}
+
+}  // namespace alcal

@@ -1,0 +1,58 @@
+#include "alcal/measure/measurement.hpp"
+
+#include <algorithm>
+#include <set>
+
+namespace alcal {
+
+const char* target_kind_name(TargetKind kind) {
+  return kind == TargetKind::Point ? "point" : "pose";
+}
+
+int residual_rows(TargetKind kind) { return kind == TargetKind::Point ? 3 : 6; }
+
+std::string MeasurementSet::where(Eigen::Index r) const {
+  const int l = line.empty() ? 0 : line[std::size_t(r)];
+  return l > 0 ? source + ":" + std::to_string(l) : source + " row " + std::to_string(r + 1);
+}
+
+MeasurementSet measurement_rows(const MeasurementSet& m, const std::vector<Eigen::Index>& rows) {
+  MeasurementSet out;
+  out.kind = m.kind;
+  out.source = m.source;
+  const auto n = Eigen::Index(rows.size());
+  out.Q.resize(m.Q.rows(), n);
+  out.Y.resize(m.Y.rows(), n);
+  out.sigma_mm.resize(n);
+  out.sigma_deg.resize(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Eigen::Index r = rows[std::size_t(k)];
+    out.Q.col(k) = m.Q.col(r);
+    out.Y.col(k) = m.Y.col(r);
+    out.sigma_mm[k] = m.sigma_mm.size() ? m.sigma_mm[r] : 0.0;
+    out.sigma_deg[k] = m.sigma_deg.size() ? m.sigma_deg[r] : 0.0;
+    out.target.push_back(m.target[std::size_t(r)]);
+    out.config.push_back(m.config[std::size_t(r)]);
+    out.station.push_back(m.station[std::size_t(r)]);
+    out.line.push_back(m.line.empty() ? 0 : m.line[std::size_t(r)]);
+  }
+  return out;
+}
+
+std::vector<int> configuration_ids(const MeasurementSet& m) {
+  std::vector<int> ids;
+  std::set<int> seen;
+  for (int c : m.config)
+    if (seen.insert(c).second) ids.push_back(c);
+  return ids;
+}
+
+MeasurementSet measurement_configs(const MeasurementSet& m, const std::vector<int>& configs) {
+  const std::set<int> wanted(configs.begin(), configs.end());
+  std::vector<Eigen::Index> rows;
+  for (Eigen::Index r = 0; r < m.size(); ++r)
+    if (wanted.count(m.config[std::size_t(r)])) rows.push_back(r);
+  return measurement_rows(m, rows);
+}
+
+}  // namespace alcal

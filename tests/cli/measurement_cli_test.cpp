@@ -1,0 +1,153 @@
+// identify and eval on a simulated tracker log, through the command line.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <sstream>
+#include <vector>
+
+#include "alcal/io/sensor_cell_file.hpp"
+#include "test_support.hpp"
+
+using alcal::test::check_cli_fails;
+using alcal::test::read_text;
+using alcal::test::run_cli;
+using alcal::test::TempDir;
+using alcal::test::write_text;
+
+namespace {
+
+// A tracker 3 m from the iCub arm's base, turned about two axes, and three reflectors.
+const char* kTrueCell = R"([sensor]
+xyz_mm = [2500.0, -1200.0, 900.0]
+quat_wxyz = [0.6, 0.2, -0.3, 0.714142842854285]
+[[target]]
+id = 0
+offset_mm = [40.0, 10.0, 30.0]
+[[target]]
+id = 1
+offset_mm = [-20.0, 35.0, 15.0]
+[[target]]
+id = 2
+offset_mm = [5.0, -30.0, 45.0]
+)";
+
+// Simulates a log of `n` configurations of a perturbed arm (seed) into `out`.
+void simulate(const TempDir& d, int n, int seed, const std::string& out) {
+  REQUIRE(run_cli("perturb --seed 4 --sigma-a 1 --sigma-d 1 --sigma-alpha 0.3 --sigma-offset 0.3 "
+                  "--out " +
+                  d.file("true.toml"))
+              .status == 0);
+  write_text(d.file("true_cell.toml"), kTrueCell);
+  const auto r = run_cli("sample --n " + std::to_string(n) + " --seed " + std::to_string(seed) +
+                         " --label --true-robot " + d.file("true.toml") +
+                         " --noise-pos 0.02 --cell " + d.file("true_cell.toml") + " --out " + out);
+  REQUIRE_MESSAGE(r.status == 0, r.output);
+}
+
+// Rows of an errors CSV as text fields (its angle columns are nan for point targets).
+std::vector<std::vector<std::string>> csv_rows(const std::string& path) {
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream in(read_text(path));
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> fields;
+    std::istringstream l(line);
+    for (std::string f; std::getline(l, f, ',');) fields.push_back(f);
+    rows.push_back(fields);
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST_CASE("alcal identify --measurements and eval: a tracker log to a calibrated robot and cell") {
+  TempDir d("cli-measure");
+  simulate(d, 80, 1, d.file("train.csv"));
+  simulate(d, 100, 2, d.file("test.csv"));
+  const auto id = run_cli("identify --measurements " + d.file("train.csv") + " --out " +
+                          d.file("id.toml") + " --cell-out " + d.file("cell.toml"));
+  REQUIRE_MESSAGE(id.status == 0, id.output);
+  CHECK(id.output.find("observability: rank") != std::string::npos);
+  CHECK(std::filesystem::exists(d.file("id.observability.json")));
+  // Before: the nominal arm with its cell fitted; after: the identified arm.
+  REQUIRE(run_cli("identify --measurements " + d.file("train.csv") + " --hold-kinematics " +
+                  "--cell-out " + d.file("cell0.toml"))
+              .status == 0);
+  REQUIRE(run_cli("eval --cell " + d.file("cell0.toml") + " --measurements " + d.file("test.csv") +
+                  " --out " + d.file("before.csv"))
+              .status == 0);
+  const auto ev =
+      run_cli("eval --robot " + d.file("id.toml") + " --cell " + d.file("cell.toml") +
+              " --measurements " + d.file("test.csv") + " --out " + d.file("after.csv"));
+  REQUIRE_MESSAGE(ev.status == 0, ev.output);
+  const auto before = csv_rows(d.file("before.csv")), after = csv_rows(d.file("after.csv"));
+  REQUIRE(after.size() == 5);  // the header, three targets, then all of them
+  CHECK(after[0].size() == 9);
+  CHECK(after[0][0] == "target");
+  CHECK(after[4][0] == "-1");
+  CHECK(after[4][6] == "nan");
+  REQUIRE(before.size() == 5);
+  const double mean_after = std::stod(after[4][2]), mean_before = std::stod(before[4][2]);
+  CAPTURE(mean_before);
+  CAPTURE(mean_after);
+  CHECK(mean_after < 0.05);  // the noise is 0.02 mm per axis
+  CHECK(mean_before > 10 * mean_after);
+  // The identified cell holds the true frame (the DH gauge: joint 1's zero and d held).
+  const alcal::Cell truth = alcal::parse_sensor_cell(kTrueCell, "true");
+  const alcal::Cell found = alcal::load_sensor_cell(d.file("cell.toml"));
+  CHECK(found.stations.front().outcome == alcal::BlockOutcome::Given);  // read back as known
+  CHECK((found.stations.front().base_from_sensor.R - truth.stations.front().base_from_sensor.R)
+            .norm() < 0.05);
+}
+
+TEST_CASE("alcal identify --measurements writes the same bytes for 1 and 2 threads") {
+  TempDir d("cli-measure-threads");
+  simulate(d, 40, 3, d.file("m.csv"));
+  for (const char* threads : {"1", "2"}) {
+    const std::string tag = threads;
+    REQUIRE(run_cli("identify --measurements " + d.file("m.csv") + " --out " +
+                        d.file("id" + tag + ".toml") + " --cell-out " + d.file("c" + tag + ".toml"),
+                    std::string("OMP_NUM_THREADS=") + threads)
+                .status == 0);
+  }
+  CHECK(read_text(d.file("id1.toml")) == read_text(d.file("id2.toml")));
+  CHECK(read_text(d.file("c1.toml")) == read_text(d.file("c2.toml")));
+  CHECK(read_text(d.file("id1.observability.json")) == read_text(d.file("id2.observability.json")));
+}
+
+TEST_CASE("alcal identify and eval reject bad measurement files and cells, writing nothing") {
+  TempDir d("cli-measure-bad");
+  const std::string q = "q0,q1,q2,q3,q4,q5,q6";
+  write_text(d.file("nox.csv"), q + ",target,y,z\n0,10,0,20,0,-10,0,0,1,2\n");
+  write_text(d.file("joints.csv"), "q0,q1,q2,q3,q4,q5,target,x,y,z\n0,10,0,20,0,-10,0,1,2,3\n");
+  write_text(d.file("nan.csv"),
+             q + ",target,x,y,z\n0,10,0,20,0,-10,0,0,1,2,3\n0,10,0,20,0,-10,0,0,nan,2,3\n");
+  write_text(d.file("quat.csv"),
+             q + ",target,x,y,z,qw,qx,qy,qz\n0,10,0,20,0,-10,0,0,1,2,3,1,1,0,0\n");
+  write_text(d.file("target.csv"), q + ",target,x,y,z\n0,10,0,20,0,-10,0,1.5,1,2,3\n");
+  write_text(d.file("badcell.toml"), "[sensor]\nstate = \"maybe\"\n");
+  write_text(d.file("keycell.toml"), "[[target]]\nid = 0\noffset = [1, 2, 3]\n");
+  const std::string out = " --out " + d.file("id.toml") + " --cell-out " + d.file("cell.toml");
+  check_cli_fails("identify --measurements " + d.file("nox.csv") + out,
+                  "nox.csv:1: missing column 'x'", d.file("cell.toml"));
+  check_cli_fails("identify --measurements " + d.file("joints.csv") + out,
+                  "missing joint column 'q6'", d.file("cell.toml"));
+  check_cli_fails("identify --measurements " + d.file("nan.csv") + out,
+                  "nan.csv:3:", d.file("cell.toml"));
+  check_cli_fails("identify --measurements " + d.file("quat.csv") + out,
+                  "quat.csv:2: the quaternion", d.file("cell.toml"));
+  check_cli_fails("identify --measurements " + d.file("target.csv") + out,
+                  "target.csv:2: column 'target': must be a whole number", d.file("cell.toml"));
+  write_text(d.file("ok.csv"), q + ",target,x,y,z\n0,10,0,20,0,-10,0,0,1,2,3\n");
+  check_cli_fails(
+      "identify --measurements " + d.file("ok.csv") + " --cell " + d.file("badcell.toml") + out,
+      "badcell.toml:2: field 'state' = 'maybe'", d.file("cell.toml"));
+  check_cli_fails(
+      "identify --measurements " + d.file("ok.csv") + " --cell " + d.file("keycell.toml") + out,
+      "unknown field 'offset'", d.file("cell.toml"));
+  check_cli_fails("identify --measurements " + d.file("ok.csv") + " --length-unit ft" + out,
+                  "--length-unit", d.file("cell.toml"));
+  check_cli_fails("identify --measurements " + d.file("ok.csv") + " --out " + d.file("id.toml"),
+                  "--cell-out", d.file("id.toml"));
+  check_cli_fails("eval --measurements " + d.file("ok.csv") + " --out " + d.file("e.csv"), "--cell",
+                  d.file("e.csv"));
+}

@@ -1,0 +1,273 @@
+#include "alcal/measure/cell_identification.hpp"
+
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "alcal/core/rng.hpp"
+#include "alcal/kinematics/sampling.hpp"
+#include "alcal/measure/target_errors.hpp"
+
+using namespace alcal;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// A 6R industrial arm (DH: a, d, alpha), written in origin form as URDF would have it.
+SerialChain six_axis_arm() {
+  const double a[] = {150, 600, 120, 0, 0, 0}, d[] = {450, 0, 0, 640, 0, 100},
+               alpha[] = {-90, 0, -90, 90, -90, 0};
+  std::vector<ChainLink> links;
+  for (int i = 0; i < 6; ++i) {
+    ChainLink l;
+    l.a = a[i];
+    l.d = d[i];
+    l.alpha = alpha[i] * kPi / 180;
+    l.min = -2.5;
+    l.max = 2.5;
+    links.push_back(l);
+  }
+  return origin_form(SerialChain(links));
+}
+
+Eigen::Matrix3d random_rotation(Rng& rng) {
+  Eigen::Quaterniond q(rng.normal(), rng.normal(), rng.normal(), rng.normal());
+  return q.normalized().toRotationMatrix();
+}
+
+// The arm with every parameter outside the documented gauge perturbed: nothing of the
+// first joint nor of the tool, not the second origin's translation along, or rotation
+// about, the first axis,
+// of the last joint its origin's tx, ty, rx, ry only.
+SerialChain perturbed_in_gauge(const SerialChain& nominal, Rng& rng) {
+  const auto params = identified_parameters(nominal, {});
+  const Eigen::Vector3d along =
+      nominal.links()[1].origin.R.transpose() * nominal.links()[0].axis.normalized();
+  Eigen::VectorXd step = Eigen::VectorXd::Zero(Eigen::Index(params.size()));
+  for (std::size_t c = 0; c < params.size(); ++c) {
+    const auto [link, kind] = params[c];
+    const bool translation = kind >= kOriginTranslationX && kind < kOriginRotationX;
+    bool held = link == 0 || link == 6;
+    if (link == 1 && kind >= kOriginTranslationX)
+      held |= std::abs(along[(kind - kOriginTranslationX) % 3]) > 0.5;
+    if (link == 5)
+      held |= kind == 3 || kind == kOriginTranslationX + 2 || kind == kOriginRotationX + 2;
+    if (!held) step[Eigen::Index(c)] = translation ? 1.5 * rng.normal() : 0.01 * rng.normal();
+  }
+  return with_parameter_step(nominal, nominal, params, step, step);
+}
+
+// A cell of one station placed up to `reach` mm away in any orientation, and `targets`
+// targets of `kind` 40–120 mm from the flange.
+Cell random_cell(int targets, TargetKind kind, double reach, Rng& rng) {
+  Cell c;
+  SensorStation s;
+  s.base_from_sensor.R = random_rotation(rng);
+  s.base_from_sensor.t =
+      Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)).normalized() *
+      rng.uniform(0, reach);
+  c.stations.push_back(s);
+  for (int k = 0; k < targets; ++k) {
+    Target t;
+    t.id = k;
+    t.kind = kind;
+    t.offset.t =
+        Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(0, 1)).normalized() *
+        rng.uniform(40, 120);
+    if (kind == TargetKind::Pose) t.offset.R = random_rotation(rng);
+    c.targets.push_back(t);
+  }
+  return c;
+}
+
+// What the cell's sensor measures of `truth` at Q: every target of every configuration.
+MeasurementSet measure(const SerialChain& truth, const Cell& cell, const Eigen::MatrixXd& Q,
+                       double noise_mm, Rng& rng) {
+  MeasurementSet m;
+  m.kind = cell.targets.front().kind;
+  m.source = "simulated.csv";
+  const Eigen::Index M = Q.cols() * Eigen::Index(cell.targets.size());
+  m.Q.resize(Q.rows(), M);
+  m.Y.resize(m.kind == TargetKind::Pose ? 7 : 3, M);
+  m.sigma_mm = Eigen::VectorXd::Constant(M, noise_mm);
+  m.sigma_deg = Eigen::VectorXd::Zero(M);
+  const Pose sensor = cell.stations.front().base_from_sensor.inverse();
+  Eigen::Index r = 0;
+  for (Eigen::Index n = 0; n < Q.cols(); ++n)
+    for (const Target& t : cell.targets) {
+      const Pose y = sensor.compose(predicted_in_base(t, truth.forward(Q.col(n).data())));
+      m.Q.col(r) = Q.col(n);
+      m.Y.col(r).head<3>() =
+          y.t + noise_mm * Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal());
+      if (m.kind == TargetKind::Pose) m.Y.col(r).tail<4>() = quaternion_from_rotation(y.R);
+      m.target.push_back(t.id);
+      m.config.push_back(int(n));
+      m.station.push_back(0);
+      m.line.push_back(int(r) + 2);
+      ++r;
+    }
+  return m;
+}
+
+double max_target_error(const CellIdentificationResult& r, const MeasurementSet& m) {
+  return target_errors(r.chain.forward_batch(m.Q), m, r.cell).position_mm.maxCoeff();
+}
+
+Cell unknown_like(const Cell& truth) {
+  Cell c = truth;
+  for (auto& s : c.stations) s.base_from_sensor = Pose{};
+  for (auto& t : c.targets) t.offset = Pose{};
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("identification recovers a perturbed 6-axis arm, the sensor frame and three targets") {
+  const SerialChain nominal = six_axis_arm();
+  Rng rng(11);
+  const SerialChain truth = perturbed_in_gauge(nominal, rng);
+  const Cell cell = random_cell(3, TargetKind::Point, 4000, rng);
+  const MeasurementSet m = measure(truth, cell, sample_configurations(nominal, 60, rng), 0, rng);
+  const CellIdentificationResult r = identify_with_cell(nominal, m, unknown_like(cell));
+  CHECK(r.rejected.empty());
+  CHECK(max_target_error(r, m) < 1e-9);
+  const Pose& T = r.cell.stations.front().base_from_sensor;
+  const Pose& T0 = cell.stations.front().base_from_sensor;
+  // The origin form's remaining exact redundancies are curved: along them the frames
+  // drift at second order in the arm's errors (0.03 mm and 1e-5 rad here, about 100 times
+  // less at a tenth of these errors), while every point is reproduced exactly.
+  CHECK((T.t - T0.t).norm() < 0.05);
+  CHECK(Eigen::AngleAxisd(T.R * T0.R.transpose()).angle() < 5e-5);
+  for (int k = 0; k < 3; ++k)
+    CHECK((r.cell.target(k)->offset.t - cell.target(k)->offset.t).norm() < 0.02);
+  CHECK(r.cell.stations.front().outcome == BlockOutcome::Identified);
+  // The identified arm, not only the fitted points: fresh configurations too.
+  const MeasurementSet fresh =
+      measure(truth, cell, sample_configurations(nominal, 50, rng), 0, rng);
+  CHECK(max_target_error(r, fresh) < 1e-8);
+}
+
+TEST_CASE("the measurement Jacobian's kinematic and frame blocks match central differences") {
+  const SerialChain nominal = six_axis_arm();
+  Rng rng(5);
+  const SerialChain chain = perturbed_in_gauge(nominal, rng);
+  const auto params = identified_parameters(chain, {});
+  for (TargetKind kind : {TargetKind::Point, TargetKind::Pose}) {
+    CAPTURE(target_kind_name(kind));
+    Cell cell = random_cell(2, kind, 3000, rng);
+    const MeasurementSet m = measure(chain, cell, sample_configurations(chain, 4, rng), 0.5, rng);
+    const MeasurementLinearization at = linearize_measurements(chain, m, cell, params);
+    const double h = 1e-6;
+    for (Eigen::Index c = 0; c < at.jacobian.cols(); ++c) {
+      Eigen::VectorXd step = Eigen::VectorXd::Zero(at.jacobian.cols());
+      step[c] = h;
+      const auto [c_plus, cell_plus] = step_measurement_model(chain, cell, params, step);
+      const auto [c_minus, cell_minus] = step_measurement_model(chain, cell, params, -step);
+      const Eigen::VectorXd numeric =
+          (linearize_measurements(c_plus, m, cell_plus, {}).residual -
+           linearize_measurements(c_minus, m, cell_minus, {}).residual) /
+          (2 * h);
+      CAPTURE(c);
+      CHECK((numeric - at.jacobian.col(c)).norm() <= 1e-5 * (1 + numeric.norm()));
+    }
+  }
+}
+
+TEST_CASE("registration starts identification from any sensor placement within 5 m") {
+  const SerialChain nominal = six_axis_arm();
+  Rng rng(21);
+  const SerialChain truth = perturbed_in_gauge(nominal, rng);
+  int converged = 0;
+  for (int trial = 0; trial < 100; ++trial) {
+    const Cell cell = random_cell(1 + trial % 3, TargetKind::Point, 5000, rng);
+    const MeasurementSet m = measure(truth, cell, sample_configurations(nominal, 30, rng), 0, rng);
+    const CellIdentificationResult r = identify_with_cell(nominal, m, unknown_like(cell));
+    converged += max_target_error(r, m) < 1e-6 ? 1 : 0;
+  }
+  CHECK(converged == 100);
+}
+
+TEST_CASE("rank with unknown frames: 27 for one point target, 33 for three, 30 for a pose target") {
+  const SerialChain nominal = six_axis_arm();
+  Rng rng(3);
+  const SerialChain truth = perturbed_in_gauge(nominal, rng);
+  const std::pair<int, TargetKind> cases[] = {
+      {1, TargetKind::Point}, {3, TargetKind::Point}, {1, TargetKind::Pose}};
+  const int expected[] = {27, 33, 30};
+  for (int k = 0; k < 3; ++k) {
+    const Cell cell = random_cell(cases[k].first, cases[k].second, 2000, rng);
+    const MeasurementSet m = measure(truth, cell, sample_configurations(nominal, 60, rng), 0, rng);
+    const CellIdentificationResult r = identify_with_cell(nominal, m, unknown_like(cell));
+    CHECK(r.observability.rank == expected[k]);
+    // A revolute origin's rotation about its own axis duplicates the joint's zero: held.
+    const auto report = std::find_if(r.parameters.begin(), r.parameters.end(),
+                                     [](const auto& p) { return p.name == "link2.origin.rz"; });
+    REQUIRE(report != r.parameters.end());
+    CHECK(report->role == ParameterRole::HeldDuplicate);
+    // The wrist's fourth origin lies on the third axis, its y along it: a rotation about y
+    // is the third joint's zero, a direction the report names.
+    bool named = false;
+    for (const auto& direction : r.observability.unidentifiable) {
+      bool ry = false, theta = false;
+      for (const auto& [name, w] : direction) {
+        ry |= name == "link4.origin.ry";
+        theta |= name == "link3.theta";
+      }
+      named |= ry && theta;
+    }
+    CHECK(named);
+  }
+}
+
+TEST_CASE("2 % gross rows (zeros, 50 mm jumps) leave the result within the noise, each reported") {
+  const SerialChain nominal = six_axis_arm();
+  Rng rng(17);
+  const SerialChain truth = perturbed_in_gauge(nominal, rng);
+  const Cell cell = random_cell(3, TargetKind::Point, 3000, rng);
+  const double noise = 0.02;
+  const MeasurementSet clean =
+      measure(truth, cell, sample_configurations(nominal, 100, rng), noise, rng);
+  MeasurementSet dirty = clean;
+  std::vector<Eigen::Index> bad;
+  for (Eigen::Index r = 7; r < dirty.size() && bad.size() < 6; r += 47) {
+    if (bad.size() % 2 == 0)
+      dirty.Y.col(r).setZero();
+    else
+      dirty.Y(0, r) += 50;
+    bad.push_back(r);
+  }
+  const CellIdentificationResult a = identify_with_cell(nominal, clean, unknown_like(cell));
+  const CellIdentificationResult b = identify_with_cell(nominal, dirty, unknown_like(cell));
+  std::vector<Eigen::Index> rejected;
+  for (const auto& row : b.rejected) rejected.push_back(row.row);
+  for (Eigen::Index r : bad) CHECK(std::count(rejected.begin(), rejected.end(), r) == 1);
+  CHECK(rejected.size() <= bad.size() + 2);
+  const MeasurementSet fresh =
+      measure(truth, cell, sample_configurations(nominal, 200, rng), 0, rng);
+  const Eigen::VectorXd ea =
+      target_errors(a.chain.forward_batch(fresh.Q), fresh, a.cell).position_mm;
+  const Eigen::VectorXd eb =
+      target_errors(b.chain.forward_batch(fresh.Q), fresh, b.cell).position_mm;
+  CHECK(ea.mean() < 2 * noise);
+  CHECK(std::abs(eb.mean() - ea.mean()) < noise);
+}
+
+TEST_CASE("a joint that never moves is reported and held, not a failure") {
+  const SerialChain nominal = six_axis_arm();
+  Rng rng(9);
+  const SerialChain truth = perturbed_in_gauge(nominal, rng);
+  const Cell cell = random_cell(1, TargetKind::Point, 2000, rng);
+  Eigen::MatrixXd Q = sample_configurations(nominal, 60, rng);
+  Q.row(3).setConstant(0.3);
+  MeasurementSet m = measure(truth, cell, Q, 0, rng);
+  for (Eigen::Index r = 0; r < m.size(); ++r)
+    m.Q(3, r) += 1e-5 * rng.normal();  // its encoder's noise
+  const CellIdentificationResult r = identify_with_cell(nominal, m, unknown_like(cell));
+  REQUIRE(r.still_joints.size() == 1);
+  CHECK(r.still_joints.front() == 3);
+  MeasurementSet exact = m;
+  exact.Q.row(3).setConstant(exact.Q.row(3).mean());
+  CHECK(max_target_error(r, exact) < 1e-6);
+}
