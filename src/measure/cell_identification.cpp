@@ -62,7 +62,10 @@ struct Problem {
   const SerialChain& nominal;
   const MeasurementSet& m;
   const Cell& start;  // the priors' values
-  std::vector<DhParameter> kinematic;
+  // The kinematic parameters the chain is built from (totals from nominal, origins in
+  // global coordinates: nominal·(Exp(r), t)), and which of them are estimated.
+  std::vector<DhParameter> all;
+  std::vector<std::size_t> free;
   std::vector<CellBlock> blocks;
   Eigen::Index columns = 0;
   std::vector<Eigen::Index> rows;                          // measurement rows in use
@@ -76,18 +79,86 @@ struct Problem {
 
 struct State {
   SerialChain chain;
-  Eigen::VectorXd total;  // accumulated kinematic steps
+  Eigen::VectorXd total;  // of every parameter in Problem::all, from nominal
   Cell cell;
 };
+
+// SO(3)'s right Jacobian: Exp(r + δ) ≈ Exp(r)·Exp(J_r(r)·δ).
+Eigen::Matrix3d right_jacobian(const Eigen::Vector3d& r) {
+  const double a = r.norm();
+  const Eigen::Matrix3d S = skew(r);
+  if (a < 1e-8) return Eigen::Matrix3d::Identity() - 0.5 * S;
+  return Eigen::Matrix3d::Identity() - (1 - std::cos(a)) / (a * a) * S +
+         (a - std::sin(a)) / (a * a * a) * S * S;
+}
+
+// The chain at `total`: DH parameters and joint offsets added to nominal, each origin
+// nominal·(Exp(r), t). Global coordinates keep a held parameter exactly at nominal (local
+// steps composed one after another would not: their rotations do not commute).
+SerialChain chain_at(const SerialChain& nominal, const std::vector<DhParameter>& all,
+                     const Eigen::VectorXd& total) {
+  std::vector<ChainLink> links = nominal.links();
+  std::vector<Eigen::Matrix<double, 6, 1>> origin(links.size(),
+                                                  Eigen::Matrix<double, 6, 1>::Zero());
+  for (std::size_t c = 0; c < all.size(); ++c) {
+    ChainLink& l = links[std::size_t(all[c].link)];
+    if (all[c].kind >= kOriginTranslationX) {
+      origin[std::size_t(all[c].link)][all[c].kind - kOriginTranslationX] = total[Eigen::Index(c)];
+      continue;
+    }
+    double* field[4] = {&l.a, &l.d, &l.alpha, &l.offset};
+    *field[all[c].kind] += total[Eigen::Index(c)];
+  }
+  for (std::size_t i = 0; i < links.size(); ++i) {
+    if (links[i].shape != LinkShape::Origin || origin[i].isZero()) continue;
+    Pose d;
+    d.R = exp_so3(origin[i].tail<3>());
+    d.t = origin[i].head<3>();
+    links[i].origin = nominal.links()[i].origin.compose(d);
+  }
+  return SerialChain(std::move(links), nominal.base(), nominal.name());
+}
+
+// Per parameter of Problem::all, the columns of the local Jacobian (point_jacobian's:
+// a change composed onto the current origin) that make its global column.
+struct GlobalColumns {
+  std::vector<std::vector<std::pair<Eigen::Index, double>>> mix;
+};
+GlobalColumns global_columns(const std::vector<DhParameter>& all, const Eigen::VectorXd& total) {
+  GlobalColumns g;
+  g.mix.resize(all.size());
+  for (std::size_t c = 0; c < all.size(); ++c) g.mix[c] = {{Eigen::Index(c), 1.0}};
+  // Each origin link's six columns, when all six are there.
+  for (std::size_t c = 0; c + 5 < all.size(); ++c) {
+    if (all[c].kind != kOriginTranslationX) continue;
+    bool whole = true;
+    for (int k = 0; k < 6; ++k)
+      whole &= all[c + std::size_t(k)].link == all[c].link &&
+               all[c + std::size_t(k)].kind == kOriginTranslationX + k;
+    if (!whole) continue;
+    const Eigen::Vector3d r = total.segment<3>(Eigen::Index(c) + 3);
+    const Eigen::Matrix3d Rt = exp_so3(r).transpose(), Jr = right_jacobian(r);
+    for (int k = 0; k < 3; ++k) {
+      g.mix[c + std::size_t(k)].clear();
+      g.mix[c + 3 + std::size_t(k)].clear();
+      for (int j = 0; j < 3; ++j) {
+        g.mix[c + std::size_t(k)].push_back({Eigen::Index(c) + j, Rt(j, k)});
+        g.mix[c + 3 + std::size_t(k)].push_back({Eigen::Index(c) + 3 + j, Jr(j, k)});
+      }
+    }
+  }
+  return g;
+}
 
 // Residuals (whitened) and, when J is given, their Jacobian at `s`.
 Eigen::VectorXd evaluate(const Problem& p, const State& s, Eigen::MatrixXd* J) {
   const int k = residual_rows(p.m.kind);
-  const Eigen::Index K = Eigen::Index(p.kinematic.size());
+  const Eigen::Index K = Eigen::Index(p.free.size());
   Eigen::VectorXd e(p.residual_size());
   if (J) J->setZero(p.residual_size(), p.columns);
   FkWorkspace ws(s.chain);
-  Eigen::MatrixXd Jk(6, K);
+  Eigen::MatrixXd Jall(6, Eigen::Index(p.all.size())), Jk(6, K);
+  const GlobalColumns global = J ? global_columns(p.all, s.total) : GlobalColumns{};
   // Column of each station's and target's block (-1: not estimated).
   std::vector<Eigen::Index> station_col(s.cell.stations.size(), -1),
       target_col(s.cell.targets.size(), -1);
@@ -115,7 +186,12 @@ Eigen::VectorXd evaluate(const Problem& p, const State& s, Eigen::MatrixXd* J) {
     if (k == 6) e.segment<3>(row + 3) = wr * log_so3(pred.R * meas.R.transpose());
     if (!J) continue;
     if (K > 0 && t.link == TargetLink::Tip) {
-      point_jacobian(s.chain, ws, pred.t, p.kinematic, Jk);
+      point_jacobian(s.chain, ws, pred.t, p.all, Jall);
+      for (Eigen::Index f = 0; f < K; ++f) {
+        Jk.col(f).setZero();
+        for (const auto& [col, w] : global.mix[p.free[std::size_t(f)]])
+          Jk.col(f) += w * Jall.col(col);
+      }
       J->block(row, 0, 3, K) = wp * Jk.topRows(3);
       if (k == 6) J->block(row + 3, 0, 3, K) = wr * Jk.bottomRows(3);
     }
@@ -162,11 +238,11 @@ Eigen::VectorXd evaluate(const Problem& p, const State& s, Eigen::MatrixXd* J) {
 }
 
 State apply_step(const Problem& p, const State& s, const Eigen::VectorXd& step) {
-  const Eigen::Index K = Eigen::Index(p.kinematic.size());
+  const Eigen::Index K = Eigen::Index(p.free.size());
   State out{s.chain, s.total, s.cell};
   if (K > 0) {
-    out.total = s.total + step.head(K);
-    out.chain = with_parameter_step(p.nominal, s.chain, p.kinematic, out.total, step.head(K));
+    for (Eigen::Index f = 0; f < K; ++f) out.total[Eigen::Index(p.free[std::size_t(f)])] += step[f];
+    out.chain = chain_at(p.nominal, p.all, out.total);
   }
   for (const CellBlock& b : p.blocks) {
     const Eigen::Vector3d dt = step.segment<3>(b.column);
@@ -251,7 +327,7 @@ int solve(const Problem& p, State& s, const CellIdentificationOptions& o) {
         cost = e.squaredNorm();
         lambda = std::max(lambda / 10, 1e-15);
         accepted = true;
-        if (scaled < 1e-12 || gain <= 1e-15 * cost) return it;
+        if (scaled < 1e-12 || gain <= 1e-12 * cost) return it;
       } else {
         lambda *= 10;
         if (lambda > 1e12) return it;
@@ -364,6 +440,28 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
         if (std::abs(l.axis[a]) > 1 - 1e-12 &&
             (q.kind == kOriginTranslationX + a || q.kind == kOriginRotationX + a))
           return ParameterRole::HeldDuplicate;
+    // Its rotation about the previous revolute joint's axis direction is that joint's zero
+    // and a translation the origin has anyway: held too, so that no curved redundancy is
+    // left for identification to drift along.
+    // After a parallel axis, the tangential translation of the origin about that axis is
+    // the previous joint's zero (and this one's): held, its distance kept.
+    if (origin && q.link > 0 && q.kind >= kOriginTranslationX) {
+      const ChainLink& prev = nominal.links()[std::size_t(q.link) - 1];
+      if (prev.shape == LinkShape::Origin && !prev.fixed && !prev.prismatic) {
+        const Eigen::Vector3d axis = prev.axis.normalized();
+        const Eigen::Vector3d a = l.origin.R.transpose() * axis;
+        if (q.kind >= kOriginRotationX && std::abs(a[q.kind - kOriginRotationX]) > 1 - 1e-9)
+          return ParameterRole::HeldDuplicate;
+        const Eigen::Vector3d own = l.axis.normalized();
+        const Eigen::Vector3d off = l.origin.t - l.origin.t.dot(axis) * axis;
+        if (q.kind < kOriginRotationX && !l.fixed && std::abs(own.dot(a)) > 1 - 1e-9 &&
+            off.norm() > 1e-9) {
+          const Eigen::Vector3d tangent = l.origin.R.transpose() * axis.cross(off).normalized();
+          if (std::abs(tangent[q.kind - kOriginTranslationX]) > 1 - 1e-9)
+            return ParameterRole::HeldDuplicate;
+        }
+      }
+    }
     if (!l.fixed && q.kind == 3)
       for (int j : out.still_joints)
         if (nominal.active_link(j) == q.link) return ParameterRole::HeldStillJoint;
@@ -382,14 +480,15 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
   std::vector<std::size_t> report_of_column;
   IdentificationOptions kin_options;
   kin_options.include_fixed_links = o.include_fixed_links;
-  for (const DhParameter& q : identified_parameters(nominal, kin_options)) {
-    const ParameterRole role = role_of(q);
-    out.parameters.push_back({kinematic_name(q), "kinematic", role});
+  p.all = identified_parameters(nominal, kin_options);
+  for (std::size_t c = 0; c < p.all.size(); ++c) {
+    const ParameterRole role = role_of(p.all[c]);
+    out.parameters.push_back({kinematic_name(p.all[c]), "kinematic", role});
     if (role != ParameterRole::Estimated) continue;
-    p.kinematic.push_back(q);
+    p.free.push_back(c);
     report_of_column.push_back(out.parameters.size() - 1);
   }
-  p.columns = Eigen::Index(p.kinematic.size());
+  p.columns = Eigen::Index(p.free.size());
   static const char* axis6[] = {"tx", "ty", "tz", "rx", "ry", "rz"};
   static const char* point3[] = {"x", "y", "z"};
   for (std::size_t i = 0; i < start.stations.size(); ++i) {
@@ -419,7 +518,7 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
 
   // The start: the nominal arm with the cell registered.
   out.registration = register_cell(nominal, m, start);
-  State s{nominal, Eigen::VectorXd::Zero(Eigen::Index(p.kinematic.size())), out.registration.cell};
+  State s{nominal, Eigen::VectorXd::Zero(Eigen::Index(p.all.size())), out.registration.cell};
   if (out.registration.median_mm > 10)
     out.warnings.push_back(
         "the registered nominal arm is " + std::to_string(out.registration.median_mm) +
@@ -554,7 +653,8 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
       rep.identifiable = null_part < 1e-3;
       const Eigen::VectorXd v = Vk.row(c).transpose().cwiseQuotient(d.s.head(d.rank));
       rep.std = rep.identifiable ? v.norm() / d.scale[c] : 0.0;
-      if (c < Eigen::Index(p.kinematic.size())) rep.change = s.total[c];
+      if (c < Eigen::Index(p.free.size()))
+        rep.change = s.total[Eigen::Index(p.free[std::size_t(c)])];
     }
   }
   // The cell's blocks: values, outcome and standard deviations.
@@ -602,7 +702,8 @@ namespace {
 Problem free_problem(const SerialChain& chain, const MeasurementSet& m, const Cell& cell,
                      const std::vector<DhParameter>& params) {
   Problem p(chain, m, cell);
-  p.kinematic = params;
+  p.all = params;
+  for (std::size_t c = 0; c < params.size(); ++c) p.free.push_back(c);
   p.columns = Eigen::Index(params.size());
   for (std::size_t i = 0; i < cell.stations.size(); ++i) {
     p.blocks.push_back({true, i, p.columns, 6});

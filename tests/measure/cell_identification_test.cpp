@@ -15,8 +15,8 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// A 6R industrial arm (DH: a, d, alpha), written in origin form as URDF would have it.
-SerialChain six_axis_arm() {
+// A 6R industrial arm (DH: a, d, alpha).
+SerialChain six_axis_dh() {
   const double a[] = {150, 600, 120, 0, 0, 0}, d[] = {450, 0, 0, 640, 0, 100},
                alpha[] = {-90, 0, -90, 90, -90, 0};
   std::vector<ChainLink> links;
@@ -29,15 +29,19 @@ SerialChain six_axis_arm() {
     l.max = 2.5;
     links.push_back(l);
   }
-  return origin_form(SerialChain(links));
+  return SerialChain(links);
 }
+
+// The same arm in origin form, as URDF would have it.
+SerialChain six_axis_arm() { return origin_form(six_axis_dh()); }
 
 Eigen::Matrix3d random_rotation(Rng& rng) {
   Eigen::Quaterniond q(rng.normal(), rng.normal(), rng.normal(), rng.normal());
   return q.normalized().toRotationMatrix();
 }
 
-// The arm with every parameter outside the documented gauge perturbed: nothing of the
+// The arm with every parameter outside the documented gauge and the duplicates alcal holds
+// perturbed: nothing of the
 // first joint nor of the tool, not the second origin's translation along, or rotation
 // about, the first axis,
 // of the last joint its origin's tx, ty, rx, ry only.
@@ -48,6 +52,22 @@ SerialChain perturbed_in_gauge(const SerialChain& nominal, Rng& rng) {
   Eigen::VectorXd step = Eigen::VectorXd::Zero(Eigen::Index(params.size()));
   for (std::size_t c = 0; c < params.size(); ++c) {
     const auto [link, kind] = params[c];
+    // The duplicates alcal holds: an origin's rotation about and translation along its own
+    // axis (z), its rotation about the previous axis, its tangential translation about a
+    // parallel previous axis.
+    if (kind == kOriginTranslationX + 2 || kind == kOriginRotationX + 2) continue;
+    if (link > 0 && kind >= kOriginTranslationX) {
+      const ChainLink& l = nominal.links()[std::size_t(link)];
+      const Eigen::Vector3d axis = nominal.links()[std::size_t(link) - 1].axis.normalized();
+      const Eigen::Vector3d prev = l.origin.R.transpose() * axis;
+      if (kind >= kOriginRotationX && std::abs(prev[kind - kOriginRotationX]) > 0.5) continue;
+      // After a parallel axis: the tangential translation.
+      const Eigen::Vector3d off = l.origin.t - l.origin.t.dot(axis) * axis;
+      if (kind < kOriginRotationX && std::abs(prev.z()) > 0.5 && off.norm() > 1e-9 &&
+          std::abs((l.origin.R.transpose() *
+                    axis.cross(off).normalized())[kind - kOriginTranslationX]) > 0.5)
+        continue;
+    }
     const bool translation = kind >= kOriginTranslationX && kind < kOriginRotationX;
     bool held = link == 0 || link == 6;
     if (link == 1 && kind >= kOriginTranslationX)
@@ -135,13 +155,10 @@ TEST_CASE("identification recovers a perturbed 6-axis arm, the sensor frame and 
   CHECK(max_target_error(r, m) < 1e-9);
   const Pose& T = r.cell.stations.front().base_from_sensor;
   const Pose& T0 = cell.stations.front().base_from_sensor;
-  // The origin form's remaining exact redundancies are curved: along them the frames
-  // drift at second order in the arm's errors (0.03 mm and 1e-5 rad here, about 100 times
-  // less at a tenth of these errors), while every point is reproduced exactly.
-  CHECK((T.t - T0.t).norm() < 0.05);
-  CHECK(Eigen::AngleAxisd(T.R * T0.R.transpose()).angle() < 5e-5);
+  CHECK((T.t - T0.t).norm() < 1e-9);
+  CHECK(Eigen::AngleAxisd(T.R * T0.R.transpose()).angle() < 1e-9);
   for (int k = 0; k < 3; ++k)
-    CHECK((r.cell.target(k)->offset.t - cell.target(k)->offset.t).norm() < 0.02);
+    CHECK((r.cell.target(k)->offset.t - cell.target(k)->offset.t).norm() < 1e-9);
   CHECK(r.cell.stations.front().outcome == BlockOutcome::Identified);
   // The identified arm, not only the fitted points: fresh configurations too.
   const MeasurementSet fresh =
@@ -206,19 +223,25 @@ TEST_CASE("rank with unknown frames: 27 for one point target, 33 for three, 30 f
                                      [](const auto& p) { return p.name == "link2.origin.rz"; });
     REQUIRE(report != r.parameters.end());
     CHECK(report->role == ParameterRole::HeldDuplicate);
-    // The wrist's fourth origin lies on the third axis, its y along it: a rotation about y
-    // is the third joint's zero, a direction the report names.
-    bool named = false;
-    for (const auto& direction : r.observability.unidentifiable) {
-      bool ry = false, theta = false;
-      for (const auto& [name, w] : direction) {
-        ry |= name == "link4.origin.ry";
-        theta |= name == "link3.theta";
-      }
-      named |= ry && theta;
-    }
-    CHECK(named);
+    // With those duplicates held the origin form is minimal here: nothing left to truncate.
+    CHECK(r.observability.unidentifiable.empty());
   }
+  // The same arm as a DH table: the parallel second and third axes leave their d's
+  // translating along one direction, which the report names.
+  const SerialChain dh_arm = six_axis_dh();
+  const Cell cell = random_cell(1, TargetKind::Point, 2000, rng);
+  const MeasurementSet m = measure(dh_arm, cell, sample_configurations(dh_arm, 60, rng), 0, rng);
+  const CellIdentificationResult r = identify_with_cell(dh_arm, m, unknown_like(cell));
+  bool named = false;
+  for (const auto& direction : r.observability.unidentifiable) {
+    bool d1 = false, d2 = false;
+    for (const auto& [name, w] : direction) {
+      d1 |= name == "link1.d";
+      d2 |= name == "link2.d";
+    }
+    named |= d1 && d2;
+  }
+  CHECK(named);
 }
 
 TEST_CASE("2 % gross rows (zeros, 50 mm jumps) leave the result within the noise, each reported") {
