@@ -20,12 +20,16 @@ See docs/python.md for the tour.
 import numpy as _np
 
 from ._alcal import (
+    Cell,
+    CellIdentification,
     Identification,
     Model,
     Robot,
     Scenario,
     TrueRobot,
     __version__,
+    eval,
+    identify,
     pose_errors,
     presets,
     query,
@@ -35,12 +39,16 @@ from ._alcal import (
 from ._alcal import _calibrate
 
 __all__ = [
+    "Cell",
+    "CellIdentification",
     "Identification",
     "Model",
     "Robot",
     "Scenario",
     "TrueRobot",
     "calibrate",
+    "eval",
+    "identify",
     "pose_errors",
     "presets",
     "query",

@@ -17,7 +17,6 @@ namespace alcal::python {
 
 using namespace pybind11::literals;
 
-namespace {
 RobotSource robot_from_source(const std::string& path, const std::optional<std::string>& base,
                               const std::optional<std::string>& tip) {
   if (path.empty())  // the library's empty path is the embedded arm; here it is a mistake
@@ -27,7 +26,6 @@ RobotSource robot_from_source(const std::string& path, const std::optional<std::
                       " is not one");
   return load_robot_source(path, {.base_link = base.value_or(""), .tip_link = tip.value_or("")});
 }
-}  // namespace
 
 DhChain robot_from_file(const std::string& path, const std::optional<std::string>& base,
                         const std::optional<std::string>& tip) {

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "alcal/experiment/optimizer.hpp"
+#include "alcal/io/robot_source.hpp"
 #include "alcal/io/scenario_file.hpp"
 #include "alcal/select/query_selector.hpp"
 
@@ -22,6 +23,8 @@ struct ScenarioHandle {
 
 // A robot file by its extension (load_robot_source: TOML, or URDF with the chain from the link
 // `base` to the link `tip`); errors name these keywords.
+RobotSource robot_from_source(const std::string& path, const std::optional<std::string>& base,
+                              const std::optional<std::string>& tip);
 DhChain robot_from_file(const std::string& path, const std::optional<std::string>& base,
                         const std::optional<std::string>& tip);
 
@@ -33,5 +36,6 @@ void bind_kinematics(py::module_& m);  // Robot, TrueRobot, Scenario, Identifica
 void bind_model(py::module_& m);       // Model, train, presets
 void bind_select(py::module_& m);      // select, query
 void bind_calibrate(py::module_& m);   // _calibrate (alcal.calibrate wraps it)
+void bind_measure(py::module_& m);     // Cell, identify, eval (measurements in a sensor frame)
 
 }  // namespace alcal::python

@@ -11,4 +11,5 @@ PYBIND11_MODULE(_alcal, m) {
   alcal::python::bind_model(m);
   alcal::python::bind_select(m);
   alcal::python::bind_calibrate(m);
+  alcal::python::bind_measure(m);
 }

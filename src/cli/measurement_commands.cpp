@@ -13,34 +13,10 @@
 #include "alcal/io/sensor_cell_file.hpp"
 #include "alcal/measure/simulated_cell.hpp"
 #include "alcal/model/model.hpp"
-#include "alcal/version.hpp"
 
 namespace alcal::cli {
 
 namespace {
-
-// Per chain link the name reports use: the URDF joint (or "tool"), else "link<i>".
-std::vector<std::string> link_names(const RobotSource& robot) {
-  std::vector<std::string> names;
-  for (int i = 0; i < robot.chain.num_links(); ++i) {
-    std::string name = "link" + std::to_string(i);
-    if (robot.urdf && std::size_t(i) < robot.urdf->joints.size() &&
-        !robot.urdf->joints[std::size_t(i)].empty())
-      name = robot.chain.links()[std::size_t(i)].fixed ? "tool"
-                                                       : robot.urdf->joints[std::size_t(i)].back();
-    names.push_back(name);
-  }
-  return names;
-}
-
-std::vector<std::string> joint_names(const RobotSource& robot) {
-  const auto names = link_names(robot);
-  std::vector<std::string> joints;
-  if (!robot.urdf) return joints;
-  for (int j = 0; j < robot.chain.dof(); ++j)
-    joints.push_back(names[std::size_t(robot.chain.active_link(j))]);
-  return joints;
-}
 
 MeasurementFile read_measurement_option(const MeasurementOptions& o, const RobotSource& robot) {
   double scale = 1;
@@ -164,16 +140,9 @@ int identify_measurements(const RobotOption& robot_option, const IdentifyMeasure
       r.registration.median_mm, r.rms_mm,
       m.kind == TargetKind::Pose ? fmt::format(" / {:.4f} deg", r.rms_deg) : "",
       r.observability.measurements, r.residual_scale_mm);
-  const std::string header = fmt::format(
-      "identified by alcal {} identify from {}\nstate known: the values identified; std_mm and "
-      "std_deg their standard deviations",
-      ALCAL_VERSION, m.source);
   // Everything is formatted before the first file is written.
   const std::string robot_text = out.empty() ? "" : robot_source_text(robot, r.chain, out);
-  Cell written = r.cell;
-  for (auto& s : written.stations) s.state = BlockState::Known;
-  for (auto& t : written.targets) t.state = BlockState::Known;
-  const std::string cell_text = format_sensor_cell(written, header);
+  const std::string cell_text = identified_cell_text(r, m.source);
   const std::string json = observability_json(r, m);
   const std::string json_path = stem_path(out.empty() ? o.cell_out : out) + ".observability.json";
   if (!out.empty()) write_file_atomically(out, robot_text);

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <sstream>
 
+#include "alcal/version.hpp"
+
 namespace alcal {
 
 namespace {
@@ -85,6 +87,16 @@ std::string observability_json(const CellIdentificationResult& r, const Measurem
     << ",\n  \"rms_mm\": " << number(r.rms_mm) << ",\n  \"rms_deg\": " << number(r.rms_deg)
     << ",\n  \"registration_median_mm\": " << number(r.registration.median_mm) << "\n}\n";
   return s.str();
+}
+
+std::string identified_cell_text(const CellIdentificationResult& r, const std::string& source) {
+  Cell written = r.cell;
+  for (auto& s : written.stations) s.state = BlockState::Known;
+  for (auto& t : written.targets) t.state = BlockState::Known;
+  return format_sensor_cell(written, "identified by alcal " + std::string(ALCAL_VERSION) +
+                                         " identify from " + source +
+                                         "\nstate known: the values identified; std_mm and "
+                                         "std_deg their standard deviations");
 }
 
 std::string format_target_errors(const std::vector<TargetErrorSummary>& rows) {

@@ -43,4 +43,26 @@ std::string robot_source_text(const RobotSource& from, const DhChain& chain,
   return urdf_with_chain(*from.urdf, chain);
 }
 
+std::vector<std::string> link_names(const RobotSource& robot) {
+  std::vector<std::string> names;
+  for (int i = 0; i < robot.chain.num_links(); ++i) {
+    std::string name = "link" + std::to_string(i);
+    if (robot.urdf && std::size_t(i) < robot.urdf->joints.size() &&
+        !robot.urdf->joints[std::size_t(i)].empty())
+      name = robot.chain.links()[std::size_t(i)].fixed ? "tool"
+                                                       : robot.urdf->joints[std::size_t(i)].back();
+    names.push_back(name);
+  }
+  return names;
+}
+
+std::vector<std::string> joint_names(const RobotSource& robot) {
+  std::vector<std::string> joints;
+  if (!robot.urdf) return joints;
+  const auto names = link_names(robot);
+  for (int j = 0; j < robot.chain.dof(); ++j)
+    joints.push_back(names[std::size_t(robot.chain.active_link(j))]);
+  return joints;
+}
+
 }  // namespace alcal

@@ -54,6 +54,19 @@ struct CellReader {
     if (s == "prior") return BlockState::Prior;
     r.fail(*t.get("state"), "field 'state' = '" + s + "'; expected known, unknown or prior");
   }
+  // What identification wrote: the outcome and the standard deviations (read back so that
+  // a written cell round-trips).
+  BlockOutcome outcome(const toml::table& t, Eigen::Vector3d& std_mm,
+                       Eigen::Vector3d& std_deg) const {
+    std_mm = vector<3>(t, "std_mm", Eigen::Vector3d::Zero());
+    std_deg = vector<3>(t, "std_deg", Eigen::Vector3d::Zero());
+    const std::string o = r.string(t, "identification", "given");
+    if (o == "given") return BlockOutcome::Given;
+    if (o == "identified") return BlockOutcome::Identified;
+    if (o == "unidentifiable") return BlockOutcome::Unidentifiable;
+    r.fail(*t.get("identification"),
+           "field 'identification' = '" + o + "'; expected identified, unidentifiable or given");
+  }
   const toml::table& table(const toml::node& n, const char* what) const {
     const toml::table* t = n.as_table();
     if (!t) r.fail(n, std::string(what) + " must be a table");
@@ -120,6 +133,7 @@ Cell parse_sensor_cell(const std::string& text, const std::string& source) {
     s.state = c.state(*t);
     s.sigma_mm = c.r.number(*t, "sigma_mm", 0);
     s.sigma_deg = c.r.number(*t, "sigma_deg", 0);
+    s.outcome = c.outcome(*t, s.std_mm, s.std_deg);
     cell.stations.push_back(s);
   }
   seen.clear();
@@ -147,6 +161,7 @@ Cell parse_sensor_cell(const std::string& text, const std::string& source) {
     g.state = c.state(*t);
     g.sigma_mm = c.r.number(*t, "sigma_mm", 0);
     g.sigma_deg = c.r.number(*t, "sigma_deg", 0);
+    g.outcome = c.outcome(*t, g.std_mm, g.std_deg);
     cell.targets.push_back(g);
   }
   return cell;

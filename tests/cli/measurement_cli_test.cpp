@@ -94,7 +94,8 @@ TEST_CASE("alcal identify --measurements and eval: a tracker log to a calibrated
   // The identified cell holds the true frame (the DH gauge: joint 1's zero and d held).
   const alcal::Cell truth = alcal::parse_sensor_cell(kTrueCell, "true");
   const alcal::Cell found = alcal::load_sensor_cell(d.file("cell.toml"));
-  CHECK(found.stations.front().outcome == alcal::BlockOutcome::Given);  // read back as known
+  CHECK(found.stations.front().outcome == alcal::BlockOutcome::Identified);
+  CHECK(found.stations.front().state == alcal::BlockState::Known);
   CHECK((found.stations.front().base_from_sensor.R - truth.stations.front().base_from_sensor.R)
             .norm() < 0.05);
 }

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "alcal/io/sensor_cell_file.hpp"
 #include "alcal/measure/cell_identification.hpp"
 #include "alcal/measure/target_errors.hpp"
 
@@ -16,6 +17,10 @@ std::string observability_json(const CellIdentificationResult& r, const Measurem
 
 // target,n,mean_mm,rms_mm,p95_mm,max_mm,mean_deg,p95_deg,max_deg (nan for point targets).
 std::string format_target_errors(const std::vector<TargetErrorSummary>& rows);
+
+// The identified cell as `identify --cell-out` writes it: every block known, with its
+// outcome and standard deviations, under a header naming alcal's version and `source`.
+std::string identified_cell_text(const CellIdentificationResult& r, const std::string& source);
 
 // "held by the gauge", "joint never moves", "estimated", …
 const char* parameter_role_name(ParameterRole role);

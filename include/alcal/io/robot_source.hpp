@@ -5,6 +5,7 @@
 // file is kept beside the chain so that a calibrated chain can be written back into it.
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "alcal/io/urdf_robot.hpp"
 #include "alcal/kinematics/dh_chain.hpp"
@@ -26,6 +27,12 @@ struct RobotSource {
 // given with a robot that is not a URDF file, a prismatic joint, and whatever
 // load_robot and load_urdf reject; FileError for a file that cannot be read.
 RobotSource load_robot_source(const std::string& path, const UrdfOptions& links = {});
+
+// Per chain link the name reports use: for a URDF robot its moving joint (the tool link:
+// "tool"), otherwise "link<i>".
+std::vector<std::string> link_names(const RobotSource& robot);
+// The URDF joint names of the active joints (empty for a TOML robot).
+std::vector<std::string> joint_names(const RobotSource& robot);
 
 // `chain` (a chain with `from`'s links, e.g. identified or perturbed from it) as the
 // text of the robot file `out_path` names by its extension: for a .urdf, `from`'s URDF

@@ -1,0 +1,88 @@
+"""alcal.identify, alcal.eval and alcal.Cell against the CLI on a simulated tracker log."""
+
+import numpy as np
+import pytest
+
+import alcal
+
+CELL = """[sensor]
+xyz_mm = [2500.0, -1200.0, 900.0]
+quat_wxyz = [0.6, 0.2, -0.3, 0.714142842854285]
+[[target]]
+id = 0
+offset_mm = [40.0, 10.0, 30.0]
+[[target]]
+id = 1
+offset_mm = [-20.0, 35.0, 15.0]
+"""
+
+
+@pytest.fixture()
+def tracker_log(cli, tmp_path):
+    cli("perturb", "--seed", 4, "--sigma-a", 1, "--sigma-d", 1, "--sigma-alpha", 0.3, "--sigma-offset", 0.3,
+        "--out", tmp_path / "true.toml")
+    (tmp_path / "true_cell.toml").write_text(CELL)
+    for name, seed in (("train", 1), ("test", 2)):
+        cli("sample", "--n", 60, "--seed", seed, "--label", "--true-robot", tmp_path / "true.toml",
+            "--noise-pos", 0.02, "--cell", tmp_path / "true_cell.toml", "--out", tmp_path / f"{name}.csv")
+    return tmp_path
+
+
+def read_log(path):
+    """The measurement CSV as the dict of arrays alcal.identify also takes."""
+    data = np.genfromtxt(path, delimiter=",", names=True)
+    q = np.column_stack([data[f"q{j}"] for j in range(7)])
+    return {"q": q, "xyz": np.column_stack([data["x"], data["y"], data["z"]]),
+            "target": data["target"], "config": data["config"], "sigma_mm": data["sigma_mm"]}
+
+
+def test_identify_and_eval_give_what_the_cli_writes(cli, tracker_log):
+    d = tracker_log
+    cli("identify", "--measurements", d / "train.csv", "--out", d / "id.toml", "--cell-out", d / "cell.toml")
+    cli("eval", "--robot", d / "id.toml", "--cell", d / "cell.toml", "--measurements", d / "test.csv",
+        "--out", d / "errors.csv")
+    r = alcal.identify(alcal.Robot.icub_right_arm(), str(d / "train.csv"))
+    assert r.robot.to_toml() == (d / "id.toml").read_text()
+    assert r.cell_toml == (d / "cell.toml").read_text()
+    assert r.report_json == (d / "id.observability.json").read_text()
+    assert r.rank == r.estimated
+    e = alcal.eval(r.robot, str(d / "test.csv"), alcal.Cell.from_file(str(d / "cell.toml")))
+    lines = (d / "errors.csv").read_text().splitlines()
+    assert lines[0] == "target,n,mean_mm,rms_mm,p95_mm,max_mm,mean_deg,p95_deg,max_deg"
+    cli_all = lines[-1].split(",")
+    assert e["target"][-1] == -1 and int(cli_all[1]) == e["n"][-1] == 120
+    assert float(cli_all[2]) == e["mean_mm"][-1]
+    assert np.isnan(e["mean_deg"][-1])
+    assert e["mean_mm"][-1] < 0.05
+
+
+def test_arrays_give_the_same_result_as_the_file(tracker_log):
+    d = tracker_log
+    robot = alcal.Robot.icub_right_arm()
+    from_file = alcal.identify(robot, str(d / "train.csv"))
+    from_arrays = alcal.identify(robot, read_log(d / "train.csv"))
+    assert from_arrays.robot.to_toml() == from_file.robot.to_toml()
+    cell = from_arrays.cell
+    assert [t["id"] for t in cell.targets] == [0, 1]
+    assert cell.stations[0]["identification"] == "identified"
+    assert alcal.Cell.from_toml(cell.to_toml()).to_toml() == cell.to_toml()
+
+
+def test_bad_measurements_name_the_key_or_row(tracker_log):
+    robot = alcal.Robot.icub_right_arm()
+    log = read_log(tracker_log / "train.csv")
+    with pytest.raises(ValueError, match="unknown key 'xy'"):
+        alcal.identify(robot, {**log, "xy": log["xyz"]})
+    bad = dict(log)
+    bad["target"] = log["target"] + 0.5
+    with pytest.raises(ValueError, match=r"measurements\['target'\] row 0: must be a whole number"):
+        alcal.identify(robot, bad)
+    nan = dict(log)
+    nan["xyz"] = log["xyz"].copy()
+    nan["xyz"][3, 1] = np.nan
+    with pytest.raises(ValueError, match=r"measurements\['xyz'\] row 3"):
+        alcal.identify(robot, nan)
+    with pytest.raises(ValueError, match="field 'state'"):
+        alcal.Cell.from_toml("[sensor]\nstate = 'maybe'\n")
+    with pytest.raises(ValueError, match="loss"):
+        alcal.identify(robot, log, loss="square")
