@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <optional>
 
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
@@ -104,6 +105,10 @@ void add_identify_measurement_options(CLI::App* c, IdentifyMeasurementOptions& o
                 "fit (0 keeps every row)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  c->add_option("--predict-on", o.predict_on,
+                "with --measurements: a measurement CSV of the same cell (e.g. noise-free test "
+                "poses) on which to print the RMS target error the fit's covariance predicts")
+      ->check(CLI::ExistingFile);
   c->add_option("--loss", o.loss, "with --measurements: huber | cauchy | none (robust weights)")
       ->check(CLI::IsMember({"huber", "cauchy", "none"}))
       ->capture_default_str();
@@ -126,6 +131,13 @@ int identify_measurements(const RobotOption& robot_option, const IdentifyMeasure
   id.link_names = link_names(robot);
   if (id.reject_sigma > 0 && id.reject_sigma < 1)
     throw ConfigError("--reject-sigma must be 0 or >= 1");
+  std::optional<MeasurementFile> predict_on;
+  if (!o.predict_on.empty()) {
+    MeasurementOptions p = o.in;
+    p.measurements = o.predict_on;
+    predict_on = read_measurement_option(p, robot);
+    id.predict_on = &predict_on->set;
+  }
   const CellIdentificationResult r = identify_with_cell(robot.chain, m, cell, id);
   const auto configs = configuration_ids(m).size();
   fmt::print("{} {} from {} configurations ({} {} rows) in {} iterations\n",
@@ -140,6 +152,11 @@ int identify_measurements(const RobotOption& robot_option, const IdentifyMeasure
       r.registration.median_mm, r.rms_mm,
       m.kind == TargetKind::Pose ? fmt::format(" / {:.4f} deg", r.rms_deg) : "",
       r.observability.measurements, r.residual_scale_mm);
+  if (predict_on)
+    fmt::print(
+        "linearized prediction on {}: rms {:.6g} mm (the identified parameters' share of "
+        "the target error)\n",
+        o.predict_on, r.predicted_rms_mm);
   // Everything is formatted before the first file is written.
   const std::string robot_text = out.empty() ? "" : robot_source_text(robot, r.chain, out);
   const std::string cell_text = identified_cell_text(r, m.source);

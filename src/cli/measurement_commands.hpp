@@ -19,7 +19,7 @@ void add_measurement_options(CLI::App* c, MeasurementOptions& o, const char* cel
 
 struct IdentifyMeasurementOptions {
   MeasurementOptions in;
-  std::string cell_out;
+  std::string cell_out, predict_on;
   std::string loss = "huber";
   CellIdentificationOptions id;
 };

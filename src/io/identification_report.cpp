@@ -85,7 +85,8 @@ std::string observability_json(const CellIdentificationResult& r, const Measurem
   s << (r.rejected.empty() ? "" : "\n  ")
     << "],\n  \"residual_scale_mm\": " << number(r.residual_scale_mm)
     << ",\n  \"rms_mm\": " << number(r.rms_mm) << ",\n  \"rms_deg\": " << number(r.rms_deg)
-    << ",\n  \"registration_median_mm\": " << number(r.registration.median_mm) << "\n}\n";
+    << ",\n  \"registration_median_mm\": " << number(r.registration.median_mm)
+    << ",\n  \"predicted_rms_mm\": " << number(r.predicted_rms_mm) << "\n}\n";
   return s.str();
 }
 

@@ -646,6 +646,28 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
       ob.unidentifiable.push_back(direction);
     }
     const Eigen::MatrixXd Vk = d.V.leftCols(d.rank);
+    if (o.predict_on) {
+      // C = D⁻¹ V_k S_k⁻² V_kᵀ D⁻¹ over the kept directions.
+      const Eigen::MatrixXd W =
+          d.scale.cwiseInverse().asDiagonal() * Vk * d.s.head(d.rank).cwiseInverse().asDiagonal();
+      const MeasurementSet& test = *o.predict_on;
+      if (test.dof() != nominal.dof() || test.kind != m.kind)
+        throw ConfigError(test.source + ": not measurements of this arm's targets");
+      Problem q(nominal, test, start);
+      q.all = p.all;
+      q.free = p.free;
+      q.blocks = p.blocks;
+      q.columns = p.columns;
+      for (Eigen::Index r = 0; r < test.size(); ++r) q.rows.push_back(r);
+      q.position_sigma = q.rotation_sigma = q.robust = Eigen::VectorXd::Ones(test.size());
+      Eigen::MatrixXd Jt;
+      evaluate(q, State{s.chain, s.total, s.cell}, &Jt);
+      Eigen::Index rows = 0;
+      double sum = 0;
+      for (Eigen::Index r = 0; r < test.size(); ++r, ++rows)
+        sum += (Jt.middleRows(r * residual_rows(m.kind), 3) * W).squaredNorm();
+      out.predicted_rms_mm = std::sqrt(sum / double(std::max<Eigen::Index>(rows, 1)));
+    }
     for (Eigen::Index c = 0; c < p.columns; ++c) {
       ParameterReport& rep = out.parameters[report_of_column[std::size_t(c)]];
       const double null_part =

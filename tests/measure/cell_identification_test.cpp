@@ -294,3 +294,28 @@ TEST_CASE("a joint that never moves is reported and held, not a failure") {
   exact.Q.row(3).setConstant(exact.Q.row(3).mean());
   CHECK(max_target_error(r, exact) < 1e-6);
 }
+
+TEST_CASE("the fit's covariance predicts the held-out target error (linearized, 12 repetitions)") {
+  const SerialChain nominal = six_axis_arm();
+  Rng rng(31);
+  double measured = 0, predicted = 0;
+  for (int rep = 0; rep < 12; ++rep) {
+    const SerialChain truth = perturbed_in_gauge(nominal, rng);
+    const Cell cell = random_cell(3, TargetKind::Point, 3000, rng);
+    const MeasurementSet train =
+        measure(truth, cell, sample_configurations(nominal, 60, rng), 0.02, rng);
+    const MeasurementSet test =
+        measure(truth, cell, sample_configurations(nominal, 200, rng), 0, rng);
+    CellIdentificationOptions o;
+    o.predict_on = &test;
+    const CellIdentificationResult r = identify_with_cell(nominal, train, unknown_like(cell), o);
+    const Eigen::VectorXd e =
+        target_errors(r.chain.forward_batch(test.Q), test, r.cell).position_mm;
+    measured += e.squaredNorm() / double(e.size());
+    predicted += r.predicted_rms_mm * r.predicted_rms_mm;
+  }
+  const double ratio = std::sqrt(measured / predicted);
+  CAPTURE(ratio);
+  CHECK(ratio > 0.85);
+  CHECK(ratio < 1.15);
+}

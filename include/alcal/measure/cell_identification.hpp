@@ -15,6 +15,7 @@
 // motion. A joint that never moves in the data keeps its zero at nominal. What is held
 // is reported, and what the SVD still cannot separate is named.
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -37,6 +38,9 @@ struct CellIdentificationOptions {
   double still_joint_deg = 0.1;   // a joint whose range in the data is below this never moved
   // Names of the chain's links in reports (e.g. the URDF joints); empty: "link i".
   std::vector<std::string> link_names;
+  // Noise-free or held-out rows of the same cell whose RMS target distance the fit's
+  // covariance predicts (CellIdentificationResult::predicted_rms_mm); null: none.
+  const MeasurementSet* predict_on = nullptr;
   void validate() const;
 };
 
@@ -88,6 +92,10 @@ struct CellIdentificationResult {
   int iterations = 0;
   double residual_scale_mm = 0;    // the fit's robust position residual scale (per axis)
   double rms_mm = 0, rms_deg = 0;  // of the kept rows after the fit
+  // The linearized prediction on options.predict_on: sqrt(mean over its rows of
+  // tr(J_r C J_rᵀ)), C the estimated parameters' covariance, J_r a row's Jacobian (the
+  // parameters' share of the error only, not the rows' own noise). NaN without predict_on.
+  double predicted_rms_mm = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::string> warnings;
 };
 
