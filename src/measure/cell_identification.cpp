@@ -337,6 +337,48 @@ int solve(const Problem& p, State& s, const CellIdentificationOptions& o) {
   return it;
 }
 
+// The registered cell refined by LM on the nominal arm (robust weights: a few gross rows
+// cannot pull it), which the closed-form alternation only approaches when the offsets are
+// long; the registration's median is then the nominal arm's.
+void refine_cell(const Problem& p, State& s, const CellIdentificationOptions& o,
+                 Registration& reg) {
+  Problem c(p.nominal, p.m, p.start);
+  c.all = p.all;
+  const Eigen::Index K = Eigen::Index(p.free.size());
+  for (CellBlock b : p.blocks) {
+    b.column -= K;
+    c.blocks.push_back(b);
+  }
+  c.columns = p.columns - K;
+  if (c.columns == 0) return;
+  const Eigen::Index M = p.m.size();
+  for (Eigen::Index r = 0; r < M; ++r) c.rows.push_back(r);
+  c.position_sigma = Eigen::VectorXd::Ones(M);
+  c.rotation_sigma = Eigen::VectorXd::Constant(M, 0.01);
+  const auto distances = [&] {
+    std::vector<double> d;
+    FkWorkspace ws(s.chain);
+    for (Eigen::Index r = 0; r < M; ++r) {
+      s.chain.forward_frames(p.m.Q.col(r).data(), ws);
+      d.push_back(
+          (predicted_in_base(*s.cell.target(p.m.target[std::size_t(r)]), ws.frames.back()).t -
+           measured_in_base(s.cell, p.m, r).t)
+              .norm());
+    }
+    return d;
+  };
+  for (int round = 0; round < 3; ++round) {
+    const std::vector<double> d = distances();
+    const double scale = 3 * std::max(median(d), 1e-9);
+    c.robust.resize(M);
+    for (Eigen::Index r = 0; r < M; ++r)
+      c.robust[r] = 1 / (1 + (d[std::size_t(r)] / scale) * (d[std::size_t(r)] / scale));
+    solve(c, s, o);
+  }
+  reg.median_mm = median(distances());
+  reg.cell = s.cell;
+}
+
 }  // namespace
 
 CellIdentificationResult identify_with_cell(const SerialChain& nominal,
@@ -519,6 +561,7 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
   // The start: the nominal arm with the cell registered.
   out.registration = register_cell(nominal, m, start);
   State s{nominal, Eigen::VectorXd::Zero(Eigen::Index(p.all.size())), out.registration.cell};
+  refine_cell(p, s, o, out.registration);
   if (out.registration.median_mm > 10)
     out.warnings.push_back(
         "the registered nominal arm is " + std::to_string(out.registration.median_mm) +

@@ -319,3 +319,53 @@ TEST_CASE("the fit's covariance predicts the held-out target error (linearized, 
   CHECK(ratio > 0.85);
   CHECK(ratio < 1.15);
 }
+
+TEST_CASE("two tracker stations and a reflector on the base: every frame recovered") {
+  const SerialChain nominal = six_axis_arm();
+  Rng rng(41);
+  const SerialChain truth = perturbed_in_gauge(nominal, rng);
+  Cell cell = random_cell(2, TargetKind::Point, 3000, rng);
+  SensorStation moved = random_cell(1, TargetKind::Point, 3000, rng).stations.front();
+  moved.station = 1;
+  cell.stations.push_back(moved);
+  Target drift;
+  drift.id = 7;
+  drift.link = TargetLink::Base;
+  drift.offset.t = Eigen::Vector3d(800, -300, 10);
+  cell.targets.push_back(drift);
+  // The first 40 poses from station 0, the next 40 from station 1; the base reflector
+  // once every 5 poses.
+  const Eigen::MatrixXd Q = sample_configurations(nominal, 80, rng);
+  MeasurementSet m;
+  m.source = "two-stations.csv";
+  m.Q.resize(6, 0);
+  std::vector<Eigen::Vector3d> points;
+  for (Eigen::Index n = 0; n < Q.cols(); ++n) {
+    const int station = n < 40 ? 0 : 1;
+    const Pose sensor = cell.station(station)->base_from_sensor.inverse();
+    for (const Target& t : cell.targets) {
+      if (t.link == TargetLink::Base && n % 5 != 0) continue;
+      points.push_back(sensor.act(predicted_in_base(t, truth.forward(Q.col(n).data())).t));
+      m.Q.conservativeResize(6, m.Q.cols() + 1);
+      m.Q.col(m.Q.cols() - 1) = Q.col(n);
+      m.target.push_back(t.id);
+      m.config.push_back(int(n));
+      m.station.push_back(station);
+    }
+  }
+  m.Y.resize(3, Eigen::Index(points.size()));
+  for (std::size_t r = 0; r < points.size(); ++r) m.Y.col(Eigen::Index(r)) = points[r];
+  m.sigma_mm = m.sigma_deg = Eigen::VectorXd::Zero(m.Y.cols());
+  Cell start = unknown_like(cell);
+  start.target(7)->link = TargetLink::Base;
+  const CellIdentificationResult r = identify_with_cell(nominal, m, start);
+  CHECK(max_target_error(r, m) < 1e-9);
+  for (int s = 0; s < 2; ++s) {
+    const Pose& T = r.cell.station(s)->base_from_sensor;
+    const Pose& T0 = cell.station(s)->base_from_sensor;
+    CHECK((T.t - T0.t).norm() < 1e-9);
+    CHECK(Eigen::AngleAxisd(T.R * T0.R.transpose()).angle() < 1e-9);
+  }
+  for (int id : {0, 1, 7})
+    CHECK((r.cell.target(id)->offset.t - cell.target(id)->offset.t).norm() < 1e-9);
+}
