@@ -46,7 +46,9 @@ def test_identify_and_eval_give_what_the_cli_writes(cli, tracker_log):
     assert r.cell_toml == (d / "cell.toml").read_text()
     assert r.report_json == (d / "id.observability.json").read_text()
     assert r.rank == r.estimated
-    e = alcal.eval(r.robot, str(d / "test.csv"), alcal.Cell.from_file(str(d / "cell.toml")))
+    # The robot as the CLI's eval reads it back (degrees in the file: the last bit may move).
+    e = alcal.eval(alcal.Robot.from_file(str(d / "id.toml")), str(d / "test.csv"),
+                   alcal.Cell.from_file(str(d / "cell.toml")))
     lines = (d / "errors.csv").read_text().splitlines()
     assert lines[0] == "target,n,mean_mm,rms_mm,p95_mm,max_mm,mean_deg,p95_deg,max_deg"
     cli_all = lines[-1].split(",")
