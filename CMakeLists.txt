@@ -49,6 +49,12 @@ if(ALCAL_NATIVE)
   add_compile_options(-march=native)
 endif()
 
+# The commit the build was configured at, for reports ("unknown" outside a git checkout).
+execute_process(COMMAND git rev-parse --short=10 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                OUTPUT_VARIABLE ALCAL_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT ALCAL_GIT_COMMIT)
+  set(ALCAL_GIT_COMMIT unknown)
+endif()
 configure_file(cmake/version.hpp.in ${PROJECT_BINARY_DIR}/include/alcal/version.hpp @ONLY)
 
 # --- The library, one target per area, linked as the dependency graph below. A header

@@ -127,7 +127,7 @@ py::dict block_dict(BlockState state, BlockOutcome outcome, const Eigen::Vector3
   return d;
 }
 
-py::list stations_of(const Cell& c) {
+py::list stations_of(const SensorCell& c) {
   py::list out;
   for (const SensorStation& s : c.stations) {
     py::dict d = block_dict(s.state, s.outcome, s.std_mm, s.std_deg);
@@ -140,7 +140,7 @@ py::list stations_of(const Cell& c) {
   return out;
 }
 
-py::list targets_of(const Cell& c) {
+py::list targets_of(const SensorCell& c) {
   py::list out;
   for (const Target& t : c.targets) {
     py::dict d = block_dict(t.state, t.outcome, t.std_mm, t.std_deg);
@@ -157,7 +157,7 @@ py::list targets_of(const Cell& c) {
   return out;
 }
 
-Identified identify(py::handle robot_arg, py::handle measurements, const std::optional<Cell>& cell,
+Identified identify(py::handle robot_arg, py::handle measurements, const std::optional<SensorCell>& cell,
                     const std::optional<std::string>& base, const std::optional<std::string>& tip,
                     bool hold_kinematics, double reject_sigma, const std::string& loss,
                     const std::string& length_unit) {
@@ -173,7 +173,7 @@ Identified identify(py::handle robot_arg, py::handle measurements, const std::op
                             : RobustLoss::Huber;
   o.link_names = link_names(robot);
   validate_naming_keywords([&] { o.validate(); });
-  const Cell start = complete_cell(cell.value_or(Cell{}), m, "cell");
+  const SensorCell start = complete_cell(cell.value_or(SensorCell{}), m, "cell");
   Identified out{identify_with_cell(robot.chain, m, start, o), "", "", {}};
   out.cell_text = identified_cell_text(out.result, m.source);
   out.report_json = observability_json(out.result, m);
@@ -181,7 +181,7 @@ Identified identify(py::handle robot_arg, py::handle measurements, const std::op
   return out;
 }
 
-py::dict eval_errors(py::handle robot_arg, py::handle measurements, const Cell& cell,
+py::dict eval_errors(py::handle robot_arg, py::handle measurements, const SensorCell& cell,
                      const std::optional<std::string>& model_path,
                      const std::optional<std::string>& base, const std::optional<std::string>& tip,
                      const std::string& length_unit) {
@@ -211,7 +211,7 @@ py::dict eval_errors(py::handle robot_arg, py::handle measurements, const Cell& 
 }  // namespace
 
 void bind_measure(py::module_& m) {
-  py::class_<Cell>(
+  py::class_<SensorCell>(
       m, "Cell", R"(What lies outside the arm: each sensor station's frame (p_base = R·p_sensor + t)
 and each target's offset on its link, each known, unknown or a prior (docs/file-formats.md).)")
       .def(py::init<>(), "An empty cell: identify then takes every station and target as unknown.")
@@ -219,11 +219,11 @@ and each target's offset on its link, each known, unknown or a prior (docs/file-
       .def_static("from_toml", &parse_sensor_cell, "text"_a, "source"_a = "<string>",
                   "Parses a cell from TOML text; `source` names it in errors.")
       .def(
-          "to_toml", [](const Cell& c) { return format_sensor_cell(c); },
+          "to_toml", [](const SensorCell& c) { return format_sensor_cell(c); },
           "The cell as TOML text (%.17g: it round-trips).")
       .def(
           "save",
-          [](const Cell& c, const std::string& path) {
+          [](const SensorCell& c, const std::string& path) {
             write_file_atomically(path, format_sensor_cell(c));
           },
           "path"_a, "Writes the cell file atomically.")
@@ -233,7 +233,7 @@ and each target's offset on its link, each known, unknown or a prior (docs/file-
       .def_property_readonly("targets", &targets_of,
                              "The targets, one dict each (id, kind, link, offset_mm, quat_wxyz for "
                              "a pose, state, identification, std_mm, std_deg).")
-      .def("__repr__", [](const Cell& c) {
+      .def("__repr__", [](const SensorCell& c) {
         return "<alcal.Cell: " + std::to_string(c.stations.size()) + " stations, " +
                std::to_string(c.targets.size()) + " targets>";
       });
@@ -302,7 +302,7 @@ robot: a robot file's path (base, tip choose a URDF chain; its joint names name 
 measurements: a measurement CSV's path, or a dict of arrays: q (N, dof) [deg], xyz (N, 3)
   or pose (N, 7) in the sensor frame, and optionally target, config, station (N,),
   sigma_mm, sigma_deg (N,).
-cell: a Cell (known, unknown and prior blocks); None: every station and target unknown.
+cell: a SensorCell (known, unknown and prior blocks); None: every station and target unknown.
 ValueError names the key, row or field at fault.)");
   m.def("eval", &eval_errors, "robot"_a, "measurements"_a, "cell"_a, py::kw_only(),
         "model"_a = py::none(), "base"_a = py::none(), "tip"_a = py::none(), "length_unit"_a = "mm",

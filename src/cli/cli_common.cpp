@@ -19,6 +19,21 @@ double now_seconds() {
 }
 }  // namespace
 
+namespace {
+std::string& command_line_text() {
+  static std::string text;
+  return text;
+}
+}  // namespace
+
+void set_command_line(int argc, char** argv) {
+  std::string& t = command_line_text();
+  t.clear();
+  for (int i = 0; i < argc; ++i) t += (i ? " " : "") + std::string(argv[i]);
+}
+
+const std::string& command_line() { return command_line_text(); }
+
 void add_robot_option(CLI::App* app, std::string& path, const char* what) {
   app->add_option("--robot", path, std::string(what) + "; default: the embedded iCub right arm")
       ->check(CLI::ExistingFile);

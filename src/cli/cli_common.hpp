@@ -63,10 +63,15 @@ class Progress {
   double last_print_ = -1;
 };
 
+// The command line as typed (argv joined by spaces), for reports; main sets it.
+void set_command_line(int argc, char** argv);
+const std::string& command_line();
+
 void register_kinematics_commands(CLI::App& app, std::vector<Command>& out);
 void register_nn_commands(CLI::App& app, std::vector<Command>& out);
 void register_select_commands(CLI::App& app, std::vector<Command>& out);
 void register_calib_commands(CLI::App& app, std::vector<Command>& out);
 void register_export_commands(CLI::App& app, std::vector<Command>& out);
+void register_report_command(CLI::App& app, std::vector<Command>& out);
 
 }  // namespace alcal::cli

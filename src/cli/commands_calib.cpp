@@ -14,6 +14,7 @@
 #include "alcal/io/scenario_file.hpp"
 #include "cli_common.hpp"
 #include "experiment_command.hpp"
+#include "report_command.hpp"
 #include "setting_options.hpp"
 
 namespace alcal::cli {
@@ -59,7 +60,7 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
   // The calibration settings come from the settings table; the robots, the scenario and
   // the output are this command's own.
   struct Opts {
-    std::string true_robot, scenario, out;
+    std::string true_robot, scenario, out, report;
     RobotOption robot;
   };
   auto o = std::make_shared<Opts>();
@@ -90,6 +91,7 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
                 "linearized prediction to "
                 "<name>.linearized.csv)")
       ->required();
+  add_report_option(c, o->report);
   out.push_back(
       {c, [=] {
          const RunSettings s = settings->settings();
@@ -145,6 +147,13 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
                  r.errors.position_mm);
          fmt::print("wrote {} and {}{}\n", o->out, timing_path(o->out),
                     dh ? " (and the linearized prediction: " + linearized_path(o->out) + ")" : "");
+         if (!o->report.empty()) {
+           ReportInputs in;
+           in.robot_name = nominal.name();
+           in.seed = std::to_string(cfg.schedule.seed);
+           in.results = parse_results(read_file(o->out), o->out);
+           write_report(o->report, in);
+         }
          return 0;
        }});
   register_experiment_commands(app, out);

@@ -10,6 +10,7 @@
 #include "alcal/model/model.hpp"
 #include "cli_common.hpp"
 #include "measurement_commands.hpp"
+#include "report_command.hpp"
 
 namespace alcal::cli {
 
@@ -148,7 +149,7 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
         "Errors of a model, or of a robot description's kinematics, on a labeled test set or on "
         "sensor-frame measurements through a cell");
     struct Opts {
-      std::string model, test, out;
+      std::string model, test, out, report;
       RobotOption robot;
       MeasurementOptions measured;
     };
@@ -163,12 +164,14 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
     add_measurement_options(c, o->measured,
                             "with --measurements: the cell (e.g. from identify --cell-out)");
     test->excludes("--measurements");
+    add_report_option(c, o->report);
     c->add_option("--out", o->out,
                   "with --measurements: per-target errors CSV "
                   "(target,n,mean_mm,rms_mm,p95_mm,max_mm,mean_deg,p95_deg,max_deg)");
     out.push_back({c, [=] {
                      if (!o->measured.measurements.empty())
-                       return eval_measurements(o->robot, o->measured, o->model, o->out);
+                       return eval_measurements(o->robot, o->measured, o->model, o->out, o->report);
+                     if (!o->report.empty()) throw ConfigError("--report needs --measurements");
                      if (o->test.empty()) throw ConfigError("--test or --measurements is required");
                      if (!o->out.empty()) throw ConfigError("--out needs --measurements");
                      const DhChain robot = load_robot_or_default(o->robot);

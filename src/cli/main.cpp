@@ -15,12 +15,14 @@ int run_cli(int argc, char** argv) {
       "alcal: active-learning self-calibration of robot arms (MLP + GSx/iGS/McD + DIRECT)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "alcal " ALCAL_VERSION);
+  alcal::cli::set_command_line(argc, argv);
   std::vector<alcal::cli::Command> commands;
   alcal::cli::register_kinematics_commands(app, commands);
   alcal::cli::register_nn_commands(app, commands);
   alcal::cli::register_select_commands(app, commands);
   alcal::cli::register_calib_commands(app, commands);
   alcal::cli::register_export_commands(app, commands);
+  alcal::cli::register_report_command(app, commands);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -10,14 +10,14 @@
 #include "alcal/core/error.hpp"
 #include "alcal/core/rng.hpp"
 #include "alcal/io/identification_report.hpp"
+#include "alcal/io/json_value.hpp"
 #include "alcal/io/measurement_csv.hpp"
 #include "alcal/io/sensor_cell_file.hpp"
 #include "alcal/measure/simulated_cell.hpp"
 #include "alcal/model/model.hpp"
+#include "report_command.hpp"
 
 namespace alcal::cli {
-
-namespace {
 
 MeasurementFile read_measurement_option(const MeasurementOptions& o, const RobotSource& robot) {
   double scale = 1;
@@ -33,6 +33,8 @@ MeasurementFile read_measurement_option(const MeasurementOptions& o, const Robot
     fmt::print(stderr, "{}: column '{}' is not read\n", o.measurements, c);
   return f;
 }
+
+namespace {
 
 std::string stem_path(const std::string& path) {
   const std::filesystem::path p(path);
@@ -105,6 +107,7 @@ void add_identify_measurement_options(CLI::App* c, IdentifyMeasurementOptions& o
                 "fit (0 keeps every row)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  add_report_option(c, o.report);
   c->add_option("--predict-on", o.predict_on,
                 "with --measurements: a measurement CSV of the same cell (e.g. noise-free test "
                 "poses) on which to print the RMS target error the fit's covariance predicts")
@@ -121,7 +124,7 @@ int identify_measurements(const RobotOption& robot_option, const IdentifyMeasure
   const RobotSource robot = load_robot_file(robot_option.path, robot_option);
   const MeasurementFile f = read_measurement_option(o.in, robot);
   const MeasurementSet& m = f.set;
-  Cell cell;
+  SensorCell cell;
   if (!o.in.cell.empty()) cell = load_sensor_cell(o.in.cell);
   cell = complete_cell(cell, m, o.in.cell.empty() ? "the cell" : o.in.cell);
   CellIdentificationOptions id = o.id;
@@ -166,17 +169,35 @@ int identify_measurements(const RobotOption& robot_option, const IdentifyMeasure
   write_file_atomically(o.cell_out, cell_text);
   write_file_atomically(json_path, json);
   fmt::print("wrote {}{}, {}\n", out.empty() ? "" : out + ", ", o.cell_out, json_path);
+  if (!o.report.empty()) {
+    ReportInputs in;
+    in.robot_name = robot.chain.name();
+    in.joint_names = joint_names(robot);
+    in.lower = robot.chain.lower();
+    in.upper = robot.chain.upper();
+    // Before: the nominal arm with only its cell fitted (identify --hold-kinematics).
+    CellIdentificationOptions hold = id;
+    hold.hold_kinematics = true;
+    hold.predict_on = nullptr;
+    const CellIdentificationResult nominal_fit = identify_with_cell(robot.chain, m, cell, hold);
+    in.before = target_errors(robot.chain.forward_batch(m.Q), m, nominal_fit.cell);
+    in.after = target_errors(r.chain.forward_batch(m.Q), m, r.cell);
+    in.observability = parse_json(json, json_path);
+    in.measurements = m;
+    write_report(o.report, in);
+  }
   return 0;
 }
 
 int eval_measurements(const RobotOption& robot_option, const MeasurementOptions& o,
-                      const std::string& model_path, const std::string& out) {
+                      const std::string& model_path, const std::string& out,
+                      const std::string& report) {
   if (o.cell.empty())
     throw ConfigError("--measurements needs --cell (e.g. from identify --cell-out)");
   const RobotSource robot = load_robot_file(robot_option.path, robot_option);
   const MeasurementFile f = read_measurement_option(o, robot);
   const MeasurementSet& m = f.set;
-  const Cell cell = load_sensor_cell(o.cell);
+  const SensorCell cell = load_sensor_cell(o.cell);
   for (Eigen::Index r = 0; r < m.size(); ++r) {
     if (!cell.station(m.station[std::size_t(r)]))
       throw ConfigError(m.where(r) + ": station " + std::to_string(m.station[std::size_t(r)]) +
@@ -192,7 +213,8 @@ int eval_measurements(const RobotOption& robot_option, const MeasurementOptions&
     const Model model = load_model(model_path);
     tips = model.predict_poses(m.Q);
   }
-  const auto rows = summarize_target_errors(target_errors(tips, m, cell), m);
+  const TargetErrors errors = target_errors(tips, m, cell);
+  const auto rows = summarize_target_errors(errors, m);
   fmt::print("{:>6} {:>6} {:>10} {:>10} {:>10} {:>10}{}\n", "target", "n", "mean_mm", "rms_mm",
              "p95_mm", "max_mm",
              m.kind == TargetKind::Pose
@@ -206,6 +228,16 @@ int eval_measurements(const RobotOption& robot_option, const MeasurementOptions&
                    ? fmt::format(" {:>10.4f} {:>10.4f} {:>10.4f}", r.mean_deg, r.p95_deg, r.max_deg)
                    : "");
   if (!out.empty()) write_file_atomically(out, format_target_errors(rows));
+  if (!report.empty()) {
+    ReportInputs in;
+    in.robot_name = robot.chain.name();
+    in.joint_names = joint_names(robot);
+    in.lower = robot.chain.lower();
+    in.upper = robot.chain.upper();
+    in.after = errors;
+    in.measurements = m;
+    write_report(report, in);
+  }
   return 0;
 }
 

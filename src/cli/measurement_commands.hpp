@@ -5,6 +5,7 @@
 #include <string>
 
 #include "alcal/core/rng.hpp"
+#include "alcal/io/measurement_csv.hpp"
 #include "alcal/kinematics/true_robot.hpp"
 #include "alcal/measure/cell_identification.hpp"
 #include "cli_common.hpp"
@@ -16,10 +17,13 @@ struct MeasurementOptions {
 };
 // --measurements, --cell, --length-unit.
 void add_measurement_options(CLI::App* c, MeasurementOptions& o, const char* cell_help);
+// The --measurements file for `robot` (its joint names accepted), --length-unit applied;
+// the columns it does not read are listed on stderr.
+MeasurementFile read_measurement_option(const MeasurementOptions& o, const RobotSource& robot);
 
 struct IdentifyMeasurementOptions {
   MeasurementOptions in;
-  std::string cell_out, predict_on;
+  std::string cell_out, predict_on, report;
   std::string loss = "huber";
   CellIdentificationOptions id;
 };
@@ -29,7 +33,8 @@ int identify_measurements(const RobotOption& robot, const IdentifyMeasurementOpt
 
 // eval: per-target errors of --robot's kinematics (or --model's poses) through the cell.
 int eval_measurements(const RobotOption& robot, const MeasurementOptions& o,
-                      const std::string& model, const std::string& out);
+                      const std::string& model, const std::string& out,
+                      const std::string& report = "");
 
 // sample --label --cell: the targets of `cell` seen from its first station, with
 // `noise` per target.

@@ -91,7 +91,7 @@ std::string observability_json(const CellIdentificationResult& r, const Measurem
 }
 
 std::string identified_cell_text(const CellIdentificationResult& r, const std::string& source) {
-  Cell written = r.cell;
+  SensorCell written = r.cell;
   for (auto& s : written.stations) s.state = BlockState::Known;
   for (auto& t : written.targets) t.state = BlockState::Known;
   return format_sensor_cell(written, "identified by alcal " + std::string(ALCAL_VERSION) +

@@ -98,10 +98,10 @@ const char* outcome_name(BlockOutcome o) {
 
 }  // namespace
 
-Cell parse_sensor_cell(const std::string& text, const std::string& source) {
+SensorCell parse_sensor_cell(const std::string& text, const std::string& source) {
   const toml::table doc = parse_toml(text, source);
   const CellReader c{{source}};
-  Cell cell;
+  SensorCell cell;
   for (const auto& [k, v] : doc)
     if (k.str() != "sensor" && k.str() != "target")
       c.r.fail(v,
@@ -167,9 +167,9 @@ Cell parse_sensor_cell(const std::string& text, const std::string& source) {
   return cell;
 }
 
-Cell load_sensor_cell(const std::string& path) { return parse_sensor_cell(read_file(path), path); }
+SensorCell load_sensor_cell(const std::string& path) { return parse_sensor_cell(read_file(path), path); }
 
-std::string format_sensor_cell(const Cell& cell, const std::string& header) {
+std::string format_sensor_cell(const SensorCell& cell, const std::string& header) {
   std::ostringstream s;
   std::istringstream lines(header);
   for (std::string l; std::getline(lines, l);) s << "# " << l << "\n";

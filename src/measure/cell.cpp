@@ -17,24 +17,24 @@ const char* block_state_name(BlockState state) {
   }
 }
 
-const SensorStation* Cell::station(int id) const {
+const SensorStation* SensorCell::station(int id) const {
   for (const auto& s : stations)
     if (s.station == id) return &s;
   return nullptr;
 }
-SensorStation* Cell::station(int id) {
+SensorStation* SensorCell::station(int id) {
   return const_cast<SensorStation*>(std::as_const(*this).station(id));
 }
-const Target* Cell::target(int id) const {
+const Target* SensorCell::target(int id) const {
   for (const auto& t : targets)
     if (t.id == id) return &t;
   return nullptr;
 }
-Target* Cell::target(int id) { return const_cast<Target*>(std::as_const(*this).target(id)); }
+Target* SensorCell::target(int id) { return const_cast<Target*>(std::as_const(*this).target(id)); }
 
-Cell unknown_cell(const MeasurementSet& m) { return complete_cell({}, m, "the cell"); }
+SensorCell unknown_cell(const MeasurementSet& m) { return complete_cell({}, m, "the cell"); }
 
-Cell complete_cell(Cell cell, const MeasurementSet& m, const std::string& cell_source) {
+SensorCell complete_cell(SensorCell cell, const MeasurementSet& m, const std::string& cell_source) {
   for (Eigen::Index r = 0; r < m.size(); ++r) {
     const int s = m.station[std::size_t(r)], t = m.target[std::size_t(r)];
     if (!cell.station(s)) {
@@ -61,7 +61,7 @@ Cell complete_cell(Cell cell, const MeasurementSet& m, const std::string& cell_s
   return cell;
 }
 
-Pose measured_in_base(const Cell& cell, const MeasurementSet& m, Eigen::Index r) {
+Pose measured_in_base(const SensorCell& cell, const MeasurementSet& m, Eigen::Index r) {
   const SensorStation* s = cell.station(m.station[std::size_t(r)]);
   if (!s)
     throw ConfigError(m.where(r) + ": station " + std::to_string(m.station[std::size_t(r)]) +

@@ -57,11 +57,11 @@ struct CellBlock {
 // The problem: which parameters move, where their columns are, the rows in use and their
 // whitening. Parameters: the free kinematic ones, then the cell blocks.
 struct Problem {
-  Problem(const SerialChain& n, const MeasurementSet& set, const Cell& given)
+  Problem(const SerialChain& n, const MeasurementSet& set, const SensorCell& given)
       : nominal(n), m(set), start(given) {}
   const SerialChain& nominal;
   const MeasurementSet& m;
-  const Cell& start;  // the priors' values
+  const SensorCell& start;  // the priors' values
   // The kinematic parameters the chain is built from (totals from nominal, origins in
   // global coordinates: nominal·(Exp(r), t)), and which of them are estimated.
   std::vector<DhParameter> all;
@@ -80,7 +80,7 @@ struct Problem {
 struct State {
   SerialChain chain;
   Eigen::VectorXd total;  // of every parameter in Problem::all, from nominal
-  Cell cell;
+  SensorCell cell;
 };
 
 // SO(3)'s right Jacobian: Exp(r + δ) ≈ Exp(r)·Exp(J_r(r)·δ).
@@ -382,7 +382,7 @@ void refine_cell(const Problem& p, State& s, const CellIdentificationOptions& o,
 }  // namespace
 
 CellIdentificationResult identify_with_cell(const SerialChain& nominal,
-                                            const MeasurementSet& measured, const Cell& given,
+                                            const MeasurementSet& measured, const SensorCell& given,
                                             const CellIdentificationOptions& o) {
   o.validate();
   MeasurementSet m = measured;
@@ -390,7 +390,7 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
   if (m.dof() != nominal.dof())
     throw ConfigError(m.source + ": " + std::to_string(m.dof()) + " joint columns, the robot has " +
                       std::to_string(nominal.dof()) + " joints");
-  const Cell start = complete_cell(given, m, "the cell");
+  const SensorCell start = complete_cell(given, m, "the cell");
   for (const auto& s : start.stations)
     if (s.state == BlockState::Prior && !(s.sigma_mm > 0 && s.sigma_deg > 0))
       throw ConfigError("station " + std::to_string(s.station) +
@@ -764,7 +764,7 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
 namespace {
 
 // Every station and target of `cell` free, unit weights.
-Problem free_problem(const SerialChain& chain, const MeasurementSet& m, const Cell& cell,
+Problem free_problem(const SerialChain& chain, const MeasurementSet& m, const SensorCell& cell,
                      const std::vector<DhParameter>& params) {
   Problem p(chain, m, cell);
   p.all = params;
@@ -784,7 +784,7 @@ Problem free_problem(const SerialChain& chain, const MeasurementSet& m, const Ce
   return p;
 }
 
-Cell without_priors(Cell cell) {
+SensorCell without_priors(SensorCell cell) {
   for (auto& s : cell.stations) s.state = BlockState::Unknown;
   for (auto& t : cell.targets) t.state = BlockState::Unknown;
   return cell;
@@ -793,9 +793,9 @@ Cell without_priors(Cell cell) {
 }  // namespace
 
 MeasurementLinearization linearize_measurements(const SerialChain& chain, const MeasurementSet& m,
-                                                const Cell& cell,
+                                                const SensorCell& cell,
                                                 const std::vector<DhParameter>& params) {
-  const Cell free = without_priors(complete_cell(cell, m, "the cell"));
+  const SensorCell free = without_priors(complete_cell(cell, m, "the cell"));
   const Problem p = free_problem(chain, m, free, params);
   MeasurementLinearization out;
   out.residual = evaluate(p, State{chain, Eigen::VectorXd::Zero(Eigen::Index(params.size())), free},
@@ -803,7 +803,7 @@ MeasurementLinearization linearize_measurements(const SerialChain& chain, const 
   return out;
 }
 
-std::pair<SerialChain, Cell> step_measurement_model(const SerialChain& chain, const Cell& cell,
+std::pair<SerialChain, SensorCell> step_measurement_model(const SerialChain& chain, const SensorCell& cell,
                                                     const std::vector<DhParameter>& params,
                                                     const Eigen::VectorXd& step) {
   const MeasurementSet none;

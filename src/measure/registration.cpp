@@ -46,13 +46,13 @@ Pose fit_rigid_transform(const Eigen::Matrix3Xd& from, const Eigen::Matrix3Xd& t
   return T;
 }
 
-Registration register_cell(const SerialChain& chain, const MeasurementSet& m, const Cell& start) {
+Registration register_cell(const SerialChain& chain, const MeasurementSet& m, const SensorCell& start) {
   const Eigen::Index M = m.size();
   std::vector<Pose> tips(static_cast<std::size_t>(M));
   for (Eigen::Index r = 0; r < M; ++r) tips[std::size_t(r)] = chain.forward(m.Q.col(r).data());
   Registration out;
   out.cell = start;
-  Cell& cell = out.cell;
+  SensorCell& cell = out.cell;
   std::vector<char> inlier(std::size_t(M), 1);
   std::vector<double> distance(std::size_t(M), 0.0);
   const auto station_rows = [&](int s) {

@@ -47,7 +47,7 @@ TargetErrorSummary summarize(int target, const std::vector<double>& mm,
 }  // namespace
 
 TargetErrors target_errors(const Eigen::MatrixXd& tip_poses, const MeasurementSet& m,
-                           const Cell& cell) {
+                           const SensorCell& cell) {
   TargetErrors e;
   e.position_mm.resize(m.size());
   e.rotation_deg = Eigen::VectorXd::Zero(m.size());

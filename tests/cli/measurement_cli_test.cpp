@@ -92,8 +92,8 @@ TEST_CASE("alcal identify --measurements and eval: a tracker log to a calibrated
   CHECK(mean_after < 0.05);  // the noise is 0.02 mm per axis
   CHECK(mean_before > 10 * mean_after);
   // The identified cell holds the true frame (the DH gauge: joint 1's zero and d held).
-  const alcal::Cell truth = alcal::parse_sensor_cell(kTrueCell, "true");
-  const alcal::Cell found = alcal::load_sensor_cell(d.file("cell.toml"));
+  const alcal::SensorCell truth = alcal::parse_sensor_cell(kTrueCell, "true");
+  const alcal::SensorCell found = alcal::load_sensor_cell(d.file("cell.toml"));
   CHECK(found.stations.front().outcome == alcal::BlockOutcome::Identified);
   CHECK(found.stations.front().state == alcal::BlockState::Known);
   CHECK((found.stations.front().base_from_sensor.R - truth.stations.front().base_from_sensor.R)

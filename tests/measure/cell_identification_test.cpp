@@ -81,8 +81,8 @@ SerialChain perturbed_in_gauge(const SerialChain& nominal, Rng& rng) {
 
 // A cell of one station placed up to `reach` mm away in any orientation, and `targets`
 // targets of `kind` 40–120 mm from the flange.
-Cell random_cell(int targets, TargetKind kind, double reach, Rng& rng) {
-  Cell c;
+SensorCell random_cell(int targets, TargetKind kind, double reach, Rng& rng) {
+  SensorCell c;
   SensorStation s;
   s.base_from_sensor.R = random_rotation(rng);
   s.base_from_sensor.t =
@@ -103,7 +103,7 @@ Cell random_cell(int targets, TargetKind kind, double reach, Rng& rng) {
 }
 
 // What the cell's sensor measures of `truth` at Q: every target of every configuration.
-MeasurementSet measure(const SerialChain& truth, const Cell& cell, const Eigen::MatrixXd& Q,
+MeasurementSet measure(const SerialChain& truth, const SensorCell& cell, const Eigen::MatrixXd& Q,
                        double noise_mm, Rng& rng) {
   MeasurementSet m;
   m.kind = cell.targets.front().kind;
@@ -135,8 +135,8 @@ double max_target_error(const CellIdentificationResult& r, const MeasurementSet&
   return target_errors(r.chain.forward_batch(m.Q), m, r.cell).position_mm.maxCoeff();
 }
 
-Cell unknown_like(const Cell& truth) {
-  Cell c = truth;
+SensorCell unknown_like(const SensorCell& truth) {
+  SensorCell c = truth;
   for (auto& s : c.stations) s.base_from_sensor = Pose{};
   for (auto& t : c.targets) t.offset = Pose{};
   return c;
@@ -148,7 +148,7 @@ TEST_CASE("identification recovers a perturbed 6-axis arm, the sensor frame and 
   const SerialChain nominal = six_axis_arm();
   Rng rng(11);
   const SerialChain truth = perturbed_in_gauge(nominal, rng);
-  const Cell cell = random_cell(3, TargetKind::Point, 4000, rng);
+  const SensorCell cell = random_cell(3, TargetKind::Point, 4000, rng);
   const MeasurementSet m = measure(truth, cell, sample_configurations(nominal, 60, rng), 0, rng);
   const CellIdentificationResult r = identify_with_cell(nominal, m, unknown_like(cell));
   CHECK(r.rejected.empty());
@@ -173,7 +173,7 @@ TEST_CASE("the measurement Jacobian's kinematic and frame blocks match central d
   const auto params = identified_parameters(chain, {});
   for (TargetKind kind : {TargetKind::Point, TargetKind::Pose}) {
     CAPTURE(target_kind_name(kind));
-    Cell cell = random_cell(2, kind, 3000, rng);
+    SensorCell cell = random_cell(2, kind, 3000, rng);
     const MeasurementSet m = measure(chain, cell, sample_configurations(chain, 4, rng), 0.5, rng);
     const MeasurementLinearization at = linearize_measurements(chain, m, cell, params);
     const double h = 1e-6;
@@ -198,7 +198,7 @@ TEST_CASE("registration starts identification from any sensor placement within 5
   const SerialChain truth = perturbed_in_gauge(nominal, rng);
   int converged = 0;
   for (int trial = 0; trial < 100; ++trial) {
-    const Cell cell = random_cell(1 + trial % 3, TargetKind::Point, 5000, rng);
+    const SensorCell cell = random_cell(1 + trial % 3, TargetKind::Point, 5000, rng);
     const MeasurementSet m = measure(truth, cell, sample_configurations(nominal, 30, rng), 0, rng);
     const CellIdentificationResult r = identify_with_cell(nominal, m, unknown_like(cell));
     converged += max_target_error(r, m) < 1e-6 ? 1 : 0;
@@ -214,7 +214,7 @@ TEST_CASE("rank with unknown frames: 27 for one point target, 33 for three, 30 f
       {1, TargetKind::Point}, {3, TargetKind::Point}, {1, TargetKind::Pose}};
   const int expected[] = {27, 33, 30};
   for (int k = 0; k < 3; ++k) {
-    const Cell cell = random_cell(cases[k].first, cases[k].second, 2000, rng);
+    const SensorCell cell = random_cell(cases[k].first, cases[k].second, 2000, rng);
     const MeasurementSet m = measure(truth, cell, sample_configurations(nominal, 60, rng), 0, rng);
     const CellIdentificationResult r = identify_with_cell(nominal, m, unknown_like(cell));
     CHECK(r.observability.rank == expected[k]);
@@ -229,7 +229,7 @@ TEST_CASE("rank with unknown frames: 27 for one point target, 33 for three, 30 f
   // The same arm as a DH table: the parallel second and third axes leave their d's
   // translating along one direction, which the report names.
   const SerialChain dh_arm = six_axis_dh();
-  const Cell cell = random_cell(1, TargetKind::Point, 2000, rng);
+  const SensorCell cell = random_cell(1, TargetKind::Point, 2000, rng);
   const MeasurementSet m = measure(dh_arm, cell, sample_configurations(dh_arm, 60, rng), 0, rng);
   const CellIdentificationResult r = identify_with_cell(dh_arm, m, unknown_like(cell));
   bool named = false;
@@ -248,7 +248,7 @@ TEST_CASE("2 % gross rows (zeros, 50 mm jumps) leave the result within the noise
   const SerialChain nominal = six_axis_arm();
   Rng rng(17);
   const SerialChain truth = perturbed_in_gauge(nominal, rng);
-  const Cell cell = random_cell(3, TargetKind::Point, 3000, rng);
+  const SensorCell cell = random_cell(3, TargetKind::Point, 3000, rng);
   const double noise = 0.02;
   const MeasurementSet clean =
       measure(truth, cell, sample_configurations(nominal, 100, rng), noise, rng);
@@ -281,7 +281,7 @@ TEST_CASE("a joint that never moves is reported and held, not a failure") {
   const SerialChain nominal = six_axis_arm();
   Rng rng(9);
   const SerialChain truth = perturbed_in_gauge(nominal, rng);
-  const Cell cell = random_cell(1, TargetKind::Point, 2000, rng);
+  const SensorCell cell = random_cell(1, TargetKind::Point, 2000, rng);
   Eigen::MatrixXd Q = sample_configurations(nominal, 60, rng);
   Q.row(3).setConstant(0.3);
   MeasurementSet m = measure(truth, cell, Q, 0, rng);
@@ -301,7 +301,7 @@ TEST_CASE("the fit's covariance predicts the held-out target error (linearized, 
   double measured = 0, predicted = 0;
   for (int rep = 0; rep < 12; ++rep) {
     const SerialChain truth = perturbed_in_gauge(nominal, rng);
-    const Cell cell = random_cell(3, TargetKind::Point, 3000, rng);
+    const SensorCell cell = random_cell(3, TargetKind::Point, 3000, rng);
     const MeasurementSet train =
         measure(truth, cell, sample_configurations(nominal, 60, rng), 0.02, rng);
     const MeasurementSet test =
@@ -324,7 +324,7 @@ TEST_CASE("two tracker stations and a reflector on the base: every frame recover
   const SerialChain nominal = six_axis_arm();
   Rng rng(41);
   const SerialChain truth = perturbed_in_gauge(nominal, rng);
-  Cell cell = random_cell(2, TargetKind::Point, 3000, rng);
+  SensorCell cell = random_cell(2, TargetKind::Point, 3000, rng);
   SensorStation moved = random_cell(1, TargetKind::Point, 3000, rng).stations.front();
   moved.station = 1;
   cell.stations.push_back(moved);
@@ -356,7 +356,7 @@ TEST_CASE("two tracker stations and a reflector on the base: every frame recover
   m.Y.resize(3, Eigen::Index(points.size()));
   for (std::size_t r = 0; r < points.size(); ++r) m.Y.col(Eigen::Index(r)) = points[r];
   m.sigma_mm = m.sigma_deg = Eigen::VectorXd::Zero(m.Y.cols());
-  Cell start = unknown_like(cell);
+  SensorCell start = unknown_like(cell);
   start.target(7)->link = TargetLink::Base;
   const CellIdentificationResult r = identify_with_cell(nominal, m, start);
   CHECK(max_target_error(r, m) < 1e-9);

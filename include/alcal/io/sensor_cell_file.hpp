@@ -24,11 +24,11 @@ namespace alcal {
 // Throws ConfigError naming the file, line and field for a malformed file, an unknown
 // key, a bad state, kind or link, a non-finite value, a quaternion of zero length, or a
 // station or target id given twice.
-Cell parse_sensor_cell(const std::string& text, const std::string& source);
-Cell load_sensor_cell(const std::string& path);
+SensorCell parse_sensor_cell(const std::string& text, const std::string& source);
+SensorCell load_sensor_cell(const std::string& path);
 
 // The TOML text of `cell` (%.17g: it reads back to the same cell); `header` becomes
 // leading comment lines.
-std::string format_sensor_cell(const Cell& cell, const std::string& header = "");
+std::string format_sensor_cell(const SensorCell& cell, const std::string& header = "");
 
 }  // namespace alcal

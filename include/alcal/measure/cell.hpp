@@ -43,7 +43,7 @@ struct Target {
   Eigen::Vector3d std_mm = Eigen::Vector3d::Zero(), std_deg = Eigen::Vector3d::Zero();
 };
 
-struct Cell {
+struct SensorCell {
   std::vector<SensorStation> stations;
   std::vector<Target> targets;
 
@@ -55,15 +55,15 @@ struct Cell {
 
 // The cell a measurement set needs when the user gives none: every station and target
 // it uses unknown, at the identity and the tip's origin.
-Cell unknown_cell(const MeasurementSet& m);
+SensorCell unknown_cell(const MeasurementSet& m);
 
 // `cell` with a block added, unknown, for every station and target of `m` it lacks.
 // Throws ConfigError naming `cell_source` for a target whose kind is not the file's.
-Cell complete_cell(Cell cell, const MeasurementSet& m, const std::string& cell_source);
+SensorCell complete_cell(SensorCell cell, const MeasurementSet& m, const std::string& cell_source);
 
 // The base-frame position (and rotation) where `cell` says target row r of `m` is
 // measured: the station's frame applied to the observation.
-Pose measured_in_base(const Cell& cell, const MeasurementSet& m, Eigen::Index r);
+Pose measured_in_base(const SensorCell& cell, const MeasurementSet& m, Eigen::Index r);
 
 // Where the model puts target `t` in the base frame when its link's frame is `tip`
 // (ignored for a target on the base).

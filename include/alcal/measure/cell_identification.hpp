@@ -83,7 +83,7 @@ struct RejectedRow {
 struct CellIdentificationResult {
   explicit CellIdentificationResult(SerialChain identified) : chain(std::move(identified)) {}
   SerialChain chain;
-  Cell cell;
+  SensorCell cell;
   std::vector<ParameterReport> parameters;
   Observability observability;
   std::vector<RejectedRow> rejected;
@@ -103,7 +103,7 @@ struct CellIdentificationResult {
 // lacks are unknown (complete_cell). Throws ConfigError for a set whose joint count is not
 // the chain's, an empty set, or a registration that cannot start.
 CellIdentificationResult identify_with_cell(const SerialChain& nominal, const MeasurementSet& m,
-                                            const Cell& cell,
+                                            const SensorCell& cell,
                                             const CellIdentificationOptions& options = {});
 
 // The linearization identification uses (for tests and tools): unweighted residuals of
@@ -116,9 +116,9 @@ struct MeasurementLinearization {
   Eigen::MatrixXd jacobian;
 };
 MeasurementLinearization linearize_measurements(const SerialChain& chain, const MeasurementSet& m,
-                                                const Cell& cell,
+                                                const SensorCell& cell,
                                                 const std::vector<DhParameter>& params);
-std::pair<SerialChain, Cell> step_measurement_model(const SerialChain& chain, const Cell& cell,
+std::pair<SerialChain, SensorCell> step_measurement_model(const SerialChain& chain, const SensorCell& cell,
                                                     const std::vector<DhParameter>& params,
                                                     const Eigen::VectorXd& step);
 

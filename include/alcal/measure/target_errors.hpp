@@ -15,7 +15,7 @@ struct TargetErrors {
   Eigen::VectorXd position_mm, rotation_deg;
 };
 TargetErrors target_errors(const Eigen::MatrixXd& tip_poses, const MeasurementSet& m,
-                           const Cell& cell);
+                           const SensorCell& cell);
 
 // Per target id (ascending), then all targets together (id -1); p95 by nearest rank.
 struct TargetErrorSummary {

@@ -1,0 +1,137 @@
+#include "alcal/io/json_value.hpp"
+
+#include <cctype>
+#include <cstdlib>
+
+#include "alcal/core/error.hpp"
+
+namespace alcal {
+
+const JsonValue* JsonValue::find(const std::string& key) const {
+  for (const auto& [k, v] : members)
+    if (k == key) return &v;
+  return nullptr;
+}
+
+namespace {
+
+struct Parser {
+  const std::string& s;
+  const std::string& source;
+  std::size_t i = 0;
+
+  [[noreturn]] void fail(const std::string& what) const {
+    throw FileError(source + ": byte " + std::to_string(i) + ": " + what);
+  }
+  void space() {
+    while (i < s.size() && std::isspace(static_cast<unsigned char>(s[i]))) ++i;
+  }
+  bool take(const char* word) {
+    const std::string w(word);
+    if (s.compare(i, w.size(), w) != 0) return false;
+    i += w.size();
+    return true;
+  }
+  std::string string() {
+    if (s[i] != '"') fail("expected a string");
+    ++i;
+    std::string out;
+    while (i < s.size() && s[i] != '"') {
+      if (s[i] == '\\' && i + 1 < s.size()) {
+        const char e = s[++i];
+        out += e == 'n' ? '\n' : e == 't' ? '\t' : e;
+      } else {
+        out += s[i];
+      }
+      ++i;
+    }
+    if (i >= s.size()) fail("unterminated string");
+    ++i;
+    return out;
+  }
+  JsonValue value(int depth) {
+    if (depth > 64) fail("nested too deeply");
+    space();
+    if (i >= s.size()) fail("unexpected end");
+    JsonValue v;
+    const char c = s[i];
+    if (c == '{') {
+      v.kind = JsonValue::Object;
+      ++i;
+      space();
+      if (i < s.size() && s[i] == '}') {
+        ++i;
+        return v;
+      }
+      while (true) {
+        space();
+        std::string key = string();
+        space();
+        if (i >= s.size() || s[i] != ':') fail("expected ':'");
+        ++i;
+        v.members.emplace_back(std::move(key), value(depth + 1));
+        space();
+        if (i < s.size() && s[i] == ',') {
+          ++i;
+          continue;
+        }
+        if (i < s.size() && s[i] == '}') {
+          ++i;
+          return v;
+        }
+        fail("expected ',' or '}'");
+      }
+    }
+    if (c == '[') {
+      v.kind = JsonValue::Array;
+      ++i;
+      space();
+      if (i < s.size() && s[i] == ']') {
+        ++i;
+        return v;
+      }
+      while (true) {
+        v.items.push_back(value(depth + 1));
+        space();
+        if (i < s.size() && s[i] == ',') {
+          ++i;
+          continue;
+        }
+        if (i < s.size() && s[i] == ']') {
+          ++i;
+          return v;
+        }
+        fail("expected ',' or ']'");
+      }
+    }
+    if (c == '"') {
+      v.kind = JsonValue::String;
+      v.text = string();
+      return v;
+    }
+    if (take("true") || take("false")) {
+      v.kind = JsonValue::Bool;
+      v.boolean = s[i - 1] == 'e' && s.compare(i - 4, 4, "true") == 0;
+      return v;
+    }
+    if (take("null")) return v;
+    char* end = nullptr;
+    v.number = std::strtod(s.c_str() + i, &end);
+    if (end == s.c_str() + i) fail("expected a value");
+    v.kind = JsonValue::Number;
+    i = std::size_t(end - s.c_str());
+    return v;
+  }
+};
+
+}  // namespace
+
+JsonValue parse_json(const std::string& text, const std::string& source) {
+  Parser p{text, source};
+  JsonValue v = p.value(0);
+  p.space();
+  if (p.i != text.size()) p.fail("text after the value");
+  return v;
+}
+
+}  // namespace alcal
