@@ -157,10 +157,10 @@ py::list targets_of(const SensorCell& c) {
   return out;
 }
 
-Identified identify(py::handle robot_arg, py::handle measurements, const std::optional<SensorCell>& cell,
-                    const std::optional<std::string>& base, const std::optional<std::string>& tip,
-                    bool hold_kinematics, double reject_sigma, const std::string& loss,
-                    const std::string& length_unit) {
+Identified identify(py::handle robot_arg, py::handle measurements,
+                    const std::optional<SensorCell>& cell, const std::optional<std::string>& base,
+                    const std::optional<std::string>& tip, bool hold_kinematics,
+                    double reject_sigma, const std::string& loss, const std::string& length_unit) {
   const RobotSource robot = robot_argument(robot_arg, base, tip);
   const MeasurementSet m = measurements_argument(measurements, robot, length_unit);
   if (loss != "huber" && loss != "cauchy" && loss != "none")

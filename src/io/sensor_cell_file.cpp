@@ -167,7 +167,9 @@ SensorCell parse_sensor_cell(const std::string& text, const std::string& source)
   return cell;
 }
 
-SensorCell load_sensor_cell(const std::string& path) { return parse_sensor_cell(read_file(path), path); }
+SensorCell load_sensor_cell(const std::string& path) {
+  return parse_sensor_cell(read_file(path), path);
+}
 
 std::string format_sensor_cell(const SensorCell& cell, const std::string& header) {
   std::ostringstream s;

@@ -803,9 +803,10 @@ MeasurementLinearization linearize_measurements(const SerialChain& chain, const 
   return out;
 }
 
-std::pair<SerialChain, SensorCell> step_measurement_model(const SerialChain& chain, const SensorCell& cell,
-                                                    const std::vector<DhParameter>& params,
-                                                    const Eigen::VectorXd& step) {
+std::pair<SerialChain, SensorCell> step_measurement_model(const SerialChain& chain,
+                                                          const SensorCell& cell,
+                                                          const std::vector<DhParameter>& params,
+                                                          const Eigen::VectorXd& step) {
   const MeasurementSet none;
   const Problem p = free_problem(chain, none, cell, params);
   const State s =

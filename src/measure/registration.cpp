@@ -46,7 +46,8 @@ Pose fit_rigid_transform(const Eigen::Matrix3Xd& from, const Eigen::Matrix3Xd& t
   return T;
 }
 
-Registration register_cell(const SerialChain& chain, const MeasurementSet& m, const SensorCell& start) {
+Registration register_cell(const SerialChain& chain, const MeasurementSet& m,
+                           const SensorCell& start) {
   const Eigen::Index M = m.size();
   std::vector<Pose> tips(static_cast<std::size_t>(M));
   for (Eigen::Index r = 0; r < M; ++r) tips[std::size_t(r)] = chain.forward(m.Q.col(r).data());

@@ -7,7 +7,8 @@
 namespace alcal {
 
 MeasurementSet simulate_measurements(const TrueRobot& truth, const Eigen::MatrixXd& Q,
-                                     const SensorCell& cell, const MeasurementNoise& noise, Rng& rng) {
+                                     const SensorCell& cell, const MeasurementNoise& noise,
+                                     Rng& rng) {
   if (cell.stations.empty() || cell.targets.empty())
     throw ConfigError("a simulated cell needs a sensor and a target");
   const TargetKind kind = cell.targets.front().kind;

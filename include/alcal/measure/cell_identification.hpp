@@ -118,8 +118,9 @@ struct MeasurementLinearization {
 MeasurementLinearization linearize_measurements(const SerialChain& chain, const MeasurementSet& m,
                                                 const SensorCell& cell,
                                                 const std::vector<DhParameter>& params);
-std::pair<SerialChain, SensorCell> step_measurement_model(const SerialChain& chain, const SensorCell& cell,
-                                                    const std::vector<DhParameter>& params,
-                                                    const Eigen::VectorXd& step);
+std::pair<SerialChain, SensorCell> step_measurement_model(const SerialChain& chain,
+                                                          const SensorCell& cell,
+                                                          const std::vector<DhParameter>& params,
+                                                          const Eigen::VectorXd& step);
 
 }  // namespace alcal

@@ -17,7 +17,7 @@ Pose fit_rigid_transform(const Eigen::Matrix3Xd& from, const Eigen::Matrix3Xd& t
                          const Eigen::VectorXd& w = {});
 
 struct Registration {
-  SensorCell cell;             // the unknown blocks registered; the rest as given
+  SensorCell cell;       // the unknown blocks registered; the rest as given
   double rms_mm = 0;     // position residual of the inlier rows
   double median_mm = 0;  // median position residual of all rows
   int inliers = 0;       // rows kept by the trimming
@@ -26,6 +26,7 @@ struct Registration {
 // Registers the unknown stations and targets of `cell` against `chain`'s nominal
 // kinematics. Throws ConfigError when a station has fewer than 3 configurations, or
 // when its points are degenerate (all on a line).
-Registration register_cell(const SerialChain& chain, const MeasurementSet& m, const SensorCell& cell);
+Registration register_cell(const SerialChain& chain, const MeasurementSet& m,
+                           const SensorCell& cell);
 
 }  // namespace alcal

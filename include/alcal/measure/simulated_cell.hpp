@@ -11,6 +11,7 @@ namespace alcal {
 // position noise N(0, σ²) per axis and a small rotation for pose targets. Throws
 // ConfigError for a cell without a station or target, or with targets of both kinds.
 MeasurementSet simulate_measurements(const TrueRobot& truth, const Eigen::MatrixXd& Q,
-                                     const SensorCell& cell, const MeasurementNoise& noise, Rng& rng);
+                                     const SensorCell& cell, const MeasurementNoise& noise,
+                                     Rng& rng);
 
 }  // namespace alcal
