@@ -80,5 +80,6 @@ if(ALCAL_BUILD_TESTS)
   endif()
   add_test(NAME "python: pytest tests/python"
            COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python)
-  set_tests_properties("python: pytest tests/python" PROPERTIES ENVIRONMENT "${env}" TIMEOUT 900)
+  set_tests_properties("python: pytest tests/python" PROPERTIES ENVIRONMENT "${env}" TIMEOUT 900
+                       LABELS "slow;python")
 endif()

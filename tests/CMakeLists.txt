@@ -56,8 +56,11 @@ alcal_eigen_settings(alcal-tests)
 alcal_warnings(alcal-tests)
 # The suite functions must round as in the reference runs (no FMA contraction).
 target_compile_options(alcal-tests PRIVATE -ffp-contract=off)
+# ctest labels (docs/install.md): a doctest case's suite becomes its label
+# (TEST_CASE("..." * doctest::test_suite("slow"))); the scripts' cases are labelled below.
+# `tools/test --quick` runs ctest -LE slow; `tools/test` runs every label.
 include(doctest)
-doctest_discover_tests(alcal-tests)
+doctest_discover_tests(alcal-tests ADD_LABELS 1)
 if(ALCAL_BUILD_CLI)
   add_test(NAME "tools/experiment-parallel merges to the sequential summary"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_parallel_test.sh $<TARGET_FILE:alcal>)
@@ -67,7 +70,7 @@ if(ALCAL_BUILD_CLI)
   add_test(NAME "tools/slurm/experiment.sbatch on a one-node SLURM cluster: scancel, resubmit, merge"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:alcal>)
   set_tests_properties("tools/slurm/experiment.sbatch on a one-node SLURM cluster: scancel, resubmit, merge"
-                       PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+                       PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 LABELS "slow;cluster")
 endif()
 if(TARGET alcal)
   add_test(NAME "docs/cli.md is what tools/gen-cli-docs makes of the current alcal --help"
@@ -77,6 +80,8 @@ if(TARGET alcal)
   add_test(NAME "tools/walkthrough: every round improves the calibrated model of the stand-in robot"
            COMMAND bash ${PROJECT_SOURCE_DIR}/tools/walkthrough --alcal $<TARGET_FILE:alcal> --rounds 25,25,50
                    --pool 2000 --test 300 --out ${CMAKE_CURRENT_BINARY_DIR}/walkthrough --check 20)
+  set_tests_properties("tools/walkthrough: every round improves the calibrated model of the stand-in robot"
+                       PROPERTIES LABELS slow)
 endif()
 # Digests of the library's results, to compare the bytes of machines (tools/cross-test).
 add_executable(alcal-digests EXCLUDE_FROM_ALL embedded/digests_main.cpp embedded/result_digests.cpp)
@@ -91,6 +96,8 @@ alcal_warnings(alcal-digests)
 if(NOT ALCAL_SANITIZE AND TARGET alcal)  # not in cross builds: no CLI there
   add_test(NAME "installed package: a find_package(alcal) consumer computes the CLI's poses"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${PROJECT_BINARY_DIR} $<TARGET_FILE:alcal>)
+  set_tests_properties("installed package: a find_package(alcal) consumer computes the CLI's poses"
+                       PROPERTIES LABELS slow)
 endif()
 # The layering check fails on a wrong-way include (a scratch tree with one).
 add_test(NAME "layering check rejects a wrong-way include"
@@ -103,5 +110,6 @@ set(ALCAL_OUTPUT_RECORD
 if(TARGET alcal AND NOT ALCAL_NATIVE AND EXISTS ${ALCAL_OUTPUT_RECORD})
   add_test(NAME "output bytes: fixed runs of every command keep their recorded SHA-256"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/output_bytes.sh $<TARGET_FILE:alcal> ${ALCAL_OUTPUT_RECORD})
-  set_tests_properties("output bytes: fixed runs of every command keep their recorded SHA-256" PROPERTIES TIMEOUT 900)
+  set_tests_properties("output bytes: fixed runs of every command keep their recorded SHA-256"
+                       PROPERTIES TIMEOUT 900 LABELS slow)
 endif()

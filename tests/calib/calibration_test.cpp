@@ -44,7 +44,7 @@ TEST_CASE("small calibrations run end to end for every method and mode and the e
     }
 }
 
-TEST_CASE("calibration results do not depend on the thread count") {
+TEST_CASE("calibration results do not depend on the thread count" * doctest::test_suite("slow")) {
   const DhChain robot = default_robot();
   for (Method m : {Method::Igs, Method::Mcd}) {
     auto a = small_config(m, false), b = a;

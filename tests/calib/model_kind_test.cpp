@@ -72,7 +72,8 @@ TEST_CASE(
   CHECK(nominal_base[3].errors.position_mm < nominal_base[0].errors.position_mm / 4);
 }
 
-TEST_CASE("hybrid and DH runs are deterministic and do not depend on the thread count") {
+TEST_CASE("hybrid and DH runs are deterministic and do not depend on the thread count" *
+          doctest::test_suite("slow")) {
   const Scenario s = load_scenario(test::data_path("scenarios/compliant.toml"));
   for (Method m : {Method::Igs, Method::Mcd}) {
     auto a = realistic_config(ModelKind::Hybrid, m, s), b = a;

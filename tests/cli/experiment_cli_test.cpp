@@ -74,7 +74,8 @@ TEST_CASE("sharded runs merge to the same bytes as one run, and reruns skip fini
   CHECK(read_text(d.file("whole") + "/summary.md").find("| gsx | 2 | 40 |") != std::string::npos);
 }
 
-TEST_CASE("an experiment killed with SIGKILL resumes to the summary of an uninterrupted run") {
+TEST_CASE("an experiment killed with SIGKILL resumes to the summary of an uninterrupted run" *
+          doctest::test_suite("slow")) {
   TempDir d("cli-kill");
   const std::string reference = run_to_summary(d.file("ref"));
   const std::string dir = d.file("killed");

@@ -145,7 +145,8 @@ struct ExportFixture {
 };
 }  // namespace
 
-TEST_CASE("the exported C header builds warning-free with gcc -std=c99 and for a Cortex-M4") {
+TEST_CASE("the exported C header builds warning-free with gcc -std=c99 and for a Cortex-M4" *
+          doctest::test_suite("slow")) {
   ExportFixture f;
   for (const std::string model : {"plain", "hybrid"}) {
     CAPTURE(model);

@@ -25,7 +25,8 @@ int replay(const std::string& target, bool (*input)(const std::string&)) {
 }
 }  // namespace
 
-TEST_CASE("the fuzz corpora and regression inputs parse or fail cleanly") {
+TEST_CASE("the fuzz corpora and regression inputs parse or fail cleanly" *
+          doctest::test_suite("fuzz")) {
   // Each corpus holds valid files, so some inputs must parse.
   CHECK(replay("csv", alcal::fuzz::csv_input) >= 2);
   CHECK(replay("robot", alcal::fuzz::robot_input) >= 2);
