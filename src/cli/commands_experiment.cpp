@@ -96,25 +96,46 @@ void register_experiment_commands(CLI::App& app, std::vector<Command>& out) {
   }
   {
     auto* c = app.add_subcommand(
-        "merge", "Aggregate the finished cells of an experiment directory into summary tables");
-    auto dir = std::make_shared<std::string>();
-    c->add_option("dir", *dir, "experiment directory")->required()->check(CLI::ExistingDirectory);
+        "merge",
+        "Aggregate the cells of an experiment directory into summary tables; fails, writing "
+        "nothing, when a cell is missing or damaged (unless --partial)");
+    struct Opts {
+      std::string dir;
+      bool partial = false;
+    };
+    auto o = std::make_shared<Opts>();
+    c->add_option("dir", o->dir, "experiment directory")->required()->check(CLI::ExistingDirectory);
+    c->add_flag("--partial", o->partial,
+                "merge the finished cells even when others are missing or damaged (summary.md "
+                "says how many of the grid's cells it holds)");
     out.push_back(
         {c, [=] {
-           const MergeReport report = merge_experiment(*dir);
+           const MergeReport report = merge_experiment(o->dir, {.partial = o->partial});
+           // Without --partial an incomplete study is an error, each cell named.
+           const char* level = report.written ? "warning" : "error";
+           for (const auto& path : report.missing)
+             fmt::print(stderr, "alcal: {}: {}: missing (the cell is not finished yet)\n", level,
+                        path);
            for (const auto& problem : report.refused)
-             fmt::print(stderr,
-                        "alcal: warning: {}; not merged (alcal experiment computes it again)\n",
-                        problem);
+             fmt::print(stderr, "alcal: {}: {}; not merged (alcal experiment computes it again)\n",
+                        level, problem);
            for (const auto& problem : report.untimed)
-             fmt::print(stderr, "alcal: warning: {}; its timings are left out\n", problem);
-           fmt::print("merged {} of {} cells into {}/summary.csv and summary.md\n", report.merged,
-                      report.total, *dir);
-           if (report.missing)
-             fmt::print(stderr, "alcal: warning: {} cells are not finished yet\n", report.missing);
-           if (!report.refused.empty())
-             fmt::print(stderr, "alcal: warning: {} damaged or foreign cells were not merged\n",
-                        report.refused.size());
+             fmt::print(stderr,
+                        "alcal: {}: {}; its timings are left out (alcal experiment computes the "
+                        "cell again)\n",
+                        level, problem);
+           const std::size_t incomplete =
+               report.missing.size() + report.refused.size() + report.untimed.size();
+           if (!report.written) {
+             fmt::print(stderr,
+                        "alcal: error: {}: {} of {} cells are missing or damaged; nothing merged "
+                        "(run alcal experiment on the directory again to compute them, or merge "
+                        "the {} finished cells with --partial)\n",
+                        o->dir, incomplete, report.total, report.merged);
+             return 1;
+           }
+           fmt::print("merged {} of {} cells into {}/summary.csv and summary.md{}\n", report.merged,
+                      report.total, o->dir, incomplete ? " (a partial study)" : "");
            return 0;
          }});
   }

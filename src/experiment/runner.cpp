@@ -68,6 +68,26 @@ CellStamp timing_stamp(const std::string& grid_id, const Cell& c) {
   return {grid_id, c.id() + ".timing"};
 }
 
+// A cell is finished when both its files open: results (the mark of a finished cell,
+// written last) and timing. A missing timing file beside a finished results file is a
+// damaged cell too.
+struct FinishedCell {
+  CellState results, timing;
+  bool finished() const { return results.finished && timing.finished; }
+  // Why the cell is not finished; empty when it is, or when it was never written.
+  std::string problem(const std::string& timing_path) const {
+    if (!results.problem.empty()) return results.problem;
+    if (!results.finished) return "";
+    if (!timing.problem.empty()) return timing.problem;
+    if (!timing.finished) return timing_path + ": missing (the results file is there)";
+    return "";
+  }
+};
+FinishedCell read_finished_cell(const std::string& dir, const std::string& grid_id, const Cell& c) {
+  return {read_cell(cell_results(dir, c), results_stamp(grid_id, c)),
+          read_cell(cell_timing(dir, c), timing_stamp(grid_id, c))};
+}
+
 void remove_abandoned_temporaries(const fs::path& dir, double stale_after) {
   for (const auto& e : fs::directory_iterator(dir))
     if (e.path().filename().string().find(".tmp.") != std::string::npos &&
@@ -127,8 +147,8 @@ ShardReport run_experiment(const std::string& grid_path, const std::string& out_
     ++done;
     const std::string results_path = cell_results(out_dir, cell),
                       claim_path = (claims_dir / (cell.id() + ".claim")).string();
-    const CellState state = read_cell(results_path, results_stamp(grid_id, cell));
-    if (state.finished) {
+    const FinishedCell state = read_finished_cell(out_dir, grid_id, cell);
+    if (state.finished()) {
       // A runner killed after its last write leaves its claim behind.
       if (CellClaim::is_stale(claim_path, options.claim_timeout)) fs::remove(claim_path);
       continue;
@@ -142,10 +162,11 @@ ShardReport run_experiment(const std::string& grid_path, const std::string& out_
       continue;
     }
     // Another runner may have finished it between our look and our claim.
-    if (read_cell(results_path, results_stamp(grid_id, cell)).finished) continue;
-    if (!state.problem.empty() && on_cell) {
+    if (read_finished_cell(out_dir, grid_id, cell).finished()) continue;
+    const std::string problem = state.problem(cell_timing(out_dir, cell));
+    if (!problem.empty() && on_cell) {
       CellEvent e = event(CellEvent::Kind::Damaged, cell);
-      e.problem = state.problem;
+      e.problem = problem;
       on_cell(e);
     }
     const auto t0 = std::chrono::steady_clock::now();
@@ -172,39 +193,42 @@ ShardReport run_experiment(const std::string& grid_path, const std::string& out_
   return report;
 }
 
-MergeReport merge_experiment(const std::string& dir) {
+MergeReport merge_experiment(const std::string& dir, const MergeOptions& options) {
   const std::string grid_path = (fs::path(dir) / "grid.toml").string();
   const ExperimentGrid grid = load_grid(grid_path);
   const std::string grid_id = grid_identity(read_file(grid_path));
   std::string results = results_header(), timing = timing_header();
   std::vector<ResultRow> rows;
   MergeReport report;
-  for (const auto& cell : grid_cells(grid)) {
-    const std::string path = cell_results(dir, cell);
-    const CellState state = read_cell(path, results_stamp(grid_id, cell));
-    if (!state.finished) {
-      if (state.problem.empty())
-        ++report.missing;
+  const auto cells = grid_cells(grid);
+  report.total = cells.size();
+  for (const auto& cell : cells) {
+    const std::string path = cell_results(dir, cell), timing_path = cell_timing(dir, cell);
+    const FinishedCell state = read_finished_cell(dir, grid_id, cell);
+    if (!state.results.finished) {
+      if (state.results.problem.empty())
+        report.missing.push_back(path);
       else
-        report.refused.push_back(state.problem);
+        report.refused.push_back(state.results.problem);
       continue;
     }
-    const auto cell_rows = parse_results(state.table, path);
+    const auto cell_rows = parse_results(state.results.table, path);
     rows.insert(rows.end(), cell_rows.begin(), cell_rows.end());
-    results += state.table.substr(state.table.find('\n') + 1);
-    const CellState t = read_cell(cell_timing(dir, cell), timing_stamp(grid_id, cell));
-    if (t.finished)
-      timing += t.table.substr(t.table.find('\n') + 1);
-    else if (!t.problem.empty())
-      report.untimed.push_back(t.problem);
+    results += state.results.table.substr(state.results.table.find('\n') + 1);
+    ++report.merged;
+    if (state.timing.finished)
+      timing += state.timing.table.substr(state.timing.table.find('\n') + 1);
+    else
+      report.untimed.push_back(state.problem(timing_path));
   }
   if (rows.empty()) throw FileError(dir + ": no finished cells to merge");
+  if (!report.complete() && !options.partial) return report;  // nothing written
   write_file_atomically((fs::path(dir) / "results.csv").string(), results);
   write_file_atomically((fs::path(dir) / "timing.csv").string(), timing);
   write_file_atomically((fs::path(dir) / "summary.csv").string(), summary_csv(rows));
-  write_file_atomically((fs::path(dir) / "summary.md").string(), summary_markdown(rows, grid.name));
-  report.total = grid_cells(grid).size();
-  report.merged = report.total - std::size_t(report.missing) - report.refused.size();
+  write_file_atomically((fs::path(dir) / "summary.md").string(),
+                        summary_markdown(rows, grid.name, report.merged, report.total));
+  report.written = true;
   return report;
 }
 

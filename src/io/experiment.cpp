@@ -343,11 +343,14 @@ std::string summary_csv(const std::vector<ResultRow>& rows) {
   return s;
 }
 
-std::string summary_markdown(const std::vector<ResultRow>& rows, const std::string& title) {
+std::string summary_markdown(const std::vector<ResultRow>& rows, const std::string& title,
+                             std::size_t cells_merged, std::size_t cells_expected) {
   const auto gs = groups(rows);
   std::string s =
-      "# " + title +
-      "\n\nMean ± standard error over repetitions; ratio = e_R / e_AL (thesis Eq. 5.1, > 1: "
+      "# " + title + "\n\nCells merged: " + std::to_string(cells_merged) + " of " +
+      std::to_string(cells_expected) +
+      (cells_merged < cells_expected ? " (a partial study: alcal merge --partial)" : "") +
+      ".\n\nMean ± standard error over repetitions; ratio = e_R / e_AL (thesis Eq. 5.1, > 1: "
       "better than Random).\n";
   std::string current;
   char buf[512];

@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <regex>
 #include <thread>
@@ -105,18 +106,28 @@ TEST_CASE(
   write_text(old, alcal::seal_cell_file(table, {alcal::grid_identity(read_text(dir + "/grid.toml")),
                                                 "igs_pool_b20_p300_r0", "0.0.1"}));
 
+  // Without --partial: an error naming each cell, and the tables of the copy left as they were.
   const auto m = run_cli("merge " + dir);
   CAPTURE(m.output);
-  REQUIRE(m.status == 0);
-  CHECK(m.output.find(flipped + ": checksum mismatch: the file is corrupt; not merged") !=
-        std::string::npos);
-  CHECK(m.output.find(cut + ": no integrity line at the end (the file is truncated") !=
+  CHECK(m.status != 0);
+  CHECK(m.output.find("alcal: error: " + flipped +
+                      ": checksum mismatch: the file is corrupt; not merged") != std::string::npos);
+  CHECK(m.output.find("alcal: error: " + cut +
+                      ": no integrity line at the end (the file is truncated") !=
         std::string::npos);
   CHECK(m.output.find(foreign + ": belongs to another grid") != std::string::npos);
   CHECK(m.output.find(old + ": written by alcal 0.0.1") != std::string::npos);
-  CHECK(m.output.find("merged 12 of 16 cells") != std::string::npos);
-  CHECK(m.output.find("4 damaged or foreign cells were not merged") != std::string::npos);
+  CHECK(m.output.find("4 of 16 cells are missing or damaged; nothing merged") != std::string::npos);
+  CHECK(read_text(dir + "/summary.csv") == ref.summary);
+  // With --partial: the 12 others, and summary.md says so.
+  const auto p = run_cli("merge --partial " + dir);
+  CAPTURE(p.output);
+  REQUIRE(p.status == 0);
+  CHECK(p.output.find("alcal: warning: " + flipped + ": checksum mismatch") != std::string::npos);
+  CHECK(p.output.find("merged 12 of 16 cells") != std::string::npos);
   CHECK(read_text(dir + "/summary.csv") != ref.summary);
+  CHECK(read_text(dir + "/summary.md").find("Cells merged: 12 of 16 (a partial study") !=
+        std::string::npos);
 
   const std::string rerun = experiment(dir);
   CHECK(cells_run(rerun) == 4);
@@ -124,6 +135,71 @@ TEST_CASE(
         std::string::npos);
   CHECK(merged_summary(dir) == ref.summary);
   CHECK(read_text(dir + "/results.csv") == ref.results);
+  check_cells_intact(dir);
+}
+
+TEST_CASE(
+    "merge refuses a study with unfinished cells or a truncated or missing timing file, naming "
+    "each and writing nothing, unless --partial; the next run recomputes the untimed cells") {
+  const Reference& ref = reference();
+  CHECK(read_text(ref.d.file("run") + "/summary.md").find("\nCells merged: 16 of 16.\n") !=
+        std::string::npos);
+  TempDir d("faults-partial");
+  // Half the grid run: 8 cells missing.
+  const std::string half = d.file("half");
+  experiment(half, " --shard 1/2");
+  const auto m = run_cli("merge " + half);
+  CAPTURE(m.output);
+  CHECK(m.status != 0);
+  const std::string grid = alcal::grid_identity(read_text(half + "/grid.toml"));
+  int named = 0;
+  for (const auto& cell : alcal::grid_cells(alcal::load_grid(kGrid))) {
+    const std::string path = half + "/cells/" + cell.id() + ".csv";
+    if (fs::exists(path)) continue;
+    CAPTURE(path);
+    CHECK(m.output.find("alcal: error: " + path + ": missing (the cell is not finished yet)") !=
+          std::string::npos);
+    ++named;
+  }
+  CHECK(named == kCells / 2);
+  CHECK(m.output.find("8 of 16 cells are missing or damaged; nothing merged") != std::string::npos);
+  for (const char* table : {"results.csv", "timing.csv", "summary.csv", "summary.md"})
+    CHECK_FALSE(fs::exists(half + "/" + table));
+  const auto p = run_cli("merge --partial " + half);
+  CAPTURE(p.output);
+  REQUIRE(p.status == 0);
+  CHECK(p.output.find("merged 8 of 16 cells") != std::string::npos);
+  CHECK(read_text(half + "/summary.md").find("Cells merged: 8 of 16 (a partial study") !=
+        std::string::npos);
+
+  // Every cell finished, but one timing file cut short and another one gone.
+  const std::string dir = d.file("run");
+  fs::copy(ref.d.file("run"), dir, fs::copy_options::recursive);
+  fs::remove(dir + "/summary.csv");
+  const std::string cut = dir + "/cells/gsx_pool_b20_p300_r0.timing.csv",
+                    gone = dir + "/cells/mcd_query_b20_p0_r1.timing.csv";
+  const std::string bytes = read_text(cut);
+  write_text(cut, bytes.substr(0, bytes.size() - 30));
+  fs::remove(gone);
+  const auto t = run_cli("merge " + dir);
+  CAPTURE(t.output);
+  CHECK(t.status != 0);
+  CHECK(t.output.find("alcal: error: " + cut + ": no integrity line at the end") !=
+        std::string::npos);
+  CHECK(t.output.find("alcal: error: " + gone + ": missing (the results file is there)") !=
+        std::string::npos);
+  CHECK(t.output.find("2 of 16 cells are missing or damaged; nothing merged") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir + "/summary.csv"));
+  // The next run computes those two cells again; then the study merges as the reference.
+  const std::string rerun = experiment(dir);
+  CHECK(cells_run(rerun) == 2);
+  CHECK(merged_summary(dir) == ref.summary);
+  CHECK(read_text(dir + "/results.csv") == ref.results);
+  const auto lines = [](const std::string& text) {
+    return std::count(text.begin(), text.end(), '\n');
+  };
+  CHECK(lines(read_text(dir + "/timing.csv")) ==
+        lines(read_text(ref.d.file("run") + "/timing.csv")));
   check_cells_intact(dir);
 }
 

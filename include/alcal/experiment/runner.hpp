@@ -5,8 +5,8 @@
 // The directory holds grid.toml (a copy of the grid; another grid's directory is
 // refused), cells/<id>.csv and <id>.timing.csv (sealed cell files: a checksum and the
 // grid's identity, io/cell_file.hpp) and claims/<id>.claim (io/cell_claim.hpp). A cell
-// is finished when its results file opens; damaged or foreign cells are computed again;
-// a cell another live runner claims is skipped. So runs can be sharded, killed and
+// is finished when its results and timing files open; damaged or foreign cells are
+// computed again; a cell another live runner claims is skipped. So runs can be sharded, killed and
 // resumed, and two runners on one directory never compute a cell twice at once.
 #include <cstddef>
 #include <functional>
@@ -60,15 +60,24 @@ struct ShardReport {
 ShardReport run_experiment(const std::string& grid_path, const std::string& out_dir,
                            const RunnerOptions& options, const CellCallback& on_cell = {});
 
-struct MergeReport {
-  std::size_t merged = 0, total = 0;
-  int missing = 0;                   // not finished yet
-  std::vector<std::string> refused;  // damaged or foreign results files, why (not merged)
-  std::vector<std::string> untimed;  // damaged timing files, why (their timings left out)
+struct MergeOptions {
+  bool partial = false;  // merge the finished cells even when others are missing or damaged
 };
 
-// Writes results.csv, timing.csv, summary.csv and summary.md of the finished cells into
-// `dir`. Throws FileError when no cell is finished.
-MergeReport merge_experiment(const std::string& dir);
+struct MergeReport {
+  std::size_t merged = 0, total = 0;
+  std::vector<std::string> missing;  // results files of cells not finished yet (paths)
+  std::vector<std::string> refused;  // damaged or foreign results files, why (not merged)
+  std::vector<std::string> untimed;  // missing or damaged timing files of finished cells, why
+  bool written = false;              // the tables were written
+  bool complete() const { return missing.empty() && refused.empty() && untimed.empty(); }
+};
+
+// Writes results.csv, timing.csv, summary.csv and summary.md (which states the number of
+// cells merged and expected) of the finished cells into `dir`. A study with a cell missing or
+// damaged (its results or its timing file) is merged only with `options.partial`; otherwise
+// nothing is written and the report names each such cell (written = false). Throws FileError
+// when no cell is finished.
+MergeReport merge_experiment(const std::string& dir, const MergeOptions& options = {});
 
 }  // namespace alcal

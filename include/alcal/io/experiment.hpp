@@ -26,6 +26,7 @@
 //   # Realistic studies (docs/studies/realistic-robot.md):
 //   # scenarios = ["scenarios/compliant.toml"] (relative to the grid file; instead of
 //   # robot, true_robot and noise), model_kinds = ["mlp", "hybrid", "dh"]
+#include <cstddef>
 #include <map>
 #include <string>
 #include <vector>
@@ -97,8 +98,10 @@ std::vector<ResultRow> parse_results(const std::string& csv_text, const std::str
 
 // summary.csv: mean and SEM per (method, mode, batch, pool, iteration) and the ratio
 // e_R / e_AL (thesis Eq. 5.1) against Random of the same mode, batch, pool and
-// iteration where Random ran. summary.md: the same as markdown tables.
+// iteration where Random ran. summary.md: the same as markdown tables, below a line with
+// the number of cells merged of the grid's cells (fewer: a partial study).
 std::string summary_csv(const std::vector<ResultRow>& rows);
-std::string summary_markdown(const std::vector<ResultRow>& rows, const std::string& title);
+std::string summary_markdown(const std::vector<ResultRow>& rows, const std::string& title,
+                             std::size_t cells_merged, std::size_t cells_expected);
 
 }  // namespace alcal
