@@ -1,8 +1,8 @@
 // alcal.Model, alcal.train, alcal.presets
 #include <optional>
 
-#include "alcal/calib/model_strategy.hpp"
 #include "alcal/calib/preset.hpp"
+#include "alcal/calib/training.hpp"
 #include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/model/model.hpp"
@@ -96,13 +96,14 @@ py::array uncertainty(const Model& model, py::object q, int passes, std::uint64_
                              release);
 }
 
-// `alcal train`: a new network (pretraining settings of the preset) or a copy of `model`
-// trained further (calibration settings), or a new hybrid model correcting `hybrid`.
-Model train_model(py::object q, py::object poses, std::uint64_t seed,
-                  const std::optional<Model>& start, const std::string& preset_name,
-                  const std::optional<DhChain>& hybrid, const std::optional<DhChain>& robot_arg,
-                  std::optional<int> epochs, std::optional<int> batch, std::optional<double> lr,
-                  py::object validation, int patience, int threads, py::object progress) {
+// `alcal train` (the same library function, calib/training.hpp): a new network (pretraining
+// settings of the preset) or a copy of `model` trained further (calibration settings), or a
+// new hybrid model correcting `hybrid`.
+Model py_train(py::object q, py::object poses, std::uint64_t seed,
+               const std::optional<Model>& start, const std::string& preset_name,
+               const std::optional<DhChain>& hybrid, const std::optional<DhChain>& robot_arg,
+               std::optional<int> epochs, std::optional<int> batch, std::optional<double> lr,
+               py::object validation, int patience, int threads, py::object progress) {
   check_threads(threads);
   if (start && hybrid)
     throw py::value_error("train: give either model (to continue) or hybrid (a new hybrid model)");
@@ -111,7 +112,7 @@ Model train_model(py::object q, py::object poses, std::uint64_t seed,
   if (batch && *batch < 1) throw py::value_error("batch: must be at least 1");
   if (lr && !(*lr > 0)) throw py::value_error("lr: must be a positive number");
   if (patience < 0) throw py::value_error("patience: must be >= 0");
-  const Preset preset = preset_by_name(preset_name);
+  (void)preset_by_name(preset_name);  // an unknown preset fails before the arrays are read
   std::optional<DhChain> storage;
   const DhChain& robot = robot_or_default(robot_arg, storage);
   const Columns Q = read_angles(q, robot, "q"), Y = read_poses(poses, "poses");
@@ -128,24 +129,19 @@ Model train_model(py::object q, py::object poses, std::uint64_t seed,
     if (Qv.values.cols() != Yv.values.cols())
       throw py::value_error("validation: q and poses differ in rows");
   }
-  Rng rng(seed);
-  const bool fresh = !start;
-  Model model = !fresh    ? *start
-                : !hybrid ? Model{Mlp<float>(preset.network, rng), Standardizer::fit(Q.values),
-                                  Standardizer::fit(Y.values)}
-                          : hybrid_model(preset.residual_network, Q.values, *hybrid, rng);
-  if (hybrid) model.output = correction_standardizer(model.network_targets(Q.values, Y.values));
-  check_joints(model, robot);
-  TrainOptions t = model.base ? preset.residual : fresh ? preset.pretrain : preset.calibrate;
-  if (model.base)
-    t.epochs = epochs_for_steps(preset.residual_steps, long(Q.values.cols()), t.batch_size);
-  if (epochs) t.epochs = *epochs;
-  if (batch) t.batch_size = *batch;
-  if (lr) t.learning_rate = *lr;
-  t.patience = patience;
-  t.threads = threads;
-  validate(t);
-  Adam<float> adam(model.net.num_params(), preset.adam);
+  if (start) check_joints(*start, robot);
+  if (hybrid && hybrid->dof() != robot.dof())
+    throw py::value_error("hybrid: robot '" + hybrid->name() + "' has " +
+                          std::to_string(hybrid->dof()) + " joints, robot '" + robot.name() +
+                          "' has " + std::to_string(robot.dof()));
+  ModelTrainingOptions options;
+  options.preset = preset_name;
+  options.seed = seed;
+  options.epochs = epochs;
+  options.batch_size = batch;
+  options.learning_rate = lr;
+  options.patience = patience;
+  options.threads = threads;
   const EpochCallback on_epoch = [&](const EpochInfo& e) {
     py::gil_scoped_acquire gil;
     check_python_signals();
@@ -153,25 +149,12 @@ Model train_model(py::object q, py::object poses, std::uint64_t seed,
       progress(py::dict("epoch"_a = e.epoch, "epochs"_a = e.epochs, "train_loss"_a = e.train_loss,
                         "validation_loss"_a = e.validation_loss));
   };
-  {
-    py::gil_scoped_release nogil;
-    if (model.base) {  // the correction network trains as alcal train --hybrid and calibrate do
-      const bool validated = Qv.values.size() > 0;
-      train_correction(model, adam, Q.values, Y.values, t, validated ? 0 : preset.residual_holdout,
-                       rng, on_epoch, validated ? &Qv.values : nullptr,
-                       validated ? &Yv.values : nullptr);
-    } else {  // standardized once here, for the plain network only
-      Eigen::MatrixXf Xv, Zv;
-      if (Qv.values.size()) {
-        Xv = model.standardize_inputs(Qv.values);
-        Zv = model.standardize_labels(Qv.values, Yv.values);
-      }
-      train(model.net, adam, model.standardize_inputs(Q.values),
-            model.standardize_labels(Q.values, Y.values), t, rng, on_epoch,
-            Xv.size() ? &Xv : nullptr, Zv.size() ? &Zv : nullptr);
-    }
-  }
-  return model;
+  const bool validated = Qv.values.size() > 0;
+  py::gil_scoped_release nogil;
+  return alcal::train_model(Q.values, Y.values, options, start ? &*start : nullptr,
+                            hybrid ? &*hybrid : nullptr, validated ? &Qv.values : nullptr,
+                            validated ? &Yv.values : nullptr, on_epoch)
+      .model;
 }
 
 }  // namespace
@@ -228,7 +211,7 @@ Returns (mean, std), each (N, 7), of the network outputs in output units: the po
                (m.base ? " hybrid on '" + m.base->name() + "'>" : std::string(">"));
       });
 
-  m.def("train", &train_model, "q"_a, "poses"_a, py::kw_only(), "seed"_a, "model"_a = py::none(),
+  m.def("train", &py_train, "q"_a, "poses"_a, py::kw_only(), "seed"_a, "model"_a = py::none(),
         "preset"_a = "default", "hybrid"_a = py::none(), "robot"_a = py::none(),
         "epochs"_a = py::none(), "batch"_a = py::none(), "lr"_a = py::none(),
         "validation"_a = py::none(), "patience"_a = 0, "threads"_a = 1, "progress"_a = py::none(),

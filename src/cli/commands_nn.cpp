@@ -1,9 +1,10 @@
 // alcal train | predict | eval
 #include <fmt/core.h>
 
+#include <optional>
+
 #include "alcal/calib/metrics.hpp"
-#include "alcal/calib/model_strategy.hpp"
-#include "alcal/calib/preset.hpp"
+#include "alcal/calib/training.hpp"
 #include "alcal/core/error.hpp"
 #include "alcal/io/csv.hpp"
 #include "alcal/io/robot_file.hpp"
@@ -21,7 +22,7 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
       std::string labeled, model, preset = "default", out, validation, hybrid;
       RobotOption robot;
       std::uint64_t seed = 1;
-      int epochs = -1, batch = -1, patience = 0;
+      int epochs = -1, batch = -1, patience = 0, threads = 1;
       double lr = -1;
     };
     auto o = std::make_shared<Opts>();
@@ -51,64 +52,53 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
     c->add_option("--patience", o->patience,
                   "stop after this many epochs without validation improvement (0: off)")
         ->check(CLI::NonNegativeNumber);
+    c->add_option("--threads", o->threads, "threads (the model does not depend on it)")
+        ->check(CLI::Range(1, 256));
     c->add_option("--seed", o->seed, "random seed (initialization, shuffling, dropout)")
         ->required();
     c->add_option("--out", o->out, "output model file (.alm)")->required();
     out.push_back(
         {c, [=] {
-           const Preset preset = preset_by_name(o->preset);
            const DhChain robot = load_robot_or_default(o->robot);
            const Dataset data = read_dataset(o->labeled, robot, {.require_labels = true});
-           Rng rng(o->seed);
-           const bool fresh = o->model.empty();
-           Model model =
-               !fresh ? load_model(o->model)
-               : o->hybrid.empty()
-                   ? Model{Mlp<float>(preset.network, rng), Standardizer::fit(data.Q),
-                           Standardizer::fit(data.Y)}
-                   : hybrid_model(preset.residual_network, data.Q, load_robot(o->hybrid), rng);
-           if (!o->hybrid.empty())
-             model.output = correction_standardizer(model.network_targets(data.Q, data.Y));
-           if (model.joints() != robot.dof())
-             throw ConfigError("--model " + o->model + " takes " + std::to_string(model.joints()) +
-                               " joints, the robot has " + std::to_string(robot.dof()));
-           // A hybrid model's correction network trains for the preset's residual steps.
-           TrainOptions t = model.base ? preset.residual
-                            : fresh    ? preset.pretrain
-                                       : preset.calibrate;
-           if (model.base)
-             t.epochs = epochs_for_steps(preset.residual_steps, long(data.size()), t.batch_size);
-           if (o->epochs >= 0) t.epochs = o->epochs;
-           if (o->batch > 0) t.batch_size = o->batch;
-           if (o->lr > 0) t.learning_rate = o->lr;
-           t.patience = o->patience;
+           std::optional<Model> start;
+           if (!o->model.empty()) {
+             start = load_model(o->model);
+             if (start->joints() != robot.dof())
+               throw ConfigError("--model " + o->model + " takes " +
+                                 std::to_string(start->joints()) + " joints, the robot has " +
+                                 std::to_string(robot.dof()));
+           }
+           std::optional<DhChain> base;
+           if (!o->hybrid.empty()) {
+             base = load_robot(o->hybrid);
+             if (base->dof() != robot.dof())
+               throw ConfigError("--hybrid " + o->hybrid + " has " + std::to_string(base->dof()) +
+                                 " joints, the robot has " + std::to_string(robot.dof()));
+           }
            Dataset v;
            if (!o->validation.empty())
              v = read_dataset(o->validation, robot, {.require_labels = true});
-           Adam<float> adam(model.net.num_params(), preset.adam);
+           ModelTrainingOptions options;
+           options.preset = o->preset;
+           options.seed = o->seed;
+           if (o->epochs >= 0) options.epochs = o->epochs;
+           if (o->batch > 0) options.batch_size = o->batch;
+           if (o->lr > 0) options.learning_rate = o->lr;
+           options.patience = o->patience;
+           options.threads = o->threads;
            Progress bar("train");
            const auto on_epoch = [&](const EpochInfo& e) {
              bar.update(double(e.epoch) / e.epochs,
                         fmt::format("epoch {}/{} loss {:.4f}", e.epoch, e.epochs, e.train_loss));
            };
-           TrainReport report;
-           if (model.base) {  // the correction network trains as in calibrate's hybrid model kind
-             const bool validated = v.size() > 0;
-             report = train_correction(model, adam, data.Q, data.Y, t,
-                                       validated ? 0 : preset.residual_holdout, rng, on_epoch,
-                                       validated ? &v.Q : nullptr, validated ? &v.Y : nullptr);
-           } else {
-             Eigen::MatrixXf Xv, Yv;
-             if (v.size()) {
-               Xv = model.standardize_inputs(v.Q);
-               Yv = model.standardize_labels(v.Q, v.Y);
-             }
-             report = train(model.net, adam, model.standardize_inputs(data.Q),
-                            model.standardize_labels(data.Q, data.Y), t, rng, on_epoch,
-                            v.size() ? &Xv : nullptr, v.size() ? &Yv : nullptr);
-           }
+           const bool validated = v.size() > 0;
+           const TrainedModel trained = train_model(
+               data.Q, data.Y, options, start ? &*start : nullptr, base ? &*base : nullptr,
+               validated ? &v.Q : nullptr, validated ? &v.Y : nullptr, on_epoch);
            bar.done();
-           save_model(o->out, model);
+           save_model(o->out, trained.model);
+           const TrainReport& report = trained.report;
            fmt::print("trained {} epochs on {} samples (final training loss {:.5f}{}); wrote {}\n",
                       report.epochs_run, data.size(), report.final_train_loss,
                       report.stopped_early ? ", stopped early" : "", o->out);
