@@ -17,6 +17,13 @@ TEST_CASE(
   REQUIRE(run_cli(args + d.file("m1.alm"), "OMP_NUM_THREADS=1").status == 0);
   REQUIRE(run_cli(args + d.file("m2.alm"), "OMP_NUM_THREADS=2").status == 0);
   CHECK(read_text(d.file("m1.alm")) == read_text(d.file("m2.alm")));
+  // The training's own threads (--threads, TrainOptions::threads) do not change the bytes.
+  const auto t2 = run_cli(args + d.file("t2.alm") + " --threads 2");
+  CAPTURE(t2.output);
+  REQUIRE(t2.status == 0);
+  CHECK(read_text(d.file("m1.alm")) == read_text(d.file("t2.alm")));
+  CHECK(run_cli(args + d.file("t0.alm") + " --threads 0").status != 0);
+  CHECK_FALSE(std::filesystem::exists(d.file("t0.alm")));
   // Continue training from the model (calibration settings).
   REQUIRE(run_cli("train --labeled " + d.file("train.csv") + " --model " + d.file("m1.alm") +
                   " --epochs 2 --seed 4 --out " + d.file("m3.alm"))
