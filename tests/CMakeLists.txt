@@ -59,8 +59,14 @@ target_compile_options(alcal-tests PRIVATE -ffp-contract=off)
 # ctest labels (docs/install.md): a doctest case's suite becomes its label
 # (TEST_CASE("..." * doctest::test_suite("slow"))); the scripts' cases are labelled below.
 # `tools/test --quick` runs ctest -LE slow; `tools/test` runs every label.
+# ADD_LABELS runs the binary once more per case after each link; cross builds, which run it
+# under QEMU and select their cases by name (tools/cross-test), go without the labels.
 include(doctest)
-doctest_discover_tests(alcal-tests ADD_LABELS 1)
+if(CMAKE_CROSSCOMPILING)
+  doctest_discover_tests(alcal-tests)
+else()
+  doctest_discover_tests(alcal-tests ADD_LABELS 1)
+endif()
 if(ALCAL_BUILD_CLI)
   add_test(NAME "tools/experiment-parallel merges to the sequential summary"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_parallel_test.sh $<TARGET_FILE:alcal>)
