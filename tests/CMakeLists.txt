@@ -79,6 +79,10 @@ if(ALCAL_BUILD_CLI)
                        PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 LABELS "slow;cluster")
 endif()
 if(TARGET alcal)
+  add_test(NAME "alcal report: well-formed, offline, rendered by headless Chromium"
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_browser_test.sh $<TARGET_FILE:alcal>)
+  set_tests_properties("alcal report: well-formed, offline, rendered by headless Chromium"
+                       PROPERTIES LABELS "browser;slow" TIMEOUT 300)
   add_test(NAME "docs/cli.md is what tools/gen-cli-docs makes of the current alcal --help"
            COMMAND bash ${PROJECT_SOURCE_DIR}/tools/gen-cli-docs $<TARGET_FILE:alcal> --check)
   # The real-robot walkthrough (docs/real-robot.md) at a small size: every round must lower
