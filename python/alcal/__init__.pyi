@@ -124,6 +124,12 @@ def eval(robot: str | Robot, measurements: Measurements, cell: Cell, *, model: s
          base: str | None = None, tip: str | None = None, length_unit: str = "mm") -> dict[str, FloatArray]:
     """Per-target errors through the cell (as alcal eval --measurements)."""
 
+def report(out: str, robot: str | Robot | None = None, *, measurements: str | None = None,
+           cell: str | None = None, model: str | None = None, observability: str | None = None,
+           results: Sequence[str] = (), base: str | None = None, tip: str | None = None,
+           length_unit: str = "mm") -> str:
+    """Writes the calibration report (HTML and <stem>.json), as alcal report; returns the JSON."""
+
 class TrueRobot:
     """The robot that is measured in a simulation (a Robot converts to one)."""
     def __init__(self, robot: Robot) -> None: ...

@@ -6,6 +6,7 @@
 
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
+#include "alcal/io/calibration_report.hpp"
 #include "alcal/io/identification_report.hpp"
 #include "alcal/io/measurement_csv.hpp"
 #include "alcal/io/sensor_cell_file.hpp"
@@ -208,6 +209,29 @@ py::dict eval_errors(py::handle robot_arg, py::handle measurements, const Sensor
   return out;
 }
 
+std::string write_report_files(
+    const std::string& out, py::handle robot_arg, const std::optional<std::string>& measurements,
+    const std::optional<std::string>& cell, const std::optional<std::string>& model,
+    const std::optional<std::string>& observability, const std::vector<std::string>& results,
+    const std::optional<std::string>& base, const std::optional<std::string>& tip,
+    const std::string& length_unit) {
+  const RobotSource robot =
+      robot_arg.is_none() ? load_robot_source("", {}) : robot_argument(robot_arg, base, tip);
+  ReportInputs in =
+      report_inputs(robot, {measurements.value_or(""), cell.value_or(""), model.value_or(""),
+                            observability.value_or(""), results, length_unit_scale(length_unit)});
+  in.command = "python: alcal.report(" + out + ")";
+  in.date = report_date();
+  in.machine = machine_description();
+  const Report r = make_report(in);
+  const std::string stem = out.size() > 5 && out.compare(out.size() - 5, 5, ".html") == 0
+                               ? out.substr(0, out.size() - 5)
+                               : out;
+  write_file_atomically(out, r.html);
+  write_file_atomically(stem + ".json", r.json);
+  return r.json;
+}
+
 }  // namespace
 
 void bind_measure(py::module_& m) {
@@ -304,6 +328,17 @@ measurements: a measurement CSV's path, or a dict of arrays: q (N, dof) [deg], x
   sigma_mm, sigma_deg (N,).
 cell: a SensorCell (known, unknown and prior blocks); None: every station and target unknown.
 ValueError names the key, row or field at fault.)");
+  m.def("report", &write_report_files, "out"_a, "robot"_a = py::none(), py::kw_only(),
+        "measurements"_a = py::none(), "cell"_a = py::none(), "model"_a = py::none(),
+        "observability"_a = py::none(), "results"_a = std::vector<std::string>{},
+        "base"_a = py::none(), "tip"_a = py::none(), "length_unit"_a = "mm",
+        R"(Writes the calibration report, as `alcal report`: `out` (HTML, self-contained) and
+<stem>.json beside it; returns the JSON text.
+
+robot: the nominal robot (a path, with base and tip for a URDF chain, or a Robot; None: the
+  iCub arm). measurements, cell, model: held-out measurements, the identified cell and the
+  calibrated model (.alm or a robot file); observability: identify's report;
+  results: calibrate's results files.)");
   m.def("eval", &eval_errors, "robot"_a, "measurements"_a, "cell"_a, py::kw_only(),
         "model"_a = py::none(), "base"_a = py::none(), "tip"_a = py::none(), "length_unit"_a = "mm",
         R"(Per-target errors of the robot's kinematics (or a model file's poses) on measurements

@@ -88,3 +88,18 @@ def test_bad_measurements_name_the_key_or_row(tracker_log):
         alcal.Cell.from_toml("[sensor]\nstate = 'maybe'\n")
     with pytest.raises(ValueError, match="loss"):
         alcal.identify(robot, log, loss="square")
+
+
+def test_report_gives_what_the_cli_writes(cli, tracker_log, monkeypatch):
+    d = tracker_log
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "0")
+    cli("identify", "--measurements", d / "train.csv", "--out", d / "id.toml", "--cell-out", d / "cell.toml")
+    args = dict(measurements=str(d / "test.csv"), cell=str(d / "cell.toml"), model=str(d / "id.toml"),
+                observability=str(d / "id.observability.json"))
+    cli("report", *[x for k, v in args.items() for x in (f"--{k}", v)], "--out", d / "cli.html")
+    text = alcal.report(str(d / "py.html"), **args)
+    import json
+    a, b = json.loads((d / "cli.json").read_text()), json.loads(text)
+    assert a["errors"] == b["errors"] and a["summary"] == b["summary"]
+    assert a["provenance"]["date"] == b["provenance"]["date"] == "1970-01-01 00:00 UTC"
+    assert (d / "py.json").read_text() == text
