@@ -260,10 +260,16 @@ Report make_report(const ReportInputs& in) {
       if (w.first.empty() || c.pos[i] < w.second) w = {c.method, c.pos[i]};
     }
   if (summary.empty() && !winners.empty()) {
-    const auto& [key, by_n] = *winners.begin();
-    const auto& [n, best] = *by_n.rbegin();
-    summary = "At " + fmt_num(n) + " measured poses the best selector is " + best.first + " (" +
-              fmt_num(best.second) + " mm).";
+    summary = "Best selector at the most measured poses:";
+    for (const auto& [key, by_n] : winners) {
+      if (by_n.empty()) continue;
+      const auto& [n, best] = *by_n.rbegin();
+      const std::string group =
+          key.first + (key.first.empty() || key.second.empty() ? "" : ", ") + key.second;
+      summary += (summary.back() == ':' ? " " : "; ") + (group.empty() ? "" : group + ": ") +
+                 best.first + " at " + fmt_num(n) + " poses (" + fmt_num(best.second) + " mm)";
+    }
+    summary += ".";
   }
   if (summary.empty() && in.observability) {
     const JsonValue* rank = in.observability->find("rank");

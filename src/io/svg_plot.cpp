@@ -21,7 +21,10 @@ std::string num(double v) {
 // A tick label: few digits, no trailing zeros.
 std::string tick_text(double v) {
   char b[32];
-  std::snprintf(b, sizeof b, "%.3g", v);
+  if (std::abs(v) >= 1 && std::abs(v) < 1e7 && v == std::round(v))
+    std::snprintf(b, sizeof b, "%.0f", v);
+  else
+    std::snprintf(b, sizeof b, "%.3g", v);
   return b;
 }
 
