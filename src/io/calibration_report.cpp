@@ -75,7 +75,9 @@ std::vector<Curve> curves_of(const std::vector<ResultRow>& rows) {
   std::vector<Curve> out;
   for (const auto& [key, by_n] : groups) {
     Curve c{key[0], key[1], key[2], key[3], {}, {}, {}, {}, {}, {}};
-    for (const auto& [n, rs] : by_n) {
+    for (const auto& entry : by_n) {
+      const double n = entry.first;
+      const std::vector<const ResultRow*>& rs = entry.second;
       const auto stats = [&](auto get, double& mean, double& sem) {
         double s = 0;
         for (const ResultRow* r : rs) s += get(*r);
@@ -415,8 +417,8 @@ Report make_report(const ReportInputs& in) {
           "<p>Directions the measurements cannot separate (only the combination is seen):</p><ul>";
       for (const JsonValue& d : dirs->items) {
         std::string t;
-        for (const auto& [name, w] : d.members)
-          t += (t.empty() ? "" : " ") + fmt_num(w.number, 2) + "·" + name;
+        for (std::size_t k = 0; k < d.keys.size(); ++k)
+          t += (t.empty() ? "" : " ") + fmt_num(d.items[k].number, 2) + "·" + d.keys[k];
         body += "<li>" + xml_escape(t) + "</li>";
       }
       body += "</ul>";

@@ -8,8 +8,8 @@
 namespace alcal {
 
 const JsonValue* JsonValue::find(const std::string& key) const {
-  for (const auto& [k, v] : members)
-    if (k == key) return &v;
+  for (std::size_t i = 0; i < keys.size(); ++i)
+    if (keys[i] == key) return &items[i];
   return nullptr;
 }
 
@@ -69,7 +69,8 @@ struct Parser {
         space();
         if (i >= s.size() || s[i] != ':') fail("expected ':'");
         ++i;
-        v.members.emplace_back(std::move(key), value(depth + 1));
+        v.keys.push_back(std::move(key));
+        v.items.push_back(value(depth + 1));
         space();
         if (i < s.size() && s[i] == ',') {
           ++i;

@@ -1,10 +1,7 @@
 #pragma once
 // A small JSON reader for the files alcal writes itself (the observability report): values
 // are null, booleans, numbers, strings, arrays and objects (keys in file order).
-#include <map>
-#include <memory>
 #include <string>
-#include <utility>
 #include <vector>
 
 namespace alcal {
@@ -14,8 +11,8 @@ struct JsonValue {
   bool boolean = false;
   double number = 0;
   std::string text;
-  std::vector<JsonValue> items;                            // Array
-  std::vector<std::pair<std::string, JsonValue>> members;  // Object, in file order
+  std::vector<JsonValue> items;   // Array; an Object's values
+  std::vector<std::string> keys;  // Object: the keys of `items`, in file order
 
   // The member `key` of an object, or nullptr.
   const JsonValue* find(const std::string& key) const;
