@@ -192,7 +192,8 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
         ->capture_default_str();
     c->add_option("--out", o->out,
                   "identified robot: a .urdf (--robot's URDF, joint origins rewritten) or TOML; "
-                  "with --measurements its stem names <stem>.observability.json");
+                  "with --measurements its stem names <stem>.observability.json (required but "
+                  "with --hold-kinematics, whose report goes beside --cell-out)");
     out.push_back(
         {c, [=] {
            if (!o->measured.in.measurements.empty()) {

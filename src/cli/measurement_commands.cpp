@@ -143,11 +143,12 @@ int identify_measurements(const RobotOption& robot_option, const IdentifyMeasure
   }
   const CellIdentificationResult r = identify_with_cell(robot.chain, m, cell, id);
   const auto configs = configuration_ids(m).size();
-  fmt::print("{} {} from {} configurations ({} {} rows) in {} iterations\n",
-             o.id.hold_kinematics ? "fitted the cell of the nominal arm"
-                                  : "identified the arm and the cell",
-             o.id.hold_kinematics ? "" : fmt::format("({} parameters)", r.observability.parameters),
-             configs, m.size(), target_kind_name(m.kind), r.iterations);
+  fmt::print(
+      "{}{} from {} configurations ({} {} rows) in {} iterations\n",
+      o.id.hold_kinematics ? "fitted the cell of the nominal arm"
+                           : "identified the arm and the cell",
+      o.id.hold_kinematics ? "" : fmt::format(" ({} parameters)", r.observability.parameters),
+      configs, m.size(), target_kind_name(m.kind), r.iterations);
   print_report(r, m, id);
   fmt::print(
       "registration of the nominal arm: {:.3f} mm median distance; after the fit: rms "
@@ -175,15 +176,27 @@ int identify_measurements(const RobotOption& robot_option, const IdentifyMeasure
     in.joint_names = joint_names(robot);
     in.lower = robot.chain.lower();
     in.upper = robot.chain.upper();
-    // Before: the nominal arm with only its cell fitted (identify --hold-kinematics).
+    // The rows identification kept; before: the nominal arm with only its cell fitted
+    // (identify --hold-kinematics), after: the identified arm.
+    std::vector<char> kept(std::size_t(m.size()), 1);
+    for (const RejectedRow& row : r.rejected) kept[std::size_t(row.row)] = 0;
+    std::vector<Eigen::Index> rows;
+    for (Eigen::Index k = 0; k < m.size(); ++k)
+      if (kept[std::size_t(k)]) rows.push_back(k);
+    const MeasurementSet used = measurement_rows(m, rows);
     CellIdentificationOptions hold = id;
     hold.hold_kinematics = true;
     hold.predict_on = nullptr;
-    const CellIdentificationResult nominal_fit = identify_with_cell(robot.chain, m, cell, hold);
-    in.before = target_errors(robot.chain.forward_batch(m.Q), m, nominal_fit.cell);
-    in.after = target_errors(r.chain.forward_batch(m.Q), m, r.cell);
+    hold.reject_sigma = 0;
+    const CellIdentificationResult nominal_fit = identify_with_cell(robot.chain, used, cell, hold);
+    in.before = target_errors(robot.chain.forward_batch(used.Q), used, nominal_fit.cell);
+    if (!o.id.hold_kinematics)
+      in.after = target_errors(r.chain.forward_batch(used.Q), used, r.cell);
+    in.error_rows = fmt::format(
+        "the {} fitting rows identification kept{}", used.size(),
+        r.rejected.empty() ? "" : fmt::format(" ({} rejected rows left out)", r.rejected.size()));
+    in.measurements = used;
     in.observability = parse_json(json, json_path);
-    in.measurements = m;
     write_report(o.report, in);
   }
   return 0;

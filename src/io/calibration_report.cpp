@@ -287,8 +287,11 @@ Report make_report(const ReportInputs& in) {
     body += "<h2>Errors before and after</h2>";
     body +=
         "<p class=\"note\">The distance between each measured target (mapped into the base "
-        "frame by its cell) and where the model puts it. Before: the nominal arm with only "
-        "its cell fitted; after: the calibrated model.</p>";
+        "frame by its cell) and where the model puts it, on " +
+        xml_escape(in.error_rows.empty() ? "the measurements given" : in.error_rows) + "." +
+        std::string(in.before ? " Before: the nominal arm with only its cell fitted to them."
+                              : "") +
+        (in.after ? " After: the calibrated model." : "") + "</p>";
     body += error_table(before, after, pose);
     std::vector<double> b_mm, a_mm;
     if (in.before)
@@ -317,7 +320,9 @@ Report make_report(const ReportInputs& in) {
     hist(a_mm, "after: calibrated", 0);
     body += "</div>";
     // The error over the workspace.
-    body += "<h2>Error over the workspace</h2><div class=\"grid\">";
+    body += std::string("<h2>Error over the workspace</h2><p class=\"note\">The ") +
+            (a_mm.empty() ? "nominal arm's" : "calibrated model's") +
+            " error against each joint's angle.</p><div class=\"grid\">";
     for (int j = 0; j < m.dof(); ++j) {
       SvgChart c;
       const std::string name = std::size_t(j) < in.joint_names.size()
@@ -330,8 +335,11 @@ Report make_report(const ReportInputs& in) {
       c.height = 190;
       std::vector<double> q(std::size_t(m.size()));
       for (Eigen::Index r = 0; r < m.size(); ++r) q[std::size_t(r)] = m.Q(j, r) * kDegPerRad;
-      if (!b_mm.empty()) c.series.push_back({"before", q, b_mm, {}, SvgSeries::Points, 1});
-      if (!a_mm.empty()) c.series.push_back({"after", q, a_mm, {}, SvgSeries::Points, 0});
+      // After calibration where there is one (the error that is left), else before.
+      if (!a_mm.empty())
+        c.series.push_back({"", q, a_mm, {}, SvgSeries::Points, 0});
+      else
+        c.series.push_back({"", q, b_mm, {}, SvgSeries::Points, 1});
       body += svg_chart(c);
     }
     body += "</div>";

@@ -92,8 +92,13 @@ std::string observability_json(const CellIdentificationResult& r, const Measurem
 
 std::string identified_cell_text(const CellIdentificationResult& r, const std::string& source) {
   SensorCell written = r.cell;
-  for (auto& s : written.stations) s.state = BlockState::Known;
-  for (auto& t : written.targets) t.state = BlockState::Known;
+  // What was estimated is now known; what was not (not measured) stays as it was given.
+  for (auto& s : written.stations)
+    if (s.outcome != BlockOutcome::Given || s.state == BlockState::Known)
+      s.state = BlockState::Known;
+  for (auto& t : written.targets)
+    if (t.outcome != BlockOutcome::Given || t.state == BlockState::Known)
+      t.state = BlockState::Known;
   return format_sensor_cell(written, "identified by alcal " + std::string(ALCAL_VERSION) +
                                          " identify from " + source +
                                          "\nstate known: the values identified; std_mm and "

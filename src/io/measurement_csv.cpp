@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <sstream>
 
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
@@ -22,9 +23,60 @@ double length_unit_scale(const std::string& unit) {
   throw ConfigError("length unit '" + unit + "': expected mm, m or in");
 }
 
+namespace {
+
+// The columns a measurement file may hold besides the joints.
+const char* const kMeasurementColumns[] = {"x",        "y",         "z",      "qw",     "qx",
+                                           "qy",       "qz",        "target", "config", "station",
+                                           "sigma_mm", "sigma_deg", "time_s"};
+
+// `text` with the cells of the columns no measurement reads set to 0: a log's text columns
+// (names, timestamps) are left unread instead of failing as non-numbers. Lines and column
+// positions stay as they were, so errors still name them.
+std::string without_unread_text(const std::string& text, const MeasurementReadOptions& o) {
+  std::istringstream in(text);
+  std::string line, out;
+  std::vector<bool> unread;
+  bool header = true;
+  while (std::getline(in, line)) {
+    const bool cr = !line.empty() && line.back() == '\r';
+    if (cr) line.pop_back();
+    std::vector<std::string> cells;
+    std::size_t start = 0;
+    while (true) {
+      const std::size_t comma = line.find(',', start);
+      cells.push_back(
+          line.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
+    if (header && line.find_first_not_of(" \t") != std::string::npos) {
+      header = false;
+      for (std::string name : cells) {
+        while (!name.empty() && (name.front() == ' ' || name.front() == '\t')) name.erase(0, 1);
+        while (!name.empty() && (name.back() == ' ' || name.back() == '\t')) name.pop_back();
+        bool read = std::find(std::begin(kMeasurementColumns), std::end(kMeasurementColumns),
+                              name) != std::end(kMeasurementColumns);
+        read |= std::find(o.joint_names.begin(), o.joint_names.end(), name) != o.joint_names.end();
+        read |= name.size() > 1 && name[0] == 'q' &&
+                name.find_first_not_of("0123456789", 1) == std::string::npos;
+        unread.push_back(!read);
+      }
+    } else if (!header && cells.size() == unread.size()) {
+      for (std::size_t c = 0; c < cells.size(); ++c)
+        if (unread[c]) cells[c] = "0";
+    }
+    for (std::size_t c = 0; c < cells.size(); ++c) out += (c ? "," : "") + cells[c];
+    out += "\n";
+  }
+  return out;
+}
+
+}  // namespace
+
 MeasurementFile parse_measurements(const std::string& text, const std::string& source,
                                    const MeasurementReadOptions& o) {
-  const CsvTable t = parse_csv(text, source);
+  const CsvTable t = parse_csv(without_unread_text(text, o), source);
   std::map<std::string, Eigen::Index> column;
   for (std::size_t i = 0; i < t.header.size(); ++i) column[t.header[i]] = Eigen::Index(i);
   const auto has = [&](const std::string& name) { return column.count(name) > 0; };
@@ -82,6 +134,7 @@ MeasurementFile parse_measurements(const std::string& text, const std::string& s
     return int(v);
   };
   int config = -1;
+  std::map<int, Eigen::Index> first_row;  // of each config id
   for (Eigen::Index r = 0; r < N; ++r) {
     for (int j = 0; j < o.dof; ++j) m.Q(j, r) = t.values(joint_col[std::size_t(j)], r) * kDeg;
     for (int a = 0; a < 3; ++a)
@@ -99,12 +152,17 @@ MeasurementFile parse_measurements(const std::string& text, const std::string& s
     }
     for (const char* s : {"sigma_mm", "sigma_deg"})
       if (has(s) && t.values(column[s], r) < 0) throw FileError(at(r, s) + "must be >= 0");
-    if (has("sigma_mm")) m.sigma_mm[r] = t.values(column["sigma_mm"], r) * o.length_scale;
+    if (has("sigma_mm")) m.sigma_mm[r] = t.values(column["sigma_mm"], r);  // mm whatever the unit
     if (has("sigma_deg")) m.sigma_deg[r] = t.values(column["sigma_deg"], r);
     m.target.push_back(id(r, "target"));
     m.station.push_back(id(r, "station"));
     if (has("config")) {
       m.config.push_back(id(r, "config"));
+      const auto [first, inserted] = first_row.emplace(m.config.back(), r);
+      if (!inserted && m.Q.col(first->second) != m.Q.col(r))
+        throw FileError(source + ":" + std::to_string(t.lines[std::size_t(r)]) + ": config " +
+                        std::to_string(m.config.back()) + " has other joint values than on line " +
+                        std::to_string(t.lines[std::size_t(first->second)]));
     } else {
       if (r == 0 || m.Q.col(r) != m.Q.col(r - 1)) ++config;
       m.config.push_back(config);

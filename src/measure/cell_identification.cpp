@@ -25,6 +25,9 @@ constexpr double kDeg = 3.14159265358979323846 / 180;
 // Median of the norm of a 3-D standard normal vector: turns a median distance into a
 // per-axis standard deviation.
 constexpr double kChi3Median = 1.5381722;
+const std::string kNotConverged =
+    "Levenberg-Marquardt stopped at its iteration limit before converging: the result may be "
+    "off; check the units, the joint order and the robot file";
 
 Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
   Eigen::Matrix3d S;
@@ -386,11 +389,16 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
                                             const CellIdentificationOptions& o) {
   o.validate();
   MeasurementSet m = measured;
+  std::vector<std::string> out_warnings_early;
   if (m.size() == 0) throw ConfigError(m.source + ": no measurements");
   if (m.dof() != nominal.dof())
     throw ConfigError(m.source + ": " + std::to_string(m.dof()) + " joint columns, the robot has " +
                       std::to_string(nominal.dof()) + " joints");
   const SensorCell start = complete_cell(given, m, "the cell");
+  for (const Target& t : start.targets)
+    if (std::find(m.target.begin(), m.target.end(), t.id) == m.target.end())
+      out_warnings_early.push_back("target " + std::to_string(t.id) + " of the cell is not in " +
+                                   m.source + ": it is left as given");
   for (const auto& s : start.stations)
     if (s.state == BlockState::Prior && !(s.sigma_mm > 0 && s.sigma_deg > 0))
       throw ConfigError("station " + std::to_string(s.station) +
@@ -402,6 +410,7 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
                         (t.kind == TargetKind::Pose ? " and sigma_deg > 0" : ""));
 
   CellIdentificationResult out(nominal);
+  out.warnings = std::move(out_warnings_early);
   const auto link_name = [&](int i) {
     return std::size_t(i) < o.link_names.size() && !o.link_names[std::size_t(i)].empty()
                ? o.link_names[std::size_t(i)]
@@ -535,7 +544,9 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
   static const char* point3[] = {"x", "y", "z"};
   for (std::size_t i = 0; i < start.stations.size(); ++i) {
     const SensorStation& s = start.stations[i];
-    if (s.state == BlockState::Known) continue;
+    if (s.state == BlockState::Known ||
+        std::find(m.station.begin(), m.station.end(), s.station) == m.station.end())
+      continue;  // given, or not measured: left as it is
     p.blocks.push_back({true, i, p.columns, 6});
     if (s.state == BlockState::Prior) p.prior_rows += 6;
     for (int a = 0; a < 6; ++a) {
@@ -546,7 +557,9 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
   }
   for (std::size_t i = 0; i < start.targets.size(); ++i) {
     const Target& t = start.targets[i];
-    if (t.state == BlockState::Known) continue;
+    if (t.state == BlockState::Known ||
+        std::find(m.target.begin(), m.target.end(), t.id) == m.target.end())
+      continue;
     const int size = t.kind == TargetKind::Pose ? 6 : 3;
     p.blocks.push_back({false, i, p.columns, size});
     if (t.state == BlockState::Prior) p.prior_rows += size;
@@ -562,11 +575,51 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
   out.registration = register_cell(nominal, m, start);
   State s{nominal, Eigen::VectorXd::Zero(Eigen::Index(p.all.size())), out.registration.cell};
   refine_cell(p, s, o, out.registration);
-  if (out.registration.median_mm > 10)
-    out.warnings.push_back(
-        "the registered nominal arm is " + std::to_string(out.registration.median_mm) +
-        " mm (median) from the measured points: the length unit or the joint order of the "
-        "measurements are probably wrong");
+  // Units and joint order: the measured points must spread over the workspace as the
+  // registered nominal arm's do, whatever its errors.
+  {
+    Eigen::Matrix3Xd measured(3, m.size()), predicted(3, m.size());
+    FkWorkspace ws(s.chain);
+    for (Eigen::Index r = 0; r < m.size(); ++r) {
+      s.chain.forward_frames(m.Q.col(r).data(), ws);
+      measured.col(r) = measured_in_base(s.cell, m, r).t;
+      predicted.col(r) =
+          predicted_in_base(*s.cell.target(m.target[std::size_t(r)]), ws.frames.back()).t;
+    }
+    // Robustly: over the rows within 5 median distances (a lost beam at 0, 0, 0 is not the
+    // workspace), the median distance from the coordinate-wise median.
+    std::vector<double> d;
+    for (Eigen::Index r = 0; r < m.size(); ++r)
+      d.push_back((measured.col(r) - predicted.col(r)).norm());
+    const double cut = std::max(5 * median(d), 1e-9);
+    std::vector<Eigen::Index> inliers;
+    for (Eigen::Index r = 0; r < m.size(); ++r)
+      if (d[std::size_t(r)] <= cut) inliers.push_back(r);
+    const auto spread = [&](const Eigen::Matrix3Xd& x) {
+      Eigen::Vector3d centre;
+      for (int a = 0; a < 3; ++a) {
+        std::vector<double> v;
+        for (Eigen::Index r : inliers) v.push_back(x(a, r));
+        centre[a] = median(v);
+      }
+      std::vector<double> dist;
+      for (Eigen::Index r : inliers) dist.push_back((x.col(r) - centre).norm());
+      return median(dist);
+    };
+    const double sm = spread(measured), sp = spread(predicted);
+    if (m.size() >= 3 && sp > 0 && !(sm > 0.67 * sp && sm < 1.5 * sp))
+      throw ConfigError(m.source + ": the measured points spread over " + std::to_string(sm) +
+                        " mm (median distance from their centre), the nominal arm's over " +
+                        std::to_string(sp) +
+                        " mm: the lengths are probably not in mm (another length unit), or the "
+                        "joint angles not in degrees or not in the robot's joint order");
+    if (out.registration.median_mm > std::max(10.0, 0.02 * sp))
+      out.warnings.push_back(
+          "the nominal arm with its cell fitted is " + std::to_string(out.registration.median_mm) +
+          " mm (median) from the measured points, " +
+          std::to_string(100 * out.registration.median_mm / sp) +
+          " % of their spread: check the joint order and zeros, and the robot file");
+  }
 
   const Eigen::Index M = m.size();
   std::vector<char> kept(std::size_t(M), 1);
@@ -636,7 +689,11 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
       row_errors(s, dist, angle);
       const double change = reweigh(dist, angle);
       if (round > 0 && change < 1e-3) break;
-      out.iterations += solve(p, s, o);
+      const int taken = solve(p, s, o);
+      out.iterations += taken;
+      if (taken >= o.max_iterations &&
+          out.warnings.end() == std::find(out.warnings.begin(), out.warnings.end(), kNotConverged))
+        out.warnings.push_back(kNotConverged);
     }
     row_errors(s, dist, angle);
     reweigh(dist, angle);

@@ -100,6 +100,35 @@ TEST_CASE("alcal identify --measurements and eval: a tracker log to a calibrated
             .norm() < 0.05);
 }
 
+TEST_CASE("alcal identify --measurements: a log in metres stops, text columns are left unread") {
+  TempDir d("cli-measure-units");
+  simulate(d, 40, 5, d.file("m.csv"));
+  // The same log in metres, and with a text column (a pose's name).
+  std::istringstream in(read_text(d.file("m.csv")));
+  std::string line, metres, named;
+  for (int n = 0; std::getline(in, line); ++n) {
+    std::vector<std::string> f;
+    std::istringstream l(line);
+    for (std::string c; std::getline(l, c, ',');) f.push_back(c);
+    named += line + (n == 0 ? ",name\n" : ",pose" + std::to_string(n) + "\n");
+    for (std::size_t c = 0; c < f.size(); ++c) {
+      const bool xyz = n > 0 && (f.size() - c == 2 || f.size() - c == 3 || f.size() - c == 4);
+      metres += (c ? "," : "") + (xyz ? std::to_string(std::stod(f[c]) / 1000) : f[c]);
+    }
+    metres += "\n";
+  }
+  write_text(d.file("metres.csv"), metres);
+  write_text(d.file("named.csv"), named);
+  const std::string out = " --out " + d.file("id.toml") + " --cell-out " + d.file("cell.toml");
+  check_cli_fails("identify --measurements " + d.file("metres.csv") + out, "probably not in mm",
+                  d.file("cell.toml"));
+  REQUIRE(run_cli("identify --measurements " + d.file("metres.csv") + " --length-unit m" + out)
+              .status == 0);
+  const auto r = run_cli("identify --measurements " + d.file("named.csv") + out);
+  CHECK(r.status == 0);
+  CHECK(r.output.find("column 'name' is not read") != std::string::npos);
+}
+
 TEST_CASE("alcal identify --measurements writes the same bytes for 1 and 2 threads") {
   TempDir d("cli-measure-threads");
   simulate(d, 40, 3, d.file("m.csv"));
@@ -125,6 +154,8 @@ TEST_CASE("alcal identify and eval reject bad measurement files and cells, writi
   write_text(d.file("quat.csv"),
              q + ",target,x,y,z,qw,qx,qy,qz\n0,10,0,20,0,-10,0,0,1,2,3,1,1,0,0\n");
   write_text(d.file("target.csv"), q + ",target,x,y,z\n0,10,0,20,0,-10,0,1.5,1,2,3\n");
+  write_text(d.file("config.csv"),
+             q + ",config,x,y,z\n0,10,0,20,0,-10,0,4,1,2,3\n0,11,0,20,0,-10,0,4,1,2,3\n");
   write_text(d.file("badcell.toml"), "[sensor]\nstate = \"maybe\"\n");
   write_text(d.file("keycell.toml"), "[[target]]\nid = 0\noffset = [1, 2, 3]\n");
   const std::string out = " --out " + d.file("id.toml") + " --cell-out " + d.file("cell.toml");
@@ -138,6 +169,9 @@ TEST_CASE("alcal identify and eval reject bad measurement files and cells, writi
                   "quat.csv:2: the quaternion", d.file("cell.toml"));
   check_cli_fails("identify --measurements " + d.file("target.csv") + out,
                   "target.csv:2: column 'target': must be a whole number", d.file("cell.toml"));
+  check_cli_fails("identify --measurements " + d.file("config.csv") + out,
+                  "config.csv:3: config 4 has other joint values than on line 2",
+                  d.file("cell.toml"));
   write_text(d.file("ok.csv"), q + ",target,x,y,z\n0,10,0,20,0,-10,0,0,1,2,3\n");
   check_cli_fails(
       "identify --measurements " + d.file("ok.csv") + " --cell " + d.file("badcell.toml") + out,

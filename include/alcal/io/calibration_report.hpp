@@ -26,6 +26,8 @@ struct ReportInputs {
   // Per row of the measurements: the nominal arm with its cell fitted, and the calibrated
   // model (either may be missing).
   std::optional<TargetErrors> before, after;
+  // Which measurements these are ("the 280 fitting rows identify kept"); empty: held-out.
+  std::string error_rows;
   // The observability report (observability_json's content).
   std::optional<JsonValue> observability;
   std::vector<ResultRow> results;  // parse_results (experiment.hpp)
