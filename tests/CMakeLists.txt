@@ -10,6 +10,13 @@ endif()
 if(NOT ALCAL_TEST_KDL)  # the URDF reader's tests compare with KDL chains from kdl_parser
   list(FILTER ALCAL_TEST_SOURCES EXCLUDE REGEX "/tests/io/urdf_")
 endif()
+# Only the cases of some folders of tests/ (e.g. "kinematics;nn"): the second ARM target of
+# tools/cross-test runs the areas where a 32-bit target can differ.
+set(ALCAL_TEST_AREAS "" CACHE STRING "folders of tests/ whose cases are built; empty: all")
+if(ALCAL_TEST_AREAS)
+  list(JOIN ALCAL_TEST_AREAS "|" ALCAL_TEST_AREA_REGEX)
+  list(FILTER ALCAL_TEST_SOURCES INCLUDE REGEX "/tests/(${ALCAL_TEST_AREA_REGEX})/")
+endif()
 # fuzz/fuzz_*.cpp are libFuzzer mains (ALCAL_FUZZ); fuzz/replay_test.cpp runs here.
 add_executable(alcal-tests test_main.cpp test_support.cpp allocation_counter.cpp embedded/result_digests.cpp
                ${ALCAL_TEST_SOURCES})
@@ -68,8 +75,12 @@ else()
   doctest_discover_tests(alcal-tests ADD_LABELS 1)
 endif()
 if(ALCAL_BUILD_CLI)
+  # `workflow` and `cluster`: the scripts around the binary, run by the Release suite only
+  # (the sanitizer stage checks the binary itself through tests/cli).
   add_test(NAME "tools/experiment-parallel merges to the sequential summary"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_parallel_test.sh $<TARGET_FILE:alcal>)
+  set_tests_properties("tools/experiment-parallel merges to the sequential summary"
+                       PROPERTIES LABELS workflow)
   # A real one-node SLURM cluster (munge, slurmctld, slurmd) started by the test; exit 77
   # (skipped, with the reason printed) only where SLURM cannot start. About 20-35 s in
   # Release; its ASan run on a loaded machine took over 170 s, hence the timeout.
@@ -91,7 +102,7 @@ if(TARGET alcal)
            COMMAND bash ${PROJECT_SOURCE_DIR}/tools/walkthrough --alcal $<TARGET_FILE:alcal> --rounds 25,25,50
                    --pool 2000 --test 300 --out ${CMAKE_CURRENT_BINARY_DIR}/walkthrough --check 20)
   set_tests_properties("tools/walkthrough: every round improves the calibrated model of the stand-in robot"
-                       PROPERTIES LABELS slow)
+                       PROPERTIES LABELS "slow;workflow")
 endif()
 # Digests of the library's results, to compare the bytes of machines (tools/cross-test).
 add_executable(alcal-digests EXCLUDE_FROM_ALL embedded/digests_main.cpp embedded/result_digests.cpp)
