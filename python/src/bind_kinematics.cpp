@@ -117,7 +117,8 @@ DhChain perturb_robot(const DhChain& c, std::uint64_t seed, double a, double d, 
 }
 
 IdentificationResult identify(const DhChain& c, py::object q, py::object poses, bool active_only,
-                              double orientation_weight) {
+                              double orientation_weight, const std::string& compliance,
+                              int harmonics) {
   if (!(orientation_weight > 0) || !std::isfinite(orientation_weight))
     throw py::value_error("orientation_weight: must be a positive number, got " +
                           std::to_string(orientation_weight));
@@ -127,6 +128,13 @@ IdentificationResult identify(const DhChain& c, py::object q, py::object poses, 
                           std::to_string(Y.values.cols()));
   IdentificationOptions o{.include_fixed_links = !active_only};
   o.orientation_weight = orientation_weight;
+  try {
+    o.joint_errors = {.compliance = compliance_form_from_string(compliance),
+                      .harmonics = harmonics};
+    o.joint_errors.validate();
+  } catch (const ConfigError& e) {
+    throw py::value_error(std::string(e.what()));
+  }
   py::gil_scoped_release nogil;
   return identify_dh(c, Q.values, Y.values, o);
 }
@@ -255,13 +263,16 @@ The same rows as `alcal sample --n N --seed S`.)")
 Gaussian errors of these standard deviations (as `alcal perturb`).)")
       .def(
           "identify", &identify, "q"_a, "poses"_a, py::kw_only(), "active_only"_a = false,
-          "orientation_weight"_a = 100.0,
+          "orientation_weight"_a = 100.0, "compliance"_a = "none", "harmonics"_a = 0,
           R"(Classical calibration: the DH parameters that explain measured poses (as `alcal identify`).
 
 Starts from this robot and runs Levenberg-Marquardt on position and orientation residuals.
 q: measured configurations [deg] (N, dof); poses: their measured poses (N, 7).
 active_only: identify the active links only (default: the fixed links too).
 orientation_weight: weight of orientation residuals per rad (positions weigh 1 per mm).
+compliance: "none" or "lumped", joint compliance under gravity identified with the geometry;
+harmonics: K, harmonics 1..K of each joint angle identified as transmission errors
+(docs/model-kinds.md, "Joint errors"). The identified robot then carries them.
 Returns an Identification (the identified robot, rank, residuals).)")
       .def("__repr__", [](const DhChain& c) {
         return "<alcal.Robot '" + c.name() + "': " + std::to_string(c.dof()) + " joints, " +

@@ -48,6 +48,16 @@ void validate(const CalibrationConfig& c) {
            "hybrid on the nominal base identifies no DH parameters to design for: use grad or "
            "last");
   }
+  const JointErrorShape& joint_errors = c.model.identification.joint_errors;
+  validate_member("model.identification.joint_errors", [&] { joint_errors.validate(); });
+  if (joint_errors.any() && !c.model.identifies_dh())
+    fail(joint_errors.compliance != ComplianceForm::None
+             ? "model.identification.joint_errors.compliance"
+             : "model.identification.joint_errors.harmonics",
+         joint_errors.compliance != ComplianceForm::None ? to_string(joint_errors.compliance)
+                                                         : std::to_string(joint_errors.harmonics),
+         "joint errors (compliance, harmonics) are identified with the DH parameters: model kind "
+         "dh, or hybrid on the identified base");
   if (kind == ModelKind::Dh && c.stopping.uncertainty_below > 0)
     fail("stopping.uncertainty_below", std::to_string(c.stopping.uncertainty_below),
          "model kind dh has no MC-dropout uncertainty");

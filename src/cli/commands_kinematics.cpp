@@ -174,6 +174,7 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
       std::string labeled, out;
       bool active_only = false;
       IdentificationOptions id{.include_fixed_links = true};
+      std::string compliance = "none";
       IdentifyMeasurementOptions measured;
     };
     auto o = std::make_shared<Opts>();
@@ -190,13 +191,28 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
                   "weight of orientation residuals [per rad; 1 per mm]")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
+    c->add_option("--compliance", o->compliance,
+                  "joint compliance under gravity identified with the geometry: none | lumped "
+                  "(--labeled; the robot file's gravity)")
+        ->check(CLI::IsMember({"none", "lumped"}))
+        ->capture_default_str();
+    c->add_option("--harmonics", o->id.joint_errors.harmonics,
+                  "harmonics 1..K of each joint angle identified as transmission errors "
+                  "(--labeled)")
+        ->check(CLI::Range(0, 16))
+        ->capture_default_str();
     c->add_option("--out", o->out,
                   "identified robot: a .urdf (--robot's URDF, joint origins rewritten) or TOML; "
                   "with --measurements its stem names <stem>.observability.json (required but "
                   "with --hold-kinematics, whose report goes beside --cell-out)");
     out.push_back(
         {c, [=] {
+           o->id.joint_errors.compliance = compliance_form_from_string(o->compliance);
            if (!o->measured.in.measurements.empty()) {
+             if (o->id.joint_errors.any())
+               throw ConfigError(
+                   "--compliance and --harmonics work with --labeled poses; with --measurements "
+                   "they are not available yet");
              o->measured.id.include_fixed_links = !o->active_only;
              return identify_measurements(o->robot, o->measured, o->out);
            }
@@ -204,6 +220,12 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
            if (o->out.empty()) throw ConfigError("--out is required");
            const RobotSource robot = load_robot_file(o->robot.path, o->robot);
            const DhChain& nominal = robot.chain;
+           if (o->id.joint_errors.any() && (is_urdf_file(o->out) || !nominal.all_dh()))
+             throw ConfigError(
+                 "--out " + o->out +
+                 ": the joint errors of --compliance and --harmonics are written into a TOML "
+                 "robot file of DH links; a URDF cannot hold them (identify without them for a "
+                 "URDF)");
            const Dataset d = read_dataset(o->labeled, nominal, {.require_labels = true});
            IdentificationOptions id = o->id;
            id.include_fixed_links = !o->active_only;
@@ -211,9 +233,9 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
            const IdentificationResult r = identify_dh(nominal, d.Q, d.Y, id);
            const PoseErrors after = pose_errors(r.chain.forward_batch(d.Q), d.Y);
            write_file_atomically(o->out, robot_source_text(robot, r.chain, o->out));
-           fmt::print("identified {} of {} {} parameters (rank) from {} poses in {} iterations\n",
+           fmt::print("identified {} of {} {}{} parameters (rank) from {} poses in {} iterations\n",
                       r.rank, r.parameters, nominal.all_dh() ? "DH" : "joint origin and offset",
-                      d.size(), r.iterations);
+                      id.joint_errors.any() ? " and joint error" : "", d.size(), r.iterations);
            fmt::print(
                "on the measured poses: {:.3f} mm / {:.3f} deg before, {:.3f} mm / {:.3f} deg "
                "after; wrote {}\n",

@@ -115,6 +115,10 @@ std::string export_c_header(const Model& m, const CHeaderOptions& options) {
 
   if (m.base) {
     const DhChain& c = *m.base;
+    if (c.joint_errors())
+      throw ConfigError("C export: the base robot '" + c.name() +
+                        "' has joint errors (compliance or harmonics), which the export cannot "
+                        "hold yet");
     const int L = c.num_links();
     const auto link = [&](auto get) {
       return [&c, get](Eigen::Index i) { return get(c.links()[i]); };

@@ -7,6 +7,7 @@
 
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
+#include "alcal/kinematics/joint_errors.hpp"
 #include "toml_document.hpp"
 
 namespace alcal {
@@ -62,6 +63,66 @@ Pose parse_base(const Context& ctx, const toml::node& node) {
       p.R.determinant() < 0 || M.row(3).cwiseAbs().sum() != 1.0 || M(3, 3) != 1.0)
     throw bad("must be a rigid transform (orthonormal rotation, last row 0 0 0 1)");
   return p;
+}
+
+Eigen::Vector3d parse_gravity(const Context& ctx, const toml::node& node) {
+  const toml::array* a = node.as_array();
+  Eigen::Vector3d g;
+  for (int k = 0; a && a->size() == 3 && k < 3; ++k) {
+    std::optional<double> v = (*a)[std::size_t(k)].value<double>();
+    if (!v || !std::isfinite(*v)) break;
+    g[k] = *v;
+    if (k == 2) return g;
+  }
+  throw ConfigError(ctx.where(node) + "field 'gravity': must be 3 finite numbers [m/s^2]");
+}
+
+// [joint_errors]: the shape, then one [[joint_errors.term]] per term, named and in order.
+std::shared_ptr<const JointErrors> parse_joint_errors(const Context& ctx, const toml::node& node,
+                                                      const DhChain& chain) {
+  const toml::table* t = node.as_table();
+  if (!t) throw ConfigError(ctx.where(node) + "field 'joint_errors' must be a table");
+  for (auto&& [key, value] : *t) {
+    const std::string k(key.str());
+    if (k != "compliance" && k != "harmonics" && k != "term")
+      throw ConfigError(ctx.where(value) + "joint_errors: unknown field '" + k + "'");
+  }
+  JointErrorShape shape;
+  if (const toml::node* n = t->get("compliance")) {
+    if (!n->is_string())
+      throw ConfigError(ctx.where(*n) + "joint_errors: field 'compliance' must be a string");
+    try {
+      shape.compliance = compliance_form_from_string(*n->value<std::string>());
+    } catch (const ConfigError& e) {
+      throw ConfigError(ctx.where(*n) + "joint_errors: " + e.what());
+    }
+  }
+  if (const toml::node* n = t->get("harmonics")) {
+    if (!n->is_integer() || *n->value<std::int64_t>() < 0 || *n->value<std::int64_t>() > 16)
+      throw ConfigError(ctx.where(*n) +
+                        "joint_errors: field 'harmonics' must be an integer in [0, 16]");
+    shape.harmonics = int(*n->value<std::int64_t>());
+  }
+  JointErrors e = zero_joint_errors(chain, shape);
+  const toml::node* terms_node = t->get("term");
+  const toml::array* terms = terms_node ? terms_node->as_array() : nullptr;
+  const std::size_t given = terms ? terms->size() : 0;
+  if (given != e.terms.size())
+    throw ConfigError(ctx.where(terms_node ? *terms_node : node) + "joint_errors: " +
+                      std::to_string(given) + " [[joint_errors.term]] tables; compliance '" +
+                      to_string(shape.compliance) + "' with " + std::to_string(shape.harmonics) +
+                      " harmonics has " + std::to_string(e.terms.size()) + " on this robot");
+  for (std::size_t p = 0; p < given; ++p) {
+    const toml::table* term = (*terms)[p].as_table();
+    const std::string owner = "joint_errors.term " + std::to_string(p);
+    if (!term) throw ConfigError(ctx.where((*terms)[p]) + owner + ": must be a table");
+    const toml::node* name = term->get("name");
+    if (!name || name->value<std::string>() != term_name(e.terms[p]))
+      throw ConfigError(ctx.where(name ? *name : *term) + owner + ": field 'name' must be '" +
+                        term_name(e.terms[p]) + "'");
+    e.values[Eigen::Index(p)] = number(ctx, *term, "value", owner);
+  }
+  return std::make_shared<const JointErrors>(std::move(e));
 }
 
 }  // namespace
@@ -121,7 +182,11 @@ DhChain parse_robot(const std::string& text, const std::string& source) {
   bool any_active = false;
   for (const DhLink& l : out) any_active |= !l.fixed;
   if (!any_active) throw ConfigError(source + ": no active joint (every link is 'fixed')");
-  return DhChain(std::move(out), base, name);
+  DhChain chain(std::move(out), base, name);
+  if (const toml::node* n = root.get("gravity")) chain = chain.with_gravity(parse_gravity(ctx, *n));
+  if (const toml::node* n = root.get("joint_errors"))
+    chain = chain.with_joint_errors(parse_joint_errors(ctx, *n, chain));
+  return chain;
 }
 
 DhChain load_robot(const std::string& path) { return parse_robot(read_file(path), path); }
@@ -152,6 +217,9 @@ std::string robot_to_toml(const DhChain& chain) {
     }
     s += "]\n";
   }
+  const Eigen::Vector3d& g = chain.gravity();
+  if (g != Eigen::Vector3d(0, 0, -9.81))
+    s += "gravity = [" + num(g[0]) + ", " + num(g[1]) + ", " + num(g[2]) + "]   # m/s^2\n";
   for (const DhLink& l : chain.links()) {
     s += "\n[[link]]\n";
     s += "a = " + num(l.a) + "\nd = " + num(l.d) + "\nalpha = " + num(l.alpha / kDeg) +
@@ -160,6 +228,15 @@ std::string robot_to_toml(const DhChain& chain) {
       s += "fixed = " + num(l.fixed_value / kDeg) + "\n";
     else
       s += "min = " + num(l.min / kDeg) + "\nmax = " + num(l.max / kDeg) + "\n";
+  }
+  if (const JointErrors* e = chain.joint_errors()) {
+    s += "\n# What the joints deflect beyond the table: q* = q + sum of value x term.\n";
+    s += "[joint_errors]\ncompliance = \"" + to_string(e->shape.compliance) +
+         "\"\nharmonics = " + std::to_string(e->shape.harmonics) + "\n";
+    for (std::size_t p = 0; p < e->terms.size(); ++p)
+      s += "\n[[joint_errors.term]]\nname = \"" + term_name(e->terms[p]) +
+           "\"\nvalue = " + num(e->values[Eigen::Index(p)]) + "   # " + term_unit(e->terms[p]) +
+           "\n";
   }
   return s;
 }

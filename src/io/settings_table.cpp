@@ -117,6 +117,23 @@ std::vector<SettingRow> make_table() {
            [](const S& s) { return to_string(s.config.model.base); },
            [](S& s, const std::string& v) { s.config.model.base = hybrid_base_from_string(v); }),
        none, none},
+      {"--compliance", "compliance", "model.identification.joint_errors.compliance",
+       "dh and hybrid: joint compliance identified with the geometry: none | lumped (the "
+       "products of compliances and mass moments)",
+       access<std::string>(
+           [](const S& s) {
+             return to_string(s.config.model.identification.joint_errors.compliance);
+           },
+           [](S& s, const std::string& v) {
+             s.config.model.identification.joint_errors.compliance = compliance_form_from_string(v);
+           }),
+       none, none},
+      {"--harmonics", "harmonics", "model.identification.joint_errors.harmonics",
+       "dh and hybrid: harmonics 1..K of each joint angle identified as transmission errors",
+       access<int>(
+           [](const S& s) { return s.config.model.identification.joint_errors.harmonics; },
+           [](S& s, const int& v) { s.config.model.identification.joint_errors.harmonics = v; }),
+       Check::range(0, 16), Check::range(0, 16)},
       {"--pose-counts", "pose_counts", "schedule.pose_counts",
        "measured poses after each iteration, e.g. 25,50,100,250 (replaces --batch/--iterations)",
        access<std::vector<long>>(

@@ -287,6 +287,10 @@ Pose axis_motion(const ChainLink& l, double v) {
 }  // namespace
 
 std::string urdf_with_chain(const UrdfRobot& robot, const SerialChain& calibrated) {
+  if (calibrated.joint_errors())
+    throw ConfigError(
+        "urdf_with_chain: a URDF cannot hold joint errors (compliance or harmonics); "
+        "identify the geometry alone for a URDF file");
   const auto& nominal = robot.chain.links();
   const auto& links = calibrated.links();
   if (links.size() != nominal.size())

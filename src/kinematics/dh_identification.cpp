@@ -20,48 +20,86 @@ std::vector<DhParameter> identified_parameters(const DhChain& chain,
       for (int k = 0; k < 4; ++k) p.push_back({i, k});
     }
   }
+  if (const JointErrors* e = chain.joint_errors())
+    for (std::size_t t = 0; t < e->terms.size(); ++t) p.push_back({-1, kJointError, int(t)});
   return p;
 }
+
+namespace {
+
+// The regressors of the chain's joint error terms at q (empty without joint errors or
+// when no parameter is one).
+Eigen::VectorXd joint_error_regressors_at(const DhChain& chain, const double* q,
+                                          const std::vector<DhParameter>& params) {
+  const JointErrors* e = chain.joint_errors();
+  bool wanted = false;
+  for (const DhParameter& p : params) wanted |= p.kind == kJointError;
+  if (!e || !wanted) return {};
+  FkWorkspace geometric(chain);
+  chain.geometric_frames(q, geometric);
+  Eigen::VectorXd r(e->values.size());
+  joint_error_regressors(chain, *e, q, geometric, r);
+  return r;
+}
+
+// The column of a joint error term: its regressor times the column of its joint's offset.
+template <class Column>
+void joint_error_column(const DhChain& chain, const DhParameter& p, const Eigen::VectorXd& r,
+                        Column&& offset_column, Eigen::Ref<Eigen::VectorXd> J) {
+  const JointErrorTerm& t = chain.joint_errors()->terms[std::size_t(p.term)];
+  J = r[p.term] * offset_column(DhParameter{chain.active_link(t.joint), 3});
+}
+
+}  // namespace
 
 Eigen::MatrixXd pose_jacobian(const DhChain& chain, const double* q,
                               const std::vector<DhParameter>& params) {
   FkWorkspace ws(chain);
   chain.forward_frames(q, ws);
   const Eigen::Vector3d p_end = ws.frames.back().t;
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(6, Eigen::Index(params.size()));
-  for (std::size_t c = 0; c < params.size(); ++c) {
-    const int i = params[c].link;
+  auto column = [&](const DhParameter& p) {
+    Eigen::Matrix<double, 6, 1> J = Eigen::Matrix<double, 6, 1>::Zero();
+    const int i = p.link;
     const DhLink& l = chain.links()[std::size_t(i)];
     if (l.shape == LinkShape::Origin) {
       // The joint frame before the motion; the origin's parameters act in it.
       const Pose A = ws.frames[std::size_t(i)].compose(l.origin);
-      const int kind = params[c].kind;
+      const int kind = p.kind;
       const Eigen::Vector3d w = kind == 3
                                     ? Eigen::Vector3d(A.R * l.axis)
                                     : Eigen::Vector3d(A.R.col((kind - kOriginTranslationX) % 3));
       if ((kind == 3 && l.prismatic) || (kind >= kOriginTranslationX && kind < kOriginRotationX))
-        J.col(Eigen::Index(c)).head<3>() = w;  // a translation along w
+        J.head<3>() = w;  // a translation along w
       else
-        J.col(Eigen::Index(c)) << w.cross(p_end - A.t), w;  // a rotation about w through A's origin
-      continue;
+        J << w.cross(p_end - A.t), w;  // a rotation about w through A's origin
+      return J;
     }
     const Pose& before = ws.frames[std::size_t(i)];     // frame i-1: z is the joint axis
     const Pose& after = ws.frames[std::size_t(i) + 1];  // frame i: x is the common normal
     const Eigen::Vector3d z = before.R.col(2), x = after.R.col(0);
-    switch (params[c].kind) {
+    switch (p.kind) {
       case 0:
-        J.col(Eigen::Index(c)).head<3>() = x;
+        J.head<3>() = x;
         break;  // a: along x_i
       case 1:
-        J.col(Eigen::Index(c)).head<3>() = z;
+        J.head<3>() = z;
         break;  // d: along z_{i-1}
       case 2:   // alpha: about x_i at o_i
-        J.col(Eigen::Index(c)) << x.cross(p_end - after.t), x;
+        J << x.cross(p_end - after.t), x;
         break;
       default:  // offset: about z_{i-1} at o_{i-1}
-        J.col(Eigen::Index(c)) << z.cross(p_end - before.t), z;
+        J << z.cross(p_end - before.t), z;
         break;
     }
+    return J;
+  };
+  const Eigen::VectorXd r = joint_error_regressors_at(chain, q, params);
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(6, Eigen::Index(params.size()));
+  for (std::size_t c = 0; c < params.size(); ++c) {
+    if (params[c].kind == kJointError)
+      joint_error_column(chain, params[c], r, column, J.col(Eigen::Index(c)));
+    else
+      J.col(Eigen::Index(c)) = column(params[c]);
   }
   return J;
 }
@@ -77,7 +115,13 @@ DhChain with_parameters(const DhChain& base, const DhChain& current,
   std::vector<DhLink> links = base.links();
   std::vector<Eigen::Matrix<double, 6, 1>> origin_step(links.size(),
                                                        Eigen::Matrix<double, 6, 1>::Zero());
+  std::shared_ptr<JointErrors> errors;
+  if (const JointErrors* e = base.joint_errors()) errors = std::make_shared<JointErrors>(*e);
   for (std::size_t c = 0; c < params.size(); ++c) {
+    if (params[c].kind == kJointError) {
+      errors->values[params[c].term] += total[Eigen::Index(c)];
+      continue;
+    }
     DhLink& l = links[std::size_t(params[c].link)];
     if (params[c].kind >= kOriginTranslationX) {
       origin_step[std::size_t(params[c].link)][params[c].kind - kOriginTranslationX] =
@@ -97,7 +141,9 @@ DhChain with_parameters(const DhChain& base, const DhChain& current,
     // Keep the rotation orthonormal over many small steps.
     links[i].origin.R = Eigen::Quaterniond(links[i].origin.R).normalized().toRotationMatrix();
   }
-  return DhChain(std::move(links), base.base(), base.name());
+  return DhChain(std::move(links), base.base(), base.name())
+      .with_gravity(base.gravity())
+      .with_joint_errors(std::move(errors));
 }
 
 }  // namespace
@@ -114,6 +160,8 @@ void point_jacobian(const DhChain& chain, const FkWorkspace& ws, const Eigen::Ve
   // every identification's output bytes) stays as it was.
   J.setZero();
   for (std::size_t c = 0; c < params.size(); ++c) {
+    if (params[c].kind == kJointError)
+      throw ConfigError("point_jacobian: joint error terms need the commanded angles");
     const int i = params[c].link;
     const DhLink& l = chain.links()[std::size_t(i)];
     const int kind = params[c].kind;
@@ -168,10 +216,15 @@ IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& 
   if (Q.rows() != nominal.dof() || Y.rows() != 7 || Y.cols() != Q.cols() || Q.cols() == 0)
     throw ConfigError("identify_dh: expected configurations (" + std::to_string(nominal.dof()) +
                       " x N) and poses (7 x N) of equal N > 0");
-  const auto params = identified_parameters(nominal, o);
+  // With joint errors to identify, they start at zero beside the nominal geometry.
+  const DhChain start = o.joint_errors.any() && !nominal.joint_errors()
+                            ? nominal.with_joint_errors(std::make_shared<JointErrors>(
+                                  zero_joint_errors(nominal, o.joint_errors)))
+                            : nominal;
+  const auto params = identified_parameters(start, o);
   const Eigen::Index P = Eigen::Index(params.size());
   Eigen::VectorXd total = Eigen::VectorXd::Zero(P);
-  DhChain current = nominal;
+  DhChain current = start;
   Eigen::VectorXd r = residuals(current, Q, Y, o);
   double lambda = 1e-6;
   IdentificationResult out{current};
@@ -198,7 +251,7 @@ IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& 
       }
     out.rank = rank;
     const Eigen::VectorXd step = svd.matrixV() * coef;
-    const DhChain trial = with_parameters(nominal, current, params, total + step, step);
+    const DhChain trial = with_parameters(start, current, params, total + step, step);
     const Eigen::VectorXd r_trial = residuals(trial, Q, Y, o);
     out.iterations = it + 1;
     if (r_trial.squaredNorm() <= r.squaredNorm()) {

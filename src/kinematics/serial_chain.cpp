@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "alcal/core/error.hpp"
+#include "alcal/kinematics/joint_errors.hpp"
 
 namespace alcal {
 namespace {
@@ -144,7 +145,53 @@ inline void SerialChain::apply(int i, const double* q, int& j, Pose& T) const {
   if (s.has_axis_back) T.R = T.R * s.axis_back;
 }
 
+SerialChain SerialChain::with_gravity(const Eigen::Vector3d& g) const {
+  if (!g.allFinite()) throw ConfigError("SerialChain: gravity is not finite");
+  SerialChain c = *this;
+  c.gravity_ = g;
+  return c;
+}
+
+SerialChain SerialChain::with_joint_errors(std::shared_ptr<const JointErrors> errors) const {
+  SerialChain c = *this;
+  c.joint_errors_ = std::move(errors);
+  if (!c.joint_errors_) return c;
+  const JointErrors& e = *c.joint_errors_;
+  const std::vector<JointErrorTerm> expected = joint_error_terms(*this, e.shape);
+  bool same = expected.size() == e.terms.size() && e.values.size() == Eigen::Index(e.terms.size());
+  for (std::size_t p = 0; same && p < expected.size(); ++p)
+    same = term_name(expected[p]) == term_name(e.terms[p]);
+  if (!same)
+    throw ConfigError("SerialChain: the joint errors have " + std::to_string(e.values.size()) +
+                      " values for terms that are not those of this chain's " +
+                      std::to_string(expected.size()));
+  if (!e.values.allFinite() || !e.gravity.allFinite())
+    throw ConfigError("SerialChain: a joint error value or gravity is not finite");
+  return c;
+}
+
+Eigen::VectorXd SerialChain::joint_angles(const double* q) const {
+  Eigen::VectorXd angles = Eigen::Map<const Eigen::VectorXd>(q, dof());
+  if (!joint_errors_) return angles;
+  const JointErrors& e = *joint_errors_;
+  FkWorkspace ws(*this);
+  bool compliance = false;
+  for (const JointErrorTerm& t : e.terms) compliance |= t.compliance();
+  if (compliance) geometric_frames(q, ws);
+  Eigen::VectorXd r(e.values.size());
+  joint_error_regressors(*this, e, q, ws, r);
+  for (std::size_t p = 0; p < e.terms.size(); ++p)
+    angles[e.terms[p].joint] += r[Eigen::Index(p)] * e.values[Eigen::Index(p)];
+  return angles;
+}
+
 Pose SerialChain::forward(const double* q) const {
+  if (joint_errors_) {
+    const Eigen::VectorXd angles = joint_angles(q);
+    FkWorkspace ws(*this);
+    geometric_frames(angles.data(), ws);
+    return ws.frames.back();
+  }
   Pose T = base_;
   int j = 0;
   for (int i = 0; i < num_links(); ++i) apply(i, q, j, T);
@@ -152,6 +199,15 @@ Pose SerialChain::forward(const double* q) const {
 }
 
 void SerialChain::forward_frames(const double* q, FkWorkspace& ws) const {
+  if (joint_errors_) {
+    const Eigen::VectorXd angles = joint_angles(q);
+    geometric_frames(angles.data(), ws);
+    return;
+  }
+  geometric_frames(q, ws);
+}
+
+void SerialChain::geometric_frames(const double* q, FkWorkspace& ws) const {
   ALCAL_ASSERT(static_cast<int>(ws.frames.size()) == num_links() + 1);
   ws.frames[0] = base_;
   int j = 0;
@@ -192,6 +248,10 @@ int SerialChain::first_outside_limits(const double* q, double tolerance) const {
 }
 
 SerialChain origin_form(const SerialChain& chain) {
+  if (chain.joint_errors())
+    throw ConfigError("robot '" + chain.name() +
+                      "': a chain with joint errors has no origin form (its compliance terms "
+                      "belong to its own links)");
   std::vector<ChainLink> out;
   Pose tail;  // the fixed transform since the last joint's motion
   for (const ChainLink& l : chain.links()) {
@@ -221,7 +281,7 @@ SerialChain origin_form(const SerialChain& chain) {
     tail = dh_tail;
   }
   out.push_back(fixed_link(tail));
-  return SerialChain(std::move(out), chain.base(), chain.name());
+  return SerialChain(std::move(out), chain.base(), chain.name()).with_gravity(chain.gravity());
 }
 
 }  // namespace alcal

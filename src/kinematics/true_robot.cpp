@@ -46,7 +46,7 @@ DhChain perturb(const DhChain& nominal, const PerturbationSigmas& s, Rng& rng) {
     l.alpha += s.alpha_deg * kDeg * rng.normal();
     l.offset += s.offset_deg * kDeg * rng.normal();
   }
-  return DhChain(std::move(links), nominal.base(), nominal.name());
+  return DhChain(std::move(links), nominal.base(), nominal.name()).with_gravity(nominal.gravity());
 }
 
 namespace {

@@ -119,7 +119,8 @@ SerialChain chain_at(const SerialChain& nominal, const std::vector<DhParameter>&
     d.t = origin[i].head<3>();
     links[i].origin = nominal.links()[i].origin.compose(d);
   }
-  return SerialChain(std::move(links), nominal.base(), nominal.name());
+  return SerialChain(std::move(links), nominal.base(), nominal.name())
+      .with_gravity(nominal.gravity());
 }
 
 // Per parameter of Problem::all, the columns of the local Jacobian (point_jacobian's:

@@ -251,6 +251,10 @@ Standardizer get_standardizer(Reader& r, std::uint32_t expected, const char* whi
 }
 
 void put_chain(Writer& w, const DhChain& c) {
+  if (c.joint_errors())
+    throw ConfigError("hybrid model: its base robot '" + c.name() +
+                      "' has joint errors (compliance or harmonics), which the model file cannot "
+                      "hold yet");
   if (!c.all_dh())
     throw ConfigError("hybrid model: its base robot '" + c.name() +
                       "' has URDF joints, which the model file cannot hold yet (DH robots only)");

@@ -34,6 +34,7 @@ Given non_default(const alcal::SettingRow& row) {
   if (key == "preset") return {"thesis", "\"thesis\""};
   if (key == "features") return {"jacobian", "\"jacobian\""};
   if (key == "hybrid_base") return {"nominal", "\"nominal\""};
+  if (key == "compliance") return {"lumped", "\"lumped\""};
   if (key == "optimizer") return {"direct-l", "\"direct-l\""};
   if (key == "pose_counts") return {"5,9", "[5, 9]"};
   return std::visit(

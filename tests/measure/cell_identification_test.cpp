@@ -51,7 +51,7 @@ SerialChain perturbed_in_gauge(const SerialChain& nominal, Rng& rng) {
       nominal.links()[1].origin.R.transpose() * nominal.links()[0].axis.normalized();
   Eigen::VectorXd step = Eigen::VectorXd::Zero(Eigen::Index(params.size()));
   for (std::size_t c = 0; c < params.size(); ++c) {
-    const auto [link, kind] = params[c];
+    const int link = params[c].link, kind = params[c].kind;
     // The duplicates alcal holds: an origin's rotation about and translation along its own
     // axis (z), its rotation about the previous axis, its tangential translation about a
     // parallel previous axis.

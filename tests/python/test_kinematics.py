@@ -151,3 +151,20 @@ def test_pose_errors_are_the_thesis_metrics(robot):
     assert e["angular_rad"] == pytest.approx(0.0, abs=1e-7)
     assert e["geodesic_deg"] == pytest.approx(0.0, abs=1e-5)
 
+
+
+def test_identify_with_joint_errors_writes_the_cli_robot(cli, data_dir, tmp_path):
+    """Compliance and harmonics through Python give the robot file the CLI writes."""
+    scenario = alcal.Scenario.from_file(str(data_dir / "scenarios" / "compliant.toml"))
+    q, poses = scenario.sample(120, seed=3)
+    write_labeled(tmp_path / "l.csv", q, poses)
+    cli("identify", "--labeled", tmp_path / "l.csv", "--compliance", "lumped", "--harmonics", "1",
+        "--out", tmp_path / "id.toml")
+    nominal = alcal.Robot.from_file(str(data_dir / "icub_right_arm.toml"))
+    result = nominal.identify(q, poses, compliance="lumped", harmonics=1)
+    assert result.robot.to_toml() == (tmp_path / "id.toml").read_text()
+    assert "[joint_errors]" in result.robot.to_toml()
+    plain = nominal.identify(q, poses)
+    assert result.rms_position_mm < plain.rms_position_mm
+    with pytest.raises(ValueError, match="unknown compliance form 'soft'"):
+        nominal.identify(q, poses, compliance="soft")

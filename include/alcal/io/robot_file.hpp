@@ -6,6 +6,10 @@
 //   a = 32.0; d = 0.0; alpha = 90.0; offset = 0.0
 //   fixed = 0.0              # a link held at a value, or
 //   min = -94.5; max = 9.4   # an active joint with limits
+//   gravity = [0, 0, -9.81]  # optional: gravity in the frame of the poses [m/s^2]
+//   [joint_errors]           # optional: identified joint errors (joint_errors.hpp)
+//   compliance = "lumped"; harmonics = 2
+//   [[joint_errors.term]]    # one per term, in order: name = "j0 sin q"; value = 1e-4
 #include <string>
 
 #include "alcal/kinematics/dh_chain.hpp"

@@ -8,13 +8,16 @@
 #include <vector>
 
 #include "alcal/kinematics/dh_chain.hpp"
+#include "alcal/kinematics/joint_errors.hpp"
 
 namespace alcal {
 
 // Which parameters are identified: a, d, alpha, offset of every active link (the
-// default), optionally of the fixed links too.
+// default), optionally of the fixed links too; with `joint_errors`, the terms of a
+// compliance and transmission model beside them (joint_errors.hpp; gravity: the chain's).
 struct IdentificationOptions {
   bool include_fixed_links = false;
+  JointErrorShape joint_errors{};
   double position_weight = 1.0;       // per mm
   double orientation_weight = 100.0;  // per rad (1 mrad weighs like 0.1 mm)
   int max_iterations = 50;
@@ -35,16 +38,20 @@ struct IdentificationResult {
 // offset. Origin links (URDF joints): kind 3 = the joint offset (active links only) and
 // 4..9 = a small change of the origin in its own frame, origin ← origin·(Exp(r), t):
 // 4..6 = t_x, t_y, t_z [mm], 7..9 = r_x, r_y, r_z [rad]. Origin links always identify
-// their origin (a tool link too); `include_fixed_links` is about fixed DH links.
+// their origin (a tool link too); `include_fixed_links` is about fixed DH links. Kind
+// kJointError is the value of the chain's joint error term `term` (link -1); a chain with
+// joint errors identifies all of them.
 struct DhParameter {
   int link, kind;
+  int term = -1;
 };
-constexpr int kOriginTranslationX = 4, kOriginRotationX = 7;
+constexpr int kOriginTranslationX = 4, kOriginRotationX = 7, kJointError = 10;
 std::vector<DhParameter> identified_parameters(const DhChain& chain,
                                                const IdentificationOptions& o);
 
 // The 6 × P Jacobian of the end-effector pose at q (position [mm] rows 0–2, rotation
 // [rad] rows 3–5, world frame) with respect to `params` (a, d [mm]; alpha, offset [rad]).
+// The columns of joint error terms hold the deflection's regressors fixed (first order).
 Eigen::MatrixXd pose_jacobian(const DhChain& chain, const double* q,
                               const std::vector<DhParameter>& params);
 // The same for a point rigidly attached to the end frame, at `point` (world frame), from

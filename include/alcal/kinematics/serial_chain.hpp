@@ -14,6 +14,7 @@
 // Model/Data split).
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,7 @@ ChainLink joint_link(const Pose& origin, const Eigen::Vector3d& axis, double min
 ChainLink fixed_link(const Pose& origin);
 
 class SerialChain;
+struct JointErrors;  // joint_errors.hpp
 
 // Scratch space of one FK evaluation: frames[0] is the base, frames[i+1] the frame
 // after link i (so frames.back() is the end effector). For an origin link that is the
@@ -73,10 +75,27 @@ class SerialChain {
   const Eigen::VectorXd& lower() const { return lower_; }
   const Eigen::VectorXd& upper() const { return upper_; }
 
-  // End-effector pose for active joint values q [rad], size dof(). Allocation-free.
+  // Gravity [m/s^2] in the frame the poses are in, after base() (the robot file's
+  // `gravity`; default 0, 0, -9.81): what the joints' compliance carries.
+  const Eigen::Vector3d& gravity() const { return gravity_; }
+  SerialChain with_gravity(const Eigen::Vector3d& g) const;  // throws ConfigError if not finite
+  // Joint errors (joint_errors.hpp): the joints reach q + δq(q) when commanded q, and
+  // forward and forward_frames apply them. None by default.
+  const JointErrors* joint_errors() const { return joint_errors_.get(); }
+  // This chain with `errors` (their terms those of joint_error_terms for this chain, one
+  // finite value each; else ConfigError), or without any (nullptr).
+  SerialChain with_joint_errors(std::shared_ptr<const JointErrors> errors) const;
+  // The angles the joints reach when commanded q: q + δq(q), or q without joint errors.
+  Eigen::VectorXd joint_angles(const double* q) const;
+
+  // End-effector pose for active joint values q [rad], size dof(). Allocation-free
+  // without joint errors.
   Pose forward(const double* q) const;
-  // Every intermediate frame into ws.frames (for Jacobians and identification).
+  // Every intermediate frame into ws.frames (for Jacobians and identification), at the
+  // angles the joints reach.
   void forward_frames(const double* q, FkWorkspace& ws) const;
+  // The same at exactly q, whatever the joint errors (their regressors read these).
+  void geometric_frames(const double* q, FkWorkspace& ws) const;
   // Poses (7 × N: x,y,z [mm], qw,qx,qy,qz) of configurations Q (dof × N, [rad]).
   // OpenMP over configurations with `threads` threads; each column is independent,
   // so the result does not depend on the thread count.
@@ -110,11 +129,15 @@ class SerialChain {
   Eigen::VectorXd lower_, upper_;
   std::vector<double> cos_alpha_, sin_alpha_, cos_fixed_, sin_fixed_;
   std::vector<OriginStep> steps_;
+  Eigen::Vector3d gravity_{0, 0, -9.81};
+  std::shared_ptr<const JointErrors> joint_errors_;
 };
 
 // The same kinematics with every DH link written as origin links: each joint's origin
 // is the previous link's Tz(d)·Tx(a)·Rx(alpha) (fixed DH links folded in), the axis z,
 // the offset kept, and the last link's tail a fixed tool link. FK equal up to rounding.
+// Gravity is kept; a chain with joint errors is refused (ConfigError): their compliance
+// terms belong to the links they were identified on.
 SerialChain origin_form(const SerialChain& chain);
 
 }  // namespace alcal

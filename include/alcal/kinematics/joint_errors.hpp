@@ -1,0 +1,73 @@
+#pragma once
+// What a joint-origin table cannot hold, as parameters identified with it: the angle a
+// joint really has is the commanded one plus a deflection,
+//   q*_j = q_j + δq_j(q),   δq_j = Σ_p r_p(q) θ_p   over the terms p of joint j,
+// linear in the parameters θ (docs/model-kinds.md, "Joint errors"):
+//   transmission  r = sin(h q_j), cos(h q_j), h = 1..K: a gear's or an encoder's periodic
+//                 error (θ in rad);
+//   compliance    the deflection c_j τ_j under the gravity torque τ_j the joint carries,
+//                 τ_j = z_j · Σ_{k ≥ link(j)} (m_k (p_k − o_j) + R_k s_k) × g, with link k's
+//                 mass m_k and first mass moment s_k = m_k c_k (in the frame after link k,
+//                 at p_k with rotation R_k), the axis z_j through o_j. Lumped form: the
+//                 products c_j m_k [rad kg / (N m)] and c_j s_k [rad kg m / (N m)] are the
+//                 parameters, 4 per joint and outboard link, for arms whose masses are not
+//                 known: r = z_j · ((p_k − o_j) × g) for the mass and z_j · (R_k e_a × g)
+//                 for the moment's axis a.
+// The deflection is evaluated on the chain's own geometry at the commanded angles (first
+// order: the deflection does not move the loads). Revolute joints only.
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "alcal/kinematics/serial_chain.hpp"
+
+namespace alcal {
+
+enum class ComplianceForm : std::uint8_t { None, Lumped };
+ComplianceForm compliance_form_from_string(const std::string& name);  // "none", "lumped"
+std::string to_string(ComplianceForm f);
+
+// Which terms a model has.
+struct JointErrorShape {
+  ComplianceForm compliance = ComplianceForm::None;
+  int harmonics = 0;  // K
+  bool any() const { return compliance != ComplianceForm::None || harmonics > 0; }
+  void validate() const;  // throws FieldError naming the field
+};
+
+// One parameter: a harmonic of joint `joint` (harmonic h >= 1, sine or cosine), or a
+// compliance product of joint `joint` with link `link`'s mass (moment -1) or the
+// moment's axis 0..2 (harmonic 0).
+struct JointErrorTerm {
+  int joint = 0;
+  int harmonic = 0;
+  bool cosine = false;
+  int link = -1;
+  int moment = -1;
+  bool compliance() const { return harmonic == 0; }
+};
+// The terms of `shape` on `chain`, in order: every joint's harmonics, then every joint's
+// compliance products (outboard links in chain order, mass before the moment's x, y, z).
+std::vector<JointErrorTerm> joint_error_terms(const SerialChain& chain,
+                                              const JointErrorShape& shape);
+// A name for reports and files: "j3 sin 2q", "j3 link 5 mass", "j3 link 5 moment y".
+std::string term_name(const JointErrorTerm& t);
+// The term's unit: "rad", "rad kg/(N m)" or "rad kg m/(N m)".
+std::string term_unit(const JointErrorTerm& t);
+
+// A chain's joint errors: the shape, gravity and one value per term.
+struct JointErrors {
+  JointErrorShape shape;
+  Eigen::Vector3d gravity{0, 0, -9.81};  // [m/s^2] in the frame of the poses
+  std::vector<JointErrorTerm> terms;     // joint_error_terms(chain, shape)
+  Eigen::VectorXd values;                // θ, one per term
+};
+// Zero-valued joint errors of `shape` for `chain` (gravity: the chain's).
+JointErrors zero_joint_errors(const SerialChain& chain, const JointErrorShape& shape);
+
+// r_p(q) of every term, from the frames of the chain's geometry at the commanded angles
+// q (SerialChain::geometric_frames); r has one entry per term.
+void joint_error_regressors(const SerialChain& chain, const JointErrors& errors, const double* q,
+                            const FkWorkspace& geometric, Eigen::Ref<Eigen::VectorXd> r);
+
+}  // namespace alcal

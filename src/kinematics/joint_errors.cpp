@@ -1,0 +1,91 @@
+#include "alcal/kinematics/joint_errors.hpp"
+
+#include <cmath>
+
+#include "alcal/core/error.hpp"
+
+namespace alcal {
+
+ComplianceForm compliance_form_from_string(const std::string& name) {
+  if (name == "none") return ComplianceForm::None;
+  if (name == "lumped") return ComplianceForm::Lumped;
+  throw ConfigError("unknown compliance form '" + name + "' (none or lumped)");
+}
+
+std::string to_string(ComplianceForm f) { return f == ComplianceForm::Lumped ? "lumped" : "none"; }
+
+void JointErrorShape::validate() const {
+  if (harmonics < 0 || harmonics > 16)
+    throw FieldError("harmonics", " = " + std::to_string(harmonics) + "; must be in [0, 16]");
+}
+
+std::vector<JointErrorTerm> joint_error_terms(const SerialChain& chain,
+                                              const JointErrorShape& shape) {
+  shape.validate();
+  std::vector<JointErrorTerm> terms;
+  auto revolute = [&](int j) {
+    const ChainLink& l = chain.links()[std::size_t(chain.active_link(j))];
+    return l.shape == LinkShape::Dh || !l.prismatic;
+  };
+  for (int j = 0; j < chain.dof(); ++j) {
+    if (!revolute(j)) continue;
+    for (int h = 1; h <= shape.harmonics; ++h)
+      for (bool cosine : {false, true}) terms.push_back({j, h, cosine, -1, -1});
+  }
+  if (shape.compliance == ComplianceForm::Lumped)
+    for (int j = 0; j < chain.dof(); ++j) {
+      if (!revolute(j)) continue;
+      for (int k = chain.active_link(j); k < chain.num_links(); ++k)
+        for (int m = -1; m < 3; ++m) terms.push_back({j, 0, false, k, m});
+    }
+  return terms;
+}
+
+std::string term_name(const JointErrorTerm& t) {
+  const std::string j = "j" + std::to_string(t.joint);
+  if (!t.compliance())
+    return j + (t.cosine ? " cos " : " sin ") + (t.harmonic > 1 ? std::to_string(t.harmonic) : "") +
+           "q";
+  const std::string link = j + " link " + std::to_string(t.link);
+  return t.moment < 0 ? link + " mass" : link + " moment " + "xyz"[t.moment];
+}
+
+std::string term_unit(const JointErrorTerm& t) {
+  if (!t.compliance()) return "rad";
+  return t.moment < 0 ? "rad kg/(N m)" : "rad kg m/(N m)";
+}
+
+JointErrors zero_joint_errors(const SerialChain& chain, const JointErrorShape& shape) {
+  JointErrors e;
+  e.shape = shape;
+  e.gravity = chain.gravity();
+  e.terms = joint_error_terms(chain, shape);
+  e.values = Eigen::VectorXd::Zero(Eigen::Index(e.terms.size()));
+  return e;
+}
+
+void joint_error_regressors(const SerialChain& chain, const JointErrors& errors, const double* q,
+                            const FkWorkspace& geometric, Eigen::Ref<Eigen::VectorXd> r) {
+  ALCAL_ASSERT(r.size() == Eigen::Index(errors.terms.size()));
+  // The axis of the joint the last compliance term belonged to, kept across its terms.
+  int axis_joint = -1;
+  Eigen::Vector3d z, o;
+  for (std::size_t p = 0; p < errors.terms.size(); ++p) {
+    const JointErrorTerm& t = errors.terms[p];
+    if (!t.compliance()) {
+      const double angle = double(t.harmonic) * q[t.joint];
+      r[Eigen::Index(p)] = t.cosine ? std::cos(angle) : std::sin(angle);
+      continue;
+    }
+    if (t.joint != axis_joint) {
+      chain.joint_axis(chain.active_link(t.joint), geometric, z, o);
+      axis_joint = t.joint;
+    }
+    const Pose& after = geometric.frames[std::size_t(t.link) + 1];
+    const Eigen::Vector3d lever =
+        t.moment < 0 ? Eigen::Vector3d((after.t - o) * 1e-3) : Eigen::Vector3d(after.R.col(t.moment));
+    r[Eigen::Index(p)] = z.dot(lever.cross(errors.gravity));
+  }
+}
+
+}  // namespace alcal
