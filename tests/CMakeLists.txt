@@ -66,13 +66,18 @@ target_compile_options(alcal-tests PRIVATE -ffp-contract=off)
 # ctest labels (docs/install.md): a doctest case's suite becomes its label
 # (TEST_CASE("..." * doctest::test_suite("slow"))); the scripts' cases are labelled below.
 # `tools/test --quick` runs ctest -LE slow; `tools/test` runs every label.
-# ADD_LABELS runs the binary once more per case after each link; cross builds, which run it
-# under QEMU and select their cases by name (tools/cross-test), go without the labels.
+# tests/suite_labels.cmake lists each suite's cases once after each link (ADD_LABELS would
+# run the binary once per case); cross builds, which run it under QEMU and select their
+# cases by name (tools/cross-test), go without the labels.
 include(doctest)
-if(CMAKE_CROSSCOMPILING)
-  doctest_discover_tests(alcal-tests)
-else()
-  doctest_discover_tests(alcal-tests ADD_LABELS 1)
+doctest_discover_tests(alcal-tests)
+if(NOT CMAKE_CROSSCOMPILING)
+  set(ALCAL_SUITE_LABELS ${CMAKE_CURRENT_BINARY_DIR}/alcal-tests-suite-labels.cmake)
+  add_custom_command(TARGET alcal-tests POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -D TEST_EXECUTABLE=$<TARGET_FILE:alcal-tests> -D SUITES=slow,fuzz
+            -D OUTPUT=${ALCAL_SUITE_LABELS} -P ${CMAKE_CURRENT_SOURCE_DIR}/suite_labels.cmake
+    VERBATIM)
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${ALCAL_SUITE_LABELS})
 endif()
 if(ALCAL_BUILD_CLI)
   # `workflow` and `cluster`: the scripts around the binary, run by the Release suite only
