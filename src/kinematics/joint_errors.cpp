@@ -82,8 +82,8 @@ void joint_error_regressors(const SerialChain& chain, const JointErrors& errors,
       axis_joint = t.joint;
     }
     const Pose& after = geometric.frames[std::size_t(t.link) + 1];
-    const Eigen::Vector3d lever =
-        t.moment < 0 ? Eigen::Vector3d((after.t - o) * 1e-3) : Eigen::Vector3d(after.R.col(t.moment));
+    const Eigen::Vector3d lever = t.moment < 0 ? Eigen::Vector3d((after.t - o) * 1e-3)
+                                               : Eigen::Vector3d(after.R.col(t.moment));
     r[Eigen::Index(p)] = z.dot(lever.cross(errors.gravity));
   }
 }

@@ -48,8 +48,8 @@ std::vector<DhChain> arms() {
 
 // Link masses and first mass moments of an imagined arm, from a seed.
 struct Inertials {
-  std::vector<double> mass;               // [kg]
-  std::vector<Eigen::Vector3d> moment;    // m c in the frame after the link [kg m]
+  std::vector<double> mass;             // [kg]
+  std::vector<Eigen::Vector3d> moment;  // m c in the frame after the link [kg m]
 };
 Inertials draw_inertials(const DhChain& chain, std::uint64_t seed) {
   Rng rng(seed);
@@ -74,7 +74,8 @@ Eigen::VectorXd torques_from_potential(const DhChain& chain, const Inertials& in
       for (const ChainLink& l : head) any_active |= !l.fixed;
       if (!any_active) continue;  // links before the first joint carry nothing that moves
       const Pose T = SerialChain(head, chain.base()).forward(x.data());
-      v -= chain.gravity().dot(in.mass[std::size_t(k)] * T.t * 1e-3 + T.R * in.moment[std::size_t(k)]);
+      v -= chain.gravity().dot(in.mass[std::size_t(k)] * T.t * 1e-3 +
+                               T.R * in.moment[std::size_t(k)]);
     }
     return v;
   };
@@ -140,8 +141,8 @@ TEST_CASE("the lumped model reproduces the simulator's compliance, written apart
   Inertials in;
   in.mass = truth.link_mass_kg;
   in.moment.assign(in.mass.size(), Eigen::Vector3d::Zero());
-  const DhChain model = chain.with_joint_errors(
-      lumped(chain, in, Eigen::VectorXd::Constant(chain.dof(), truth.compliance_deg_per_nm * kDeg)));
+  const DhChain model = chain.with_joint_errors(lumped(
+      chain, in, Eigen::VectorXd::Constant(chain.dof(), truth.compliance_deg_per_nm * kDeg)));
   Rng rng(2);
   const Eigen::MatrixXd Q = sample_configurations(chain, 50, rng);
   const ArmState state = robot.start_state();
@@ -194,7 +195,8 @@ TEST_CASE("an arm whose joints follow the model exactly is identified to the noi
   const auto errors = lumped(nominal, in, c, 2);
   Rng draw(10);
   for (Eigen::Index p = 0; p < errors->values.size(); ++p)
-    if (!errors->terms[std::size_t(p)].compliance()) errors->values[p] = 0.05 * kDeg * draw.normal();
+    if (!errors->terms[std::size_t(p)].compliance())
+      errors->values[p] = 0.05 * kDeg * draw.normal();
   const DhChain truth = nominal.with_joint_errors(errors);
   Rng rng(11);
   const Eigen::MatrixXd Q = sample_configurations(nominal, 300, rng);
