@@ -188,3 +188,41 @@ TEST_CASE(
   check_cli_fails("sample --n 5 --seed 1 --label --noise-free --out " + d.file("x.csv"),
                   "--noise-free needs --scenario", d.file("x.csv"));
 }
+
+TEST_CASE("alcal identify --compliance --harmonics explains a compliant arm and fk applies the file") {
+  TempDir d("cli-joint-errors");
+  const std::string scenario = alcal::test::data_path("scenarios/compliant.toml");
+  REQUIRE(run_cli("sample --n 150 --seed 4 --label --scenario " + scenario + " --out " +
+                  d.file("a.csv"))
+              .status == 0);
+  const auto r = run_cli("identify --labeled " + d.file("a.csv") +
+                         " --compliance lumped --harmonics 3 --out " + d.file("je.toml"));
+  REQUIRE(r.status == 0);
+  CHECK(r.output.find("DH and joint error parameters") != std::string::npos);
+  const auto after = r.output.find("after");
+  REQUIRE(after != std::string::npos);
+  // DH parameters alone leave more than 0.3 mm here (the case above); with the joint
+  // errors what is left is about the 0.1 mm-per-axis noise.
+  const double residual = std::stod(r.output.substr(r.output.rfind(", ", after) + 2));
+  CHECK(residual < 0.2);
+  CHECK(alcal::test::read_text(d.file("je.toml")).find("[joint_errors]") != std::string::npos);
+  // fk reads the joint errors back from the file: its poses are the identified model's.
+  const auto labeled = alcal::read_csv(d.file("a.csv"));
+  alcal::test::write_text(
+      d.file("q.csv"),
+      alcal::format_csv({"q0", "q1", "q2", "q3", "q4", "q5", "q6"}, labeled.values.topRows(7)));
+  REQUIRE(run_cli("fk --robot " + d.file("je.toml") + " --in " + d.file("q.csv") + " --out " +
+                  d.file("p.csv"))
+              .status == 0);
+  const auto p = alcal::read_csv(d.file("p.csv"));
+  const double mean =
+      (p.values.middleRows(7, 3) - labeled.values.middleRows(7, 3)).colwise().norm().mean();
+  CHECK(mean < 0.2);
+  CHECK(mean > 0.5 * residual);
+  check_cli_fails("identify --labeled " + d.file("a.csv") + " --compliance lumped --out " +
+                      d.file("x.urdf"),
+                  "a URDF cannot hold them", d.file("x.urdf"));
+  check_cli_fails("calibrate --scenario " + scenario + " --model-kind mlp --compliance lumped " +
+                      "--pose-counts 10 --out " + d.file("c.csv"),
+                  "--compliance", d.file("c.csv"));
+}
