@@ -189,7 +189,8 @@ TEST_CASE(
                   "--noise-free needs --scenario", d.file("x.csv"));
 }
 
-TEST_CASE("alcal identify --compliance --harmonics explains a compliant arm and fk applies the file") {
+TEST_CASE(
+    "alcal identify --compliance --harmonics explains a compliant arm and fk applies the file") {
   TempDir d("cli-joint-errors");
   const std::string scenario = alcal::test::data_path("scenarios/compliant.toml");
   REQUIRE(run_cli("sample --n 150 --seed 4 --label --scenario " + scenario + " --out " +
@@ -219,9 +220,9 @@ TEST_CASE("alcal identify --compliance --harmonics explains a compliant arm and 
       (p.values.middleRows(7, 3) - labeled.values.middleRows(7, 3)).colwise().norm().mean();
   CHECK(mean < 0.2);
   CHECK(mean > 0.5 * residual);
-  check_cli_fails("identify --labeled " + d.file("a.csv") + " --compliance lumped --out " +
-                      d.file("x.urdf"),
-                  "a URDF cannot hold them", d.file("x.urdf"));
+  check_cli_fails(
+      "identify --labeled " + d.file("a.csv") + " --compliance lumped --out " + d.file("x.urdf"),
+      "a URDF cannot hold them", d.file("x.urdf"));
   check_cli_fails("calibrate --scenario " + scenario + " --model-kind mlp --compliance lumped " +
                       "--pose-counts 10 --out " + d.file("c.csv"),
                   "--compliance", d.file("c.csv"));
