@@ -41,9 +41,13 @@ if(ALCAL_SANITIZE OR ALCAL_FUZZ)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
   add_compile_definitions(ALCAL_SANITIZED=1)
-endif()
-if(ALCAL_FUZZ)
-  add_compile_options(-fsanitize=fuzzer-no-link)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    # One ASan runtime for every program, the shared one (as GCC links it): the Python
+    # suite preloads it into the interpreter, and the CLI runs it starts inherit that.
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-runtime-dir OUTPUT_VARIABLE ALCAL_CLANG_RUNTIME_DIR
+                    OUTPUT_STRIP_TRAILING_WHITESPACE)
+    add_link_options(-shared-libasan -Wl,-rpath,${ALCAL_CLANG_RUNTIME_DIR})
+  endif()
 endif()
 if(ALCAL_NATIVE)
   add_compile_options(-march=native)
@@ -158,14 +162,20 @@ if(ALCAL_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
-# --- fuzz targets (clang): cmake -DCMAKE_CXX_COMPILER=clang++ -DALCAL_FUZZ=ON ... (tools/fuzz)
+# --- fuzz targets (clang): cmake --preset asan (tools/fuzz). The coverage that guides
+# libFuzzer is compiled into the areas that parse files (io, and model for .alm files)
+# only: everywhere it would slow the whole suite of that tree by half.
 if(ALCAL_FUZZ)
+  target_compile_options(alcal_io PRIVATE -fsanitize=fuzzer-no-link)
+  target_compile_options(alcal_model PRIVATE -fsanitize=fuzzer-no-link)
   foreach(target csv robot grid model scenario cell)
     add_executable(fuzz_${target} tests/fuzz/fuzz_${target}.cpp)
     target_link_libraries(fuzz_${target} PRIVATE alcal_io)
     target_include_directories(fuzz_${target} PRIVATE tests/fuzz)
     target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
-    target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+    # libFuzzer's static library puts libstdc++ first among the shared ones, where the
+    # shared ASan runtime must come first: the fuzzers (never run from Python) link it statically.
+    target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer -static-libsan)
   endforeach()
 endif()
 

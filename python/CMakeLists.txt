@@ -72,7 +72,12 @@ if(ALCAL_BUILD_TESTS)
     list(APPEND env ALCAL_CLI=$<TARGET_FILE:alcal>)
   endif()
   if(ALCAL_SANITIZE)
-    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE asan
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")  # clang's runtime, with UBSan's handlers in it
+      set(asan_runtime libclang_rt.asan-${CMAKE_SYSTEM_PROCESSOR}.so)
+    else()
+      set(asan_runtime libasan.so)
+    endif()
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=${asan_runtime} OUTPUT_VARIABLE asan
                     OUTPUT_STRIP_TRAILING_WHITESPACE)
     execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so OUTPUT_VARIABLE stdcxx
                     OUTPUT_STRIP_TRAILING_WHITESPACE)

@@ -129,10 +129,10 @@ endif()
 add_test(NAME "layering check rejects a wrong-way include"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers_test.sh ${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake)
 # The bytes users see, pinned across refactorings (tests/output_bytes.sh). Recorded with
-# the portable instruction set (no FMA), which every x86-64 machine with this compiler
-# reproduces: the case runs in such a build (tools/test's sanitizer stage).
-set(ALCAL_OUTPUT_RECORD
-    ${CMAKE_CURRENT_SOURCE_DIR}/output_bytes/${CMAKE_CXX_COMPILER_ID}-${CMAKE_CXX_COMPILER_VERSION}-${CMAKE_SYSTEM_PROCESSOR}.sha256)
+# the portable instruction set (no FMA), which every x86-64 machine reproduces, and the
+# same for GCC 12.2 and clang 14 (-ffp-contract=off, no fast math): the case runs in every
+# such build (tools/test's sanitizer stage is one).
+set(ALCAL_OUTPUT_RECORD ${CMAKE_CURRENT_SOURCE_DIR}/output_bytes/${CMAKE_SYSTEM_PROCESSOR}.sha256)
 if(TARGET alcal AND NOT ALCAL_NATIVE AND EXISTS ${ALCAL_OUTPUT_RECORD})
   add_test(NAME "output bytes: fixed runs of every command keep their recorded SHA-256"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/output_bytes.sh $<TARGET_FILE:alcal> ${ALCAL_OUTPUT_RECORD})

@@ -9,9 +9,9 @@
 #
 # Refactorings must leave every line unchanged; a change of bytes that is a fix is
 # recorded again with --record, and the commit says which outputs changed and why.
-# The record holds for one compiler and the portable instruction set (ALCAL_NATIVE=OFF:
-# no FMA, the same SSE2 kernels on every x86-64 machine); tests/CMakeLists.txt registers
-# the case only for the configuration it was recorded with.
+# The record holds for the portable instruction set (ALCAL_NATIVE=OFF: no FMA, the same
+# SSE2 kernels on every x86-64 machine), with GCC 12.2 or clang 14 (they give the same
+# bytes); tests/CMakeLists.txt registers the case only for such builds.
 set -euo pipefail
 alcal=$1 record=$(realpath -m "$2") mode=${3:-compare}
 data="$(cd "$(dirname "$0")/../data" && pwd)"

@@ -206,7 +206,11 @@ TEST_CASE(
 TEST_CASE(
     "two runners on one directory, the same shard or overlapping shards, compute each cell once") {
   const Reference& ref = reference();
-  for (const auto& [a, b] : {std::pair<std::string, std::string>{"1/1", "1/1"}, {"1/1", "2/3"}}) {
+  for (const auto& shards : {std::pair<std::string, std::string>{"1/1", "1/1"}, {"1/1", "2/3"}}) {
+    // Plain references: lambdas (CAPTURE's and the threads') cannot capture structured
+    // bindings under clang 14.
+    const std::string& a = shards.first;
+    const std::string& b = shards.second;
     CAPTURE(a);
     CAPTURE(b);
     TempDir d("faults-two");

@@ -17,7 +17,8 @@ BlockFeatures random_blocks(Eigen::Index n, Eigen::Index k, Eigen::Index p, Rng&
   f.Phi.resize(n * k, p);
   for (Eigen::Index i = 0; i < f.Phi.size(); ++i) f.Phi.data()[i] = rng.normal();
   // Unequal column scales and a few clumps, so clusters differ in size.
-  for (Eigen::Index j = 0; j < p; ++j) f.Phi.col(j) *= 1.0 + double(j % 3);
+  // (Not on an empty matrix: a column of it would offset a null pointer.)
+  for (Eigen::Index j = 0; j < p && n > 0; ++j) f.Phi.col(j) *= 1.0 + double(j % 3);
   for (Eigen::Index i = 0; i < n; i += 5) f.block(i).array() += 3.0;
   return f;
 }
