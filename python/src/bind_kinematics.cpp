@@ -291,6 +291,9 @@ Returns an Identification (the identified robot, rank, residuals).)")
                     "RMS position residual after identification [mm].")
       .def_readonly("rms_orientation_rad", &IdentificationResult::rms_orientation_rad,
                     "RMS orientation residual after identification [rad].")
+      .def_readonly("unidentifiable", &IdentificationResult::unidentifiable,
+                    "The combinations the poses cannot separate: per direction, its "
+                    "(parameter name, weight) pairs with |weight| >= 0.1, largest first.")
       .def("__repr__", [](const IdentificationResult& r) {
         return "<alcal.Identification: rank " + std::to_string(r.rank) + " of " +
                std::to_string(r.parameters) + ", rms " + std::to_string(r.rms_position_mm) + " mm>";

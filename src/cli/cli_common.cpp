@@ -86,6 +86,16 @@ void write_output(const std::string& path, const std::string& text) {
     write_file_atomically(path, text);
 }
 
+void print_unidentifiable(
+    const std::vector<std::vector<std::pair<std::string, double>>>& directions) {
+  for (std::size_t d = 0; d < directions.size(); ++d) {
+    std::string terms;
+    for (const auto& [name, w] : directions[d])
+      terms += fmt::format("{}{:+.2f} {}", terms.empty() ? "" : " ", w, name);
+    fmt::print("  unidentifiable direction {}: {}\n", d + 1, terms.empty() ? "(spread)" : terms);
+  }
+}
+
 Progress::Progress(std::string label)
     : label_(std::move(label)), tty_(::isatty(2) != 0), start_(now_seconds()) {}
 

@@ -4,6 +4,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "alcal/io/csv.hpp"
@@ -48,6 +49,11 @@ BoxMinimizer minimizer_by_name(const std::string& name, DirectMode& mode);
 
 // Writes text to `path` atomically, or to stdout when path is empty.
 void write_output(const std::string& path, const std::string& text);
+
+// Prints each unidentifiable direction of an identification as
+// "  unidentifiable direction k: +0.71 link1.theta -0.71 j1 sin q".
+void print_unidentifiable(
+    const std::vector<std::vector<std::pair<std::string, double>>>& directions);
 
 // A progress line: a bar on a terminal (stderr), plain lines otherwise.
 class Progress {

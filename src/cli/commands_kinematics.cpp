@@ -236,6 +236,7 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
            fmt::print("identified {} of {} {}{} parameters (rank) from {} poses in {} iterations\n",
                       r.rank, r.parameters, nominal.all_dh() ? "DH" : "joint origin and offset",
                       id.joint_errors.any() ? " and joint error" : "", d.size(), r.iterations);
+           print_unidentifiable(r.unidentifiable);
            fmt::print(
                "on the measured poses: {:.3f} mm / {:.3f} deg before, {:.3f} mm / {:.3f} deg "
                "after; wrote {}\n",

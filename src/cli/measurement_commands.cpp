@@ -63,12 +63,7 @@ void print_report(const CellIdentificationResult& r, const MeasurementSet& m,
       "observability: rank {} of {} estimated parameters, scaled condition number {:.4g}, "
       "O1 {:.4g}\n",
       ob.rank, ob.parameters, ob.condition, ob.o1);
-  for (std::size_t d = 0; d < ob.unidentifiable.size(); ++d) {
-    std::string terms;
-    for (const auto& [name, w] : ob.unidentifiable[d])
-      terms += fmt::format("{}{:+.2f} {}", terms.empty() ? "" : " ", w, name);
-    fmt::print("  unidentifiable direction {}: {}\n", d + 1, terms.empty() ? "(spread)" : terms);
-  }
+  print_unidentifiable(ob.unidentifiable);
   if (!r.rejected.empty()) {
     fmt::print("rejected {} rows beyond {} sigma:\n", r.rejected.size(), o.reject_sigma);
     for (const RejectedRow& row : r.rejected)

@@ -13,6 +13,7 @@
 
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
+#include "alcal/io/json_value.hpp"
 #include "alcal/io/measurement_csv.hpp"
 #include "alcal/io/sensor_cell_file.hpp"
 #include "alcal/io/svg_plot.hpp"
@@ -31,24 +32,6 @@ std::string fmt_num(double v, int digits = 4) {
   char b[40];
   std::snprintf(b, sizeof b, "%.*g", digits, v);
   return b;
-}
-std::string json_num(double v) {
-  if (!std::isfinite(v)) return "null";
-  char b[40];
-  std::snprintf(b, sizeof b, "%.17g", v);
-  return b;
-}
-std::string json_str(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    if (c == '\n') {
-      out += "\\n";
-      continue;
-    }
-    out += c;
-  }
-  return out + "\"";
 }
 
 // Parameter names whose values are angles (rad in the report file, degrees here).
@@ -140,17 +123,18 @@ std::string summary_json(const std::vector<TargetErrorSummary>& s) {
   for (std::size_t i = 0; i < s.size(); ++i) {
     const auto& r = s[i];
     out += (i ? "," : "") + std::string("{\"target\":") + std::to_string(r.target) +
-           ",\"n\":" + std::to_string(r.n) + ",\"mean_mm\":" + json_num(r.mean_mm) +
-           ",\"rms_mm\":" + json_num(r.rms_mm) + ",\"p95_mm\":" + json_num(r.p95_mm) +
-           ",\"max_mm\":" + json_num(r.max_mm) + ",\"mean_deg\":" + json_num(r.mean_deg) +
-           ",\"p95_deg\":" + json_num(r.p95_deg) + ",\"max_deg\":" + json_num(r.max_deg) + "}";
+           ",\"n\":" + std::to_string(r.n) + ",\"mean_mm\":" + json_number(r.mean_mm) +
+           ",\"rms_mm\":" + json_number(r.rms_mm) + ",\"p95_mm\":" + json_number(r.p95_mm) +
+           ",\"max_mm\":" + json_number(r.max_mm) + ",\"mean_deg\":" + json_number(r.mean_deg) +
+           ",\"p95_deg\":" + json_number(r.p95_deg) + ",\"max_deg\":" + json_number(r.max_deg) +
+           "}";
   }
   return out + "]";
 }
 
 std::string vector_json(const Eigen::VectorXd& v) {
   std::string out = "[";
-  for (Eigen::Index i = 0; i < v.size(); ++i) out += (i ? "," : "") + json_num(v[i]);
+  for (Eigen::Index i = 0; i < v.size(); ++i) out += (i ? "," : "") + json_number(v[i]);
   return out + "]";
 }
 
@@ -280,7 +264,7 @@ Report make_report(const ReportInputs& in) {
               fmt_num(params ? params->number : 0) + " estimated parameters.";
   }
   body += "<p class=\"summary\">" + xml_escape(summary) + "</p>";
-  json += "\"summary\": " + json_str(summary) + ",\n";
+  json += "\"summary\": " + json_quoted(summary) + ",\n";
 
   if (have_errors) {
     const MeasurementSet& m = *in.measurements;
@@ -373,12 +357,12 @@ Report make_report(const ReportInputs& in) {
       const double covered = double(std::count(bins.begin(), bins.end(), 1)) / 36;
       svg += "<text x=\"660\" y=\"" + fmt_num(y + 11) + "\">" + fmt_num(100 * covered, 3) +
              " % covered</text>";
-      json += (j ? "," : "") + std::string("{\"joint\":") + json_str(name) +
-              ",\"lower_deg\":" + json_num(lo * kDegPerRad) +
-              ",\"upper_deg\":" + json_num(hi * kDegPerRad) +
-              ",\"min_deg\":" + json_num(m.Q.row(j).minCoeff() * kDegPerRad) +
-              ",\"max_deg\":" + json_num(m.Q.row(j).maxCoeff() * kDegPerRad) +
-              ",\"covered_fraction\":" + json_num(covered) + "}";
+      json += (j ? "," : "") + std::string("{\"joint\":") + json_quoted(name) +
+              ",\"lower_deg\":" + json_number(lo * kDegPerRad) +
+              ",\"upper_deg\":" + json_number(hi * kDegPerRad) +
+              ",\"min_deg\":" + json_number(m.Q.row(j).minCoeff() * kDegPerRad) +
+              ",\"max_deg\":" + json_number(m.Q.row(j).maxCoeff() * kDegPerRad) +
+              ",\"covered_fraction\":" + json_number(covered) + "}";
     }
     svg += "</svg>";
     json += "],\n";
@@ -467,10 +451,10 @@ Report make_report(const ReportInputs& in) {
                 fmt_num(r.find("residual_mm") ? r.find("residual_mm")->number : 0) + " mm</li>";
       body += "</ul>";
     }
-    json += "\"identification\": {\"rank\": " + json_num(n("rank")) +
-            ", \"parameters\": " + json_num(n("parameters")) +
-            ", \"condition_number\": " + json_num(n("condition_number")) +
-            ", \"o1\": " + json_num(n("o1")) + "},\n";
+    json += "\"identification\": {\"rank\": " + json_number(n("rank")) +
+            ", \"parameters\": " + json_number(n("parameters")) +
+            ", \"condition_number\": " + json_number(n("condition_number")) +
+            ", \"o1\": " + json_number(n("o1")) + "},\n";
   }
 
   if (!curves.empty()) {
@@ -504,13 +488,14 @@ Report make_report(const ReportInputs& in) {
     bool first = true;
     for (const Curve& c : curves)
       for (std::size_t i = 0; i < c.n.size(); ++i) {
-        json += (first ? "" : ",") + std::string("{\"scenario\":") + json_str(c.scenario) +
-                ",\"model\":" + json_str(c.model) + ",\"method\":" + json_str(c.method) +
-                ",\"mode\":" + json_str(c.mode) + ",\"n_train\":" + json_num(c.n[i]) +
-                ",\"reps\":" + json_num(c.reps[i]) + ",\"position_mm\":" + json_num(c.pos[i]) +
-                ",\"position_sem\":" + json_num(c.pos_sem[i]) +
-                ",\"geodesic_deg\":" + json_num(c.geo[i]) +
-                ",\"geodesic_sem\":" + json_num(c.geo_sem[i]) + "}";
+        json += (first ? "" : ",") + std::string("{\"scenario\":") + json_quoted(c.scenario) +
+                ",\"model\":" + json_quoted(c.model) + ",\"method\":" + json_quoted(c.method) +
+                ",\"mode\":" + json_quoted(c.mode) + ",\"n_train\":" + json_number(c.n[i]) +
+                ",\"reps\":" + json_number(c.reps[i]) +
+                ",\"position_mm\":" + json_number(c.pos[i]) +
+                ",\"position_sem\":" + json_number(c.pos_sem[i]) +
+                ",\"geodesic_deg\":" + json_number(c.geo[i]) +
+                ",\"geodesic_sem\":" + json_number(c.geo_sem[i]) + "}";
         first = false;
       }
     json += "],\n\"winners\": [";
@@ -520,10 +505,10 @@ Report make_report(const ReportInputs& in) {
         body += "<tr><td class=\"l\">" + xml_escape(key.first) + "</td><td class=\"l\">" +
                 xml_escape(key.second) + "</td><td>" + fmt_num(n) + "</td><td class=\"l\">" +
                 xml_escape(best.first) + "</td><td>" + fmt_num(best.second) + "</td></tr>";
-        json += (first ? "" : ",") + std::string("{\"scenario\":") + json_str(key.first) +
-                ",\"model\":" + json_str(key.second) + ",\"n_train\":" + json_num(n) +
-                ",\"method\":" + json_str(best.first) +
-                ",\"position_mm\":" + json_num(best.second) + "}";
+        json += (first ? "" : ",") + std::string("{\"scenario\":") + json_quoted(key.first) +
+                ",\"model\":" + json_quoted(key.second) + ",\"n_train\":" + json_number(n) +
+                ",\"method\":" + json_quoted(best.first) +
+                ",\"position_mm\":" + json_number(best.second) + "}";
         first = false;
       }
     body += "</table>";
@@ -544,7 +529,7 @@ Report make_report(const ReportInputs& in) {
     if (v.empty()) continue;
     body += "<tr><th class=\"l\">" + std::string(k) + "</th><td class=\"l\">" + xml_escape(v) +
             "</td></tr>";
-    json += (first ? "" : ", ") + json_str(k) + ": " + json_str(v);
+    json += (first ? "" : ", ") + json_quoted(k) + ": " + json_quoted(v);
     first = false;
   }
   json += "}\n}\n";

@@ -4,28 +4,10 @@
 #include <cstdio>
 #include <sstream>
 
+#include "alcal/io/json_value.hpp"
 #include "alcal/version.hpp"
 
 namespace alcal {
-
-namespace {
-
-std::string number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char b[32];
-  std::snprintf(b, sizeof b, "%.17g", v);
-  return b;
-}
-std::string quoted(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
-}
-
-}  // namespace
 
 const char* parameter_role_name(ParameterRole role) {
   switch (role) {
@@ -47,16 +29,16 @@ std::string observability_json(const CellIdentificationResult& r, const Measurem
   std::ostringstream s;
   s << "{\n  \"rank\": " << o.rank << ",\n  \"parameters\": " << o.parameters
     << ",\n  \"measurements\": " << o.measurements << ",\n  \"residual_rows\": " << o.rows
-    << ",\n  \"condition_number\": " << number(o.condition) << ",\n  \"o1\": " << number(o.o1)
-    << ",\n  \"singular_values\": [";
+    << ",\n  \"condition_number\": " << json_number(o.condition)
+    << ",\n  \"o1\": " << json_number(o.o1) << ",\n  \"singular_values\": [";
   for (Eigen::Index k = 0; k < o.singular_values.size(); ++k)
-    s << (k ? ", " : "") << number(o.singular_values[k]);
+    s << (k ? ", " : "") << json_number(o.singular_values[k]);
   s << "],\n  \"unidentifiable_directions\": [";
   for (std::size_t d = 0; d < o.unidentifiable.size(); ++d) {
     s << (d ? "," : "") << "\n    {";
     for (std::size_t k = 0; k < o.unidentifiable[d].size(); ++k)
-      s << (k ? ", " : "") << quoted(o.unidentifiable[d][k].first) << ": "
-        << number(o.unidentifiable[d][k].second);
+      s << (k ? ", " : "") << json_quoted(o.unidentifiable[d][k].first) << ": "
+        << json_number(o.unidentifiable[d][k].second);
     s << "}";
   }
   s << (o.unidentifiable.empty() ? "" : "\n  ") << "],\n  \"still_joints\": [";
@@ -64,29 +46,30 @@ std::string observability_json(const CellIdentificationResult& r, const Measurem
   s << "],\n  \"parameters_detail\": [";
   for (std::size_t k = 0; k < r.parameters.size(); ++k) {
     const ParameterReport& p = r.parameters[k];
-    s << (k ? "," : "") << "\n    {\"name\": " << quoted(p.name)
-      << ", \"block\": " << quoted(p.block)
-      << ", \"role\": " << quoted(parameter_role_name(p.role));
+    s << (k ? "," : "") << "\n    {\"name\": " << json_quoted(p.name)
+      << ", \"block\": " << json_quoted(p.block)
+      << ", \"role\": " << json_quoted(parameter_role_name(p.role));
     if (p.role == ParameterRole::Estimated) {
       s << ", \"identifiable\": " << (p.identifiable ? "true" : "false");
-      if (p.block == "kinematic") s << ", \"change\": " << number(p.change);
-      if (p.identifiable) s << ", \"std\": " << number(p.std);
+      if (p.block == "kinematic") s << ", \"change\": " << json_number(p.change);
+      if (p.identifiable) s << ", \"std\": " << json_number(p.std);
     }
     s << "}";
   }
   s << "\n  ],\n  \"rejected_rows\": [";
   for (std::size_t k = 0; k < r.rejected.size(); ++k) {
     const RejectedRow& row = r.rejected[k];
-    s << (k ? "," : "") << "\n    {\"where\": " << quoted(m.where(row.row))
-      << ", \"residual_mm\": " << number(row.residual_mm)
-      << ", \"residual_deg\": " << number(row.residual_deg)
-      << ", \"sigmas\": " << number(row.sigmas) << "}";
+    s << (k ? "," : "") << "\n    {\"where\": " << json_quoted(m.where(row.row))
+      << ", \"residual_mm\": " << json_number(row.residual_mm)
+      << ", \"residual_deg\": " << json_number(row.residual_deg)
+      << ", \"sigmas\": " << json_number(row.sigmas) << "}";
   }
   s << (r.rejected.empty() ? "" : "\n  ")
-    << "],\n  \"residual_scale_mm\": " << number(r.residual_scale_mm)
-    << ",\n  \"rms_mm\": " << number(r.rms_mm) << ",\n  \"rms_deg\": " << number(r.rms_deg)
-    << ",\n  \"registration_median_mm\": " << number(r.registration.median_mm)
-    << ",\n  \"predicted_rms_mm\": " << number(r.predicted_rms_mm) << "\n}\n";
+    << "],\n  \"residual_scale_mm\": " << json_number(r.residual_scale_mm)
+    << ",\n  \"rms_mm\": " << json_number(r.rms_mm)
+    << ",\n  \"rms_deg\": " << json_number(r.rms_deg)
+    << ",\n  \"registration_median_mm\": " << json_number(r.registration.median_mm)
+    << ",\n  \"predicted_rms_mm\": " << json_number(r.predicted_rms_mm) << "\n}\n";
   return s.str();
 }
 

@@ -1,6 +1,8 @@
 #include "alcal/io/json_value.hpp"
 
 #include <cctype>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
 #include "alcal/core/error.hpp"
@@ -32,6 +34,31 @@ struct Parser {
     i += w.size();
     return true;
   }
+  // \uXXXX after the 'u' at i: the code unit, as UTF-8 (a surrogate half as it is);
+  // leaves i on the last hex digit.
+  std::string code_unit() {
+    if (i + 4 >= s.size()) fail("unterminated \\u escape");
+    unsigned v = 0;
+    for (int k = 1; k <= 4; ++k) {
+      const char h = s[i + std::size_t(k)];
+      if (!std::isxdigit(static_cast<unsigned char>(h))) fail("bad \\u escape");
+      v = v * 16 +
+          unsigned(std::isdigit(static_cast<unsigned char>(h)) ? h - '0' : (h | 0x20) - 'a' + 10);
+    }
+    i += 4;
+    std::string out;
+    if (v < 0x80) {
+      out += char(v);
+    } else if (v < 0x800) {
+      out += char(0xC0 | (v >> 6));
+      out += char(0x80 | (v & 0x3F));
+    } else {
+      out += char(0xE0 | (v >> 12));
+      out += char(0x80 | ((v >> 6) & 0x3F));
+      out += char(0x80 | (v & 0x3F));
+    }
+    return out;
+  }
   std::string string() {
     if (s[i] != '"') fail("expected a string");
     ++i;
@@ -39,7 +66,15 @@ struct Parser {
     while (i < s.size() && s[i] != '"') {
       if (s[i] == '\\' && i + 1 < s.size()) {
         const char e = s[++i];
-        out += e == 'n' ? '\n' : e == 't' ? '\t' : e;
+        if (e == 'u')
+          out += code_unit();
+        else
+          out += e == 'n'   ? '\n'
+                 : e == 't' ? '\t'
+                 : e == 'r' ? '\r'
+                 : e == 'b' ? '\b'
+                 : e == 'f' ? '\f'
+                            : e;
       } else {
         out += s[i];
       }
@@ -126,6 +161,38 @@ struct Parser {
 };
 
 }  // namespace
+
+std::string json_quoted(const std::string& s) {
+  static const char* const hex = "0123456789abcdef";
+  std::string out = "\"";
+  for (const char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (u < 0x20) {
+      out += "\\u00";
+      out += hex[u >> 4];
+      out += hex[u & 15];
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
 
 JsonValue parse_json(const std::string& text, const std::string& source) {
   Parser p{text, source};

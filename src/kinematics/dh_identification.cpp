@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 
 #include "alcal/core/error.hpp"
@@ -211,6 +212,27 @@ Eigen::VectorXd residuals(const DhChain& chain, const Eigen::MatrixXd& Q, const 
 
 }  // namespace
 
+std::string parameter_name(const DhChain& chain, const DhParameter& p,
+                           const std::vector<std::string>& link_names) {
+  if (p.kind == kJointError) {
+    if (!chain.joint_errors() || p.term < 0 ||
+        std::size_t(p.term) >= chain.joint_errors()->terms.size())
+      throw ConfigError("parameter_name: the chain has no joint error term " +
+                        std::to_string(p.term));
+    return term_name(chain.joint_errors()->terms[std::size_t(p.term)]);
+  }
+  static const char* const dh_kind[] = {"a", "d", "alpha", "theta"};
+  static const char* const origin_kind[] = {"origin.tx", "origin.ty", "origin.tz",
+                                            "origin.rx", "origin.ry", "origin.rz"};
+  if (p.kind < 0 || p.kind >= kJointError)
+    throw ConfigError("parameter_name: unknown parameter kind " + std::to_string(p.kind));
+  const std::string link =
+      std::size_t(p.link) < link_names.size() && !link_names[std::size_t(p.link)].empty()
+          ? link_names[std::size_t(p.link)]
+          : "link" + std::to_string(p.link);
+  return link + "." + (p.kind < 4 ? dh_kind[p.kind] : origin_kind[p.kind - kOriginTranslationX]);
+}
+
 IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& Q,
                                  const Eigen::MatrixXd& Y, const IdentificationOptions& o) {
   if (Q.rows() != nominal.dof() || Y.rows() != 7 || Y.cols() != Q.cols() || Q.cols() == 0)
@@ -229,13 +251,17 @@ IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& 
   double lambda = 1e-6;
   IdentificationResult out{current};
   out.parameters = int(P);
-  for (int it = 0; it < o.max_iterations; ++it) {
+  const auto weighted_jacobian = [&](const DhChain& chain) {
     Eigen::MatrixXd J(6 * Q.cols(), P);
     for (Eigen::Index n = 0; n < Q.cols(); ++n) {
-      const Eigen::MatrixXd Jn = pose_jacobian(current, Q.col(n).data(), params);
+      const Eigen::MatrixXd Jn = pose_jacobian(chain, Q.col(n).data(), params);
       J.middleRows(6 * n, 3) = o.position_weight * Jn.topRows(3);
       J.middleRows(6 * n + 3, 3) = o.orientation_weight * Jn.bottomRows(3);
     }
+    return J;
+  };
+  for (int it = 0; it < o.max_iterations; ++it) {
+    const Eigen::MatrixXd J = weighted_jacobian(current);
     // Truncated-SVD Levenberg–Marquardt step: damp the kept directions, drop the
     // unidentifiable ones (their corrections stay at zero).
     const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeThinU | Eigen::ComputeThinV);
@@ -266,6 +292,60 @@ IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& 
     }
   }
   out.chain = current;
+  if (P > 0) {
+    // At the solution, in the column-scaled Jacobian (units out of the way: what is left
+    // is collinearity, as in the sensor-cell report). A column that vanishes next to the
+    // largest (a joint parallel to gravity carries no torque) is a direction by itself:
+    // scaled, its rounding noise would look like information.
+    Eigen::MatrixXd J = weighted_jacobian(current);
+    const Eigen::VectorXd norm = J.colwise().norm().transpose();
+    const double floor = o.singular_cutoff * norm.maxCoeff();
+    std::vector<Eigen::Index> kept;
+    for (Eigen::Index c = 0; c < P; ++c) {
+      if (norm[c] > floor)
+        kept.push_back(c);
+      else
+        out.unidentifiable.push_back({{parameter_name(current, params[std::size_t(c)]), 1.0}});
+    }
+    const auto K = Eigen::Index(kept.size());
+    Eigen::MatrixXd Js = Eigen::MatrixXd::Zero(std::max(J.rows(), K), K);
+    for (Eigen::Index k = 0; k < K; ++k)
+      Js.col(k).head(J.rows()) = J.col(kept[std::size_t(k)]) / norm[kept[std::size_t(k)]];
+    out.rank = 0;
+    if (K > 0) {
+      const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Js, Eigen::ComputeFullV);
+      const Eigen::VectorXd& s = svd.singularValues();
+      while (out.rank < K && s[out.rank] > o.singular_cutoff * s[0]) ++out.rank;
+      // The null space's basis from the SVD is arbitrary where it has several dimensions
+      // (rounding of the inputs turns it); its reduced row echelon form is not: one
+      // direction per parameter that the ones before it (in parameter order) do not fix.
+      Eigen::MatrixXd N = svd.matrixV().rightCols(K - out.rank).transpose();
+      Eigen::Index row = 0;
+      for (Eigen::Index c = 0; c < K && row < N.rows(); ++c) {
+        Eigen::Index best = row;
+        N.col(c).segment(row, N.rows() - row).cwiseAbs().maxCoeff(&best);
+        best += row;
+        if (std::abs(N(best, c)) < 1e-8) continue;
+        N.row(row).swap(N.row(best));
+        N.row(row) /= N(row, c);
+        for (Eigen::Index r2 = 0; r2 < N.rows(); ++r2)
+          if (r2 != row) N.row(r2) -= N(r2, c) * N.row(row);
+        ++row;
+      }
+      for (Eigen::Index k = 0; k < N.rows(); ++k) {
+        const Eigen::VectorXd v = N.row(k).transpose().normalized();
+        std::vector<std::pair<std::string, double>> direction;
+        for (Eigen::Index c = 0; c < K; ++c)
+          if (std::abs(v[c]) >= 0.1)
+            direction.push_back(
+                {parameter_name(current, params[std::size_t(kept[std::size_t(c)])]), v[c]});
+        std::stable_sort(direction.begin(), direction.end(), [](const auto& a, const auto& b) {
+          return std::abs(a.second) > std::abs(b.second);
+        });
+        out.unidentifiable.push_back(std::move(direction));
+      }
+    }
+  }
   double sp = 0, so = 0;
   for (Eigen::Index n = 0; n < Q.cols(); ++n) {
     sp += r.segment<3>(6 * n).squaredNorm();

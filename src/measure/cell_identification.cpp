@@ -412,11 +412,6 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
 
   CellIdentificationResult out(nominal);
   out.warnings = std::move(out_warnings_early);
-  const auto link_name = [&](int i) {
-    return std::size_t(i) < o.link_names.size() && !o.link_names[std::size_t(i)].empty()
-               ? o.link_names[std::size_t(i)]
-               : "link" + std::to_string(i);
-  };
 
   // Joints that never move, and the first and last that do.
   int first_moving = -1, last_moving = -1;
@@ -519,13 +514,8 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
         if (nominal.active_link(j) == q.link) return ParameterRole::HeldStillJoint;
     return ParameterRole::Estimated;
   };
-  static const char* dh_kind[] = {"a", "d", "alpha", "theta"};
-  static const char* origin_kind[] = {"origin.tx", "origin.ty", "origin.tz",
-                                      "origin.rx", "origin.ry", "origin.rz"};
   const auto kinematic_name = [&](const DhParameter& q) {
-    const std::string kind =
-        q.kind < 4 ? dh_kind[q.kind] : origin_kind[q.kind - kOriginTranslationX];
-    return link_name(q.link) + "." + kind;
+    return parameter_name(nominal, q, o.link_names);
   };
 
   Problem p(nominal, m, start);

@@ -1,6 +1,8 @@
 #include <doctest/doctest.h>
 
 #include <filesystem>
+#include <sstream>
+#include <string>
 
 #include "alcal/calib/metrics.hpp"
 #include "alcal/io/csv.hpp"
@@ -200,6 +202,18 @@ TEST_CASE(
                          " --compliance lumped --harmonics 3 --out " + d.file("je.toml"));
   REQUIRE(r.status == 0);
   CHECK(r.output.find("DH and joint error parameters") != std::string::npos);
+  // The first joint of the iCub is horizontal: its first link's torque is a first harmonic
+  // of its angle, which the transmission terms also hold (kinematics/joint_errors_test.cpp).
+  REQUIRE(r.output.find("unidentifiable direction 1: ") != std::string::npos);
+  bool mixed = false;
+  std::istringstream lines(r.output);
+  for (std::string line; std::getline(lines, line);)
+    mixed =
+        mixed ||
+        (line.find("unidentifiable direction") != std::string::npos &&
+         line.find("j0 link") != std::string::npos &&
+         (line.find("j0 sin") != std::string::npos || line.find("j0 cos") != std::string::npos));
+  CHECK(mixed);
   const auto after = r.output.find("after");
   REQUIRE(after != std::string::npos);
   // DH parameters alone leave more than 0.3 mm here (the case above); with the joint

@@ -4,6 +4,8 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <set>
+#include <string>
 
 #include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
@@ -254,4 +256,63 @@ TEST_CASE("a chain with joint errors is refused where it cannot be held") {
   JointErrors wrong = zero_joint_errors(nominal, {.harmonics = 1});
   wrong.values.conservativeResize(wrong.values.size() - 1);
   CHECK_THROWS_AS(nominal.with_joint_errors(std::make_shared<JointErrors>(wrong)), ConfigError);
+}
+
+TEST_CASE("identification names the joint error combinations the poses cannot separate") {
+  const DhChain icub_arm = icub();  // gravity along the base x axis: joint 1 is horizontal
+  Rng rng(12);
+  const Eigen::MatrixXd Q = sample_configurations(icub_arm, 200, rng);
+  const JointErrorShape shape{.compliance = ComplianceForm::Lumped, .harmonics = 1};
+  IdentificationOptions o;
+  o.joint_errors = shape;
+  const auto names_in = [](const IdentificationResult& r) {
+    std::set<std::string> names;
+    for (const auto& direction : r.unidentifiable)
+      for (const auto& [name, weight] : direction) names.insert(name);
+    return names;
+  };
+  const auto first_joint_terms = [&](const DhChain& chain, bool compliance) {
+    std::set<std::string> names;
+    for (const JointErrorTerm& t : joint_error_terms(chain, shape))
+      if (t.joint == 0 && t.compliance() == compliance) names.insert(term_name(t));
+    return names;
+  };
+  const std::set<std::string> compliance_1 = first_joint_terms(icub_arm, true);
+  const std::set<std::string> harmonics_1 = first_joint_terms(icub_arm, false);
+  REQUIRE(!compliance_1.empty());
+  REQUIRE(harmonics_1.size() == 2);
+
+  SUBCASE("a horizontal first joint: its first link's torque is a first harmonic of its angle") {
+    const IdentificationResult r = identify_dh(icub_arm, Q, icub_arm.forward_batch(Q), o);
+    // Some direction mixes a compliance term of joint 1 with its sin q or cos q.
+    bool mixed = false;
+    for (const auto& direction : r.unidentifiable) {
+      bool c = false, h = false;
+      for (const auto& [name, weight] : direction) {
+        c = c || compliance_1.count(name) > 0;
+        h = h || harmonics_1.count(name) > 0;
+      }
+      mixed = mixed || (c && h);
+    }
+    CHECK(mixed);
+    CHECK(r.rank < r.parameters);
+  }
+  SUBCASE("a vertical first joint carries no gravity torque: none of its compliance terms") {
+    // Gravity along joint 1's axis in the frame of the poses (behind the torso links, which
+    // are held: the rotation rows of the pose Jacobian's column of its offset).
+    const Eigen::VectorXd q0 = Q.col(0);
+    const Eigen::Vector3d axis =
+        pose_jacobian(icub_arm, q0.data(), {{icub_arm.active_link(0), 3}}).col(0).tail<3>();
+    REQUIRE(axis.norm() == doctest::Approx(1.0));
+    const DhChain vertical = icub_arm.with_gravity(-9.81 * axis);
+    const IdentificationResult r = identify_dh(vertical, Q, vertical.forward_batch(Q), o);
+    const std::set<std::string> named = names_in(r);
+    for (const std::string& name : compliance_1) CHECK(named.count(name) == 1);
+    CHECK(int(r.unidentifiable.size()) == r.parameters - r.rank);
+  }
+  SUBCASE("the DH table alone: no joint error term is named") {
+    const IdentificationResult r = identify_dh(icub_arm, Q, icub_arm.forward_batch(Q), {});
+    for (const std::string& name : names_in(r)) CHECK(name.rfind("link", 0) == 0);
+    CHECK(int(r.unidentifiable.size()) == r.parameters - r.rank);
+  }
 }

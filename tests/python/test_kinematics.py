@@ -158,11 +158,16 @@ def test_identify_with_joint_errors_writes_the_cli_robot(cli, data_dir, tmp_path
     scenario = alcal.Scenario.from_file(str(data_dir / "scenarios" / "compliant.toml"))
     q, poses = scenario.sample(120, seed=3)
     write_labeled(tmp_path / "l.csv", q, poses)
-    cli("identify", "--labeled", tmp_path / "l.csv", "--compliance", "lumped", "--harmonics", "1",
-        "--out", tmp_path / "id.toml")
+    r = cli("identify", "--labeled", tmp_path / "l.csv", "--compliance", "lumped", "--harmonics", "1",
+            "--out", tmp_path / "id.toml")
     nominal = alcal.Robot.from_file(str(data_dir / "icub_right_arm.toml"))
     result = nominal.identify(q, poses, compliance="lumped", harmonics=1)
     assert result.robot.to_toml() == (tmp_path / "id.toml").read_text()
+    # The combinations it cannot separate, as the CLI prints them.
+    printed = [line.split(": ", 1)[1] for line in r.stdout.splitlines()
+               if line.startswith("  unidentifiable direction ")]
+    assert printed
+    assert printed == [" ".join(f"{w:+.2f} {name}" for name, w in d) for d in result.unidentifiable]
     assert "[joint_errors]" in result.robot.to_toml()
     plain = nominal.identify(q, poses)
     assert result.rms_position_mm < plain.rms_position_mm

@@ -1,6 +1,7 @@
 #pragma once
-// A small JSON reader for the files alcal writes itself (the observability report): values
-// are null, booleans, numbers, strings, arrays and objects (keys in file order).
+// JSON for the files alcal writes itself (the observability report, the HTML report's
+// data): a small reader — values are null, booleans, numbers, strings, arrays and objects
+// (keys in file order) — and the quoting of strings that the writers share.
 #include <string>
 #include <vector>
 
@@ -22,5 +23,11 @@ struct JsonValue {
 
 // Throws FileError naming `source` and the byte offset for malformed text.
 JsonValue parse_json(const std::string& text, const std::string& source);
+
+// `s` as a JSON string literal: quotes, backslashes and control characters escaped
+// (RFC 8259), other bytes (UTF-8) as they are.
+std::string json_quoted(const std::string& s);
+// `v` as a JSON number that reads back to the same double (%.17g); null if not finite.
+std::string json_number(double v);
 
 }  // namespace alcal

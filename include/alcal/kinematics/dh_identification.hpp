@@ -5,6 +5,8 @@
 // analytic pose Jacobian. Unidentifiable parameter combinations (e.g. a link offset that
 // the next joint's offset can absorb) are handled by a truncated SVD; the rank is reported.
 #include <Eigen/Core>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "alcal/kinematics/dh_chain.hpp"
@@ -27,11 +29,20 @@ struct IdentificationOptions {
 
 struct IdentificationResult {
   DhChain chain;  // the identified robot
-  int rank = 0;   // identifiable combinations among the parameters
+  int rank = 0;   // identifiable combinations among the parameters, at the solution (below)
   int parameters = 0;
   int iterations = 0;
   double rms_position_mm = 0;  // residuals after identification
   double rms_orientation_rad = 0;
+  // The combinations the poses cannot separate (parameters − rank of them), at the
+  // solution: a parameter whose Jacobian column vanishes (below singular_cutoff times the
+  // largest column), and the null space of the column-scaled Jacobian of the others (the
+  // directions whose singular value is below singular_cutoff·σ_max) in reduced row echelon
+  // form, so that rounding does not turn it: each direction as its parameters
+  // (parameter_name) with |weight| ≥ 0.1 of a unit vector, largest first. E.g. the compliance of a
+  // joint whose axis is parallel to gravity (it carries no torque), or a link's own torque about
+  // the first joint beside that joint's first harmonic (both are sin q, cos q).
+  std::vector<std::vector<std::pair<std::string, double>>> unidentifiable{};
 };
 
 // Indices (link, kind) of the identified parameters. DH links: kind 0..3 = a, d, alpha,
@@ -48,6 +59,11 @@ struct DhParameter {
 constexpr int kOriginTranslationX = 4, kOriginRotationX = 7, kJointError = 10;
 std::vector<DhParameter> identified_parameters(const DhChain& chain,
                                                const IdentificationOptions& o);
+
+// A parameter's name in reports: "link3.a", "link3.origin.tx", or its joint error term's
+// (term_name, e.g. "j1 sin q"); links are link<i> unless `link_names[i]` names them.
+std::string parameter_name(const DhChain& chain, const DhParameter& p,
+                           const std::vector<std::string>& link_names = {});
 
 // The 6 × P Jacobian of the end-effector pose at q (position [mm] rows 0–2, rotation
 // [rad] rows 3–5, world frame) with respect to `params` (a, d [mm]; alpha, offset [rad]).
