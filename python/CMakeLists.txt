@@ -79,6 +79,10 @@ if(ALCAL_BUILD_TESTS)
     endif()
     execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=${asan_runtime} OUTPUT_VARIABLE asan
                     OUTPUT_STRIP_TRAILING_WHITESPACE)
+    if(NOT IS_ABSOLUTE "${asan}" OR NOT EXISTS "${asan}")
+      message(FATAL_ERROR "the Python suite under the sanitizers preloads ${asan_runtime}, which "
+                          "${CMAKE_CXX_COMPILER} does not find (-print-file-name)")
+    endif()
     execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so OUTPUT_VARIABLE stdcxx
                     OUTPUT_STRIP_TRAILING_WHITESPACE)
     list(APPEND env LD_PRELOAD=${asan}:${stdcxx} ASAN_OPTIONS=detect_leaks=0 ALCAL_SANITIZED=1)

@@ -129,11 +129,15 @@ endif()
 add_test(NAME "layering check rejects a wrong-way include"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers_test.sh ${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake)
 # The bytes users see, pinned across refactorings (tests/output_bytes.sh). Recorded with
-# the portable instruction set (no FMA), which every x86-64 machine reproduces, and the
-# same for GCC 12.2 and clang 14 (-ffp-contract=off, no fast math): the case runs in every
-# such build (tools/test's sanitizer stage is one).
+# the portable instruction set (no FMA), which every x86-64 machine reproduces, and found
+# the same for GCC 12.2 and clang 14 (-ffp-contract=off, no fast math): the case runs in
+# such builds (tools/test's sanitizer stage is one); another compiler's rounding is unknown.
 set(ALCAL_OUTPUT_RECORD ${CMAKE_CURRENT_SOURCE_DIR}/output_bytes/${CMAKE_SYSTEM_PROCESSOR}.sha256)
-if(TARGET alcal AND NOT ALCAL_NATIVE AND EXISTS ${ALCAL_OUTPUT_RECORD})
+if((CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION MATCHES "^12\\.2\\.")
+   OR (CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND CMAKE_CXX_COMPILER_VERSION MATCHES "^14\\."))
+  set(ALCAL_OUTPUT_RECORDED_COMPILER ON)
+endif()
+if(TARGET alcal AND NOT ALCAL_NATIVE AND ALCAL_OUTPUT_RECORDED_COMPILER AND EXISTS ${ALCAL_OUTPUT_RECORD})
   add_test(NAME "output bytes: fixed runs of every command keep their recorded SHA-256"
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/output_bytes.sh $<TARGET_FILE:alcal> ${ALCAL_OUTPUT_RECORD})
   set_tests_properties("output bytes: fixed runs of every command keep their recorded SHA-256"

@@ -34,9 +34,8 @@ struct Parser {
     i += w.size();
     return true;
   }
-  // \uXXXX after the 'u' at i: the code unit, as UTF-8 (a surrogate half as it is);
-  // leaves i on the last hex digit.
-  std::string code_unit() {
+  // The 4 hex digits after the 'u' at i, leaving i on the last of them.
+  unsigned hex4() {
     if (i + 4 >= s.size()) fail("unterminated \\u escape");
     unsigned v = 0;
     for (int k = 1; k <= 4; ++k) {
@@ -46,14 +45,33 @@ struct Parser {
           unsigned(std::isdigit(static_cast<unsigned char>(h)) ? h - '0' : (h | 0x20) - 'a' + 10);
     }
     i += 4;
+    return v;
+  }
+  // \uXXXX (i on the 'u') as UTF-8: a surrogate pair as its one code point, a lone half
+  // is an error. Leaves i on the last hex digit.
+  std::string code_point() {
+    unsigned v = hex4();
+    if (v >= 0xDC00 && v <= 0xDFFF) fail("\\u escape: a low surrogate without a high one");
+    if (v >= 0xD800 && v <= 0xDBFF) {
+      if (s.compare(i + 1, 2, "\\u") != 0) fail("\\u escape: a high surrogate without a low one");
+      i += 2;
+      const unsigned low = hex4();
+      if (low < 0xDC00 || low > 0xDFFF) fail("\\u escape: a high surrogate without a low one");
+      v = 0x10000 + ((v - 0xD800) << 10) + (low - 0xDC00);
+    }
     std::string out;
     if (v < 0x80) {
       out += char(v);
     } else if (v < 0x800) {
       out += char(0xC0 | (v >> 6));
       out += char(0x80 | (v & 0x3F));
-    } else {
+    } else if (v < 0x10000) {
       out += char(0xE0 | (v >> 12));
+      out += char(0x80 | ((v >> 6) & 0x3F));
+      out += char(0x80 | (v & 0x3F));
+    } else {
+      out += char(0xF0 | (v >> 18));
+      out += char(0x80 | ((v >> 12) & 0x3F));
       out += char(0x80 | ((v >> 6) & 0x3F));
       out += char(0x80 | (v & 0x3F));
     }
@@ -67,7 +85,7 @@ struct Parser {
       if (s[i] == '\\' && i + 1 < s.size()) {
         const char e = s[++i];
         if (e == 'u')
-          out += code_unit();
+          out += code_point();
         else
           out += e == 'n'   ? '\n'
                  : e == 't' ? '\t'

@@ -325,7 +325,9 @@ IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& 
         Eigen::Index best = row;
         N.col(c).segment(row, N.rows() - row).cwiseAbs().maxCoeff(&best);
         best += row;
-        if (std::abs(N(best, c)) < 1e-8) continue;
+        // Relative to what is left: a pivot from rounding noise would blow the row up.
+        const double left = N.bottomRows(N.rows() - row).cwiseAbs().maxCoeff();
+        if (std::abs(N(best, c)) <= 1e-8 * left) continue;
         N.row(row).swap(N.row(best));
         N.row(row) /= N(row, c);
         for (Eigen::Index r2 = 0; r2 < N.rows(); ++r2)

@@ -34,6 +34,12 @@ TEST_CASE("\\u escapes read as UTF-8, and a broken one is an error at its byte")
   CHECK(parse_json(R"("\u00b0\u20ac\u0041")", "t.json").text ==
         "\xc2\xb0\xe2\x82\xac"
         "A");
+  // A surrogate pair is one code point (U+1F600, 4 bytes); a lone half is an error.
+  CHECK(parse_json(R"("\ud83d\ude00")", "t.json").text == "\xf0\x9f\x98\x80");
+  CHECK_THROWS_WITH_AS(parse_json(R"("\ud83d x")", "t.json"), doctest::Contains("surrogate"),
+                       FileError);
+  CHECK_THROWS_WITH_AS(parse_json(R"("\ude00")", "t.json"), doctest::Contains("surrogate"),
+                       FileError);
   CHECK_THROWS_WITH_AS(parse_json(R"("\u00g0")", "t.json"), doctest::Contains("t.json: byte"),
                        FileError);
   CHECK_THROWS_WITH_AS(parse_json(R"("\u00)", "t.json"), doctest::Contains("t.json: byte"),

@@ -261,7 +261,8 @@ TEST_CASE("a chain with joint errors is refused where it cannot be held") {
 TEST_CASE("identification names the joint error combinations the poses cannot separate") {
   const DhChain icub_arm = icub();  // gravity along the base x axis: joint 1 is horizontal
   Rng rng(12);
-  const Eigen::MatrixXd Q = sample_configurations(icub_arm, 200, rng);
+  // 60 poses give 360 rows for the 166 parameters: enough, and cheap under emulation.
+  const Eigen::MatrixXd Q = sample_configurations(icub_arm, 60, rng);
   const JointErrorShape shape{.compliance = ComplianceForm::Lumped, .harmonics = 1};
   IdentificationOptions o;
   o.joint_errors = shape;
@@ -306,8 +307,19 @@ TEST_CASE("identification names the joint error combinations the poses cannot se
     REQUIRE(axis.norm() == doctest::Approx(1.0));
     const DhChain vertical = icub_arm.with_gravity(-9.81 * axis);
     const IdentificationResult r = identify_dh(vertical, Q, vertical.forward_batch(Q), o);
-    const std::set<std::string> named = names_in(r);
-    for (const std::string& name : compliance_1) CHECK(named.count(name) == 1);
+    // Each is a direction by itself, of weight 1: its Jacobian column vanishes.
+    std::set<std::string> alone;
+    for (const auto& direction : r.unidentifiable)
+      if (direction.size() == 1 && direction[0].second == 1.0) alone.insert(direction[0].first);
+    for (const std::string& name : compliance_1) CHECK(alone.count(name) == 1);
+    // Joint 2 is horizontal then: the hand's weight, far from its axis, loads it.
+    int checked = 0;
+    for (const JointErrorTerm& t : joint_error_terms(icub_arm, shape))
+      if (t.joint == 1 && t.compliance() && t.moment < 0 && t.link == icub_arm.num_links() - 1) {
+        CHECK(alone.count(term_name(t)) == 0);
+        ++checked;
+      }
+    CHECK(checked == 1);
     CHECK(int(r.unidentifiable.size()) == r.parameters - r.rank);
   }
   SUBCASE("the DH table alone: no joint error term is named") {
