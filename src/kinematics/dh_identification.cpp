@@ -233,6 +233,69 @@ std::string parameter_name(const DhChain& chain, const DhParameter& p,
   return link + "." + (p.kind < 4 ? dh_kind[p.kind] : origin_kind[p.kind - kOriginTranslationX]);
 }
 
+namespace {
+
+// The rank and the unidentifiable directions of `J` (weighted, unscaled) at the solution,
+// into `out`; `name(c)` names column c.
+template <class Name>
+void report_observability(const Eigen::MatrixXd& J, double cutoff, const Name& name,
+                          IdentificationResult& out) {
+  const Eigen::Index P = J.cols();
+  // At the solution, in the column-scaled Jacobian (units out of the way: what is left
+  // is collinearity, as in the sensor-cell report). A column that vanishes next to the
+  // largest (a joint parallel to gravity carries no torque) is a direction by itself:
+  // scaled, its rounding noise would look like information.
+  const Eigen::VectorXd norm = J.colwise().norm().transpose();
+  const double floor = cutoff * norm.maxCoeff();
+  std::vector<Eigen::Index> kept;
+  for (Eigen::Index c = 0; c < P; ++c) {
+    if (norm[c] > floor)
+      kept.push_back(c);
+    else
+      out.unidentifiable.push_back({{name(c), 1.0}});
+  }
+  const auto K = Eigen::Index(kept.size());
+  Eigen::MatrixXd Js = Eigen::MatrixXd::Zero(std::max(J.rows(), K), K);
+  for (Eigen::Index k = 0; k < K; ++k)
+    Js.col(k).head(J.rows()) = J.col(kept[std::size_t(k)]) / norm[kept[std::size_t(k)]];
+  out.rank = 0;
+  if (K > 0) {
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Js, Eigen::ComputeFullV);
+    const Eigen::VectorXd& s = svd.singularValues();
+    while (out.rank < K && s[out.rank] > cutoff * s[0]) ++out.rank;
+    // The null space's basis from the SVD is arbitrary where it has several dimensions
+    // (rounding of the inputs turns it); its reduced row echelon form is not: one
+    // direction per parameter that the ones before it (in parameter order) do not fix.
+    Eigen::MatrixXd N = svd.matrixV().rightCols(K - out.rank).transpose();
+    Eigen::Index row = 0;
+    for (Eigen::Index c = 0; c < K && row < N.rows(); ++c) {
+      Eigen::Index best = row;
+      N.col(c).segment(row, N.rows() - row).cwiseAbs().maxCoeff(&best);
+      best += row;
+      // Relative to what is left: a pivot from rounding noise would blow the row up.
+      const double left = N.bottomRows(N.rows() - row).cwiseAbs().maxCoeff();
+      if (std::abs(N(best, c)) <= 1e-8 * left) continue;
+      N.row(row).swap(N.row(best));
+      N.row(row) /= N(row, c);
+      for (Eigen::Index r2 = 0; r2 < N.rows(); ++r2)
+        if (r2 != row) N.row(r2) -= N(r2, c) * N.row(row);
+      ++row;
+    }
+    for (Eigen::Index k = 0; k < N.rows(); ++k) {
+      const Eigen::VectorXd v = N.row(k).transpose().normalized();
+      std::vector<std::pair<std::string, double>> direction;
+      for (Eigen::Index c = 0; c < K; ++c)
+        if (std::abs(v[c]) >= 0.1) direction.push_back({name(kept[std::size_t(c)]), v[c]});
+      std::stable_sort(direction.begin(), direction.end(), [](const auto& a, const auto& b) {
+        return std::abs(a.second) > std::abs(b.second);
+      });
+      out.unidentifiable.push_back(std::move(direction));
+    }
+  }
+}
+
+}  // namespace
+
 IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& Q,
                                  const Eigen::MatrixXd& Y, const IdentificationOptions& o) {
   if (Q.rows() != nominal.dof() || Y.rows() != 7 || Y.cols() != Q.cols() || Q.cols() == 0)
@@ -292,62 +355,10 @@ IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& 
     }
   }
   out.chain = current;
-  if (P > 0) {
-    // At the solution, in the column-scaled Jacobian (units out of the way: what is left
-    // is collinearity, as in the sensor-cell report). A column that vanishes next to the
-    // largest (a joint parallel to gravity carries no torque) is a direction by itself:
-    // scaled, its rounding noise would look like information.
-    Eigen::MatrixXd J = weighted_jacobian(current);
-    const Eigen::VectorXd norm = J.colwise().norm().transpose();
-    const double floor = o.singular_cutoff * norm.maxCoeff();
-    std::vector<Eigen::Index> kept;
-    for (Eigen::Index c = 0; c < P; ++c) {
-      if (norm[c] > floor)
-        kept.push_back(c);
-      else
-        out.unidentifiable.push_back({{parameter_name(current, params[std::size_t(c)]), 1.0}});
-    }
-    const auto K = Eigen::Index(kept.size());
-    Eigen::MatrixXd Js = Eigen::MatrixXd::Zero(std::max(J.rows(), K), K);
-    for (Eigen::Index k = 0; k < K; ++k)
-      Js.col(k).head(J.rows()) = J.col(kept[std::size_t(k)]) / norm[kept[std::size_t(k)]];
-    out.rank = 0;
-    if (K > 0) {
-      const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Js, Eigen::ComputeFullV);
-      const Eigen::VectorXd& s = svd.singularValues();
-      while (out.rank < K && s[out.rank] > o.singular_cutoff * s[0]) ++out.rank;
-      // The null space's basis from the SVD is arbitrary where it has several dimensions
-      // (rounding of the inputs turns it); its reduced row echelon form is not: one
-      // direction per parameter that the ones before it (in parameter order) do not fix.
-      Eigen::MatrixXd N = svd.matrixV().rightCols(K - out.rank).transpose();
-      Eigen::Index row = 0;
-      for (Eigen::Index c = 0; c < K && row < N.rows(); ++c) {
-        Eigen::Index best = row;
-        N.col(c).segment(row, N.rows() - row).cwiseAbs().maxCoeff(&best);
-        best += row;
-        // Relative to what is left: a pivot from rounding noise would blow the row up.
-        const double left = N.bottomRows(N.rows() - row).cwiseAbs().maxCoeff();
-        if (std::abs(N(best, c)) <= 1e-8 * left) continue;
-        N.row(row).swap(N.row(best));
-        N.row(row) /= N(row, c);
-        for (Eigen::Index r2 = 0; r2 < N.rows(); ++r2)
-          if (r2 != row) N.row(r2) -= N(r2, c) * N.row(row);
-        ++row;
-      }
-      for (Eigen::Index k = 0; k < N.rows(); ++k) {
-        const Eigen::VectorXd v = N.row(k).transpose().normalized();
-        std::vector<std::pair<std::string, double>> direction;
-        for (Eigen::Index c = 0; c < K; ++c)
-          if (std::abs(v[c]) >= 0.1)
-            direction.push_back(
-                {parameter_name(current, params[std::size_t(kept[std::size_t(c)])]), v[c]});
-        std::stable_sort(direction.begin(), direction.end(), [](const auto& a, const auto& b) {
-          return std::abs(a.second) > std::abs(b.second);
-        });
-        out.unidentifiable.push_back(std::move(direction));
-      }
-    }
-  }
+  if (P > 0)
+    report_observability(
+        weighted_jacobian(current), o.singular_cutoff,
+        [&](Eigen::Index c) { return parameter_name(current, params[std::size_t(c)]); }, out);
   double sp = 0, so = 0;
   for (Eigen::Index n = 0; n < Q.cols(); ++n) {
     sp += r.segment<3>(6 * n).squaredNorm();
