@@ -158,10 +158,12 @@ py::list targets_of(const SensorCell& c) {
   return out;
 }
 
-Identified identify(py::handle robot_arg, py::handle measurements,
-                    const std::optional<SensorCell>& cell, const std::optional<std::string>& base,
-                    const std::optional<std::string>& tip, bool hold_kinematics,
-                    double reject_sigma, const std::string& loss, const std::string& length_unit) {
+Identified identify_from_measurements(py::handle robot_arg, py::handle measurements,
+                                      const std::optional<SensorCell>& cell,
+                                      const std::optional<std::string>& base,
+                                      const std::optional<std::string>& tip, bool hold_kinematics,
+                                      double reject_sigma, const std::string& loss,
+                                      const std::string& length_unit) {
   const RobotSource robot = robot_argument(robot_arg, base, tip);
   const MeasurementSet m = measurements_argument(measurements, robot, length_unit);
   if (loss != "huber" && loss != "cauchy" && loss != "none")
@@ -315,8 +317,8 @@ and each target's offset on its link, each known, unknown or a prior (docs/file-
                std::to_string(i.result.rms_mm) + " mm>";
       });
 
-  m.def("identify", &identify, "robot"_a, "measurements"_a, "cell"_a = py::none(), py::kw_only(),
-        "base"_a = py::none(), "tip"_a = py::none(), "hold_kinematics"_a = false,
+  m.def("identify", &identify_from_measurements, "robot"_a, "measurements"_a, "cell"_a = py::none(),
+        py::kw_only(), "base"_a = py::none(), "tip"_a = py::none(), "hold_kinematics"_a = false,
         "reject_sigma"_a = 4.0, "loss"_a = "huber", "length_unit"_a = "mm",
         R"(Identifies the robot and the cell from measurements in the sensor's frame, as
 `alcal identify --measurements` (docs/measurements.md).

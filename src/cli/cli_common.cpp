@@ -71,7 +71,7 @@ Dataset read_clampable_dataset(const std::string& path, const DhChain& chain,
   }
 }
 
-BoxMinimizer minimizer_by_name(const std::string& name, DirectMode& mode) {
+BoxMinimizer minimizer_for_option(const std::string& name, DirectMode& mode) {
   try {
     return alcal::minimizer_by_name(name, mode);
   } catch (const ConfigError& e) {

@@ -45,7 +45,7 @@ Dataset read_clampable_dataset(const std::string& path, const DhChain& chain,
 
 // The DIRECT backend named on the command line (--optimizer); sets `mode`.
 // direct | direct-l (ours), nlopt-orig-direct | nlopt-orig-direct-l (NLopt's).
-BoxMinimizer minimizer_by_name(const std::string& name, DirectMode& mode);
+BoxMinimizer minimizer_for_option(const std::string& name, DirectMode& mode);
 
 // Writes text to `path` atomically, or to stdout when path is empty.
 void write_output(const std::string& path, const std::string& text);

@@ -97,7 +97,7 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
          const RunSettings s = settings->settings();
          CalibrationConfig cfg = calibration_config(s);
          cfg.selection.query.minimizer =
-             minimizer_by_name(s.optimizer, cfg.selection.query.direct_mode);
+             minimizer_for_option(s.optimizer, cfg.selection.query.direct_mode);
          std::optional<Scenario> scenario;
          if (!o->scenario.empty()) {
            scenario = load_scenario(o->scenario);

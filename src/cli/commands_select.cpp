@@ -64,7 +64,7 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
          const RunSettings run = settings->settings();
          CalibrationConfig cfg = calibration_config(run);
          SelectionSettings& sel = cfg.selection;
-         sel.query.minimizer = minimizer_by_name(run.optimizer, sel.query.direct_mode);
+         sel.query.minimizer = minimizer_for_option(run.optimizer, sel.query.direct_mode);
          validate_selection_naming_flags(cfg);
          const Method method = sel.method;
          const std::string features = to_string(sel.design.features);
@@ -125,7 +125,7 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
                T.size() ? Eigen::VectorXd(T.Q.col(T.size() - 1)) : Eigen::VectorXd();
            s = along_short_route(std::move(s), T.size() ? &last : nullptr);
          }
-         const double kDeg = 180.0 / 3.14159265358979323846;
+         const double kDegPerRad = 180.0 / 3.14159265358979323846;
          std::vector<std::string> header;
          if (pool_mode) header.push_back("index");
          for (auto& h : config_columns(robot.dof())) header.push_back(h);
@@ -136,7 +136,7 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
          for (Eigen::Index c = 0; c < s.Q.cols(); ++c) {
            Eigen::Index r = 0;
            if (pool_mode) values(r++, c) = double(s.indices[std::size_t(c)]);
-           values.block(r, c, robot.dof(), 1) = s.Q.col(c) * kDeg;
+           values.block(r, c, robot.dof(), 1) = s.Q.col(c) * kDegPerRad;
            if (with_labels) values.block(r + robot.dof(), c, 7, 1) = s.Y.col(c);
          }
          write_output(o->out, format_csv(header, values));

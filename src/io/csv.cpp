@@ -6,11 +6,10 @@
 
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
+#include "alcal/core/units.hpp"
 
 namespace alcal {
 namespace {
-
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 std::string where(const std::string& source, int line, int column = 0) {
   std::string s = source + ":" + std::to_string(line);

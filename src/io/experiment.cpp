@@ -17,18 +17,13 @@
 #include "alcal/calib/preset.hpp"
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
+#include "alcal/io/exact_number.hpp"
 #include "alcal/select/selector.hpp"
 #include "toml_document.hpp"
 
 namespace alcal {
 
 namespace {
-
-std::string num(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.17g", v);
-  return b;
-}
 
 int method_rank(const std::string& m) {
   static const char* order[] = {"random", "gsx", "igs", "mcd", "maxdet", "bait"};
@@ -333,12 +328,12 @@ std::string summary_csv(const std::vector<ResultRow>& rows) {
     s += g.key.method + "," + g.key.mode + "," + std::to_string(g.key.batch) + "," +
          std::to_string(g.key.pool) + "," + std::to_string(g.s.iteration) + "," +
          std::to_string(g.s.n_train) + "," + std::to_string(g.s.repetitions) + "," +
-         num(g.s.mean.position_mm) + "," + num(g.s.sem.position_mm) + "," +
-         num(g.s.mean.angular_rad) + "," + num(g.s.sem.angular_rad) + "," +
-         num(g.s.mean.geodesic_deg) + "," + num(g.s.sem.geodesic_deg) + "," +
-         (r ? num(r->s.mean.position_mm / g.s.mean.position_mm) : "") + "," +
-         (r ? num(r->s.mean.angular_rad / g.s.mean.angular_rad) : "") + "," + num(g.s.travel_deg) +
-         "," + g.key.scenario + "," + g.key.model + "\n";
+         exact_number(g.s.mean.position_mm) + "," + exact_number(g.s.sem.position_mm) + "," +
+         exact_number(g.s.mean.angular_rad) + "," + exact_number(g.s.sem.angular_rad) + "," +
+         exact_number(g.s.mean.geodesic_deg) + "," + exact_number(g.s.sem.geodesic_deg) + "," +
+         (r ? exact_number(r->s.mean.position_mm / g.s.mean.position_mm) : "") + "," +
+         (r ? exact_number(r->s.mean.angular_rad / g.s.mean.angular_rad) : "") + "," +
+         exact_number(g.s.travel_deg) + "," + g.key.scenario + "," + g.key.model + "\n";
   }
   return s;
 }

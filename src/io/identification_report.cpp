@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "alcal/io/exact_number.hpp"
 #include "alcal/io/json_value.hpp"
 #include "alcal/version.hpp"
 
@@ -90,12 +91,7 @@ std::string identified_cell_text(const CellIdentificationResult& r, const std::s
 
 std::string format_target_errors(const std::vector<TargetErrorSummary>& rows) {
   std::string out = "target,n,mean_mm,rms_mm,p95_mm,max_mm,mean_deg,p95_deg,max_deg\n";
-  const auto num = [](double v) {
-    if (std::isnan(v)) return std::string("nan");
-    char b[32];
-    std::snprintf(b, sizeof b, "%.17g", v);
-    return std::string(b);
-  };
+  const auto num = [](double v) { return std::isnan(v) ? std::string("nan") : exact_number(v); };
   for (const TargetErrorSummary& r : rows)
     out += std::to_string(r.target) + "," + std::to_string(r.n) + "," + num(r.mean_mm) + "," +
            num(r.rms_mm) + "," + num(r.p95_mm) + "," + num(r.max_mm) + "," + num(r.mean_deg) + "," +

@@ -6,6 +6,7 @@
 #include <cstdlib>
 
 #include "alcal/core/error.hpp"
+#include "alcal/io/exact_number.hpp"
 
 namespace alcal {
 
@@ -205,12 +206,7 @@ std::string json_quoted(const std::string& s) {
   return out + "\"";
 }
 
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char b[32];
-  std::snprintf(b, sizeof b, "%.17g", v);
-  return b;
-}
+std::string json_number(double v) { return std::isfinite(v) ? exact_number(v) : "null"; }
 
 JsonValue parse_json(const std::string& text, const std::string& source) {
   Parser p{text, source};

@@ -8,13 +8,12 @@
 
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
+#include "alcal/core/units.hpp"
 #include "alcal/io/csv.hpp"
 
 namespace alcal {
 
-namespace {
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
-}
+namespace {}
 
 double length_unit_scale(const std::string& unit) {
   if (unit == "mm") return 1;

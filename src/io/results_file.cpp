@@ -2,14 +2,11 @@
 
 #include <cstdio>
 
+#include "alcal/io/exact_number.hpp"
+
 namespace alcal {
 
 namespace {
-std::string num(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.17g", v);
-  return b;
-}
 std::string prefix(const CellKey& k, const IterationRecord& r) {
   return k.method + "," + k.mode + "," + std::to_string(k.batch) + "," + std::to_string(k.pool) +
          "," + std::to_string(r.repetition) + "," + std::to_string(r.iteration) + ",";
@@ -38,17 +35,18 @@ std::string timing_header() {
 std::string results_rows(const CellKey& key, const std::vector<IterationRecord>& records) {
   std::string s;
   for (const auto& r : records)
-    s += prefix(key, r) + std::to_string(r.n_train) + "," + num(r.errors.position_mm) + "," +
-         num(r.errors.angular_rad) + "," + num(r.errors.geodesic_deg) + "," + num(r.travel_deg) +
-         "," + num(r.validation_mm) + "," + num(r.uncertainty) + "," + r.stopped_by + suffix(key);
+    s += prefix(key, r) + std::to_string(r.n_train) + "," + exact_number(r.errors.position_mm) +
+         "," + exact_number(r.errors.angular_rad) + "," + exact_number(r.errors.geodesic_deg) +
+         "," + exact_number(r.travel_deg) + "," + exact_number(r.validation_mm) + "," +
+         exact_number(r.uncertainty) + "," + r.stopped_by + suffix(key);
   return s;
 }
 
 std::string timing_rows(const CellKey& key, const std::vector<IterationRecord>& records) {
   std::string s;
   for (const auto& r : records)
-    s += prefix(key, r) + num(r.seconds_select) + "," + num(r.seconds_label) + "," +
-         num(r.seconds_train) + "," + num(r.seconds_eval) + suffix(key);
+    s += prefix(key, r) + exact_number(r.seconds_select) + "," + exact_number(r.seconds_label) +
+         "," + exact_number(r.seconds_train) + "," + exact_number(r.seconds_eval) + suffix(key);
   return s;
 }
 

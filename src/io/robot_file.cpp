@@ -7,13 +7,13 @@
 
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
+#include "alcal/core/units.hpp"
+#include "alcal/io/exact_number.hpp"
 #include "alcal/kinematics/joint_errors.hpp"
 #include "toml_document.hpp"
 
 namespace alcal {
 namespace {
-
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 struct Context {
   const std::string& source;
@@ -197,11 +197,6 @@ std::string robot_to_toml(const DhChain& chain) {
   if (!chain.all_dh())
     throw ConfigError("robot '" + chain.name() +
                       "' has URDF joints, which a DH robot file cannot hold; write it as URDF");
-  auto num = [](double v) {
-    char b[40];
-    std::snprintf(b, sizeof b, "%.17g", v);
-    return std::string(b);
-  };
   std::string s = "# Written by alcal. Lengths in mm, angles in degrees.\n";
   s += "name = \"" + chain.name() + "\"\n";
   const Pose& B = chain.base();
@@ -211,7 +206,7 @@ std::string robot_to_toml(const DhChain& chain) {
       s += r ? ", [" : "[";
       for (int c = 0; c < 4; ++c) {
         const double v = r < 3 ? (c < 3 ? B.R(r, c) : B.t[r]) : (c < 3 ? 0.0 : 1.0);
-        s += (c ? ", " : "") + num(v);
+        s += (c ? ", " : "") + exact_number(v);
       }
       s += "]";
     }
@@ -219,15 +214,17 @@ std::string robot_to_toml(const DhChain& chain) {
   }
   const Eigen::Vector3d& g = chain.gravity();
   if (g != Eigen::Vector3d(0, 0, -9.81))
-    s += "gravity = [" + num(g[0]) + ", " + num(g[1]) + ", " + num(g[2]) + "]   # m/s^2\n";
+    s += "gravity = [" + exact_number(g[0]) + ", " + exact_number(g[1]) + ", " +
+         exact_number(g[2]) + "]   # m/s^2\n";
   for (const DhLink& l : chain.links()) {
     s += "\n[[link]]\n";
-    s += "a = " + num(l.a) + "\nd = " + num(l.d) + "\nalpha = " + num(l.alpha / kDeg) +
-         "\noffset = " + num(l.offset / kDeg) + "\n";
+    s += "a = " + exact_number(l.a) + "\nd = " + exact_number(l.d) +
+         "\nalpha = " + exact_number(l.alpha / kDeg) +
+         "\noffset = " + exact_number(l.offset / kDeg) + "\n";
     if (l.fixed)
-      s += "fixed = " + num(l.fixed_value / kDeg) + "\n";
+      s += "fixed = " + exact_number(l.fixed_value / kDeg) + "\n";
     else
-      s += "min = " + num(l.min / kDeg) + "\nmax = " + num(l.max / kDeg) + "\n";
+      s += "min = " + exact_number(l.min / kDeg) + "\nmax = " + exact_number(l.max / kDeg) + "\n";
   }
   if (const JointErrors* e = chain.joint_errors()) {
     s += "\n# What the joints deflect beyond the table: q* = q + sum of value x term.\n";
@@ -235,8 +232,8 @@ std::string robot_to_toml(const DhChain& chain) {
          "\"\nharmonics = " + std::to_string(e->shape.harmonics) + "\n";
     for (std::size_t p = 0; p < e->terms.size(); ++p)
       s += "\n[[joint_errors.term]]\nname = \"" + term_name(e->terms[p]) +
-           "\"\nvalue = " + num(e->values[Eigen::Index(p)]) + "   # " + term_unit(e->terms[p]) +
-           "\n";
+           "\"\nvalue = " + exact_number(e->values[Eigen::Index(p)]) + "   # " +
+           term_unit(e->terms[p]) + "\n";
   }
   return s;
 }

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "alcal/core/atomic_file.hpp"
+#include "alcal/io/exact_number.hpp"
 #include "toml_document.hpp"
 
 namespace alcal {
@@ -74,15 +75,10 @@ struct CellReader {
   }
 };
 
-std::string number(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.17g", v);
-  return b;
-}
 template <class V>
 std::string array(const V& v) {
   std::string s = "[";
-  for (Eigen::Index i = 0; i < v.size(); ++i) s += (i ? ", " : "") + number(v[i]);
+  for (Eigen::Index i = 0; i < v.size(); ++i) s += (i ? ", " : "") + exact_number(v[i]);
   return s + "]";
 }
 const char* outcome_name(BlockOutcome o) {
@@ -180,7 +176,7 @@ std::string format_sensor_cell(const SensorCell& cell, const std::string& header
                           bool rotation) {
     s << "state = \"" << block_state_name(state) << "\"\n";
     if (state == BlockState::Prior)
-      s << "sigma_mm = " << number(sm) << "\nsigma_deg = " << number(sd) << "\n";
+      s << "sigma_mm = " << exact_number(sm) << "\nsigma_deg = " << exact_number(sd) << "\n";
     if (outcome != BlockOutcome::Given) {
       s << "identification = \"" << outcome_name(outcome) << "\"\n";
       if (outcome == BlockOutcome::Identified) {

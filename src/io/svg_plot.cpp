@@ -12,7 +12,7 @@ namespace {
 const char* kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd",
                           "#8c564b", "#e377c2", "#7f7f7f", "#17becf", "#bcbd22"};
 
-std::string num(double v) {
+std::string coordinate(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.1f", v);
   return b;
@@ -146,10 +146,10 @@ std::string svg_chart(const SvgChart& c) {
                     std::to_string(c.width) + " " + std::to_string(c.height) +
                     "\" font-family=\"sans-serif\" font-size=\"11\" role=\"img\">";
   if (!c.title.empty())
-    out += "<text x=\"" + num(c.width / 2.0) +
+    out += "<text x=\"" + coordinate(c.width / 2.0) +
            "\" y=\"18\" text-anchor=\"middle\" font-size=\"13\">" + xml_escape(c.title) + "</text>";
   if (!(x_lo <= x_hi)) {
-    out += "<text x=\"" + num(c.width / 2.0) + "\" y=\"" + num(c.height / 2.0) +
+    out += "<text x=\"" + coordinate(c.width / 2.0) + "\" y=\"" + coordinate(c.height / 2.0) +
            "\" text-anchor=\"middle\">no data</text></svg>";
     return out;
   }
@@ -166,23 +166,25 @@ std::string svg_chart(const SvgChart& c) {
   const auto X = [&](double v) { return left + ax.fraction(v) * pw; };
   const auto Y = [&](double v) { return top + (1 - ay.fraction(v)) * ph; };
   // Frame, grid and ticks.
-  out += "<rect x=\"" + num(left) + "\" y=\"" + num(top) + "\" width=\"" + num(pw) +
-         "\" height=\"" + num(ph) + "\" fill=\"none\" stroke=\"#444\"/>";
+  out += "<rect x=\"" + coordinate(left) + "\" y=\"" + coordinate(top) + "\" width=\"" +
+         coordinate(pw) + "\" height=\"" + coordinate(ph) + "\" fill=\"none\" stroke=\"#444\"/>";
   for (double t : ax.ticks()) {
     const double x = X(t);
-    out += "<line x1=\"" + num(x) + "\" y1=\"" + num(top) + "\" x2=\"" + num(x) + "\" y2=\"" +
-           num(top + ph) + "\" stroke=\"#ddd\"/><text x=\"" + num(x) + "\" y=\"" +
-           num(top + ph + 14) + "\" text-anchor=\"middle\">" + tick_text(t) + "</text>";
+    out += "<line x1=\"" + coordinate(x) + "\" y1=\"" + coordinate(top) + "\" x2=\"" +
+           coordinate(x) + "\" y2=\"" + coordinate(top + ph) + "\" stroke=\"#ddd\"/><text x=\"" +
+           coordinate(x) + "\" y=\"" + coordinate(top + ph + 14) + "\" text-anchor=\"middle\">" +
+           tick_text(t) + "</text>";
   }
   for (double t : ay.ticks()) {
     const double y = Y(t);
-    out += "<line x1=\"" + num(left) + "\" y1=\"" + num(y) + "\" x2=\"" + num(left + pw) +
-           "\" y2=\"" + num(y) + "\" stroke=\"#ddd\"/><text x=\"" + num(left - 4) + "\" y=\"" +
-           num(y + 4) + "\" text-anchor=\"end\">" + tick_text(t) + "</text>";
+    out += "<line x1=\"" + coordinate(left) + "\" y1=\"" + coordinate(y) + "\" x2=\"" +
+           coordinate(left + pw) + "\" y2=\"" + coordinate(y) + "\" stroke=\"#ddd\"/><text x=\"" +
+           coordinate(left - 4) + "\" y=\"" + coordinate(y + 4) + "\" text-anchor=\"end\">" +
+           tick_text(t) + "</text>";
   }
-  out += "<text x=\"" + num(left + pw / 2) + "\" y=\"" + num(c.height - 8.0) +
+  out += "<text x=\"" + coordinate(left + pw / 2) + "\" y=\"" + coordinate(c.height - 8.0) +
          "\" text-anchor=\"middle\">" + xml_escape(c.x_label) + "</text>";
-  out += "<text transform=\"translate(14," + num(top + ph / 2) +
+  out += "<text transform=\"translate(14," + coordinate(top + ph / 2) +
          ") rotate(-90)\" text-anchor=\"middle\">" + xml_escape(c.y_label) + "</text>";
   // The data, clipped to the plot area.
   out += "<g>";
@@ -201,36 +203,36 @@ std::string svg_chart(const SvgChart& c) {
     }
     if (!up.empty()) {
       std::string poly;
-      for (const auto& [x, y] : up) poly += num(x) + "," + num(y) + " ";
+      for (const auto& [x, y] : up) poly += coordinate(x) + "," + coordinate(y) + " ";
       for (auto it = down.rbegin(); it != down.rend(); ++it)
-        poly += num(it->first) + "," + num(it->second) + " ";
+        poly += coordinate(it->first) + "," + coordinate(it->second) + " ";
       out += "<polygon points=\"" + poly + "\" fill=\"" + color +
              "\" fill-opacity=\"0.18\" stroke=\"none\"/>";
     }
     if (s.style == SvgSeries::Line && pts.size() > 1) {
       std::string path;
-      for (const auto& [x, y] : pts) path += num(x) + "," + num(y) + " ";
+      for (const auto& [x, y] : pts) path += coordinate(x) + "," + coordinate(y) + " ";
       out += "<polyline points=\"" + path + "\" fill=\"none\" stroke=\"" + color +
              "\" stroke-width=\"1.8\"/>";
     }
     if (s.style != SvgSeries::Bars)
       for (const auto& [x, y] : pts)
-        out += "<circle cx=\"" + num(x) + "\" cy=\"" + num(y) + "\" r=\"" +
+        out += "<circle cx=\"" + coordinate(x) + "\" cy=\"" + coordinate(y) + "\" r=\"" +
                (s.style == SvgSeries::Points ? "1.8" : "2.5") + "\" fill=\"" + color + "\"" +
                (s.style == SvgSeries::Points ? " fill-opacity=\"0.6\"" : "") + "/>";
     if (s.style == SvgSeries::Bars && pts.size() > 0) {
       const double w = pts.size() > 1 ? (pts[1].first - pts[0].first) * 0.9 : pw / 10;
       for (const auto& [x, y] : pts)
-        out += "<rect x=\"" + num(x - w / 2) + "\" y=\"" + num(y) + "\" width=\"" + num(w) +
-               "\" height=\"" + num(std::max(0.0, top + ph - y)) + "\" fill=\"" + color +
-               "\" fill-opacity=\"0.55\"/>";
+        out += "<rect x=\"" + coordinate(x - w / 2) + "\" y=\"" + coordinate(y) + "\" width=\"" +
+               coordinate(w) + "\" height=\"" + coordinate(std::max(0.0, top + ph - y)) +
+               "\" fill=\"" + color + "\" fill-opacity=\"0.55\"/>";
     }
     if (!s.label.empty()) {
       const double ly = top + 12 + 14.0 * legend++;
-      out += "<rect x=\"" + num(left + pw - 150) + "\" y=\"" + num(ly - 8) +
+      out += "<rect x=\"" + coordinate(left + pw - 150) + "\" y=\"" + coordinate(ly - 8) +
              "\" width=\"10\" height=\"10\" fill=\"" + color + "\"/><text x=\"" +
-             num(left + pw - 136) + "\" y=\"" + num(ly + 1) + "\">" + xml_escape(s.label) +
-             "</text>";
+             coordinate(left + pw - 136) + "\" y=\"" + coordinate(ly + 1) + "\">" +
+             xml_escape(s.label) + "</text>";
     }
   }
   out += "</g></svg>";

@@ -4,10 +4,10 @@
 #include <string>
 
 #include "alcal/core/error.hpp"
+#include "alcal/core/units.hpp"
 
 namespace alcal {
 namespace {
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 void check_sigma(double v, const char* what) {
   if (!(std::isfinite(v) && v >= 0))

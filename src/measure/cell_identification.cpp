@@ -7,6 +7,8 @@
 #include <cmath>
 
 #include "alcal/core/error.hpp"
+#include "alcal/core/units.hpp"
+#include "median.hpp"
 
 namespace alcal {
 
@@ -21,7 +23,6 @@ void CellIdentificationOptions::validate() const {
 
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180;
 // Median of the norm of a 3-D standard normal vector: turns a median distance into a
 // per-axis standard deviation.
 constexpr double kChi3Median = 1.5381722;
@@ -41,12 +42,6 @@ Eigen::Matrix3d exp_so3(const Eigen::Vector3d& r) {
 Eigen::Vector3d log_so3(const Eigen::Matrix3d& R) {
   const Eigen::AngleAxisd aa(R);
   return aa.angle() * aa.axis();
-}
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  const auto mid = v.begin() + std::ptrdiff_t(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
 }
 
 // A cell block among the unknowns: a station or a target, its first column and size.

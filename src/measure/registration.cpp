@@ -6,6 +6,7 @@
 #include <set>
 
 #include "alcal/core/error.hpp"
+#include "median.hpp"
 
 namespace alcal {
 
@@ -17,13 +18,6 @@ Eigen::Matrix3d nearest_rotation(const Eigen::Matrix3d& M) {
   Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
   D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
   return svd.matrixU() * D * svd.matrixV().transpose();
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  const auto mid = v.begin() + std::ptrdiff_t(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
 }
 
 }  // namespace

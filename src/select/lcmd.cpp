@@ -9,7 +9,7 @@ namespace alcal {
 
 namespace {
 
-constexpr Eigen::Index kChunk = 512;  // fixed candidate chunks: thread-count independent
+constexpr Eigen::Index kLcmdChunk = 512;  // fixed candidate chunks: thread-count independent
 
 using Rows = Eigen::Map<const BlockFeatures::Matrix>;
 
@@ -39,10 +39,10 @@ Lcmd::Lcmd(const BlockFeatures& f, const BlockFeatures& centres, int threads)
   nearest_.assign(std::size_t(n_), -1);
   Eigen::VectorXd centre_norms(m);
   for (Eigen::Index c = 0; c < m; ++c) centre_norms[c] = centres.block(c).squaredNorm();
-  const Eigen::Index chunks = (n_ + kChunk - 1) / kChunk;
+  const Eigen::Index chunks = (n_ + kLcmdChunk - 1) / kLcmdChunk;
 #pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
   for (Eigen::Index ch = 0; ch < chunks; ++ch) {
-    const Eigen::Index lo = ch * kChunk, hi = std::min(n_, lo + kChunk);
+    const Eigen::Index lo = ch * kLcmdChunk, hi = std::min(n_, lo + kLcmdChunk);
     for (Eigen::Index i = lo; i < hi; ++i) d_[i] = f.block(i).squaredNorm();
     if (m == 0) continue;
     // ‖Φ_i − Φ_c‖² = ‖Φ_i‖² + ‖Φ_c‖² − 2 ⟨Φ_i, Φ_c⟩: one product of the flattened blocks.
@@ -96,10 +96,10 @@ void Lcmd::add_block(const Eigen::Ref<const Eigen::MatrixXd>& Phi) {
   const Eigen::Index c = Eigen::Index(centres_.size());
   centres_.push_back(Phi);
   const BlockFeatures::Matrix& centre = centres_.back();
-  const Eigen::Index chunks = (n_ + kChunk - 1) / kChunk;
+  const Eigen::Index chunks = (n_ + kLcmdChunk - 1) / kLcmdChunk;
 #pragma omp parallel for num_threads(threads_) schedule(static) if (threads_ > 1)
   for (Eigen::Index ch = 0; ch < chunks; ++ch) {
-    const Eigen::Index lo = ch * kChunk, hi = std::min(n_, lo + kChunk);
+    const Eigen::Index lo = ch * kLcmdChunk, hi = std::min(n_, lo + kLcmdChunk);
     for (Eigen::Index i = lo; i < hi; ++i) {
       const double di = (F_.block(i) - centre).squaredNorm();  // one run of memory each
       // The origin is the centre only while there is no other.

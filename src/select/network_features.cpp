@@ -11,7 +11,7 @@ namespace alcal {
 namespace {
 
 // Fixed configuration chunks: the same products for any thread count.
-constexpr Eigen::Index kChunk = 128;
+constexpr Eigen::Index kFeatureChunk = 128;
 
 // The network's forward pass in double for the columns of X (standardized inputs):
 // acts[l] is the input of layer l, deriv[l] the derivative of hidden layer l's activation.
@@ -143,11 +143,11 @@ BlockFeatures GradientSketch::features(const Model& m, const Eigen::MatrixXd& Q,
   const Eigen::Index k = m.net.output_size(), n = Q.cols();
   f.rows_per_candidate = k;
   f.Phi.resize(n * k, p_);
-  const Eigen::Index chunks = (n + kChunk - 1) / kChunk;
+  const Eigen::Index chunks = (n + kFeatureChunk - 1) / kFeatureChunk;
   (void)threads;  // unused without OpenMP
 #pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
   for (Eigen::Index c = 0; c < chunks; ++c) {
-    const Eigen::Index lo = c * kChunk, hi = std::min(n, lo + kChunk);
+    const Eigen::Index lo = c * kFeatureChunk, hi = std::min(n, lo + kFeatureChunk);
     f.Phi.middleRows(lo * k, (hi - lo) * k) = sketch_chunk(m, Q.middleCols(lo, hi - lo));
   }
   return f;
@@ -191,11 +191,11 @@ BlockFeatures last_layer_features(const Model& m, const Eigen::MatrixXd& Q, int 
   BlockFeatures f;
   f.rows_per_candidate = 1;
   f.Phi.resize(n, h + 1);
-  const Eigen::Index chunks = (n + kChunk - 1) / kChunk;
+  const Eigen::Index chunks = (n + kFeatureChunk - 1) / kFeatureChunk;
   (void)threads;  // unused without OpenMP
 #pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
   for (Eigen::Index c = 0; c < chunks; ++c) {
-    const Eigen::Index lo = c * kChunk, hi = std::min(n, lo + kChunk);
+    const Eigen::Index lo = c * kFeatureChunk, hi = std::min(n, lo + kFeatureChunk);
     const Forward fw = forward(m.net, standardized_inputs(m, Q.middleCols(lo, hi - lo)));
     const Eigen::MatrixXd& a = fw.acts[fw.acts.size() - 2];
     f.Phi.block(lo, 0, hi - lo, h) = a.transpose();

@@ -69,7 +69,7 @@ void Pool::take(Eigen::Index i) {
 namespace {
 
 constexpr double kTaken = -std::numeric_limits<double>::infinity();
-constexpr Eigen::Index kChunk = 2048;  // fixed chunks: the same reduction for any thread count
+constexpr Eigen::Index kPoolChunk = 2048;  // fixed chunks: the same reduction for any thread count
 
 struct Best {
   double value = kTaken;
@@ -96,11 +96,11 @@ class GreedyScores {
 
   // Folds reference point (x [scaled], y) into every score; returns the new argmax.
   Best update(const Eigen::VectorXd& x, const Eigen::VectorXd* y) {
-    const Eigen::Index N = X_.rows(), chunks = (N + kChunk - 1) / kChunk;
+    const Eigen::Index N = X_.rows(), chunks = (N + kPoolChunk - 1) / kPoolChunk;
     best_.assign(static_cast<std::size_t>(chunks), Best{});
 #pragma omp parallel for num_threads(threads_) schedule(static) if (threads_ > 1)
     for (Eigen::Index c = 0; c < chunks; ++c) {
-      const Eigen::Index lo = c * kChunk, hi = std::min(N, lo + kChunk);
+      const Eigen::Index lo = c * kPoolChunk, hi = std::min(N, lo + kPoolChunk);
       auto seg = score_.segment(lo, hi - lo).array();
       auto d2 = d2_.segment(lo, hi - lo).array();
       d2 = (X_.col(0).segment(lo, hi - lo).array() - x[0]).square();

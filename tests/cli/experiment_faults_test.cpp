@@ -23,11 +23,11 @@ using alcal::test::write_text;
 namespace fs = std::filesystem;
 
 namespace {
-const std::string kGrid = alcal::test::data_path("tiny_grid.toml");
+const std::string kFaultsGrid = alcal::test::data_path("tiny_grid.toml");
 constexpr int kCells = 16;
 
 std::string experiment(const std::string& dir, const std::string& extra = "") {
-  const auto r = run_cli("experiment --config " + kGrid + " --out " + dir + extra);
+  const auto r = run_cli("experiment --config " + kFaultsGrid + " --out " + dir + extra);
   CAPTURE(r.output);
   REQUIRE(r.status == 0);
   return r.output;
@@ -94,7 +94,8 @@ TEST_CASE(
   write_text(cut, bytes.substr(0, bytes.size() - 30));
   // A cell of the same name from a grid with another seed.
   const std::string other_grid = d.file("other.toml");
-  write_text(other_grid, std::regex_replace(read_text(kGrid), std::regex("seed = 7"), "seed = 8"));
+  write_text(other_grid,
+             std::regex_replace(read_text(kFaultsGrid), std::regex("seed = 7"), "seed = 8"));
   REQUIRE(
       run_cli("experiment --config " + other_grid + " --out " + d.file("other") + " --shard 1/16")
           .status == 0);
@@ -153,7 +154,7 @@ TEST_CASE(
   CHECK(m.status != 0);
   const std::string grid = alcal::grid_identity(read_text(half + "/grid.toml"));
   int named = 0;
-  for (const auto& cell : alcal::grid_cells(alcal::load_grid(kGrid))) {
+  for (const auto& cell : alcal::grid_cells(alcal::load_grid(kFaultsGrid))) {
     const std::string path = half + "/cells/" + cell.id() + ".csv";
     if (fs::exists(path)) continue;
     CAPTURE(path);
@@ -216,10 +217,12 @@ TEST_CASE(
     TempDir d("faults-two");
     const std::string dir = d.file("run");
     alcal::test::RunResult ra, rb;
-    std::thread ta(
-        [&] { ra = run_cli("experiment --config " + kGrid + " --out " + dir + " --shard " + a); });
-    std::thread tb(
-        [&] { rb = run_cli("experiment --config " + kGrid + " --out " + dir + " --shard " + b); });
+    std::thread ta([&] {
+      ra = run_cli("experiment --config " + kFaultsGrid + " --out " + dir + " --shard " + a);
+    });
+    std::thread tb([&] {
+      rb = run_cli("experiment --config " + kFaultsGrid + " --out " + dir + " --shard " + b);
+    });
     ta.join();
     tb.join();
     CAPTURE(ra.output);
@@ -294,7 +297,7 @@ TEST_CASE(
     ~Unmount() { ::umount2(at.c_str(), MNT_DETACH); }
   } unmount{mnt};
   const std::string dir = mnt + "/run";
-  const auto full = run_cli("experiment --config " + kGrid + " --out " + dir);
+  const auto full = run_cli("experiment --config " + kFaultsGrid + " --out " + dir);
   CAPTURE(full.output);
   CHECK(full.status != 0);
   CHECK(std::regex_search(full.output, std::regex("alcal: error: " + dir +

@@ -85,7 +85,7 @@ std::vector<std::string> values(const alcal::RunSettings& s) {
   return out;
 }
 
-std::string error_of(const std::string& grid) {
+std::string grid_error(const std::string& grid) {
   try {
     from_grid(grid);
   } catch (const alcal::ConfigError& e) {
@@ -171,19 +171,19 @@ TEST_CASE("every row with a flag is in alcal calibrate --help, every row with a 
   }
   CHECK(flags >= 30);
   CHECK(keys >= 25);
-  CHECK(error_of("colour = 3\n").find("unknown field 'colour'") != std::string::npos);
+  CHECK(grid_error("colour = 3\n").find("unknown field 'colour'") != std::string::npos);
 }
 
 TEST_CASE("errors name the flag on the command line and the key with its line in a grid") {
   // A grid: an unknown key, a value of the wrong type, out of bounds, an unknown name.
-  CHECK(error_of("name = \"x\"\n\ncolour = 3\n").find("g.toml:3: unknown field 'colour'") !=
+  CHECK(grid_error("name = \"x\"\n\ncolour = 3\n").find("g.toml:3: unknown field 'colour'") !=
         std::string::npos);
-  CHECK(error_of("seed = 1\nrepetitions = 0\n")
+  CHECK(grid_error("seed = 1\nrepetitions = 0\n")
             .find("g.toml:2: field 'repetitions' = 0; must be >= 1") != std::string::npos);
-  CHECK(error_of("ridge = 0\n").find("g.toml:1: field 'ridge' must be > 0") != std::string::npos);
-  CHECK(error_of("normalize = 1\n").find("g.toml:1: field 'normalize' must be true or false") !=
+  CHECK(grid_error("ridge = 0\n").find("g.toml:1: field 'ridge' must be > 0") != std::string::npos);
+  CHECK(grid_error("normalize = 1\n").find("g.toml:1: field 'normalize' must be true or false") !=
         std::string::npos);
-  CHECK(error_of("\nhybrid_base = \"truth\"\n")
+  CHECK(grid_error("\nhybrid_base = \"truth\"\n")
             .find("g.toml:2: field 'hybrid_base': unknown value 'truth'") != std::string::npos);
   // A cell's settings the library rejects, named by the key that set the field.
   const alcal::ExperimentGrid g = alcal::parse_grid(

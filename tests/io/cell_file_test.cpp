@@ -13,7 +13,7 @@ namespace {
 const std::string kTable = "method,mode,rep\nrandom,pool,0\nrandom,pool,1\n";
 const CellStamp kStamp{alcal::grid_identity("name = \"g\"\n"), "random_pool_b20_p300_r0"};
 
-std::string error_of(const std::string& bytes, const CellStamp& stamp = kStamp) {
+std::string cell_error(const std::string& bytes, const CellStamp& stamp = kStamp) {
   try {
     open_cell_file(bytes, stamp, "c.csv");
   } catch (const FileError& e) {
@@ -33,10 +33,10 @@ TEST_CASE("a sealed cell file opens to its table, and only with its own stamp") 
   other_grid.grid = alcal::grid_identity("name = \"h\"\n");
   other_cell.cell = "random_pool_b20_p300_r1";
   other_version.alcal = "0.0.1";
-  CHECK(error_of(sealed, other_grid).find("c.csv: belongs to another grid") == 0);
-  CHECK(error_of(sealed, other_cell) ==
+  CHECK(cell_error(sealed, other_grid).find("c.csv: belongs to another grid") == 0);
+  CHECK(cell_error(sealed, other_cell) ==
         "c.csv: holds cell random_pool_b20_p300_r0, not random_pool_b20_p300_r1");
-  CHECK(error_of(seal_cell_file(kTable, other_version)) ==
+  CHECK(cell_error(seal_cell_file(kTable, other_version)) ==
         std::string("c.csv: written by alcal 0.0.1, not by this alcal ") + alcal::alcal_version() +
             " (results of another version are not merged)");
 }
@@ -49,16 +49,16 @@ TEST_CASE("every flipped bit and every truncation of a cell file is detected") {
       bad[i] = char(bad[i] ^ (1 << bit));
       CAPTURE(i);
       CAPTURE(bit);
-      CHECK(error_of(bad) != "no error");
+      CHECK(cell_error(bad) != "no error");
     }
   for (std::size_t cut = 0; cut < sealed.size(); ++cut) {
     CAPTURE(cut);
-    CHECK(error_of(sealed.substr(0, cut)) != "no error");
+    CHECK(cell_error(sealed.substr(0, cut)) != "no error");
   }
-  CHECK(error_of(kTable).find("no integrity line") != std::string::npos);  // an unsealed table
-  CHECK(error_of(sealed + sealed).find("checksum mismatch") !=
+  CHECK(cell_error(kTable).find("no integrity line") != std::string::npos);  // an unsealed table
+  CHECK(cell_error(sealed + sealed).find("checksum mismatch") !=
         std::string::npos);  // two cells in one file
   std::string flipped = sealed;
   flipped[20] ^= 4;
-  CHECK(error_of(flipped) == "c.csv: checksum mismatch: the file is corrupt");
+  CHECK(cell_error(flipped) == "c.csv: checksum mismatch: the file is corrupt");
 }

@@ -9,7 +9,7 @@
 using namespace alcal;
 
 namespace {
-std::string error_of(const std::string& text, ReadOptions opt = {}) {
+std::string csv_error(const std::string& text, ReadOptions opt = {}) {
   test::TempDir dir("csv");
   const std::string f = dir.file("in.csv");
   test::write_text(f, text);
@@ -25,27 +25,27 @@ const std::string kHeader = "q0,q1,q2,q3,q4,q5,q6\n";
 }  // namespace
 
 TEST_CASE("CSV reader errors name the file, line and column") {
-  CHECK(error_of("") == "in.csv: empty file (expected a header row and data)");
-  CHECK(error_of(kHeader) == "in.csv: no data rows after the header");
-  CHECK(error_of("1,2,3,4,5,6,7\n") ==
+  CHECK(csv_error("") == "in.csv: empty file (expected a header row and data)");
+  CHECK(csv_error(kHeader) == "in.csv: no data rows after the header");
+  CHECK(csv_error("1,2,3,4,5,6,7\n") ==
         "in.csv:1:1: missing header row (expected column names, found '1')");
-  CHECK(error_of(kHeader + "0,10,0,20,0,-10,0\n0,10,0\n") ==
+  CHECK(csv_error(kHeader + "0,10,0,20,0,-10,0\n0,10,0\n") ==
         "in.csv:3: expected 7 columns, found 3");
-  CHECK(error_of(kHeader + "0,10,abc,20,0,-10,0\n") ==
+  CHECK(csv_error(kHeader + "0,10,abc,20,0,-10,0\n") ==
         "in.csv:2:3: column 'q2': not a number: 'abc'");
-  CHECK(error_of(kHeader + "0,10,0,nan,0,-10,0\n") ==
+  CHECK(csv_error(kHeader + "0,10,0,nan,0,-10,0\n") ==
         "in.csv:2:4: column 'q3': not a finite number: 'nan'");
-  CHECK(error_of(kHeader + "0,10,0,20,inf,-10,0\n") ==
+  CHECK(csv_error(kHeader + "0,10,0,20,inf,-10,0\n") ==
         "in.csv:2:5: column 'q4': not a finite number: 'inf'");
-  CHECK(error_of(kHeader + "0,10,0,20,0,-10,50\n") ==
+  CHECK(csv_error(kHeader + "0,10,0,20,0,-10,50\n") ==
         "in.csv:2:7: column 'q6': angle 50 deg outside the limits [-19.8, 39.6]");
   // Its own type, so that a front end with a clamp option can say how to accept the angle.
   test::TempDir dir("csv-limits");
   test::write_text(dir.file("in.csv"), kHeader + "0,10,0,20,0,-10,50\n");
   CHECK_THROWS_AS(read_dataset(dir.file("in.csv"), default_robot()), AngleOutsideLimits);
-  CHECK(error_of("q0,q1,q2,q3,q4,q5,qq\n0,10,0,20,0,-10,0\n") ==
+  CHECK(csv_error("q0,q1,q2,q3,q4,q5,qq\n0,10,0,20,0,-10,0\n") ==
         "in.csv:1:7: expected column 'q6', found 'qq'");
-  CHECK(error_of(kHeader + "0,10,0,20,0,-10,0\n", {.require_labels = true})
+  CHECK(csv_error(kHeader + "0,10,0,20,0,-10,0\n", {.require_labels = true})
             .starts_with("in.csv:1: a labeled set needs the 14 columns"));
 }
 

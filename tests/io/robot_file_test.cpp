@@ -8,7 +8,7 @@
 using namespace alcal;
 
 namespace {
-std::string error_of(const std::string& text) {
+std::string robot_error(const std::string& text) {
   try {
     parse_robot(text, "r.toml");
   } catch (const ConfigError& e) {
@@ -20,26 +20,27 @@ const std::string kLink = "[[link]]\na = 1\nd = 2\nalpha = 90\noffset = 0\n";
 }  // namespace
 
 TEST_CASE("robot file errors name the file, the link and the field") {
-  CHECK(error_of("name = \"x\"\n") ==
+  CHECK(robot_error("name = \"x\"\n") ==
         "r.toml: no [[link]] tables (a robot needs at least one link)");
-  CHECK(error_of("[[link]]\na = 1\nalpha = 0\noffset = 0\nfixed = 0\n") ==
+  CHECK(robot_error("[[link]]\na = 1\nalpha = 0\noffset = 0\nfixed = 0\n") ==
         "r.toml:1: link 0: missing field 'd'");
-  CHECK(error_of(kLink + "min = 10\nmax = \"20\"\n") ==
+  CHECK(robot_error(kLink + "min = 10\nmax = \"20\"\n") ==
         "r.toml:7: link 0: field 'max' must be a number");
-  CHECK(error_of(kLink + "min = 10\nmax = 5\n") ==
+  CHECK(robot_error(kLink + "min = 10\nmax = 5\n") ==
         "r.toml:1: link 0: min (10.000000) > max (5.000000)");
-  CHECK(error_of(kLink + "min = 10\n") ==
+  CHECK(robot_error(kLink + "min = 10\n") ==
         "r.toml:1: link 0: missing field 'max' (an active joint needs min and max; a fixed link "
         "needs 'fixed')");
-  CHECK(error_of(kLink + "fixed = 0\n") == "r.toml: no active joint (every link is 'fixed')");
-  CHECK(error_of(kLink + "min = 0\nmax = nan\n") == "r.toml:7: link 0: field 'max' must be finite");
-  CHECK(error_of(kLink + "min = 0\nmax = 1\nlength = 3\n") ==
+  CHECK(robot_error(kLink + "fixed = 0\n") == "r.toml: no active joint (every link is 'fixed')");
+  CHECK(robot_error(kLink + "min = 0\nmax = nan\n") ==
+        "r.toml:7: link 0: field 'max' must be finite");
+  CHECK(robot_error(kLink + "min = 0\nmax = 1\nlength = 3\n") ==
         "r.toml:8: link 0: unknown field 'length'");
   CHECK(
-      error_of("base = [[1,0,0,0],[0,2,0,0],[0,0,1,0],[0,0,0,1]]\n" + kLink +
-               "min = 0\nmax = 1\n") ==
+      robot_error("base = [[1,0,0,0],[0,2,0,0],[0,0,1,0],[0,0,0,1]]\n" + kLink +
+                  "min = 0\nmax = 1\n") ==
       "r.toml:1: field 'base': must be a rigid transform (orthonormal rotation, last row 0 0 0 1)");
-  CHECK(error_of("a = = 1").starts_with("r.toml:1:"));
+  CHECK(robot_error("a = = 1").starts_with("r.toml:1:"));
 }
 
 TEST_CASE("a perturbed robot written as TOML loads back to the same chain") {

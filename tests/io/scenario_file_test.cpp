@@ -10,7 +10,7 @@
 using namespace alcal;
 
 namespace {
-std::string error_of(const std::string& text) {
+std::string scenario_error(const std::string& text) {
   try {
     parse_scenario(text, "s.toml", ALCAL_DATA_DIR);
   } catch (const ConfigError& e) {
@@ -54,26 +54,27 @@ TEST_CASE("a scenario's robot path is relative to the scenario file") {
       parse_scenario("robot = \"icub_right_arm_root.toml\"\n", "s.toml", ALCAL_DATA_DIR);
   CHECK(s.nominal.name() == "icub_right_arm_root");
   CHECK(s.name == "s");
-  CHECK(error_of("robot = \"missing.toml\"\n").rfind("s.toml:1: field 'robot': ", 0) == 0);
+  CHECK(scenario_error("robot = \"missing.toml\"\n").rfind("s.toml:1: field 'robot': ", 0) == 0);
 }
 
 TEST_CASE("scenario file errors name the file, line and field") {
-  CHECK(error_of("seeds = 3\n") == "s.toml:1: unknown field 'seeds'");
-  CHECK(error_of("[perturbation]\na_mm = -1\n") ==
+  CHECK(scenario_error("seeds = 3\n") == "s.toml:1: unknown field 'seeds'");
+  CHECK(scenario_error("[perturbation]\na_mm = -1\n") ==
         "s.toml:2: field 'a_mm' must be finite and >= 0");
-  CHECK(error_of("[errors]\ncompliance = 1\n") == "s.toml:2: [errors]: unknown field 'compliance'");
-  CHECK(error_of("[errors]\nlink_mass_kg = [1, 2]\n") ==
+  CHECK(scenario_error("[errors]\ncompliance = 1\n") ==
+        "s.toml:2: [errors]: unknown field 'compliance'");
+  CHECK(scenario_error("[errors]\nlink_mass_kg = [1, 2]\n") ==
         "s.toml:2: field 'link_mass_kg' has 2 values; the robot has 10 links");
-  CHECK(error_of("[errors]\ngravity = [0, 0]\n") ==
+  CHECK(scenario_error("[errors]\ngravity = [0, 0]\n") ==
         "s.toml:2: field 'gravity' must be an array of 3 numbers [m/s^2]");
-  CHECK(error_of("[errors]\nencoder_harmonics = 0\n") ==
+  CHECK(scenario_error("[errors]\nencoder_harmonics = 0\n") ==
         "s.toml:2: field 'encoder_harmonics' = 0; must be >= 1");
-  CHECK(error_of("noise = 3\n") == "s.toml:1: 'noise' must be a table");
-  CHECK(error_of("[noise]\nposition_mm = \"x\"\n") ==
+  CHECK(scenario_error("noise = 3\n") == "s.toml:1: 'noise' must be a table");
+  CHECK(scenario_error("[noise]\nposition_mm = \"x\"\n") ==
         "s.toml:2: field 'position_mm' must be a number");
-  CHECK(error_of("seed = ").rfind("s.toml:1:", 0) == 0);
+  CHECK(scenario_error("seed = ").rfind("s.toml:1:", 0) == 0);
   // An integer with no exact double (fuzzer find) is still a number.
-  CHECK(error_of("[errors]\ncompliance_deg_per_nm = 2222222222222222222\n") == "no error");
+  CHECK(scenario_error("[errors]\ncompliance_deg_per_nm = 2222222222222222222\n") == "no error");
   CHECK_THROWS_WITH_AS(
       parse_scenario("[errors]\ncompliance_deg_per_nm = 2222222222222222222\n", "s.toml", ".")
           .true_robot(),

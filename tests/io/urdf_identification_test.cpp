@@ -24,7 +24,8 @@ Eigen::Vector3d rotation_vector(const Eigen::Matrix3d& R) {
 }
 
 // Largest FK difference on fresh configurations: position [mm], rotation [rad].
-std::pair<double, double> pose_gap(const SerialChain& a, const SerialChain& b, std::uint64_t seed) {
+std::pair<double, double> serial_pose_gap(const SerialChain& a, const SerialChain& b,
+                                          std::uint64_t seed) {
   Rng rng(seed);
   const Eigen::MatrixXd Q = sample_configurations(a, 500, rng);
   double p = 0, r = 0;
@@ -91,11 +92,11 @@ TEST_CASE(
   const SerialChain truth = perturb(robot.chain, kSigmas, rng);
   const Eigen::MatrixXd Q = sample_configurations(robot.chain, 150, rng);
   const Eigen::MatrixXd Y = measure_batch(truth, Q, {}, rng);
-  const auto before = pose_gap(robot.chain, truth, 5);
+  const auto before = serial_pose_gap(robot.chain, truth, 5);
   IdentificationOptions o;
   o.max_iterations = 100;
   const IdentificationResult r = identify_dh(robot.chain, Q, Y, o);
-  const auto after = pose_gap(r.chain, truth, 5);
+  const auto after = serial_pose_gap(r.chain, truth, 5);
   MESSAGE("rank " << r.rank << " of " << r.parameters << ", " << r.iterations
                   << " iterations; max error " << before.first << " mm -> " << after.first
                   << " mm, " << after.second << " rad");
@@ -117,7 +118,7 @@ TEST_CASE(
   const IdentificationResult r = identify_dh(robot.chain, Q, measure_batch(truth, Q, {}, rng));
   const std::string written = urdf_with_chain(robot, r.chain);
   const UrdfRobot back = parse_urdf(written, "identified.urdf", {"panda_link0", "panda_hand_tcp"});
-  const auto gap = pose_gap(back.chain, r.chain, 6);
+  const auto gap = serial_pose_gap(back.chain, r.chain, 6);
   CHECK(gap.first <= 1e-9);
   CHECK(gap.second <= 1e-12);
   CHECK(back.chain.lower() == robot.chain.lower());

@@ -15,11 +15,11 @@ using namespace alcal;
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
-struct PoseDistance {
+struct ChainDistance {
   double position_mm = 0, rotation = 0;  // rotation: 1 - |cos| of half the angle
 };
-PoseDistance max_distance(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
-  PoseDistance d;
+ChainDistance max_chain_distance(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
+  ChainDistance d;
   for (Eigen::Index c = 0; c < A.cols(); ++c) {
     d.position_mm = std::max(d.position_mm, (A.col(c).head<3>() - B.col(c).head<3>()).norm());
     d.rotation =
@@ -36,7 +36,7 @@ void check_against_kdl(const DhChain& chain, int n) {
   const Eigen::MatrixXd Q = sample_configurations(chain, n, rng);
   Eigen::MatrixXd K;
   REQUIRE(test::kdl_poses(chain, Q, K));
-  const PoseDistance d = max_distance(chain.forward_batch(Q, 2), K);
+  const ChainDistance d = max_chain_distance(chain.forward_batch(Q, 2), K);
   CHECK(d.position_mm <= 1e-9);
   CHECK(d.rotation <= 1e-12);
 }
@@ -59,7 +59,7 @@ TEST_CASE("iCub FK equals orocos-kdl's poses stored in data/reference/icub_fk_kd
   const Dataset d =
       read_dataset(test::data_path(kStoredReference), robot, {.require_labels = true});
   REQUIRE(d.size() == 200);
-  const PoseDistance e = max_distance(robot.forward_batch(d.Q), d.Y);
+  const ChainDistance e = max_chain_distance(robot.forward_batch(d.Q), d.Y);
   CHECK(e.position_mm <= 1e-9);
   CHECK(e.rotation <= 1e-12);
 }
@@ -75,7 +75,7 @@ TEST_CASE(
   REQUIRE(test::kdl_poses(robot, d.Q, K));
   // The file keeps the angles in degrees: read back, they differ from KDL's inputs in
   // the last bits.
-  const PoseDistance e = max_distance(K, d.Y);
+  const ChainDistance e = max_chain_distance(K, d.Y);
   CHECK(e.position_mm <= 1e-10);
   CHECK(e.rotation <= 1e-14);
 }

@@ -7,14 +7,12 @@
 #include "alcal/io/robot_file.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/kinematics/true_robot.hpp"
+#include "rotation_support.hpp"
 
 using namespace alcal;
 
 namespace {
-Eigen::Vector3d rotation_log(const Eigen::Matrix3d& R) {
-  const Eigen::AngleAxisd aa(R);
-  return aa.angle() * aa.axis();
-}
+using alcal::test::rotation_log;
 
 // Largest FK difference between two chains on fresh configurations: position [mm], rotation [rad].
 std::pair<double, double> pose_gap(const DhChain& a, const DhChain& b, std::uint64_t seed) {

@@ -8,26 +8,23 @@
 #include <string>
 
 #include "alcal/core/error.hpp"
+#include "alcal/core/units.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/io/urdf_robot.hpp"
 #include "alcal/kinematics/dh_identification.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/kinematics/true_robot.hpp"
+#include "rotation_support.hpp"
 #include "test_support.hpp"
 
 using namespace alcal;
 
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180;
-
-Eigen::Vector3d rotation_log(const Eigen::Matrix3d& R) {
-  const Eigen::AngleAxisd aa(R);
-  return aa.angle() * aa.axis();
-}
+using alcal::test::rotation_log;
 
 template <class F>
-std::string error_of(F&& f) {
+std::string thrown_message(F&& f) {
   try {
     f();
   } catch (const ConfigError& e) {
@@ -240,12 +237,13 @@ TEST_CASE("a robot file holds the gravity and the joint errors and reads back to
   // A renamed or missing term is an error naming the table.
   std::string renamed = text;
   renamed.replace(renamed.find("j0 sin q"), 8, "j0 sin 9q");
-  const std::string error = error_of([&] { parse_robot(renamed, "arm.toml"); });
+  const std::string error = thrown_message([&] { parse_robot(renamed, "arm.toml"); });
   CHECK(error.find("arm.toml:") != std::string::npos);
   CHECK(error.find("joint_errors.term 0: field 'name' must be 'j0 sin q'") != std::string::npos);
   std::string cut = text.substr(0, text.rfind("[[joint_errors.term]]"));
-  CHECK(error_of([&] { parse_robot(cut, "arm.toml"); }).find("[[joint_errors.term]] tables") !=
-        std::string::npos);
+  CHECK(thrown_message([&] {
+          parse_robot(cut, "arm.toml");
+        }).find("[[joint_errors.term]] tables") != std::string::npos);
 }
 
 TEST_CASE("a chain with joint errors is refused where it cannot be held") {

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "alcal/core/error.hpp"
+#include "alcal/core/units.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/kinematics/dh_identification.hpp"
 #include "alcal/kinematics/sampling.hpp"
@@ -12,7 +13,6 @@
 using namespace alcal;
 
 namespace {
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 NonGeometricErrors only_compliance() {
   NonGeometricErrors e;

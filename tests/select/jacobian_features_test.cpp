@@ -8,15 +8,13 @@
 #include "alcal/io/robot_file.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/kinematics/true_robot.hpp"
+#include "rotation_support.hpp"
 
 using namespace alcal;
 
 namespace {
 
-Eigen::Vector3d rotation_log(const Eigen::Matrix3d& R) {
-  const Eigen::AngleAxisd aa(R);
-  return aa.angle() * aa.axis();
-}
+using alcal::test::rotation_log;
 
 // The chain with its identified parameters moved by B·x (x in the basis' coordinates).
 DhChain moved(const DhChain& chain, const JacobianFeatures& jf, const Eigen::VectorXd& x) {

@@ -8,6 +8,7 @@
 #include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/kinematics/sampling.hpp"
+#include "rotation_support.hpp"
 
 using namespace alcal;
 
@@ -36,10 +37,7 @@ Eigen::VectorXd net_output(const MlpConfig& c, const Eigen::VectorXd& theta,
   return y;
 }
 
-Eigen::Vector3d rotation_log(const Eigen::Matrix3d& R) {
-  const Eigen::AngleAxisd aa(R);
-  return aa.angle() * aa.axis();
-}
+using alcal::test::rotation_log;
 
 // mean over pairs and outputs of (sketched − exact kernel)² / (9 ‖g‖²‖g'‖² / p), the
 // stated variance bound: at most 1 in expectation.

@@ -19,7 +19,7 @@ double min_distance(const Eigen::VectorXd& q, const Eigen::MatrixXd& T) {
   for (Eigen::Index c = 0; c < T.cols(); ++c) m = std::min(m, (T.col(c) - q).norm());
   return m;
 }
-Model small_model(Rng& rng) {
+Model query_model(Rng& rng) {
   return Model{Mlp<float>(MlpConfig{{7, 16, 7}, Activation::Relu, 0.5}, rng),
                Standardizer::fit(Eigen::MatrixXd::Random(7, 50)),
                Standardizer::fit(Eigen::MatrixXd::Random(7, 50))};
@@ -48,7 +48,7 @@ TEST_CASE(
     "query-synthesis batches: every method, our DIRECT or NLopt's, in the box and deterministic") {
   const DhChain robot = default_robot();
   Rng data_rng(2);
-  const Model model = small_model(data_rng);
+  const Model model = query_model(data_rng);
   const Eigen::MatrixXd TQ = sample_configurations(robot, 10, data_rng),
                         TY = robot.forward_batch(TQ);
   for (Method m : {Method::Random, Method::Gsx, Method::Igs, Method::Mcd}) {
