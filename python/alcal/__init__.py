@@ -35,6 +35,7 @@ from ._alcal import (
     report,
     query,
     select,
+    selection_methods,
     train,
 )
 from ._alcal import _calibrate
@@ -55,6 +56,7 @@ __all__ = [
     "report",
     "query",
     "select",
+    "selection_methods",
     "train",
 ]
 

@@ -210,6 +210,9 @@ def presets() -> list[str]:
 def pose_errors(predicted: ArrayLike, truth: ArrayLike) -> dict[str, float]:
     """Mean position [mm], angular [rad] and geodesic [deg] errors."""
 
+def selection_methods() -> list[dict[str, str | bool]]:
+    """The selection methods the engine registers (name, needs_network, design, exchange, query, help)."""
+
 def select(method: str, pool: ArrayLike, k: int, *, measured: Measured | None = None, model: Model | None = None,
            seed: int = 1, robot: Robot | None = None, labels: ArrayLike | None = None,
            true_robot: TrueRobot | Robot | None = None, noise_pos: float = 0.0, noise_rot: float = 0.0,

@@ -5,6 +5,7 @@
 #include "alcal/calib/calibration.hpp"
 #include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
+#include "alcal/select/method_registry.hpp"
 #include "alcal/select/query_selector.hpp"
 #include "alcal/select/route.hpp"
 #include "bindings.hpp"
@@ -203,6 +204,24 @@ py::array query(const std::string& method_name, long long k, py::object measured
 
 void bind_select(py::module_& m) {
   m.def(
+      "selection_methods",
+      [] {
+        py::list out;
+        for (const MethodInfo& i : selection_methods()) {
+          py::dict d;
+          d["name"] = i.name;
+          d["needs_network"] = i.needs_network;
+          d["design"] = i.design;
+          d["exchange"] = i.exchange;
+          d["query"] = i.query;
+          d["help"] = i.help;
+          out.append(d);
+        }
+        return out;
+      },
+      R"(The selection methods, as the engine's registry lists them: one dict per method
+(name, needs_network, design, exchange, query, help), in the help's order.)");
+  m.def(
       "select", &select, "method"_a, "pool"_a, "k"_a, py::kw_only(), "measured"_a = py::none(),
       "model"_a = py::none(), "seed"_a = 1, "robot"_a = py::none(), "labels"_a = py::none(),
       "true_robot"_a = py::none(), "noise_pos"_a = 0.0, "noise_rot"_a = 0.0, "normalize"_a = false,
@@ -213,8 +232,9 @@ void bind_select(py::module_& m) {
 
 method: a selector name of the engine: 'random', 'gsx' (greedy sampling on the inputs),
   'igs' (improved greedy sampling: inputs and outputs), 'mcd' (Monte-Carlo dropout),
-  'mcd-diverse' (a non-redundant McD batch), 'maxdet' (D-optimal), 'bait' (I-optimal), and
-  whatever else the engine's parser accepts; ValueError lists the valid names.
+  'mcd-diverse' (a non-redundant McD batch), 'maxdet' (D-optimal), 'bait' (I-optimal),
+  'lcmd', 'auto' (model-robust: maxdet while the measured poses fit `robot` to the noise,
+  else D-optimal with a discrepancy kernel too); alcal.selection_methods() lists them all.
 pool: candidate configurations [deg], shape (N, dof).
 k: batch size (at most N).
 measured: the labeled set T measured so far, a (q (n, dof) [deg], poses (n, 7)) tuple.

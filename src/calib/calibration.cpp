@@ -12,6 +12,7 @@
 #include "alcal/model/model.hpp"
 #include "alcal/nn/mc_dropout.hpp"
 #include "alcal/select/batch.hpp"
+#include "alcal/select/method_registry.hpp"
 #include "alcal/select/route.hpp"
 
 namespace alcal {
@@ -23,11 +24,13 @@ void validate(const CalibrationConfig& c) {
   validate_member("schedule", [&] { validate(c.schedule); });
   const Method method = c.selection.method;
   const ModelKind kind = c.model.kind;
-  if (kind == ModelKind::Dh && method != Method::Random && method != Method::Gsx &&
-      !is_design_method(method))
+  if (kind == ModelKind::Dh && method_info(method).needs_network) {
+    std::string usable;
+    for (const MethodInfo& m : selection_methods())
+      if (!m.needs_network) usable += (usable.empty() ? "" : ", ") + std::string(m.name);
     fail("selection.method", to_string(method),
-         "model kind dh has no network to predict with or drop out of: use random, gsx, maxdet, "
-         "bait or lcmd");
+         "model kind dh has no network to predict with or drop out of: use " + usable);
+  }
   validate_member("selection", [&] { validate(c.selection); });
   if (is_design_method(method)) {
     const FeatureMap f = c.selection.design.features;
@@ -206,6 +209,11 @@ std::vector<IterationRecord> run_calibration(const CalibrationConfig& c, const D
       const bool mcd = chosen == Method::Mcd || chosen == Method::McdDiverse;
       const Method method = mcd && !strategy->has_uncertainty(TQ.cols()) ? Method::Random : chosen;
       Selection s = select_batch(c, nominal, pool, in, method, batch, rsel);
+      if (s.plan) {
+        rec.design_regime = to_string(s.plan->regime);
+        rec.lack_of_fit_position = s.plan->fit.position;
+        rec.lack_of_fit_rotation = s.plan->fit.rotation;
+      }
       const Eigen::VectorXd last = measured.last();
       if (c.selection.route_batches)
         s = along_short_route(std::move(s), last.size() ? &last : nullptr);

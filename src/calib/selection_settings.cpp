@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "alcal/core/error.hpp"
+#include "alcal/select/method_registry.hpp"
 
 namespace alcal {
 
@@ -26,14 +27,30 @@ void validate(const SelectionSettings& s) {
   auto fail = [](const std::string& field, const std::string& value, const std::string& why) {
     throw FieldError(field, " = " + value + "; " + why);
   };
-  const bool design = is_design_method(s.method);
+  // Which methods have a property, for the messages: "maxdet, bait, lcmd, auto".
+  auto methods_with = [](bool MethodInfo::*property) {
+    std::string names;
+    for (const MethodInfo& m : selection_methods())
+      if (m.*property) names += (names.empty() ? "" : ", ") + std::string(m.name);
+    return names;
+  };
+  const MethodInfo& info = method_info(s.method);
+  const bool design = info.design;
   if (!design && s.design.features != FeatureMap::Auto)
     fail("design.features", to_string(s.design.features),
-         "only maxdet, bait and lcmd use features");
-  if (!design && s.design.exchange)
-    fail("design.exchange", "true", "only maxdet and bait have an exchange pass");
-  if (s.method == Method::Lcmd && s.design.exchange)
-    fail("design.exchange", "true", "lcmd has no exchange pass (maxdet and bait have)");
+         "only " + methods_with(&MethodInfo::design) + " use features");
+  if (!info.exchange && s.design.exchange)
+    fail("design.exchange", "true",
+         std::string(info.name) + " has no exchange pass (" + methods_with(&MethodInfo::exchange) +
+             " have)");
+  if (s.method == Method::Auto && s.design.features != FeatureMap::Auto)
+    fail("design.features", to_string(s.design.features),
+         "auto chooses its own features (the Jacobian and a discrepancy kernel)");
+  if (s.mode == SelectionMode::Query && !info.query)
+    fail("method", info.name,
+         "a pool-mode selector (query mode synthesizes one point at a time); in query mode "
+         "use one of " +
+             methods_with(&MethodInfo::query));
   if (design) validate_member("design", [&] { validate(s.design); });
   if (s.diverse_candidates < 0)
     fail("diverse_candidates", std::to_string(s.diverse_candidates), "must be >= 0");

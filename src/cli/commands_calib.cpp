@@ -41,6 +41,21 @@ std::string linearized_table(const std::vector<IterationRecord>& records) {
   return s;
 }
 
+std::string design_path(const std::string& results) {
+  const std::filesystem::path p(results);
+  return (p.parent_path() / (p.stem().string() + ".design.csv")).string();
+}
+
+// Method auto: the regime each batch was chosen in and the lack of fit behind it.
+std::string design_table(const std::vector<IterationRecord>& records) {
+  std::string s = "rep,iteration,n_train,regime,lack_of_fit_position,lack_of_fit_rotation\n";
+  for (const auto& r : records)
+    if (r.iteration > 0)
+      s += fmt::format("{},{},{},{},{:.17g},{:.17g}\n", r.repetition, r.iteration, r.n_train,
+                       r.design_regime, r.lack_of_fit_position, r.lack_of_fit_rotation);
+  return s;
+}
+
 void print_table(const std::vector<IterationRecord>& records) {
   fmt::print("{:>9} {:>8} {:>22} {:>22} {:>22} {:>12} {:>9}\n", "iteration", "n_train",
              "position [mm]", "angular [rad]", "geodesic [deg]", "travel [deg]", "time [s]");
@@ -128,6 +143,8 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
          write_file_atomically(timing_path(o->out), timing_header() + timing_rows(key, records));
          const bool dh = cfg.model.kind == ModelKind::Dh;
          if (dh) write_file_atomically(linearized_path(o->out), linearized_table(records));
+         const bool robust = cfg.selection.method == Method::Auto;
+         if (robust) write_file_atomically(design_path(o->out), design_table(records));
          fmt::print(
              "{} {} calibration, model {}{}, preset {}, {}, {} repetition(s); mean ± SEM on {} "
              "test poses:\n",
@@ -145,8 +162,9 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
                      ? ""
                      : fmt::format(", held-out error {:.3f} mm", r.validation_mm),
                  r.errors.position_mm);
-         fmt::print("wrote {} and {}{}\n", o->out, timing_path(o->out),
-                    dh ? " (and the linearized prediction: " + linearized_path(o->out) + ")" : "");
+         fmt::print("wrote {} and {}{}{}\n", o->out, timing_path(o->out),
+                    dh ? " (and the linearized prediction: " + linearized_path(o->out) + ")" : "",
+                    robust ? " (and each batch's design regime: " + design_path(o->out) + ")" : "");
          if (!o->report.empty()) {
            ReportInputs in;
            in.robot_name = nominal.name();

@@ -225,7 +225,8 @@ std::vector<Cell> grid_cells(const ExperimentGrid& g) {
                   !design)
                 continue;
               if (design && model == ModelKind::Mlp &&
-                  (dh_features || (f == FeatureMap::Auto && method != Method::Lcmd)))
+                  (dh_features ||
+                   (f == FeatureMap::Auto && method != Method::Lcmd && method != Method::Auto)))
                 continue;
               if (design && model == ModelKind::Dh && net_features) continue;
               for (int rep = 0; rep < g.base.config.schedule.repetitions; ++rep)

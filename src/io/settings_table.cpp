@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "alcal/select/method_registry.hpp"
 #include "alcal/select/selector.hpp"
 
 namespace alcal {
@@ -27,6 +28,7 @@ using Check = SettingCheck;
 std::vector<SettingRow> make_table() {
   using S = RunSettings;
   const Check none = Check::none(), nonneg = Check::at_least(0);
+  static const std::string method_help = method_names(" | ");
   return {
       {"--preset", "preset", "", "thesis | thesis-as-reported | default",
        access<std::string>([](const S& s) { return s.preset; },
@@ -35,8 +37,7 @@ std::vector<SettingRow> make_table() {
                              s.preset = v;
                            }),
        none, none},
-      {"--method", "", "selection.method",
-       "random | gsx | igs | mcd | mcd-diverse | maxdet | bait | lcmd",
+      {"--method", "", "selection.method", method_help.c_str(),
        access<std::string>(
            [](const S& s) { return to_string(s.config.selection.method); },
            [](S& s, const std::string& v) { s.config.selection.method = method_from_string(v); }),

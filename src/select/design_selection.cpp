@@ -1,12 +1,14 @@
 #include "design_selection.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <optional>
 #include <string>
 
 #include "alcal/core/error.hpp"
 #include "alcal/select/greedy_design.hpp"
 #include "alcal/select/lcmd.hpp"
+#include "alcal/select/model_robust.hpp"
 #include "alcal/select/network_features.hpp"
 
 namespace alcal {
@@ -178,12 +180,103 @@ void check_exchange(Method m, const DesignSettings& d) {
         "the exchange pass (DesignSettings::exchange) is for maxdet and bait, not lcmd");
 }
 
+// auto: the regime the measured poses' fit to the kinematic estimate calls for.
+RobustDesignPlan robust_plan(const DesignSettings& d, const SelectionInputs& in,
+                             const Eigen::MatrixXd& basis_q) {
+  if (d.features != FeatureMap::Auto)
+    throw ConfigError("auto chooses its own features (the Jacobian, a kernel), not " +
+                      to_string(d.features));
+  if (!in.kinematics || !in.labeled_Q || in.labeled_Q->cols() == 0) return {};
+  const JacobianFeatures jf(*in.kinematics, basis_q, d.jacobian);
+  return plan_robust_design(lack_of_fit(*in.kinematics, *in.labeled_Q, *in.labeled_Y,
+                                        d.jacobian.position_sigma_mm, d.jacobian.rotation_sigma_rad,
+                                        jf.rank()));
+}
+
+// The measured configurations (none: dof × 0).
+Eigen::MatrixXd measured_configurations(const SelectionInputs& in, Eigen::Index dof) {
+  return in.labeled_Q ? *in.labeled_Q : Eigen::MatrixXd(dof, 0);
+}
+
+// auto's robust regime in pool mode: k herded pool points (ties to the lowest index).
+Selection herd_from_pool(const SelectorOptions& o, const Pool& pool, const SelectionInputs& in,
+                         Eigen::Index k) {
+  const Eigen::MatrixXd& Q = pool.candidates();
+  const KernelFeatures kernel(Q.rowwise().minCoeff(), Q.rowwise().maxCoeff());
+  const Eigen::MatrixXd Psi = kernel.of(Q);
+  const Eigen::MatrixXd measured = measured_configurations(in, Q.rows());
+  KernelHerding herding(kernel, Q, measured);
+  std::vector<std::uint8_t> taken(std::size_t(pool.size()));
+  for (Eigen::Index n = 0; n < pool.size(); ++n) taken[std::size_t(n)] = pool.taken(n) ? 1 : 0;
+  Eigen::VectorXd prev =
+      measured.cols() ? Eigen::VectorXd(measured.col(measured.cols() - 1)) : Eigen::VectorXd();
+  Selection s;
+  for (Eigen::Index j = 0; j < k; ++j) {
+    const Eigen::VectorXd value = herding.scores(Psi);
+    Eigen::Index best = -1;
+    double best_value = -std::numeric_limits<double>::infinity();
+    for (Eigen::Index i = 0; i < Q.cols(); ++i) {
+      if (taken[std::size_t(i)]) continue;
+      const double v = value[i] - (o.movement_penalty > 0 && prev.size()
+                                       ? o.movement_penalty * (Q.col(i) - prev).norm()
+                                       : 0.0);
+      if (v > best_value) best_value = v, best = i;
+    }
+    taken[std::size_t(best)] = 1;
+    herding.add(Psi.col(best));
+    prev = Q.col(best);
+    s.indices.push_back(best);
+  }
+  return s;
+}
+
+// auto's robust regime in query mode: each pick maximizes the herding score over the box
+// (DIRECT), the uniform sample of the box standing for the distribution to match.
+Selection herd_in_box(const QueryOptions& o, const BoxMinimizer& minimize,
+                      const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
+                      const Eigen::MatrixXd& sample, const SelectionInputs& in, Eigen::Index k) {
+  const KernelFeatures kernel(lower, upper);
+  const Eigen::MatrixXd measured = measured_configurations(in, lower.size());
+  KernelHerding herding(kernel, sample, measured);
+  Eigen::VectorXd prev =
+      measured.cols() ? Eigen::VectorXd(measured.col(measured.cols() - 1)) : Eigen::VectorXd();
+  Selection s;
+  s.Q.resize(lower.size(), k);
+  for (Eigen::Index j = 0; j < k; ++j) {
+    const Objective negative_score = [&](const Eigen::VectorXd& q) {
+      const double penalty =
+          o.movement_penalty > 0 && prev.size() ? o.movement_penalty * (q - prev).norm() : 0.0;
+      return -(herding.score(kernel.at(q.data())) - penalty);
+    };
+    const Eigen::VectorXd q = minimize(negative_score, lower, upper, o.direct).x;
+    s.Q.col(j) = q;
+    s.indices.push_back(-1);
+    herding.add(kernel.at(q.data()));
+    prev = q;
+  }
+  return s;
+}
+
 }  // namespace
 
 Selection select_by_design(const SelectorOptions& o, Pool& pool, const SelectionInputs& in,
                            Eigen::Index k, Rng& rng) {
   check_exchange(o.method, o.design);
   const Eigen::MatrixXd& Q = pool.candidates();
+  if (o.method == Method::Auto) {
+    const RobustDesignPlan plan = robust_plan(o.design, in, strided(Q, o.design.basis_sample));
+    Selection s;
+    if (plan.regime == DesignRegime::Parametric) {
+      SelectorOptions maxdet = o;
+      maxdet.method = Method::MaxDet;
+      s = select_by_design(maxdet, pool, in, k, rng);
+    } else {
+      s = herd_from_pool(o, pool, in, k);
+      for (Eigen::Index n : s.indices) pool.take(n);
+    }
+    s.plan = plan;
+    return s;
+  }
   const FeatureSource source(o.method, o.design, in, strided(Q, o.design.basis_sample));
   const BlockFeatures f = source.features(Q, o.threads);
   const BlockFeatures measured = source.measured(in, o.threads);
@@ -222,6 +315,16 @@ Selection synthesize_by_design(const QueryOptions& o, const BoxMinimizer& minimi
   Eigen::MatrixXd sample(lower.size(), m);
   for (Eigen::Index c = 0; c < m; ++c)
     for (Eigen::Index j = 0; j < lower.size(); ++j) sample(j, c) = rng.uniform(lower[j], upper[j]);
+  if (o.method == Method::Auto) {
+    const RobustDesignPlan plan = robust_plan(o.design, in, strided(sample, o.design.basis_sample));
+    QueryOptions maxdet = o;
+    maxdet.method = Method::MaxDet;
+    Selection s = plan.regime == DesignRegime::Parametric
+                      ? synthesize_by_design(maxdet, minimize, lower, upper, in, k, rng)
+                      : herd_in_box(o, minimize, lower, upper, sample, in, k);
+    s.plan = plan;
+    return s;
+  }
   const FeatureSource source(o.method, o.design, in, strided(sample, o.design.basis_sample));
   const BlockFeatures f = source.features(sample, 1);
   const BlockFeatures measured = source.measured(in, 1);

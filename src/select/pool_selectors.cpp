@@ -19,45 +19,6 @@ Vector7d TableLabeler::label(Eigen::Index i, const double*) {
   return poses_.col(i);
 }
 
-Method method_from_string(const std::string& s) {
-  if (s == "random") return Method::Random;
-  if (s == "gsx") return Method::Gsx;
-  if (s == "igs") return Method::Igs;
-  if (s == "mcd") return Method::Mcd;
-  if (s == "mcd-diverse") return Method::McdDiverse;
-  if (s == "maxdet") return Method::MaxDet;
-  if (s == "bait") return Method::Bait;
-  if (s == "lcmd") return Method::Lcmd;
-  throw ConfigError("unknown method '" + s +
-                    "' (valid: random, gsx, igs, mcd, mcd-diverse, maxdet, bait, lcmd)");
-}
-
-std::string to_string(Method m) {
-  switch (m) {
-    case Method::Random:
-      return "random";
-    case Method::Gsx:
-      return "gsx";
-    case Method::Igs:
-      return "igs";
-    case Method::Mcd:
-      return "mcd";
-    case Method::McdDiverse:
-      return "mcd-diverse";
-    case Method::MaxDet:
-      return "maxdet";
-    case Method::Bait:
-      return "bait";
-    case Method::Lcmd:
-      return "lcmd";
-  }
-  return "?";
-}
-
-bool needs_model(Method m) {
-  return m == Method::Igs || m == Method::Mcd || m == Method::McdDiverse;
-}
-
 Pool::Pool(Eigen::MatrixXd candidates)
     : Q_(std::move(candidates)), taken_(std::size_t(Q_.cols()), 0), available_(Q_.cols()) {}
 
@@ -193,6 +154,7 @@ Selection select_from_pool(const SelectorOptions& o, Pool& pool, const Selection
     case Method::MaxDet:
     case Method::Bait:
     case Method::Lcmd:
+    case Method::Auto:
       s = select_by_design(o, pool, in, k, rng);
       break;
     case Method::Random: {

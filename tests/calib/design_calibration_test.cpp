@@ -102,7 +102,8 @@ TEST_CASE("design selector settings that cannot work are named") {
   c.selection.design.features = FeatureMap::Jacobian;
   CHECK_THROWS_WITH_AS(
       run_calibration(c, s.nominal, s.true_robot()),
-      "selection.design.features = jacobian; only maxdet, bait and lcmd use features", ConfigError);
+      "selection.design.features = jacobian; only maxdet, bait, lcmd, auto use features",
+      ConfigError);
   c = dh_config(Method::Lcmd, s);
   c.selection.design.exchange = true;
   CHECK_THROWS_WITH_AS(

@@ -109,7 +109,7 @@ TEST_CASE("model kind settings are checked") {
   CHECK_THROWS_WITH_AS(
       run_calibration(c, s.nominal, s.true_robot()),
       "selection.method = igs; model kind dh has no network to predict with or drop out of: "
-      "use random, gsx, maxdet, bait or lcmd",
+      "use random, gsx, maxdet, bait, lcmd, auto",
       ConfigError);
   c = realistic_config(ModelKind::Hybrid, Method::Random, s);
   c.schedule.pose_counts = {10, 10};

@@ -41,7 +41,7 @@ TEST_CASE("design selector options that cannot work give errors naming the optio
       "--features: unknown feature map 'gradient' (valid: auto, jacobian, grad, last, combined)",
       out);
   check_cli_fails("select --method gsx --k 3 --seed 1 --features jacobian" + pool + " --out " + out,
-                  "--features = jacobian; only maxdet, bait and lcmd use features", out);
+                  "--features = jacobian; only maxdet, bait, lcmd, auto use features", out);
   check_cli_fails("select --method bait --k 3 --seed 1 --ridge 0" + pool + " --out " + out,
                   "--ridge = 0.000000; must be > 0", out);
   const std::string scenario = alcal::test::data_path("scenarios/geometric.toml");
@@ -125,4 +125,29 @@ TEST_CASE(
   g.base.config.selection.design.features = alcal::FeatureMap::Combined;
   CHECK(ids() == std::vector<std::string>{"mlp:random", "hybrid:random", "hybrid:maxdet",
                                           "hybrid:bait", "hybrid:lcmd", "dh:random"});
+}
+
+TEST_CASE(
+    "calibrate --method auto: maxdet once the poses fit the geometric arm, herding on the "
+    "compliant one; each batch's regime in <out>.design.csv, the same for 1 and 2 threads") {
+  TempDir d("auto");
+  auto regimes = [&](const std::string& scenario, const std::string& threads) {
+    const std::string out = d.file(scenario + threads + ".csv");
+    const auto r = run_cli("calibrate --scenario " +
+                           alcal::test::data_path("scenarios/" + scenario + ".toml") +
+                           " --model-kind dh --method auto --pose-counts 25,60 --reps 1 --seed 3"
+                           " --threads " +
+                           threads + " --out " + out);
+    REQUIRE_MESSAGE(r.status == 0, r.output);
+    CHECK(r.output.find("design regime") != std::string::npos);
+    return read_text(d.file(scenario + threads + ".design.csv"));
+  };
+  const std::string geometric = regimes("geometric", "1");
+  const std::string compliant = regimes("compliant", "1");
+  CHECK(geometric.rfind("rep,iteration,n_train,regime,lack_of_fit_position,", 0) == 0);
+  CHECK(geometric.find("0,1,25,prior,nan,nan") != std::string::npos);
+  CHECK(geometric.find("0,2,60,parametric,") != std::string::npos);
+  CHECK(compliant.find("0,2,60,robust,") != std::string::npos);
+  CHECK(regimes("compliant", "2") == compliant);
+  CHECK(read_text(d.file("compliant2.csv")) == read_text(d.file("compliant1.csv")));
 }

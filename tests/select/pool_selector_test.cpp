@@ -195,7 +195,7 @@ TEST_CASE("selectors reject impossible requests with clear errors") {
   CHECK_THROWS_WITH_AS(select_from_pool(o, empty, {}, 1, rng), "the pool is empty", ConfigError);
   CHECK_THROWS_WITH_AS(
       method_from_string("best"),
-      "unknown method 'best' (valid: random, gsx, igs, mcd, mcd-diverse, maxdet, bait, lcmd)",
+      "unknown method 'best' (valid: random, gsx, igs, mcd, mcd-diverse, maxdet, bait, lcmd, auto)",
       ConfigError);
 }
 

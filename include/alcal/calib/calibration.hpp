@@ -58,6 +58,11 @@ struct IterationRecord {
   double travel_deg =
       0;  // joint travel Σ|Δq| [deg] measuring this batch, from the previous measured configuration
   double seconds_select = 0, seconds_label = 0, seconds_train = 0, seconds_eval = 0;
+  // auto: the regime this batch was chosen in and the lack of fit that chose it (the
+  // measured poses' mean squared residual over σ², position and rotation; NaN: none yet).
+  std::string design_regime;
+  double lack_of_fit_position = std::numeric_limits<double>::quiet_NaN();
+  double lack_of_fit_rotation = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct CalibrationProgress {

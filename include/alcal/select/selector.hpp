@@ -17,6 +17,9 @@
 //            the pool (a seeded subsample of it).
 //   LCMD    — largest-cluster maximum distance in feature space (lcmd.hpp), the measured
 //            poses as the first centres.
+//   auto    — the model-robust design (model_robust.hpp): maxdet on the Jacobian where
+//            the measured poses fit the kinematic model to the noise, else D-optimal for
+//            the Jacobian and a discrepancy's kernel together.
 // Feature maps of the design selectors (MaxDet, BAIT, LCMD): `jacobian`
 // (jacobian_features.hpp), the pose Jacobian with respect to the identifiable DH
 // parameters at the current estimate (SelectionInputs::kinematics), re-linearized at
@@ -28,6 +31,7 @@
 // picked point only: O(N·d) time per pick and O(N) memory, never an N×N matrix.
 // Argmax ties go to the lowest pool index, so every thread count gives the same picks.
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,18 +41,19 @@
 #include "alcal/select/greedy_design.hpp"
 #include "alcal/select/jacobian_features.hpp"
 #include "alcal/select/labeler.hpp"
+#include "alcal/select/model_robust.hpp"
 #include "alcal/select/network_features.hpp"
 
 namespace alcal {
 
-enum class Method { Random, Gsx, Igs, Mcd, McdDiverse, MaxDet, Bait, Lcmd };
-// "random", "gsx", "igs", "mcd", "mcd-diverse", "maxdet", "bait", "lcmd"; throws ConfigError
+enum class Method { Random, Gsx, Igs, Mcd, McdDiverse, MaxDet, Bait, Lcmd, Auto };
+// "random", "gsx", "igs", "mcd", "mcd-diverse", "maxdet", "bait", "lcmd", "auto"; throws
+// ConfigError
 Method method_from_string(const std::string& name);
 std::string to_string(Method m);
-// maxdet, bait and lcmd: the selectors that value a pose by its features.
-inline bool is_design_method(Method m) {
-  return m == Method::MaxDet || m == Method::Bait || m == Method::Lcmd;
-}
+// maxdet, bait, lcmd and auto: the selectors that value a pose by its features
+// (method_registry.hpp holds what each method needs and supports).
+bool is_design_method(Method m);
 
 // The features a design selector measures information in.
 enum class FeatureMap { Auto, Jacobian, Grad, Last, Combined };
@@ -108,9 +113,10 @@ class Pool {
 
 // The chosen batch in pick order.
 struct Selection {
-  std::vector<Eigen::Index> indices;  // pool columns (-1 for synthesized points)
-  Eigen::MatrixXd Q;                  // dof × k [rad]
-  Eigen::MatrixXd Y;                  // 7 × k labels obtained while selecting (iGS), else empty
+  std::vector<Eigen::Index> indices;     // pool columns (-1 for synthesized points)
+  Eigen::MatrixXd Q;                     // dof × k [rad]
+  Eigen::MatrixXd Y;                     // 7 × k labels obtained while selecting (iGS), else empty
+  std::optional<RobustDesignPlan> plan;  // auto: the regime the batch was chosen in
 };
 
 // What a selector may look at: the labeled set T (configurations dof × n, poses 7 × n),
