@@ -234,7 +234,7 @@ method: a selector name of the engine: 'random', 'gsx' (greedy sampling on the i
   'igs' (improved greedy sampling: inputs and outputs), 'mcd' (Monte-Carlo dropout),
   'mcd-diverse' (a non-redundant McD batch), 'maxdet' (D-optimal), 'bait' (I-optimal),
   'lcmd', 'auto' (model-robust: maxdet while the measured poses fit `robot` to the noise,
-  else D-optimal with a discrepancy kernel too); alcal.selection_methods() lists them all.
+  else kernel herding); alcal.selection_methods() lists them all.
 pool: candidate configurations [deg], shape (N, dof).
 k: batch size (at most N).
 measured: the labeled set T measured so far, a (q (n, dof) [deg], poses (n, 7)) tuple.

@@ -32,7 +32,7 @@ void validate(const CalibrationConfig& c) {
          "model kind dh has no network to predict with or drop out of: use " + usable);
   }
   validate_member("selection", [&] { validate(c.selection); });
-  if (is_design_method(method)) {
+  if (is_design_method(method) && !method_info(method).own_features) {
     const FeatureMap f = c.selection.design.features;
     const bool wants_dh = f == FeatureMap::Jacobian || f == FeatureMap::Combined;
     const bool wants_net =

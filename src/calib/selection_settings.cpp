@@ -36,16 +36,19 @@ void validate(const SelectionSettings& s) {
   };
   const MethodInfo& info = method_info(s.method);
   const bool design = info.design;
-  if (!design && s.design.features != FeatureMap::Auto)
+  if ((!design || info.own_features) && s.design.features != FeatureMap::Auto) {
+    std::string names;  // the methods that take a feature map
+    for (const MethodInfo& m : selection_methods())
+      if (m.design && !m.own_features) names += (names.empty() ? "" : ", ") + std::string(m.name);
     fail("design.features", to_string(s.design.features),
-         "only " + methods_with(&MethodInfo::design) + " use features");
+         info.own_features ? std::string(info.name) + " chooses its own features; only " + names +
+                                 " take a feature map"
+                           : "only " + names + " use features");
+  }
   if (!info.exchange && s.design.exchange)
     fail("design.exchange", "true",
          std::string(info.name) + " has no exchange pass (" + methods_with(&MethodInfo::exchange) +
              " have)");
-  if (s.method == Method::Auto && s.design.features != FeatureMap::Auto)
-    fail("design.features", to_string(s.design.features),
-         "auto chooses its own features (the Jacobian and a discrepancy kernel)");
   if (s.mode == SelectionMode::Query && !info.query)
     fail("method", info.name,
          "a pool-mode selector (query mode synthesizes one point at a time); in query mode "

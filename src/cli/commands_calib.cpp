@@ -103,8 +103,8 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
               }}});
   c->add_option("--out", o->out,
                 "results CSV (timings go to <name>.timing.csv beside it; model kind dh: the "
-                "linearized prediction to "
-                "<name>.linearized.csv)")
+                "linearized prediction to <name>.linearized.csv; method auto: each batch's "
+                "design regime to <name>.design.csv)")
       ->required();
   add_report_option(c, o->report);
   out.push_back(

@@ -91,6 +91,8 @@ void register_experiment_commands(CLI::App& app, std::vector<Command>& out) {
                              ? fmt::format(", {} being computed by other runners", report.elsewhere)
                              : "",
                          o->out);
+                     for (const auto& line : report.skipped)
+                       fmt::print("not run: {} (the grid asks for it)\n", line);
                      return 0;
                    }});
   }

@@ -10,6 +10,7 @@
 #include "alcal/io/cell_file.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/io/scenario_file.hpp"
+#include "alcal/select/method_registry.hpp"
 
 namespace fs = std::filesystem;
 
@@ -25,6 +26,7 @@ CalibrationConfig cell_config(const ExperimentGrid& g, const Cell& c,
   sel.mode = c.mode;
   if (sel.mode == SelectionMode::Pool) sel.pool_size = c.pool;
   if (!is_design_method(sel.method)) sel.design = DesignSettings{};  // the others take none
+  if (method_info(sel.method).own_features) sel.design.features = FeatureMap::Auto;
   cfg.model.kind = c.model;
   ScheduleSettings& sch = cfg.schedule;
   sch.batch = c.batch;
@@ -130,6 +132,7 @@ ShardReport run_experiment(const std::string& grid_path, const std::string& out_
   remove_abandoned_temporaries(dir, options.claim_timeout);
   remove_abandoned_temporaries(cells_dir, options.claim_timeout);
   ShardReport report;
+  report.skipped = grid_skips(grid);
   int done = 0;
   for (std::size_t i = 0; i < cells.size(); ++i)
     report.cells += int(i % std::size_t(options.shard.count)) == options.shard.index - 1;
@@ -226,8 +229,9 @@ MergeReport merge_experiment(const std::string& dir, const MergeOptions& options
   write_file_atomically((fs::path(dir) / "results.csv").string(), results);
   write_file_atomically((fs::path(dir) / "timing.csv").string(), timing);
   write_file_atomically((fs::path(dir) / "summary.csv").string(), summary_csv(rows));
-  write_file_atomically((fs::path(dir) / "summary.md").string(),
-                        summary_markdown(rows, grid.name, report.merged, report.total));
+  write_file_atomically(
+      (fs::path(dir) / "summary.md").string(),
+      summary_markdown(rows, grid.name, report.merged, report.total, grid_skips(grid)));
   report.written = true;
   return report;
 }

@@ -18,6 +18,7 @@
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
 #include "alcal/io/exact_number.hpp"
+#include "alcal/select/method_registry.hpp"
 #include "alcal/select/selector.hpp"
 #include "toml_document.hpp"
 
@@ -200,14 +201,33 @@ std::string Cell::id() const {
          std::to_string(rep);
 }
 
+namespace {
+
+// Why `method` does not run with `model` under the grid's feature map (empty: it runs).
+std::string skip_reason(Method method, ModelKind model, FeatureMap f) {
+  const MethodInfo& m = method_info(method);
+  const bool dh_features = f == FeatureMap::Jacobian || f == FeatureMap::Combined;
+  const bool net_features =
+      f == FeatureMap::Grad || f == FeatureMap::Last || f == FeatureMap::Combined;
+  if (model == ModelKind::Dh && m.needs_network)
+    return "model kind dh has no network to predict with or drop out of";
+  if (!m.design || m.own_features) return "";  // auto runs with every model kind
+  // With auto features maxdet and bait linearize a DH model, which the plain MLP lacks;
+  // lcmd works without one.
+  if (model == ModelKind::Mlp && (dh_features || (f == FeatureMap::Auto && method != Method::Lcmd)))
+    return "model kind mlp has no DH model for " + to_string(f) + " features";
+  if (model == ModelKind::Dh && net_features)
+    return "model kind dh has no network for " + to_string(f) + " features";
+  return "";
+}
+
+}  // namespace
+
 std::vector<Cell> grid_cells(const ExperimentGrid& g) {
   std::vector<Cell> cells;
   const std::vector<std::string> scenarios =
       g.scenarios.empty() ? std::vector<std::string>{""} : g.scenarios;
   const FeatureMap f = g.base.config.selection.design.features;
-  const bool dh_features = f == FeatureMap::Jacobian || f == FeatureMap::Combined;
-  const bool net_features =
-      f == FeatureMap::Grad || f == FeatureMap::Last || f == FeatureMap::Combined;
   for (const auto& scenario : scenarios) {
     const std::string name = std::filesystem::path(scenario).stem().string();
     for (const ModelKind model : g.model_kinds)
@@ -217,18 +237,7 @@ std::vector<Cell> grid_cells(const ExperimentGrid& g) {
               mode == SelectionMode::Pool ? g.pools : std::vector<long>{0};
           for (long pool : pools)
             for (const Method method : g.methods) {
-              // DH identification has no network: only random, gsx and the design selectors
-              // select for it; a design selector runs where the model has its features
-              // (maxdet and bait with auto features skip the plain MLP, as before grad).
-              const bool design = is_design_method(method);
-              if (model == ModelKind::Dh && method != Method::Random && method != Method::Gsx &&
-                  !design)
-                continue;
-              if (design && model == ModelKind::Mlp &&
-                  (dh_features ||
-                   (f == FeatureMap::Auto && method != Method::Lcmd && method != Method::Auto)))
-                continue;
-              if (design && model == ModelKind::Dh && net_features) continue;
+              if (!skip_reason(method, model, f).empty()) continue;
               for (int rep = 0; rep < g.base.config.schedule.repetitions; ++rep)
                 cells.push_back(
                     {method, mode, b.size, pool, b.iterations, rep, scenario, name, model});
@@ -236,6 +245,18 @@ std::vector<Cell> grid_cells(const ExperimentGrid& g) {
         }
   }
   return cells;
+}
+
+std::vector<std::string> grid_skips(const ExperimentGrid& g) {
+  std::vector<std::string> out;
+  const FeatureMap f = g.base.config.selection.design.features;
+  for (const ModelKind model : g.model_kinds)
+    for (const Method method : g.methods) {
+      const std::string why = skip_reason(method, model, f);
+      if (!why.empty())
+        out.push_back(to_string(method) + " with model kind " + to_string(model) + ": " + why);
+    }
+  return out;
 }
 
 std::vector<ResultRow> parse_results(const std::string& text, const std::string& source) {
@@ -339,14 +360,25 @@ std::string summary_csv(const std::vector<ResultRow>& rows) {
   return s;
 }
 
+namespace {
+std::string skipped_lines(const std::vector<std::string>& skipped) {
+  if (skipped.empty()) return "";
+  std::string s = "\nNot run (the grid asks for them, the model kind cannot run them):\n";
+  for (const auto& line : skipped) s += "- " + line + "\n";
+  return s;
+}
+}  // namespace
+
 std::string summary_markdown(const std::vector<ResultRow>& rows, const std::string& title,
-                             std::size_t cells_merged, std::size_t cells_expected) {
+                             std::size_t cells_merged, std::size_t cells_expected,
+                             const std::vector<std::string>& skipped) {
   const auto gs = groups(rows);
   std::string s =
       "# " + title + "\n\nCells merged: " + std::to_string(cells_merged) + " of " +
       std::to_string(cells_expected) +
-      (cells_merged < cells_expected ? " (a partial study: alcal merge --partial)" : "") +
-      ".\n\nMean ± standard error over repetitions; ratio = e_R / e_AL (thesis Eq. 5.1, > 1: "
+      (cells_merged < cells_expected ? " (a partial study: alcal merge --partial)" : "") + ".\n" +
+      skipped_lines(skipped) +
+      "\nMean ± standard error over repetitions; ratio = e_R / e_AL (thesis Eq. 5.1, > 1: "
       "better than Random).\n";
   std::string current;
   char buf[512];

@@ -8,6 +8,7 @@
 #include "alcal/core/error.hpp"
 #include "alcal/select/greedy_design.hpp"
 #include "alcal/select/lcmd.hpp"
+#include "alcal/select/method_registry.hpp"
 #include "alcal/select/model_robust.hpp"
 #include "alcal/select/network_features.hpp"
 
@@ -175,9 +176,9 @@ GreedyDesignOptions design_options(Method m, const DesignSettings& d, int thread
 }
 
 void check_exchange(Method m, const DesignSettings& d) {
-  if (d.exchange && m == Method::Lcmd)
-    throw ConfigError(
-        "the exchange pass (DesignSettings::exchange) is for maxdet and bait, not lcmd");
+  if (d.exchange && !method_info(m).exchange)
+    throw ConfigError("the exchange pass (DesignSettings::exchange) is for maxdet and bait, not " +
+                      to_string(m));
 }
 
 // auto: the regime the measured poses' fit to the kinematic estimate calls for.
@@ -205,7 +206,7 @@ Selection herd_from_pool(const SelectorOptions& o, const Pool& pool, const Selec
   const KernelFeatures kernel(Q.rowwise().minCoeff(), Q.rowwise().maxCoeff());
   const Eigen::MatrixXd Psi = kernel.of(Q);
   const Eigen::MatrixXd measured = measured_configurations(in, Q.rows());
-  KernelHerding herding(kernel, Q, measured);
+  KernelHerding herding(Psi, kernel.of(measured));
   std::vector<std::uint8_t> taken(std::size_t(pool.size()));
   for (Eigen::Index n = 0; n < pool.size(); ++n) taken[std::size_t(n)] = pool.taken(n) ? 1 : 0;
   Eigen::VectorXd prev =
@@ -222,6 +223,7 @@ Selection herd_from_pool(const SelectorOptions& o, const Pool& pool, const Selec
                                        : 0.0);
       if (v > best_value) best_value = v, best = i;
     }
+    if (best < 0) throw ConfigError("auto: no candidate has a finite herding score");
     taken[std::size_t(best)] = 1;
     herding.add(Psi.col(best));
     prev = Q.col(best);
@@ -237,7 +239,7 @@ Selection herd_in_box(const QueryOptions& o, const BoxMinimizer& minimize,
                       const Eigen::MatrixXd& sample, const SelectionInputs& in, Eigen::Index k) {
   const KernelFeatures kernel(lower, upper);
   const Eigen::MatrixXd measured = measured_configurations(in, lower.size());
-  KernelHerding herding(kernel, sample, measured);
+  KernelHerding herding(kernel.of(sample), kernel.of(measured));
   Eigen::VectorXd prev =
       measured.cols() ? Eigen::VectorXd(measured.col(measured.cols() - 1)) : Eigen::VectorXd();
   Selection s;
@@ -309,6 +311,7 @@ Selection synthesize_by_design(const QueryOptions& o, const BoxMinimizer& minimi
                                const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
                                const SelectionInputs& in, Eigen::Index k, Rng& rng) {
   check_exchange(o.method, o.design);
+  const Rng before_sample = rng;  // auto's parametric batch is maxdet's with the same stream
   // A seeded uniform sample of the box stands in for the pool where one is needed: the
   // identifiable subspace, the ridge's scale, bait's target and lcmd's clusters.
   const Eigen::Index m = std::max<Eigen::Index>(o.design.basis_sample, o.design.bait_targets);
@@ -317,11 +320,15 @@ Selection synthesize_by_design(const QueryOptions& o, const BoxMinimizer& minimi
     for (Eigen::Index j = 0; j < lower.size(); ++j) sample(j, c) = rng.uniform(lower[j], upper[j]);
   if (o.method == Method::Auto) {
     const RobustDesignPlan plan = robust_plan(o.design, in, strided(sample, o.design.basis_sample));
-    QueryOptions maxdet = o;
-    maxdet.method = Method::MaxDet;
-    Selection s = plan.regime == DesignRegime::Parametric
-                      ? synthesize_by_design(maxdet, minimize, lower, upper, in, k, rng)
-                      : herd_in_box(o, minimize, lower, upper, sample, in, k);
+    Selection s;
+    if (plan.regime == DesignRegime::Parametric) {
+      QueryOptions maxdet = o;
+      maxdet.method = Method::MaxDet;
+      rng = before_sample;
+      s = synthesize_by_design(maxdet, minimize, lower, upper, in, k, rng);
+    } else {
+      s = herd_in_box(o, minimize, lower, upper, sample, in, k);
+    }
     s.plan = plan;
     return s;
   }

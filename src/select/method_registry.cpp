@@ -6,23 +6,24 @@ namespace alcal {
 
 const std::vector<MethodInfo>& selection_methods() {
   static const std::vector<MethodInfo> table = {
-      {Method::Random, "random", false, false, false, true, "uniformly at random"},
-      {Method::Gsx, "gsx", false, false, false, true,
+      {Method::Random, "random", false, false, false, false, true, "uniformly at random"},
+      {Method::Gsx, "gsx", false, false, false, false, true,
        "greedy sampling on the inputs: farthest from every measured configuration"},
-      {Method::Igs, "igs", true, false, false, true,
+      {Method::Igs, "igs", true, false, false, false, true,
        "improved greedy sampling: distances in inputs and outputs"},
-      {Method::Mcd, "mcd", true, false, false, true, "Monte-Carlo dropout: the most uncertain"},
-      {Method::McdDiverse, "mcd-diverse", true, false, false, false,
+      {Method::Mcd, "mcd", true, false, false, false, true,
+       "Monte-Carlo dropout: the most uncertain"},
+      {Method::McdDiverse, "mcd-diverse", true, false, false, false, false,
        "a non-redundant McD batch (pool mode)"},
-      {Method::MaxDet, "maxdet", false, true, true, true,
+      {Method::MaxDet, "maxdet", false, true, false, true, true,
        "D-optimal design on the model's features"},
-      {Method::Bait, "bait", false, true, true, true,
+      {Method::Bait, "bait", false, true, false, true, true,
        "I-optimal design: the mean predicted variance over the pool"},
-      {Method::Lcmd, "lcmd", false, true, false, true,
+      {Method::Lcmd, "lcmd", false, true, false, false, true,
        "largest-cluster maximum distance in feature space"},
-      {Method::Auto, "auto", false, true, true, true,
-       "model-robust design: maxdet where the measured poses fit the model to the noise, "
-       "else D-optimal for the Jacobian and a discrepancy kernel together"},
+      {Method::Auto, "auto", false, true, true, false, true,
+       "model-robust: maxdet while the measured poses fit the kinematic model to the noise, "
+       "else kernel herding (a batch that matches the pool's distribution)"},
   };
   return table;
 }

@@ -28,8 +28,9 @@ LackOfFit lack_of_fit(const DhChain& kinematics, const Eigen::MatrixXd& Q, const
   LackOfFit out;
   if (Q.cols() == 0) return out;
   if (Y.rows() != 7 || Y.cols() != Q.cols())
-    throw ConfigError("lack of fit: " + std::to_string(Y.cols()) + " poses for " +
-                      std::to_string(Q.cols()) + " configurations");
+    throw ConfigError("lack of fit: the measured poses are " + std::to_string(Y.rows()) + " x " +
+                      std::to_string(Y.cols()) + ", expected 7 x " + std::to_string(Q.cols()) +
+                      " (one pose per measured configuration)");
   // Each group (3 position, 3 rotation rows a pose) carries half of the parameters.
   const double dof = 3.0 * double(Q.cols()) - 0.5 * double(parameters);
   out.degrees_of_freedom = dof;
@@ -42,6 +43,9 @@ LackOfFit lack_of_fit(const DhChain& kinematics, const Eigen::MatrixXd& Q, const
                               rotation_from_quaternion(P.col(i).tail<4>()).transpose();
     const double angle = Eigen::AngleAxisd(R).angle();
     rotation += angle * angle;
+    if (!std::isfinite(position) || !std::isfinite(rotation))
+      throw ConfigError("lack of fit: measured pose " + std::to_string(i) +
+                        " (or its configuration) is not finite");
   }
   out.position = position / (position_sigma_mm * position_sigma_mm) / dof;
   out.rotation = rotation / (rotation_sigma_rad * rotation_sigma_rad) / dof;
@@ -66,7 +70,8 @@ KernelFeatures::KernelFeatures(const Eigen::VectorXd& lower, const Eigen::Vector
     throw ConfigError("kernel features: joint limits of different sizes");
   if (count < 1 || !(lengthscale > 0))
     throw ConfigError("kernel features: need count >= 1 and a lengthscale > 0");
-  inv_range_ = (upper - lower).cwiseMax(1e-12).cwiseInverse();
+  // A joint that does not move (a range of 0) plays no part in the kernel.
+  inv_range_ = (upper - lower).unaryExpr([](double r) { return r > 1e-12 ? 1 / r : 0.0; });
   Rng rng(0x68657264ULL);  // a fixed stream: the same kernel for every call
   omega_.resize(count, lower.size());
   for (Eigen::Index r = 0; r < count; ++r)
@@ -87,12 +92,15 @@ Eigen::MatrixXd KernelFeatures::of(const Eigen::MatrixXd& Q) const {
   return Psi;
 }
 
-KernelHerding::KernelHerding(const KernelFeatures& kernel, const Eigen::MatrixXd& target,
-                             const Eigen::MatrixXd& measured) {
+KernelHerding::KernelHerding(const Eigen::MatrixXd& target, const Eigen::MatrixXd& measured) {
   if (target.cols() == 0) throw ConfigError("kernel herding: no target configurations");
-  mean_ = kernel.of(target).rowwise().mean();
-  sum_ = Eigen::VectorXd::Zero(kernel.count());
-  for (Eigen::Index i = 0; i < measured.cols(); ++i) add(kernel.at(measured.col(i).data()));
+  if (measured.cols() && measured.rows() != target.rows())
+    throw ConfigError("kernel herding: " + std::to_string(measured.rows()) +
+                      " features of the measured configurations, " + std::to_string(target.rows()) +
+                      " of the target's");
+  mean_ = target.rowwise().mean();
+  sum_ = measured.rowwise().sum();
+  n_ = double(measured.cols());
 }
 
 double KernelHerding::score(const Eigen::VectorXd& psi) const {

@@ -100,10 +100,9 @@ TEST_CASE("design selector settings that cannot work are named") {
       ConfigError);
   c = dh_config(Method::Gsx, s);
   c.selection.design.features = FeatureMap::Jacobian;
-  CHECK_THROWS_WITH_AS(
-      run_calibration(c, s.nominal, s.true_robot()),
-      "selection.design.features = jacobian; only maxdet, bait, lcmd, auto use features",
-      ConfigError);
+  CHECK_THROWS_WITH_AS(run_calibration(c, s.nominal, s.true_robot()),
+                       "selection.design.features = jacobian; only maxdet, bait, lcmd use features",
+                       ConfigError);
   c = dh_config(Method::Lcmd, s);
   c.selection.design.exchange = true;
   CHECK_THROWS_WITH_AS(

@@ -41,7 +41,7 @@ TEST_CASE("design selector options that cannot work give errors naming the optio
       "--features: unknown feature map 'gradient' (valid: auto, jacobian, grad, last, combined)",
       out);
   check_cli_fails("select --method gsx --k 3 --seed 1 --features jacobian" + pool + " --out " + out,
-                  "--features = jacobian; only maxdet, bait, lcmd, auto use features", out);
+                  "--features = jacobian; only maxdet, bait, lcmd use features", out);
   check_cli_fails("select --method bait --k 3 --seed 1 --ridge 0" + pool + " --out " + out,
                   "--ridge = 0.000000; must be > 0", out);
   const std::string scenario = alcal::test::data_path("scenarios/geometric.toml");
@@ -125,6 +125,24 @@ TEST_CASE(
   g.base.config.selection.design.features = alcal::FeatureMap::Combined;
   CHECK(ids() == std::vector<std::string>{"mlp:random", "hybrid:random", "hybrid:maxdet",
                                           "hybrid:bait", "hybrid:lcmd", "dh:random"});
+  // Each pair left out is named, with why; auto runs with every model kind.
+  const auto skipped = alcal::grid_skips(g);
+  REQUIRE(skipped.size() == 6);  // mlp: maxdet, bait, lcmd; dh: maxdet, bait, lcmd
+  CHECK(skipped[0] ==
+        "maxdet with model kind mlp: model kind mlp has no DH model for combined "
+        "features");
+  CHECK(skipped[5] ==
+        "lcmd with model kind dh: model kind dh has no network for combined features");
+  g.base.config.selection.design.features = alcal::FeatureMap::Auto;
+  g.methods = {alcal::Method::Auto, alcal::Method::Mcd};
+  CHECK(ids() ==
+        std::vector<std::string>{"mlp:auto", "mlp:mcd", "hybrid:auto", "hybrid:mcd", "dh:auto"});
+  CHECK(alcal::grid_skips(g) ==
+        std::vector<std::string>{
+            "mcd with model kind dh: model kind dh has no network to predict with or drop out of"});
+  const std::string md = alcal::summary_markdown({}, "g", 5, 5, alcal::grid_skips(g));
+  CHECK(md.find("Not run (the grid asks for them, the model kind cannot run them):\n- mcd with "
+                "model kind dh") != std::string::npos);
 }
 
 TEST_CASE(
@@ -150,4 +168,7 @@ TEST_CASE(
   CHECK(compliant.find("0,2,60,robust,") != std::string::npos);
   CHECK(regimes("compliant", "2") == compliant);
   CHECK(read_text(d.file("compliant2.csv")) == read_text(d.file("compliant1.csv")));
+  // The parametric batches are maxdet's, whose gain scans run on the threads.
+  CHECK(regimes("geometric", "2") == geometric);
+  CHECK(read_text(d.file("geometric2.csv")) == read_text(d.file("geometric1.csv")));
 }

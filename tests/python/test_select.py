@@ -6,7 +6,16 @@ import pytest
 import alcal
 from conftest import RAD_PER_DEG, g17, read_csv, write_configs, write_labeled
 
-METHODS = ["random", "gsx", "igs", "mcd", "mcd-diverse", "maxdet", "bait", "lcmd"]
+METHODS = ["random", "gsx", "igs", "mcd", "mcd-diverse", "maxdet", "bait", "lcmd", "auto"]
+
+
+def test_the_registry_lists_the_methods_the_cli_accepts(cli):
+    names = [m["name"] for m in alcal.selection_methods()]
+    assert names == METHODS
+    r = cli("select", "--method", "nope", "--k", 1, "--seed", 1, "--out", "unused.csv", ok=False)
+    assert r.returncode != 0 and f"(valid: {', '.join(names)})" in r.stderr
+    query = {m["name"] for m in alcal.selection_methods() if m["query"]}
+    assert query == set(METHODS) - {"mcd-diverse"}
 
 
 @pytest.fixture(scope="module")

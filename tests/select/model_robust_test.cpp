@@ -1,3 +1,5 @@
+#include "alcal/select/model_robust.hpp"
+
 #include <doctest/doctest.h>
 
 #include <Eigen/Geometry>
@@ -10,7 +12,6 @@
 #include "alcal/kinematics/pose.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/select/method_registry.hpp"
-#include "alcal/select/model_robust.hpp"
 #include "alcal/select/selector.hpp"
 
 using namespace alcal;

@@ -48,9 +48,10 @@ struct CellEvent {
 using CellCallback = std::function<void(const CellEvent&)>;
 
 struct ShardReport {
-  int cells = 0;      // of this shard
-  int computed = 0;   // now
-  int elsewhere = 0;  // being computed by other runners
+  int cells = 0;                     // of this shard
+  int computed = 0;                  // now
+  int elsewhere = 0;                 // being computed by other runners
+  std::vector<std::string> skipped;  // the grid's (method, model kind) pairs not run, why
   int finished_before() const { return cells - computed - elsewhere; }
 };
 

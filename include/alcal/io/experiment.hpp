@@ -88,6 +88,9 @@ struct Cell {
 // design selectors); a design selector only where the model has the features it asks for
 // (with auto features, maxdet and bait skip model kind mlp).
 std::vector<Cell> grid_cells(const ExperimentGrid& g);
+// The (method, model kind) pairs of the grid that grid_cells leaves out, each with why
+// ("maxdet with model kind mlp: ..."): the runner reports them and summary.md lists them.
+std::vector<std::string> grid_skips(const ExperimentGrid& g);
 
 // One parsed row of a results table.
 struct ResultRow {
@@ -99,9 +102,11 @@ std::vector<ResultRow> parse_results(const std::string& csv_text, const std::str
 // summary.csv: mean and SEM per (method, mode, batch, pool, iteration) and the ratio
 // e_R / e_AL (thesis Eq. 5.1) against Random of the same mode, batch, pool and
 // iteration where Random ran. summary.md: the same as markdown tables, below a line with
-// the number of cells merged of the grid's cells (fewer: a partial study).
+// the number of cells merged of the grid's cells (fewer: a partial study) and the
+// (method, model kind) pairs the grid skipped (grid_skips).
 std::string summary_csv(const std::vector<ResultRow>& rows);
 std::string summary_markdown(const std::vector<ResultRow>& rows, const std::string& title,
-                             std::size_t cells_merged, std::size_t cells_expected);
+                             std::size_t cells_merged, std::size_t cells_expected,
+                             const std::vector<std::string>& skipped = {});
 
 }  // namespace alcal

@@ -14,6 +14,7 @@ struct MethodInfo {
   const char* name;
   bool needs_network;  // predicts with or drops out of a network: model kinds mlp, hybrid
   bool design;         // values poses by features (DesignSettings apply)
+  bool own_features;   // chooses its features itself (DesignSettings::features must be auto)
   bool exchange;       // has the exchange pass (DesignSettings::exchange)
   bool query;          // runs in query-synthesis mode too (else pool mode only)
   const char* help;

@@ -75,10 +75,9 @@ class KernelFeatures {
 // sum over the n configurations in the design so far (measured and picked).
 class KernelHerding {
  public:
-  // target: configurations that sample the distribution (dof × M, M ≥ 1); measured: those
-  // already in the design (dof × n, n may be 0).
-  KernelHerding(const KernelFeatures& kernel, const Eigen::MatrixXd& target,
-                const Eigen::MatrixXd& measured);
+  // target: the features (D × M, M ≥ 1) of configurations that sample the distribution;
+  // measured: those of the configurations already in the design (D × n, n may be 0).
+  KernelHerding(const Eigen::MatrixXd& target, const Eigen::MatrixXd& measured);
   double score(const Eigen::VectorXd& psi) const;
   // Every candidate's score (Psi: D × N).
   Eigen::VectorXd scores(const Eigen::MatrixXd& Psi) const;

@@ -17,9 +17,9 @@
 //            the pool (a seeded subsample of it).
 //   LCMD    — largest-cluster maximum distance in feature space (lcmd.hpp), the measured
 //            poses as the first centres.
-//   auto    — the model-robust design (model_robust.hpp): maxdet on the Jacobian where
-//            the measured poses fit the kinematic model to the noise, else D-optimal for
-//            the Jacobian and a discrepancy's kernel together.
+//   auto    — the model-robust design (model_robust.hpp): maxdet on the Jacobian while
+//            the measured poses fit the kinematic model to the noise, else kernel herding
+//            (a batch that, with the measured poses, matches the candidates' distribution).
 // Feature maps of the design selectors (MaxDet, BAIT, LCMD): `jacobian`
 // (jacobian_features.hpp), the pose Jacobian with respect to the identifiable DH
 // parameters at the current estimate (SelectionInputs::kinematics), re-linearized at
