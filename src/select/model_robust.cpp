@@ -83,7 +83,8 @@ KernelFeatures::KernelFeatures(const Eigen::VectorXd& lower, const Eigen::Vector
 Eigen::VectorXd KernelFeatures::at(const double* q) const {
   const Eigen::VectorXd u =
       (Eigen::Map<const Eigen::VectorXd>(q, lower_.size()) - lower_).cwiseProduct(inv_range_);
-  return std::sqrt(2.0 / double(count())) * (omega_ * u + b_).array().cos().matrix();
+  const Eigen::VectorXd c = (omega_ * u + b_).array().cos().matrix();
+  return c / std::max(c.norm(), 1e-300);
 }
 
 Eigen::MatrixXd KernelFeatures::of(const Eigen::MatrixXd& Q) const {

@@ -50,12 +50,14 @@ struct RobustDesignPlan {
 // The regime a lack of fit calls for (no measured poses: an unknown `fit`, the prior).
 RobustDesignPlan plan_robust_design(const LackOfFit& fit);
 
-inline constexpr Eigen::Index kHerdingFeatures = 128;  // random Fourier features
+inline constexpr Eigen::Index kHerdingFeatures = 512;  // random Fourier features
 inline constexpr double kHerdingLengthscale = 0.5;     // in units of each joint's range
 
-// ψ(q) = sqrt(2/D) cos(Ω u + b), u the joints scaled to [0, 1] over `lower`..`upper`,
+// ψ(q) = c / |c|, c = cos(Ω u + b), u the joints scaled to [0, 1] over `lower`..`upper`,
 // Ω ~ N(0, I/ℓ²) and b ~ U(0, 2π) from a fixed seed, so that ψ(q)ᵀψ(q') approximates
-// exp(−|u − u'|² / 2ℓ²) the same way for every call, seed and thread count.
+// exp(−|u − u'|² / 2ℓ²) the same way for every call, seed and thread count. Unit length:
+// unnormalized random features vary in length by about 1/sqrt(2D) from one configuration
+// to the next, and herding would prefer the long ones (measured: a bias worse than Random).
 class KernelFeatures {
  public:
   KernelFeatures(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
