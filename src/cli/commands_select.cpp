@@ -140,6 +140,11 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
            if (with_labels) values.block(r + robot.dof(), c, 7, 1) = s.Y.col(c);
          }
          write_output(o->out, format_csv(header, values));
+         if (s.plan)  // on standard error: the picks may go to standard output
+           fmt::print(stderr,
+                      "select: auto chose the batch in the {} regime (lack of fit of the "
+                      "measured poses, 1 = the noise: position {:.3g}, rotation {:.3g})\n",
+                      to_string(s.plan->regime), s.plan->fit.position, s.plan->fit.rotation);
          return 0;
        }});
 }

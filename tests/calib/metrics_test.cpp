@@ -9,12 +9,12 @@
 #include <cmath>
 
 #include "alcal/core/rng.hpp"
+#include "alcal/core/units.hpp"
 #include "alcal/kinematics/pose.hpp"
 
 using namespace alcal;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 Eigen::Vector3d random_axis(Rng& rng) {
   return Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized();

@@ -18,7 +18,7 @@ TEST_CASE("alcal select chooses batches with every method in pool and query mode
   REQUIRE(run_cli("train --labeled " + d.file("T.csv") + " --epochs 2 --seed 1 --out " +
                   d.file("m.alm"))
               .status == 0);
-  for (const char* method : {"random", "gsx", "igs", "mcd"})
+  for (const char* method : {"random", "gsx", "igs", "mcd", "auto"})
     for (const char* mode : {"pool", "query"}) {
       CAPTURE(method);
       CAPTURE(mode);
@@ -34,6 +34,9 @@ TEST_CASE("alcal select chooses batches with every method in pool and query mode
       CHECK(picks.values.cols() == 4);
       CHECK((picks.header[0] == "index") == (std::string(mode) == "pool"));
       CHECK((picks.header.back() == "qz") == (std::string(method) == "igs"));
+      // auto names its regime: T's poses are the nominal robot's own, without noise.
+      CHECK((a.output.find("select: auto chose the batch in the parametric regime") !=
+             std::string::npos) == (std::string(method) == "auto"));
     }
   // A table labeler for iGS: the measured poses of the pool rows.
   REQUIRE(run_cli("select --method igs --k 3 --seed 2 --pool " + d.file("pool.csv") + " --labels " +

@@ -8,12 +8,12 @@
 #ifdef ALCAL_HAVE_KDL  // not in cross builds (tools/cross-test): no KDL for the target
 #include "kinematics/kdl_reference.hpp"
 #endif
+#include "alcal/core/units.hpp"
 #include "test_support.hpp"
 
 using namespace alcal;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 struct ChainDistance {
   double position_mm = 0, rotation = 0;  // rotation: 1 - |cos| of half the angle

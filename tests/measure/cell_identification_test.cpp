@@ -6,14 +6,13 @@
 #include <cmath>
 
 #include "alcal/core/rng.hpp"
+#include "alcal/core/units.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/measure/target_errors.hpp"
 
 using namespace alcal;
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // A 6R industrial arm (DH: a, d, alpha).
 SerialChain six_axis_dh() {
