@@ -102,12 +102,20 @@ TEST_CASE("auto without measured poses herds the pool: the picks of a brute-forc
 
   // Brute force: each pick maximizes mean_j k(q, Q_j) − Σ_design k(q, d) / (n + 1), with
   // the kernel the features give (their products computed pair by pair).
+  // The kernel between every pool point and every pool or measured point, pair by pair
+  // (computed once: under emulation the pairs are the test's cost).
   const KernelFeatures k(Q.rowwise().minCoeff(), Q.rowwise().maxCoeff());
-  auto kern = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-    return k.at(a.data()).dot(k.at(b.data()));
-  };
-  std::vector<Eigen::VectorXd> design;
-  for (Eigen::Index i = 0; i < T.cols(); ++i) design.push_back(T.col(i));
+  std::vector<Eigen::VectorXd> psi_pool, psi_measured;
+  for (Eigen::Index i = 0; i < Q.cols(); ++i) psi_pool.push_back(k.at(Q.col(i).data()));
+  for (Eigen::Index i = 0; i < T.cols(); ++i) psi_measured.push_back(k.at(T.col(i).data()));
+  Eigen::MatrixXd K(Q.cols(), Q.cols()), KT(Q.cols(), T.cols());
+  for (Eigen::Index i = 0; i < Q.cols(); ++i) {
+    for (Eigen::Index j = 0; j < Q.cols(); ++j)
+      K(i, j) = psi_pool[std::size_t(i)].dot(psi_pool[std::size_t(j)]);
+    for (Eigen::Index j = 0; j < T.cols(); ++j)
+      KT(i, j) = psi_pool[std::size_t(i)].dot(psi_measured[std::size_t(j)]);
+  }
+  std::vector<Eigen::Index> design;  // the picks so far (pool indices)
   std::vector<bool> taken(300, false);
   for (Eigen::Index pick : s.indices) {
     Eigen::Index best = -1;
@@ -115,14 +123,15 @@ TEST_CASE("auto without measured poses herds the pool: the picks of a brute-forc
     for (Eigen::Index i = 0; i < Q.cols(); ++i) {
       if (taken[std::size_t(i)]) continue;
       double mean = 0, sum = 0;
-      for (Eigen::Index j = 0; j < Q.cols(); ++j) mean += kern(Q.col(i), Q.col(j));
-      for (const auto& d : design) sum += kern(Q.col(i), d);
-      const double v = mean / double(Q.cols()) - sum / double(design.size() + 1);
+      for (Eigen::Index j = 0; j < Q.cols(); ++j) mean += K(i, j);
+      for (Eigen::Index j = 0; j < T.cols(); ++j) sum += KT(i, j);
+      for (Eigen::Index d : design) sum += K(i, d);
+      const double v = mean / double(Q.cols()) - sum / double(T.cols() + design.size() + 1);
       if (v > best_value + 1e-12) best_value = v, best = i;
     }
     CHECK(pick == best);
     taken[std::size_t(best)] = true;
-    design.push_back(Q.col(best));
+    design.push_back(best);
   }
 }
 
