@@ -25,11 +25,9 @@ void validate(const CalibrationConfig& c) {
   const Method method = c.selection.method;
   const ModelKind kind = c.model.kind;
   if (kind == ModelKind::Dh && method_info(method).needs_network) {
-    std::string usable;
-    for (const MethodInfo& m : selection_methods())
-      if (!m.needs_network) usable += (usable.empty() ? "" : ", ") + std::string(m.name);
     fail("selection.method", to_string(method),
-         "model kind dh has no network to predict with or drop out of: use " + usable);
+         "model kind dh has no network to predict with or drop out of: use " +
+             method_names_where([](const MethodInfo& m) { return !m.needs_network; }));
   }
   validate_member("selection", [&] { validate(c.selection); });
   if (is_design_method(method) && !method_info(method).own_features) {

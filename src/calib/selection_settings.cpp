@@ -27,19 +27,11 @@ void validate(const SelectionSettings& s) {
   auto fail = [](const std::string& field, const std::string& value, const std::string& why) {
     throw FieldError(field, " = " + value + "; " + why);
   };
-  // Which methods have a property, for the messages: "maxdet, bait, lcmd, auto".
-  auto methods_with = [](bool MethodInfo::*property) {
-    std::string names;
-    for (const MethodInfo& m : selection_methods())
-      if (m.*property) names += (names.empty() ? "" : ", ") + std::string(m.name);
-    return names;
-  };
   const MethodInfo& info = method_info(s.method);
   const bool design = info.design;
   if ((!design || info.own_features) && s.design.features != FeatureMap::Auto) {
-    std::string names;  // the methods that take a feature map
-    for (const MethodInfo& m : selection_methods())
-      if (m.design && !m.own_features) names += (names.empty() ? "" : ", ") + std::string(m.name);
+    const std::string names =  // the methods that take a feature map
+        method_names_where([](const MethodInfo& m) { return m.design && !m.own_features; });
     fail("design.features", to_string(s.design.features),
          info.own_features ? std::string(info.name) + " chooses its own features; only " + names +
                                  " take a feature map"
@@ -47,13 +39,13 @@ void validate(const SelectionSettings& s) {
   }
   if (!info.exchange && s.design.exchange)
     fail("design.exchange", "true",
-         std::string(info.name) + " has no exchange pass (" + methods_with(&MethodInfo::exchange) +
-             " have)");
+         std::string(info.name) + " has no exchange pass (" +
+             method_names_where([](const MethodInfo& m) { return m.exchange; }) + " have)");
   if (s.mode == SelectionMode::Query && !info.query)
     fail("method", info.name,
          "a pool-mode selector (query mode synthesizes one point at a time); in query mode "
          "use one of " +
-             methods_with(&MethodInfo::query));
+             method_names_where([](const MethodInfo& m) { return m.query; }));
   if (design) validate_member("design", [&] { validate(s.design); });
   if (s.diverse_candidates < 0)
     fail("diverse_candidates", std::to_string(s.diverse_candidates), "must be >= 0");

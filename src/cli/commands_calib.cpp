@@ -21,15 +21,16 @@ namespace alcal::cli {
 
 namespace {
 
-std::string timing_path(const std::string& results) {
+// The file beside the results `results` named <stem><suffix>.
+std::string beside(const std::string& results, const std::string& suffix) {
   const std::filesystem::path p(results);
-  return (p.parent_path() / (p.stem().string() + ".timing.csv")).string();
+  return (p.parent_path() / (p.stem().string() + suffix)).string();
 }
-
+std::string timing_path(const std::string& results) { return beside(results, ".timing.csv"); }
 std::string linearized_path(const std::string& results) {
-  const std::filesystem::path p(results);
-  return (p.parent_path() / (p.stem().string() + ".linearized.csv")).string();
+  return beside(results, ".linearized.csv");
 }
+std::string design_path(const std::string& results) { return beside(results, ".design.csv"); }
 
 // Model kind dh: the measured test error beside the linearized identification's prediction.
 std::string linearized_table(const std::vector<IterationRecord>& records) {
@@ -39,11 +40,6 @@ std::string linearized_table(const std::vector<IterationRecord>& records) {
       s += fmt::format("{},{},{},{:.17g},{:.17g},{:.17g}\n", r.repetition, r.iteration, r.n_train,
                        r.errors.position_mm, r.predicted_mm, r.predicted_rms_mm);
   return s;
-}
-
-std::string design_path(const std::string& results) {
-  const std::filesystem::path p(results);
-  return (p.parent_path() / (p.stem().string() + ".design.csv")).string();
 }
 
 // Method auto: the regime each batch was chosen in and the lack of fit behind it.

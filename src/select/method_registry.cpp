@@ -40,6 +40,13 @@ std::string method_names(const std::string& separator) {
   return s;
 }
 
+std::string method_names_where(const std::function<bool(const MethodInfo&)>& keep) {
+  std::string s;
+  for (const MethodInfo& i : selection_methods())
+    if (keep(i)) s += (s.empty() ? "" : ", ") + std::string(i.name);
+  return s;
+}
+
 Method method_from_string(const std::string& name) {
   for (const MethodInfo& i : selection_methods())
     if (name == i.name) return i.method;

@@ -2,6 +2,7 @@
 // The one table of selection methods: each method's name, what it needs and supports,
 // and its help text. Parsing, validation (settings, grids, the calibration loop), the
 // CLI's help and Python's all read it; a new selector adds its row here.
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -25,5 +26,7 @@ const std::vector<MethodInfo>& selection_methods();
 const MethodInfo& method_info(Method m);
 // The names joined by `separator` ("random, gsx, ...").
 std::string method_names(const std::string& separator = ", ");
+// The names of the methods for which `keep` holds, joined by ", " (for messages).
+std::string method_names_where(const std::function<bool(const MethodInfo&)>& keep);
 
 }  // namespace alcal
