@@ -17,7 +17,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(ALCAL_OPENMP "Parallel selectors and batched kernels with OpenMP" ON)
-option(ALCAL_NATIVE "Compile for this machine's instruction set (-march=native)" ON)
+option(ALCAL_NATIVE "Compile everything for this machine's instruction set (-march=native): not portable; the default build carries per-ISA kernels instead" OFF)
 option(ALCAL_BUILD_IO "Build the file layer alcal_io (CSV, robot TOML and URDF, grids; needs toml++, urdfdom)" ON)
 option(ALCAL_BUILD_CLI "Build the alcal command-line tool (CLI11, fmt, toml++)" ON)
 option(ALCAL_BUILD_TESTS "Build the doctest suite" ON)
@@ -52,6 +52,13 @@ endif()
 if(ALCAL_NATIVE)
   add_compile_options(-march=native)
 endif()
+# The network's kernels for each x86-64 instruction set, chosen at run time (core/isa.hpp):
+# the rest of the build targets the baseline, so one binary runs on any x86-64 machine.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set(ALCAL_X86_KERNELS ON)
+else()
+  set(ALCAL_X86_KERNELS OFF)
+endif()
 
 # The commit the build was configured at, for reports ("unknown" outside a git checkout).
 execute_process(COMMAND git rev-parse --short=10 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
@@ -69,6 +76,13 @@ alcal_area(core)
 alcal_area(data DEPS core)
 alcal_area(kinematics DEPS core)
 alcal_area(nn DEPS core FMA)
+if(ALCAL_X86_KERNELS)
+  alcal_isa_kernels(nn avx512 -mavx512f -mavx512dq -mavx2 -mfma)
+  alcal_isa_kernels(nn avx2 -mavx2 -mfma)
+endif()
+# Adam's update runs with FMA in the AVX2 and AVX-512 variants (core/isa_loops.hpp): without
+# contraction its bits do not depend on which multiply-add a compiler chooses to fuse.
+set_source_files_properties(src/nn/adam.cpp TARGET_DIRECTORY alcal_nn PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 alcal_area(opt DEPS core EXCLUDE nlopt_direct.cpp)
 alcal_area(model DEPS nn data kinematics)
 alcal_area(select DEPS model opt)

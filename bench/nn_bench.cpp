@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <string>
 #include <vector>
 
-#if defined(__AVX512F__) || defined(__AVX2__) || defined(__FMA__)
+#if defined(__x86_64__)
 #include <immintrin.h>
 #endif
 
+#include "alcal/core/isa.hpp"
 #include "alcal/nn/adam.hpp"
 #include "alcal/nn/mc_dropout.hpp"
 #include "alcal/nn/micro_kernel.hpp"
@@ -23,43 +25,57 @@ Eigen::MatrixXf random_inputs(Eigen::Index rows, Eigen::Index cols, Rng& rng) {
 }
 
 // FMA chains kept in registers: enough independent ones to cover the FMA latency on
-// every port. Returns the flops done (2 per lane per FMA).
-double fma_loop(long reps) {
-  constexpr int chains = 16;
-#if defined(__AVX512F__)
-  using V = __m512;
-  constexpr int lanes = 16;
-  const V x = _mm512_set1_ps(0.999999f), y = _mm512_set1_ps(1e-7f);
-  V acc[chains];
-  for (int c = 0; c < chains; ++c) acc[c] = _mm512_set1_ps(float(c));
+// every port. Returns the flops done (2 per lane per FMA). One function per instruction
+// set, the one core/isa.hpp's active variant names (ALCAL_ISA forces it).
+constexpr int kChains = 16;
+#if defined(__x86_64__)
+__attribute__((target("avx512f"))) double fma_loop_avx512(long reps) {
+  const __m512 x = _mm512_set1_ps(0.999999f), y = _mm512_set1_ps(1e-7f);
+  __m512 acc[kChains];
+  for (int c = 0; c < kChains; ++c) acc[c] = _mm512_set1_ps(float(c));
   for (long r = 0; r < reps; ++r)
-    for (int c = 0; c < chains; ++c) acc[c] = _mm512_fmadd_ps(acc[c], x, y);
-  V sum = acc[0];
-  for (int c = 1; c < chains; ++c) sum = _mm512_add_ps(sum, acc[c]);
+    for (int c = 0; c < kChains; ++c) acc[c] = _mm512_fmadd_ps(acc[c], x, y);
+  __m512 sum = acc[0];
+  for (int c = 1; c < kChains; ++c) sum = _mm512_add_ps(sum, acc[c]);
   benchmark::DoNotOptimize(sum);
-#elif defined(__AVX2__) && defined(__FMA__)
-  using V = __m256;
-  constexpr int lanes = 8;
-  const V x = _mm256_set1_ps(0.999999f), y = _mm256_set1_ps(1e-7f);
-  V acc[chains];
-  for (int c = 0; c < chains; ++c) acc[c] = _mm256_set1_ps(float(c));
+  return 2.0 * 16 * kChains * double(reps);
+}
+__attribute__((target("avx2,fma"))) double fma_loop_avx2(long reps) {
+  const __m256 x = _mm256_set1_ps(0.999999f), y = _mm256_set1_ps(1e-7f);
+  __m256 acc[kChains];
+  for (int c = 0; c < kChains; ++c) acc[c] = _mm256_set1_ps(float(c));
   for (long r = 0; r < reps; ++r)
-    for (int c = 0; c < chains; ++c) acc[c] = _mm256_fmadd_ps(acc[c], x, y);
-  V sum = acc[0];
-  for (int c = 1; c < chains; ++c) sum = _mm256_add_ps(sum, acc[c]);
+    for (int c = 0; c < kChains; ++c) acc[c] = _mm256_fmadd_ps(acc[c], x, y);
+  __m256 sum = acc[0];
+  for (int c = 1; c < kChains; ++c) sum = _mm256_add_ps(sum, acc[c]);
   benchmark::DoNotOptimize(sum);
-#else  // portable: scalar multiply-add chains (the compiler may vectorize them)
-  constexpr int lanes = 1;
-  float acc[chains];
-  for (int c = 0; c < chains; ++c) acc[c] = float(c);
+  return 2.0 * 8 * kChains * double(reps);
+}
+#endif
+// Generic: scalar multiply-add chains (the compiler may vectorize them).
+double fma_loop_generic(long reps) {
+  float acc[kChains];
+  for (int c = 0; c < kChains; ++c) acc[c] = float(c);
   for (long r = 0; r < reps; ++r) {
-    for (int c = 0; c < chains; ++c) acc[c] = acc[c] * 0.999999f + 1e-7f;
+    for (int c = 0; c < kChains; ++c) acc[c] = acc[c] * 0.999999f + 1e-7f;
     benchmark::ClobberMemory();
   }
   benchmark::DoNotOptimize(acc);
-#endif
-  return 2.0 * lanes * chains * double(reps);
+  return 2.0 * kChains * double(reps);
 }
+double fma_loop(long reps) {
+#if defined(__x86_64__)
+  if (active_isa() == Isa::Avx512) return fma_loop_avx512(reps);
+  if (active_isa() == Isa::Avx2) return fma_loop_avx2(reps);
+#endif
+  return fma_loop_generic(reps);
+}
+
+// The kernels' variant in every result file's context (google benchmark's JSON header).
+const bool kIsaInContext = [] {
+  benchmark::AddCustomContext("alcal_isa", std::string(isa_name(active_isa())));
+  return true;
+}();
 
 // This core's FP32 FMA peak in GFLOP/s, measured once per process (best of five 20 ms
 // runs): the floor of the FLOP phases below.
@@ -131,8 +147,9 @@ StepFlops step_flops(const Mlp<float>& net, Eigen::Index B) {
 }
 }  // namespace
 
-// The core's FP32 FMA peak: a register-resident FMA loop at the widest vector the build
-// targets (AVX-512, else AVX2+FMA, else scalar). Compare BM_Sgemm and the kernels' GFLOPs.
+// The core's FP32 FMA peak: a register-resident FMA loop at the widest vector of the
+// active variant (AVX-512, AVX2+FMA, or scalar for generic). Compare BM_Sgemm and the kernels'
+// GFLOPs.
 static void BM_FmaPeak(benchmark::State& state) {
   double flops = 0;
   for (auto _ : state) flops += fma_loop(1 << 16);
@@ -295,7 +312,7 @@ BENCHMARK(BM_McdScore)
     ->UseRealTime();
 
 // One layer's product Z (m × n) = W (m × k) · A (k × n) at the network's shapes, side by
-// side: impl 0 Eigen's product (what Mlp uses in portable builds), 1 kernel_gemm, 2
+// side: impl 0 Eigen's product (what Mlp uses with the generic variant), 1 kernel_gemm, 2
 // kernel_gemm with bias, ReLU, dropout and the derivative fused into its store (the
 // forward pass of a hidden layer in training). GFLOPs counts the product only.
 static void BM_LayerProduct(benchmark::State& state) {

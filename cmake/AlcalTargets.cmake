@@ -26,8 +26,24 @@ endfunction()
 # - no hidden threads: Eigen must not parallelize its products behind our back (our
 #   OpenMP loops decide, and their results must not depend on the thread count);
 # - the GEMM packing buffers of our layer sizes go on the stack, so predict() allocates nothing.
+# These are PUBLIC on the library, so a consumer's code compiles Eigen's templates with the
+# same settings (Eigen's inline templates are one symbol in the linked program: with other
+# values, the linker could give our calls the consumer's copy or the other way round). On
+# x86-64 two more make Eigen's types the same for any instruction set the consumer picks:
+# EIGEN_MAX_ALIGN_BYTES=16 fixes the layout of fixed-size vectorizable members, and
+# EIGEN_MALLOC_ALREADY_ALIGNED=1 the heap allocator (glibc's malloc, 16-byte aligned there):
+# without it a consumer built with -mavx512f would free a matrix the baseline library
+# allocated with its own 64-byte aligned allocator (tests/consumer crashes so).
 function(alcal_eigen_settings target)
-  target_compile_definitions(${target} PRIVATE EIGEN_DONT_PARALLELIZE EIGEN_STACK_ALLOCATION_LIMIT=1048576)
+  set(scope PRIVATE)
+  get_target_property(type ${target} TYPE)
+  if(type STREQUAL "STATIC_LIBRARY" OR type STREQUAL "SHARED_LIBRARY")
+    set(scope PUBLIC)
+  endif()
+  target_compile_definitions(${target} ${scope} EIGEN_DONT_PARALLELIZE EIGEN_STACK_ALLOCATION_LIMIT=1048576)
+  if(ALCAL_X86_KERNELS)
+    target_compile_definitions(${target} ${scope} EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MALLOC_ALREADY_ALIGNED=1)
+  endif()
 endfunction()
 
 include(GNUInstallDirs)  # CMAKE_INSTALL_INCLUDEDIR, in the areas' install interface
@@ -64,17 +80,18 @@ function(alcal_area name)
     target_link_libraries(alcal_${name} PUBLIC ${dep_targets})
   else()  # the root of the graph brings Eigen (and OpenMP) to every area
     target_link_libraries(alcal_${name} PUBLIC Eigen3::Eigen)
-    # Eigen's fixed-size types are laid out by the instruction set (64-byte alignment
-    # with AVX-512): a project using the installed library must compile for the same one.
-    if(ALCAL_NATIVE)
-      target_compile_options(alcal_${name} INTERFACE $<INSTALL_INTERFACE:-march=native>)
-    endif()
+    # No -march for consumers, not even from an ALCAL_NATIVE build (whose library then runs
+    # only on CPUs like the build machine's): EIGEN_MAX_ALIGN_BYTES (alcal_eigen_settings)
+    # keeps Eigen's layouts independent of the flags.
     if(ALCAL_OPENMP)
       target_link_libraries(alcal_${name} PUBLIC OpenMP::OpenMP_CXX)
       target_compile_definitions(alcal_${name} PUBLIC ALCAL_HAVE_OPENMP=1)
     endif()
   endif()
   alcal_eigen_settings(alcal_${name})
+  if(ALCAL_X86_KERNELS)  # the per-ISA variants of core/isa.hpp and core/isa_loops.hpp
+    target_compile_definitions(alcal_${name} PRIVATE ALCAL_HAVE_X86_KERNELS=1)
+  endif()
   # -fno-math-errno lets GCC vectorize sqrt in plain loops (Adam); nothing of ours reads
   # errno from math. -ffp-contract=off: no silent FMA contraction, so scalar arithmetic
   # (DIRECT's hull tests, which must equal NLopt's; the bookkeeping of every selector)
@@ -92,6 +109,24 @@ function(alcal_area name)
   string(REPLACE ";" "+" deps "${A_DEPS}")
   set_property(GLOBAL APPEND PROPERTY ALCAL_AREA_GRAPH "${A_AREA}:${deps}")
   set_property(GLOBAL APPEND PROPERTY ALCAL_LIBRARY_TARGETS alcal_${name})
+endfunction()
+
+# alcal_isa_kernels(AREA ISA flags...): src/AREA/isa/*_ISA.cpp compiled with the flags of
+# that instruction set into an object library that alcal_AREA links; the area's dispatcher
+# (built with ALCAL_HAVE_X86_KERNELS) calls them when core/isa.hpp's active_isa() says so.
+# tests/CMakeLists.txt checks that these objects define no weak (inline) symbol.
+function(alcal_isa_kernels area isa)
+  file(GLOB sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${area}/isa/*_${isa}.cpp)
+  set(target alcal_${area}_${isa})
+  add_library(${target} OBJECT ${sources})
+  set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON UNITY_BUILD OFF)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/include)
+  target_compile_features(${target} PRIVATE cxx_std_20)
+  # Intrinsics only, their fused multiply-adds explicit: no contraction of the rest.
+  target_compile_options(${target} PRIVATE ${ARGN} -fno-math-errno -ffp-contract=off)
+  alcal_warnings(${target})
+  target_sources(alcal_${area} PRIVATE $<TARGET_OBJECTS:${target}>)
+  set_property(GLOBAL APPEND PROPERTY ALCAL_ISA_OBJECT_TARGETS ${target})
 endfunction()
 
 # The build step that fails on a wrong-way include (cmake/CheckLayers.cmake).

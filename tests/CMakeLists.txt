@@ -125,21 +125,44 @@ if(NOT ALCAL_SANITIZE AND TARGET alcal)  # not in cross builds: no CLI there
   set_tests_properties("installed package: a find_package(alcal) consumer computes the CLI's poses"
                        PROPERTIES LABELS slow)
 endif()
+# The objects built for AVX2 or AVX-512 share no symbol with the baseline's (a sanitized
+# build adds its own instrumentation symbols, hence not there).
+get_property(ALCAL_ISA_OBJECT_TARGETS GLOBAL PROPERTY ALCAL_ISA_OBJECT_TARGETS)
+if(ALCAL_ISA_OBJECT_TARGETS AND NOT ALCAL_SANITIZE)
+  set(objects "")
+  foreach(target IN LISTS ALCAL_ISA_OBJECT_TARGETS)
+    list(APPEND objects $<TARGET_OBJECTS:${target}>)
+  endforeach()
+  add_test(NAME "the kernels' AVX2 and AVX-512 objects define no weak symbol"
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/isa_objects_test.sh ${objects} COMMAND_EXPAND_LISTS)
+endif()
 # The layering check fails on a wrong-way include (a scratch tree with one).
 add_test(NAME "layering check rejects a wrong-way include"
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers_test.sh ${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake)
-# The bytes users see, pinned across refactorings (tests/output_bytes.sh). Recorded with
-# the portable instruction set (no FMA), which every x86-64 machine reproduces, and found
-# the same for GCC 12.2 and clang 14 (-ffp-contract=off, no fast math): the case runs in
-# such builds (tools/test's sanitizer stage is one); another compiler's rounding is unknown.
-set(ALCAL_OUTPUT_RECORD ${CMAKE_CURRENT_SOURCE_DIR}/output_bytes/${CMAKE_SYSTEM_PROCESSOR}.sha256)
+# The bytes users see, pinned across refactorings (tests/output_bytes.sh), once per
+# instruction-set variant of the kernels (core/isa.hpp; ALCAL_ISA forces each), each with its
+# record: tests/output_bytes/<processor>-<variant>.sha256. The rest of the build targets the
+# baseline, which every x86-64 machine reproduces, and GCC 12.2 and clang 14 were found to
+# give the same bytes (-ffp-contract=off, no fast math): the cases run in such builds
+# (tools/test's sanitizer stage is one); another compiler's rounding is unknown. A variant
+# this CPU cannot run is reported as skipped (exit 77), not failed.
 if((CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION MATCHES "^12\\.2\\.")
    OR (CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND CMAKE_CXX_COMPILER_VERSION MATCHES "^14\\."))
   set(ALCAL_OUTPUT_RECORDED_COMPILER ON)
 endif()
-if(TARGET alcal AND NOT ALCAL_NATIVE AND ALCAL_OUTPUT_RECORDED_COMPILER AND EXISTS ${ALCAL_OUTPUT_RECORD})
-  add_test(NAME "output bytes: fixed runs of every command keep their recorded SHA-256"
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/output_bytes.sh $<TARGET_FILE:alcal> ${ALCAL_OUTPUT_RECORD})
-  set_tests_properties("output bytes: fixed runs of every command keep their recorded SHA-256"
-                       PROPERTIES TIMEOUT 900 LABELS slow)
+if(TARGET alcal AND NOT ALCAL_NATIVE AND ALCAL_OUTPUT_RECORDED_COMPILER)
+  if(ALCAL_X86_KERNELS)
+    set(variants generic avx2 avx512)
+  else()
+    set(variants generic)
+  endif()
+  foreach(isa IN LISTS variants)
+    set(record ${CMAKE_CURRENT_SOURCE_DIR}/output_bytes/${CMAKE_SYSTEM_PROCESSOR}-${isa}.sha256)
+    if(EXISTS ${record})
+      set(name "output bytes (${isa} kernels): fixed runs of every command keep their recorded SHA-256")
+      add_test(NAME ${name} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/output_bytes.sh $<TARGET_FILE:alcal> ${record})
+      set_tests_properties(${name} PROPERTIES ENVIRONMENT ALCAL_ISA=${isa} SKIP_RETURN_CODE 77
+                                              TIMEOUT 900 LABELS slow)
+    endif()
+  endforeach()
 endif()

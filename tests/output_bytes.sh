@@ -9,11 +9,20 @@
 #
 # Refactorings must leave every line unchanged; a change of bytes that is a fix is
 # recorded again with --record, and the commit says which outputs changed and why.
-# The record holds for the portable instruction set (ALCAL_NATIVE=OFF: no FMA, the same
-# SSE2 kernels on every x86-64 machine), with GCC 12.2 or clang 14 (they give the same
-# bytes); tests/CMakeLists.txt registers the case only for such builds.
+# A record holds for one variant of the kernels (ALCAL_ISA: generic, avx2, avx512) in a
+# portable build (ALCAL_NATIVE=OFF: the rest targets the x86-64 baseline, the same on every
+# machine), with GCC 12.2 or clang 14 (they give the same bytes); tests/CMakeLists.txt
+# registers one case per variant for such builds. Exit 77 (skipped): this CPU cannot run
+# the variant ALCAL_ISA names.
 set -euo pipefail
 alcal=$1 record=$(realpath -m "$2") mode=${3:-compare}
+if ! why=$("$alcal" --version 2>&1 >/dev/null); then
+  case $why in
+    *"cannot run it"*) echo "tests/output_bytes.sh: skipped: $why"; exit 77 ;;
+    *) echo "$why" >&2; exit 1 ;;
+  esac
+fi
+echo "tests/output_bytes.sh: $("$alcal" --version)"
 data="$(cd "$(dirname "$0")/../data" && pwd)"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT

@@ -4,7 +4,9 @@
 
 #include <cstdio>
 #include <exception>
+#include <string>
 
+#include "alcal/core/isa.hpp"
 #include "alcal/version.hpp"
 #include "cli_common.hpp"
 
@@ -14,7 +16,20 @@ int run_cli(int argc, char** argv) {
   CLI::App app{
       "alcal: active-learning self-calibration of robot arms (MLP + GSx/iGS/McD + DIRECT)"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "alcal " ALCAL_VERSION);
+  app.fallthrough();  // --isa after the subcommand's name too
+  app.set_version_flag("--version", [] {
+    std::string runs;
+    for (alcal::Isa isa : alcal::supported_isas())
+      runs += (runs.empty() ? "" : ", ") + std::string(alcal::isa_name(isa));
+    return fmt::format("alcal {} (kernels: {}; this machine runs {})", ALCAL_VERSION,
+                       alcal::isa_name(alcal::active_isa()), runs);
+  });
+  std::string isa;
+  app.add_option("--isa", isa,
+                 "Instruction set of the kernels: generic, avx2 or avx512 (default: the best "
+                 "this CPU runs, or the environment's ALCAL_ISA); the results of generic differ "
+                 "in the last bits")
+      ->check(CLI::IsMember({"generic", "avx2", "avx512"}));
   alcal::cli::set_command_line(argc, argv);
   std::vector<alcal::cli::Command> commands;
   alcal::cli::register_kinematics_commands(app, commands);
@@ -29,6 +44,8 @@ int run_cli(int argc, char** argv) {
     return app.exit(e);
   }
   try {
+    if (!isa.empty()) alcal::set_isa(alcal::choose_isa(alcal::supported_isas(), isa, "--isa"));
+    alcal::active_isa();  // a bad ALCAL_ISA fails here, before any work
     for (auto& c : commands)
       if (c.app->parsed()) return c.run();
   } catch (const std::exception& e) {

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "alcal/core/error.hpp"
+#include "alcal/core/isa_loops.hpp"
 
 namespace alcal {
 
@@ -43,22 +44,45 @@ void Adam<S>::begin_step(double lr) {
   inv_bc2_ = S(1 / bc2);
 }
 
+namespace {
+
+// The update of n parameters, its arguments by value and its arrays distinct: inlined into
+// each variant of run_for_isa, nothing in the loops is reloaded from memory a store could
+// have changed.
+template <class S>
+ALCAL_INLINE inline void adam_update(Eigen::Index n, S* __restrict p, S* __restrict m,
+                                     S* __restrict v, const S* __restrict g, S b1, S b2, S eps,
+                                     S step, S inv_sqrt_bc2, S inv_bc2, bool eps_inside_sqrt) {
+  const S c1 = S(1) - b1, c2 = S(1) - b2;
+  // One pass over the four arrays (the update is bound by memory).
+  if (eps_inside_sqrt)
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const S mi = b1 * m[i] + c1 * g[i], vi = b2 * v[i] + c2 * (g[i] * g[i]);
+      m[i] = mi;
+      v[i] = vi;
+      p[i] -= step * mi / std::sqrt(vi * inv_bc2 + eps);
+    }
+  else
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const S mi = b1 * m[i] + c1 * g[i], vi = b2 * v[i] + c2 * (g[i] * g[i]);
+      m[i] = mi;
+      v[i] = vi;
+      p[i] -= step * mi / (std::sqrt(vi) * inv_sqrt_bc2 + eps);
+    }
+}
+
+}  // namespace
+
 template <class S>
 void Adam<S>::update(S* params, const S* grad, Eigen::Index begin, Eigen::Index end) {
-  // Eigen array expressions (512-bit packets with AVX-512; GCC's own vectorizer stops at
-  // 256 bits here). No FMA contraction: a range gives the same bits however the ranges
-  // of one step are shared among threads.
-  const Eigen::Index n = end - begin;
-  using Array = Eigen::Array<S, Eigen::Dynamic, 1>;
-  Eigen::Map<Array> p(params + begin, n), m(m_.data() + begin, n), v(v_.data() + begin, n);
-  const Eigen::Map<const Array> g(grad + begin, n);
-  const S b1 = S(o_.beta1), b2 = S(o_.beta2), c1 = S(1) - b1, c2 = S(1) - b2, eps = S(o_.eps);
-  m = b1 * m + c1 * g;
-  v = b2 * v + c2 * g.square();
-  if (o_.eps_inside_sqrt)
-    p -= step_size_ * m / (v * inv_bc2_ + eps).sqrt();
-  else
-    p -= step_size_ * m / (v.sqrt() * inv_sqrt_bc2_ + eps);
+  // Plain loops, vectorized for the active instruction set (core/isa_loops.hpp). Each
+  // element's arithmetic is the same in the vector body and the remainder, so a range
+  // gives the same bits however the ranges of one step are shared among threads.
+  run_for_isa([&](auto) ALCAL_INLINE {
+    adam_update<S>(end - begin, params + begin, m_.data() + begin, v_.data() + begin, grad + begin,
+                   S(o_.beta1), S(o_.beta2), S(o_.eps), step_size_, inv_sqrt_bc2_, inv_bc2_,
+                   o_.eps_inside_sqrt);
+  });
 }
 
 template <class S>

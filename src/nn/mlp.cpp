@@ -96,7 +96,7 @@ MlpWorkspace<S>::MlpWorkspace(const Mlp<S>& net, Eigen::Index capacity) : capaci
   int widest = 0;
   for (int v : s) widest = std::max(widest, v);
   bits_.resize(std::size_t(widest + 1) / 2);
-  if (std::is_same_v<S, float> && kKernelVectorized) {
+  if (std::is_same_v<S, float>) {  // the buffers of the kernels (kernel_vectorized())
     column_hash_.resize(std::size_t(capacity));
     transposed_.resize(s.size() - 1);
     for (std::size_t l = 1; l + 1 < s.size(); ++l) transposed_[l].resize(s[l], s[l + 1]);
@@ -206,9 +206,9 @@ template <class S>
 void Mlp<S>::forward_pass(const S* X, Eigen::Index n, const DropoutKey* key,
                           const std::uint64_t* ids, MlpWorkspace<S>& ws, bool derivatives) const {
   ALCAL_ASSERT(n <= ws.capacity_);
-  // The micro-kernels where they are vectorized (float networks); elsewhere
-  // Eigen's products, whose bits the portable builds' recorded outputs pin.
-  if (std::is_same_v<S, float> && kKernelVectorized) {
+  // The micro-kernels where the instruction set has vector tiles (float networks);
+  // elsewhere Eigen's products, whose bits the generic variant's recorded outputs pin.
+  if (std::is_same_v<S, float> && kernel_vectorized()) {
     kernel_forward(X, n, key, ids, ws, derivatives);
     return;
   }
@@ -280,18 +280,20 @@ S Mlp<S>::forward_loss(const S* X, const S* T, Eigen::Index n, LossKind loss, co
 template <class S>
 void Mlp<S>::backward_deltas(Eigen::Index n, MlpWorkspace<S>& ws) const {
   const int L = num_layers();
-  if constexpr (std::is_same_v<S, float> && kKernelVectorized) {
-    // W_l^T packed (contiguous columns for the kernel), the product and the derivative
-    // (of any activation, stored by the forward pass) in one pass.
-    for (int l = L - 1; l > 0; --l) {
-      const int in = config_.sizes[l], out = config_.sizes[l + 1];
-      kernel_transpose(out, in, params_.data() + w_offset_[l], out, ws.transposed_[l].data(), in);
-      KernelEpilogue e;
-      e.multiply = ws.deriv_[l - 1].data();
-      kernel_gemm(in, int(n), out, ws.transposed_[l].data(), in, ws.delta_[l].data(), 1, out,
-                  ws.delta_[l - 1].data(), in, e);
+  if constexpr (std::is_same_v<S, float>) {
+    if (kernel_vectorized()) {
+      // W_l^T packed (contiguous columns for the kernel), the product and the derivative
+      // (of any activation, stored by the forward pass) in one pass.
+      for (int l = L - 1; l > 0; --l) {
+        const int in = config_.sizes[l], out = config_.sizes[l + 1];
+        kernel_transpose(out, in, params_.data() + w_offset_[l], out, ws.transposed_[l].data(), in);
+        KernelEpilogue e;
+        e.multiply = ws.deriv_[l - 1].data();
+        kernel_gemm(in, int(n), out, ws.transposed_[l].data(), in, ws.delta_[l].data(), 1, out,
+                    ws.delta_[l - 1].data(), in, e);
+      }
+      return;
     }
-    return;
   }
   for (int l = L - 1; l > 0; --l) {
     auto Gp = ws.delta_[l - 1].leftCols(n);
@@ -317,12 +319,14 @@ void Mlp<S>::weight_gradient(const S* X, Eigen::Index n, int l, Eigen::Index c0,
     VectorMap(grad + b_offset_[l], rows) = Gl.rowwise().sum();
     return;
   }
-  if constexpr (std::is_same_v<S, float> && kKernelVectorized) {
-    // gW = G · A^T: A's rows [c0, c1) as the kernel's transposed operand.
-    const S* A = l == 0 ? X : ws.act_[l].data();
-    kernel_gemm(int(rows), int(c1 - c0), int(n), Gl.data(), rows, A + c0, config_.sizes[l], 1,
-                grad + w_offset_[l] + c0 * rows, rows);
-    return;
+  if constexpr (std::is_same_v<S, float>) {
+    if (kernel_vectorized()) {
+      // gW = G · A^T: A's rows [c0, c1) as the kernel's transposed operand.
+      const S* A = l == 0 ? X : ws.act_[l].data();
+      kernel_gemm(int(rows), int(c1 - c0), int(n), Gl.data(), rows, A + c0, config_.sizes[l], 1,
+                  grad + w_offset_[l] + c0 * rows, rows);
+      return;
+    }
   }
   MatrixMap gW(grad + w_offset_[l] + c0 * rows, rows, c1 - c0);
   if (l == 0)

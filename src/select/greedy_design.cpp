@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "alcal/core/error.hpp"
+#include "alcal/core/isa_loops.hpp"
 
 namespace alcal {
 
@@ -28,53 +29,63 @@ constexpr Eigen::Index kFactorMaxDim = 128;
 // Small k × k matrices without heap use for the usual block heights (pose rows, outputs).
 using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, 8, 8>;
 
-// Lanes of the dot kernel: the widest vector the build targets (AVX-512: 8 doubles; 4
-// fill one AVX register, or two SSE or NEON ones).
-#ifdef __AVX512F__
-constexpr int kLanes = 8, kRegisters = 32;
-#else
-constexpr int kLanes = 4, kRegisters = 16;
-#endif
+// The dot kernels' lanes: 8 doubles, a GCC/clang vector of 64 bytes, on every instruction
+// set (one AVX-512 register, two AVX2 ones, four SSE2 or NEON ones), so the sums are the
+// same on each; core/isa_loops.hpp compiles them for the one in use. Loads are memcpy
+// (unaligned), and no function takes or returns a Lane (its ABI depends on the flags).
+constexpr int kLanes = 8;
+using Lane = double __attribute__((vector_size(8 * sizeof(double))));
+
+ALCAL_INLINE inline double lane_sum(const Lane& a) {
+  double sum = 0;
+  for (int q = 0; q < kLanes; ++q) sum += a[q];
+  return sum;
+}
 
 // out(r, c) = u_r · v_c for `rows` vectors u_r (stride ldu) and NC vectors v_c (stride ldv)
-// of length n, four (or three) u_r at a time: their NC accumulators of kLanes lanes each stay in
-// registers, so each loaded vector serves NC or 4 products (a general product would pack the
-// operands first and has kernels for far more than the k ≤ 7 columns here).
-template <int NC>
-void dot_columns(Eigen::Index rows, Eigen::Index n, const double* u, Eigen::Index ldu,
-                 const double* v, Eigen::Index ldv, double* out, Eigen::Index ldo) {
-  using Lane = Eigen::Array<double, kLanes, 1>;
-  // Rows at a time: 4, or 3 where 4 × NC accumulators would not leave registers for the
-  // operands (the same sums in the same order either way).
-  constexpr int R = 4 * NC + 5 > kRegisters && 3 * NC + 4 <= kRegisters ? 3 : 4;
-  const Eigen::Index n4 = n - n % kLanes;
+// of length n, R u_r at a time: their NC accumulators stay in registers, so each loaded
+// vector serves NC or R products (a general product would pack the operands first and has
+// kernels for far more than the k ≤ 7 columns here). R (4 or 3 where 4 × NC accumulators
+// would not leave registers for the operands; 2 below AVX-512) groups rows only: the same
+// sums in the same order for any R.
+template <int NC, int kRegisters>
+ALCAL_INLINE inline void dot_columns(Eigen::Index rows, Eigen::Index n, const double* u,
+                                     Eigen::Index ldu, const double* v, Eigen::Index ldv,
+                                     double* out, Eigen::Index ldo) {
+  constexpr int R = kRegisters < 32                                       ? 2
+                    : 4 * NC + 5 > kRegisters && 3 * NC + 4 <= kRegisters ? 3
+                                                                          : 4;
+  const Eigen::Index n8 = n - n % kLanes;
   Eigen::Index r = 0;
   for (; r + R <= rows; r += R) {
-    Lane acc[R][NC];
-    for (auto& row : acc)
-      for (Lane& a : row) a.setZero();
-    for (Eigen::Index j = 0; j < n4; j += kLanes) {
+    Lane acc[R][NC] = {};
+    for (Eigen::Index j = 0; j < n8; j += kLanes) {
       Lane x[R];
-      for (int q = 0; q < R; ++q) x[q] = Eigen::Map<const Lane>(u + (r + q) * ldu + j);
+      for (int q = 0; q < R; ++q) __builtin_memcpy(&x[q], u + (r + q) * ldu + j, sizeof(Lane));
       for (int c = 0; c < NC; ++c) {
-        const Lane y = Eigen::Map<const Lane>(v + c * ldv + j);
+        Lane y;
+        __builtin_memcpy(&y, v + c * ldv + j, sizeof(Lane));
         for (int q = 0; q < R; ++q) acc[q][c] += x[q] * y;
       }
     }
     for (int q = 0; q < R; ++q)
       for (int c = 0; c < NC; ++c) {
-        double sum = acc[q][c].sum();
-        for (Eigen::Index j = n4; j < n; ++j) sum += u[(r + q) * ldu + j] * v[c * ldv + j];
+        double sum = lane_sum(acc[q][c]);
+        for (Eigen::Index j = n8; j < n; ++j) sum += u[(r + q) * ldu + j] * v[c * ldv + j];
         out[r + q + c * ldo] = sum;
       }
   }
   for (; r < rows; ++r)
     for (int c = 0; c < NC; ++c) {
-      Lane acc = Lane::Zero();
-      for (Eigen::Index j = 0; j < n4; j += kLanes)
-        acc += Eigen::Map<const Lane>(u + r * ldu + j) * Eigen::Map<const Lane>(v + c * ldv + j);
-      double sum = acc.sum();
-      for (Eigen::Index j = n4; j < n; ++j) sum += u[r * ldu + j] * v[c * ldv + j];
+      Lane acc = {};
+      for (Eigen::Index j = 0; j < n8; j += kLanes) {
+        Lane x, y;
+        __builtin_memcpy(&x, u + r * ldu + j, sizeof(Lane));
+        __builtin_memcpy(&y, v + c * ldv + j, sizeof(Lane));
+        acc += x * y;
+      }
+      double sum = lane_sum(acc);
+      for (Eigen::Index j = n8; j < n; ++j) sum += u[r * ldu + j] * v[c * ldv + j];
       out[r + c * ldo] = sum;
     }
 }
@@ -84,15 +95,29 @@ void dot_columns(Eigen::Index rows, Eigen::Index n, const double* u, Eigen::Inde
 // bits wherever and on whichever thread they are computed).
 void dot_products(Eigen::Index rows, Eigen::Index cols, Eigen::Index n, const double* u,
                   Eigen::Index ldu, const double* v, Eigen::Index ldv, double* out) {
-  using Kernel = void (*)(Eigen::Index, Eigen::Index, const double*, Eigen::Index, const double*,
-                          Eigen::Index, double*, Eigen::Index);
-  static constexpr Kernel kByColumns[] = {dot_columns<1>, dot_columns<2>, dot_columns<3>,
-                                          dot_columns<4>, dot_columns<5>, dot_columns<6>,
-                                          dot_columns<7>};
-  for (Eigen::Index c = 0; c < cols; c += 7) {
-    const Eigen::Index nc = std::min<Eigen::Index>(7, cols - c);
-    kByColumns[nc - 1](rows, n, u, ldu, v + c * ldv, ldv, out + c * rows, rows);
-  }
+  run_for_isa([&](auto isa) ALCAL_INLINE {
+    constexpr int regs = kWideRegisters<decltype(isa)::value>;
+    for (Eigen::Index c = 0; c < cols; c += 7) {
+      const double* vc = v + c * ldv;
+      double* oc = out + c * rows;
+      switch (std::min<Eigen::Index>(7, cols - c)) {
+#define ALCAL_DOT_CASE(nc)                                     \
+  case nc:                                                     \
+    dot_columns<nc, regs>(rows, n, u, ldu, vc, ldv, oc, rows); \
+    break;
+        ALCAL_DOT_CASE(1)
+        ALCAL_DOT_CASE(2)
+        ALCAL_DOT_CASE(3)
+        ALCAL_DOT_CASE(4)
+        ALCAL_DOT_CASE(5)
+        ALCAL_DOT_CASE(6)
+        ALCAL_DOT_CASE(7)
+#undef ALCAL_DOT_CASE
+        default:
+          break;
+      }
+    }
+  });
 }
 
 // G (K × K, column-major) = X Xᵀ with X = Φ L, for a K × p block Φ (row-major) and the
@@ -101,28 +126,45 @@ void dot_products(Eigen::Index rows, Eigen::Index cols, Eigen::Index n, const do
 // the work of Φ A⁻¹; each block's products are summed lane-wise, so X is never stored and
 // each of the K (K + 1) / 2 entries of G is reduced across lanes once.
 template <int K>
-void gram_of_lower_product(Eigen::Index p, Eigen::Index pp, const double* phi, const double* L,
-                           double* G) {
-  using Lane = Eigen::Array<double, kLanes, 1>;
-  Lane gram[K * (K + 1) / 2];  // the lower triangle, row by row
-  for (Lane& g : gram) g.setZero();
+ALCAL_INLINE inline void gram_of_lower_product(Eigen::Index p, Eigen::Index pp, const double* phi,
+                                               const double* L, double* G) {
+  Lane gram[K * (K + 1) / 2] = {};  // the lower triangle, row by row
   for (Eigen::Index c = 0; c < pp; c += kLanes) {
-    Lane x[K];
-    for (Lane& a : x) a.setZero();
+    Lane x[K] = {};
     for (Eigen::Index m = c; m < p; ++m) {
-      const Lane l = Eigen::Map<const Lane>(L + m * pp + c);
+      Lane l;
+      __builtin_memcpy(&l, L + m * pp + c, sizeof(Lane));
       for (int r = 0; r < K; ++r) x[r] += phi[r * p + m] * l;
     }
     for (int r = 0, e = 0; r < K; ++r)
       for (int s = 0; s <= r; ++s, ++e) gram[e] += x[r] * x[s];
   }
   for (int r = 0, e = 0; r < K; ++r)
-    for (int s = 0; s <= r; ++s, ++e) {
-      // Lane by lane: Eigen's AVX-512 reduction trips GCC 12's -Wuninitialized here.
-      double sum = 0;
-      for (int q = 0; q < kLanes; ++q) sum += gram[e][q];
-      G[r + s * K] = G[s + r * K] = sum;
+    for (int s = 0; s <= r; ++s, ++e) G[r + s * K] = G[s + r * K] = lane_sum(gram[e]);
+}
+
+// gram_of_lower_product for K = k (1 to 8), compiled for the active instruction set.
+void gram_of_lower_product(Eigen::Index k, Eigen::Index p, Eigen::Index pp, const double* phi,
+                           const double* L, double* G) {
+  run_for_isa([&](auto) ALCAL_INLINE {
+    switch (k) {
+#define ALCAL_GRAM_CASE(K)                      \
+  case K:                                       \
+    gram_of_lower_product<K>(p, pp, phi, L, G); \
+    break;
+      ALCAL_GRAM_CASE(1)
+      ALCAL_GRAM_CASE(2)
+      ALCAL_GRAM_CASE(3)
+      ALCAL_GRAM_CASE(4)
+      ALCAL_GRAM_CASE(5)
+      ALCAL_GRAM_CASE(6)
+      ALCAL_GRAM_CASE(7)
+      ALCAL_GRAM_CASE(8)
+#undef ALCAL_GRAM_CASE
+      default:
+        break;
     }
+  });
 }
 
 // log det(I + G) for a K × K block G (column-major) by an LDLᵀ factorization in registers:
@@ -297,12 +339,7 @@ double GreedyDesign::bring_up_to_date(Eigen::Index i) {
     thread_local std::vector<double> buffer;
     if (factored_ && 2 * due * k_ > p_) {
       // Φ_i A⁻¹ Φ_iᵀ = X Xᵀ with X = Φ_i L, A⁻¹ = L Lᵀ.
-      using Kernel = void (*)(Eigen::Index, Eigen::Index, const double*, const double*, double*);
-      static constexpr Kernel kByRows[] = {gram_of_lower_product<1>, gram_of_lower_product<2>,
-                                           gram_of_lower_product<3>, gram_of_lower_product<4>,
-                                           gram_of_lower_product<5>, gram_of_lower_product<6>,
-                                           gram_of_lower_product<7>, gram_of_lower_product<8>};
-      kByRows[k_ - 1](p_, factor_.cols(), PhiT, factor_.data(), G.data());
+      gram_of_lower_product(k_, p_, factor_.cols(), PhiT, factor_.data(), G.data());
     } else if (due * k_ <= p_) {
       // Φ_i A_t⁻¹ Φ_iᵀ = Φ_i A_{t-1}⁻¹ Φ_iᵀ − (Φ_i U_t) M_t (Φ_i U_t)ᵀ for each update due.
       // Products with the k-row block on the right: k is too few rows for the kernels.

@@ -1,9 +1,11 @@
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numeric>
 
 #include "alcal/core/error.hpp"
+#include "alcal/core/isa_loops.hpp"
 #include "alcal/nn/mc_dropout.hpp"
 #include "alcal/select/selector.hpp"
 #include "design_selection.hpp"
@@ -31,11 +33,77 @@ namespace {
 
 constexpr double kTaken = -std::numeric_limits<double>::infinity();
 constexpr Eigen::Index kPoolChunk = 2048;  // fixed chunks: the same reduction for any thread count
+constexpr Eigen::Index kTile = 256;        // the argmax's tiles within a chunk
 
 struct Best {
   double value = kTaken;
   Eigen::Index index = -1;
 };
+
+// Heap storage for a matrix of doubles whose first element is 64-byte aligned.
+class CacheAligned {
+ public:
+  Eigen::Map<Eigen::MatrixXd> matrix(Eigen::Index rows, Eigen::Index cols) {
+    raw_.assign(std::size_t(rows * cols + 8), 0.0);
+    const auto address = reinterpret_cast<std::uintptr_t>(raw_.data());
+    double* first = raw_.data() + (64 - address % 64) % 64 / sizeof(double);
+    return {first, rows, cols};
+  }
+
+ private:
+  std::vector<double> raw_;
+};
+
+// d²(x_n, x) = sum over j of (X[n + j·ld] - x[j])², the columns added in order, for one
+// register of points (Lane) or one point (double): the same sum either way.
+template <class Lane>
+ALCAL_INLINE inline void squared_distance(const double* X, Eigen::Index ld, Eigen::Index dims,
+                                          const double* x, Lane& d) {
+  for (Eigen::Index j = 0; j < dims; ++j) {
+    Lane c;
+    __builtin_memcpy(&c, X + j * ld, sizeof c);
+    c -= x[j];
+    d = j == 0 ? c * c : d + c * c;
+  }
+}
+
+// score[n] = min(score[n], d²(x_n, x) [· d²(f_n, y)]) for n < len (F null: inputs only), in
+// registers of the variant kIsa; returns the largest new score.
+template <Isa kIsa>
+ALCAL_INLINE inline double fold_min_distances(Eigen::Index len, Eigen::Index ld, const double* X,
+                                              Eigen::Index dims, const double* x, const double* F,
+                                              Eigen::Index outs, const double* y, double* score) {
+  using Lane = typename IsaLane<kIsa>::type;
+  constexpr Eigen::Index kWidth = sizeof(Lane) / sizeof(double);
+  constexpr double kLowest = -std::numeric_limits<double>::infinity();
+  Lane top = Lane{} + kLowest;
+  Eigen::Index n = 0;
+  for (; n + kWidth <= len; n += kWidth) {
+    Lane d, e, s;
+    squared_distance(X + n, ld, dims, x, d);
+    if (F) {
+      squared_distance(F + n, ld, outs, y, e);
+      d *= e;
+    }
+    __builtin_memcpy(&s, score + n, sizeof s);
+    s = d < s ? d : s;
+    __builtin_memcpy(score + n, &s, sizeof s);
+    top = s > top ? s : top;
+  }
+  double largest = kLowest;
+  for (Eigen::Index q = 0; q < kWidth; ++q) largest = top[q] > largest ? top[q] : largest;
+  for (; n < len; ++n) {
+    double d = 0, e = 0;
+    squared_distance(X + n, ld, dims, x, d);
+    if (F) {
+      squared_distance(F + n, ld, outs, y, e);
+      d *= e;
+    }
+    score[n] = d < score[n] ? d : score[n];
+    largest = score[n] > largest ? score[n] : largest;
+  }
+  return largest;
+}
 
 // The greedy min-distance state of GSx (outputs absent) and iGS (outputs present):
 // score[n] = min over reference points r of d²(x_n, x_r) [· d²(f_n, y_r)], in squared
@@ -44,16 +112,19 @@ class GreedyScores {
  public:
   GreedyScores(const Pool& pool, const Eigen::VectorXd& scale, const Eigen::MatrixXd* outputs,
                int threads)
-      : threads_(threads) {
+      : threads_(threads),
+        X_(x_store_.matrix(pool.size(), pool.candidates().rows())),
+        F_(f_store_.matrix(pool.size(), outputs ? outputs->rows() : 0)),
+        score_(score_store_.matrix(pool.size(), 1).data(), pool.size()) {
     X_ = pool.candidates().transpose();  // N × d: one contiguous column per joint
     if (scale.size()) X_ = X_ * scale.asDiagonal();
     if (outputs) F_ = outputs->transpose();
-    score_.setConstant(pool.size(), std::numeric_limits<double>::infinity());
-    d2_.resize(pool.size());
-    if (outputs) e2_.resize(pool.size());
+    score_.setConstant(std::numeric_limits<double>::infinity());
     for (Eigen::Index n = 0; n < pool.size(); ++n)
       if (pool.taken(n)) score_[n] = kTaken;
   }
+  GreedyScores(const GreedyScores&) = delete;  // the maps point into this object's storage
+  GreedyScores& operator=(const GreedyScores&) = delete;
 
   // Folds reference point (x [scaled], y) into every score; returns the new argmax.
   Best update(const Eigen::VectorXd& x, const Eigen::VectorXd* y) {
@@ -62,23 +133,11 @@ class GreedyScores {
 #pragma omp parallel for num_threads(threads_) schedule(static) if (threads_ > 1)
     for (Eigen::Index c = 0; c < chunks; ++c) {
       const Eigen::Index lo = c * kPoolChunk, hi = std::min(N, lo + kPoolChunk);
-      auto seg = score_.segment(lo, hi - lo).array();
-      auto d2 = d2_.segment(lo, hi - lo).array();
-      d2 = (X_.col(0).segment(lo, hi - lo).array() - x[0]).square();
-      for (Eigen::Index j = 1; j < X_.cols(); ++j)
-        d2 += (X_.col(j).segment(lo, hi - lo).array() - x[j]).square();
-      if (y) {
-        auto e2 = e2_.segment(lo, hi - lo).array();
-        e2 = (F_.col(0).segment(lo, hi - lo).array() - (*y)[0]).square();
-        for (Eigen::Index j = 1; j < F_.cols(); ++j)
-          e2 += (F_.col(j).segment(lo, hi - lo).array() - (*y)[j]).square();
-        d2 *= e2;
-      }
-      seg = seg.min(d2);
-      // Argmax, lowest index on ties: a vectorized max per tile, and a scalar scan only
-      // of the tiles that beat the best so far (rare after the first few).
+      // The fold keeps each tile's largest score; the argmax (lowest index on ties) scans
+      // only the tiles that beat the best so far (rare after the first few).
+      double tile_top[kPoolChunk / kTile];
+      fold_distances(lo, hi, x, y, tile_top);
       Best b;
-      constexpr Eigen::Index kTile = 256;
       for (Eigen::Index t0 = lo; t0 < hi; t0 += kTile) {
         const Eigen::Index len = std::min(kTile, hi - t0);
         if (weight_.size()) {
@@ -86,7 +145,7 @@ class GreedyScores {
             if (score_[n] * weight_[n] > b.value) b = {score_[n] * weight_[n], n};
           continue;
         }
-        if (!(score_.segment(t0, len).maxCoeff() > b.value)) continue;
+        if (!(tile_top[(t0 - lo) / kTile] > b.value)) continue;
         for (Eigen::Index n = t0; n < t0 + len; ++n)
           if (score_[n] > b.value) b = {score_[n], n};
       }
@@ -99,6 +158,21 @@ class GreedyScores {
   }
 
   void take(Eigen::Index n) { score_[n] = kTaken; }
+
+  // score[n] = min(score[n], d²(x_n, x) [· d²(f_n, y)]) for n in [lo, hi): plain loops over
+  // the joints' columns, vectorized for the active instruction set (the same bits on each).
+  // top[t] receives the largest score of tile t (kTile points from lo).
+  void fold_distances(Eigen::Index lo, Eigen::Index hi, const Eigen::VectorXd& x,
+                      const Eigen::VectorXd* y, double* top) {
+    run_for_isa([&](auto isa) ALCAL_INLINE {
+      for (Eigen::Index t0 = lo, t = 0; t0 < hi; t0 += kTile, ++t)
+        top[t] = fold_min_distances<decltype(isa)::value>(
+            std::min(kTile, hi - t0), X_.rows(), X_.data() + t0, X_.cols(), x.data(),
+            y ? F_.data() + t0 : nullptr, y ? F_.cols() : 0, y ? y->data() : nullptr,
+            score_.data() + t0);
+    });
+  }
+
   // The argmax of utility - λ·||q_n - prev|| (cost-sensitive selection, Cunha et al.
   // 2021): utility = sqrt(score · weight) is the thesis's distance (GSx), d^x·d^y (iGS)
   // or d·u^w (McD-diverse); Q holds the raw configurations [rad].
@@ -119,9 +193,11 @@ class GreedyScores {
 
  private:
   [[maybe_unused]] int threads_;  // unused without OpenMP
-  Eigen::MatrixXd X_, F_;
-  Eigen::VectorXd score_;
-  Eigen::VectorXd d2_, e2_;  // per-update scratch, allocated once
+  // The arrays the fold streams through start on a cache line: its vector loads then
+  // never straddle two (a portable build's heap aligns to 16 bytes only).
+  CacheAligned x_store_, f_store_, score_store_;
+  Eigen::Map<Eigen::MatrixXd> X_, F_;
+  Eigen::Map<Eigen::VectorXd> score_;
   Eigen::VectorXd weight_;
   std::vector<Best> best_;  // per-chunk argmax
 };

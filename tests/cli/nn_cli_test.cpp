@@ -1,7 +1,10 @@
 #include <doctest/doctest.h>
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
+#include "alcal/core/isa.hpp"
 #include "test_support.hpp"
 
 using alcal::test::read_text;
@@ -62,4 +65,34 @@ TEST_CASE("alcal train, predict and eval reject bad input without writing output
         "truncated file");
   fails("eval --model " + d.file("trunc.alm") + " --test " + d.file("labeled.csv"),
         "truncated file");
+}
+
+TEST_CASE("alcal --isa and ALCAL_ISA choose the kernels; avx2 and avx512 train the same bytes") {
+  TempDir d("cli-isa");
+  REQUIRE(run_cli("sample --n 300 --seed 1 --label --out " + d.file("train.csv")).status == 0);
+  const std::string args = "train --labeled " + d.file("train.csv") + " --epochs 3 --seed 3 --out ";
+  const auto version = run_cli("--version", "ALCAL_ISA=generic");
+  CHECK(version.output.find("kernels: generic") != std::string::npos);
+  // The option and the environment force the same variant (generic runs on any CPU).
+  REQUIRE(run_cli("--isa generic " + args + d.file("option.alm")).status == 0);
+  REQUIRE(run_cli(args + d.file("env.alm"), "ALCAL_ISA=generic").status == 0);
+  CHECK(read_text(d.file("option.alm")) == read_text(d.file("env.alm")));
+  // The vector variants this CPU runs give one set of bytes, generic another.
+  const std::vector<alcal::Isa> supported = alcal::supported_isas();
+  std::vector<std::string> vector_models;
+  for (alcal::Isa isa : supported) {
+    if (isa == alcal::Isa::Generic) continue;
+    const std::string name = std::string(alcal::isa_name(isa));
+    REQUIRE(run_cli(args + d.file(name + ".alm") + " --isa " + name).status == 0);
+    vector_models.push_back(read_text(d.file(name + ".alm")));
+    CHECK(vector_models.back() != read_text(d.file("env.alm")));
+  }
+  for (const auto& model : vector_models) CHECK(model == vector_models.front());
+  const auto unknown = run_cli("--isa sse9 " + args + d.file("bad.alm"));
+  CHECK(unknown.status != 0);
+  CHECK(unknown.output.find("--isa") != std::string::npos);
+  const auto bad_env = run_cli(args + d.file("bad.alm"), "ALCAL_ISA=sse9");
+  CHECK(bad_env.status != 0);
+  CHECK(bad_env.output.find("ALCAL_ISA = sse9: unknown instruction set") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(d.file("bad.alm")));
 }

@@ -6,6 +6,7 @@
 #include "alcal/calib/metrics.hpp"
 #include "alcal/io/csv.hpp"
 #include "alcal/io/robot_file.hpp"
+#include "alcal/kinematics/pose.hpp"
 #include "alcal/version.hpp"
 
 int main(int argc, char** argv) {
@@ -20,7 +21,13 @@ int main(int argc, char** argv) {
     std::fputs(alcal::format_dataset(data).c_str(), stdout);
     // A pose compared with itself has no error: the calib target links and runs.
     const alcal::PoseErrors self = alcal::pose_errors(data.Y, data.Y);
-    return self.position_mm == 0 ? 0 : 1;
+    // A fixed-size vectorizable type across the boundary (its alignment depends on the
+    // consumer's flags unless the package fixes it): the quaternion of a rotation and back.
+    const Eigen::Vector4d q = data.Y.col(0).tail<4>();
+    const Eigen::Vector4d back =
+        alcal::quaternion_from_rotation(alcal::rotation_from_quaternion(q));
+    const bool round_trip = (back - q).norm() < 1e-12 || (back + q).norm() < 1e-12;
+    return self.position_mm == 0 && round_trip ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "consumer: %s\n", e.what());
     return 1;

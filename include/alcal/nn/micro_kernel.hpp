@@ -4,23 +4,16 @@
 // mask and derivative applied in registers before the store. The shapes are the MLP's:
 // a few hundred rows, 7 to 256 inner terms, 10 to 256 columns per call.
 //
-// Dispatch at compile time: with AVX-512 (F and DQ) and FMA the tiles use intrinsics;
-// otherwise a plain-loop fallback computes the same function (used by tests and by
-// builds for other machines; Mlp keeps Eigen's products there, see mlp.cpp).
+// Dispatch at run time (core/isa.hpp): the AVX-512 or AVX2 tiles, written with
+// intrinsics, where the CPU has them; otherwise a plain-loop fallback computes the same
+// function (used by tests; Mlp keeps Eigen's products there, see mlp.cpp).
 #include <cstdint>
-
-#if defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__FMA__)
-#define ALCAL_KERNEL_AVX512 1
-#endif
 
 namespace alcal {
 
-// Whether kernel_gemm runs the AVX-512 tiles (and so Mlp<float> uses it).
-#ifdef ALCAL_KERNEL_AVX512
-inline constexpr bool kKernelVectorized = true;
-#else
-inline constexpr bool kKernelVectorized = false;
-#endif
+// Whether kernel_gemm runs vector tiles under the active instruction set (and so
+// Mlp<float> uses it).
+bool kernel_vectorized();
 
 // What happens to each finished output v = (A·B)(r, j) before it is stored.
 struct KernelEpilogue {
