@@ -30,10 +30,15 @@ endfunction()
 # same settings (Eigen's inline templates are one symbol in the linked program: with other
 # values, the linker could give our calls the consumer's copy or the other way round). On
 # x86-64 two more make Eigen's types the same for any instruction set the consumer picks:
-# EIGEN_MAX_ALIGN_BYTES=16 fixes the layout of fixed-size vectorizable members, and
-# EIGEN_MALLOC_ALREADY_ALIGNED=1 the heap allocator (glibc's malloc, 16-byte aligned there):
-# without it a consumer built with -mavx512f would free a matrix the baseline library
-# allocated with its own 64-byte aligned allocator (tests/consumer crashes so).
+# EIGEN_MAX_STATIC_ALIGN_BYTES=16 fixes the layout of fixed-size vectorizable members (their
+# alignment would otherwise follow the widest packet), EIGEN_MAX_ALIGN_BYTES=64 aligns every
+# heap array to a cache line (AVX-512's width: the kernels' loads of a baseline build's
+# arrays then never straddle two lines, as in a native build), and
+# EIGEN_MALLOC_ALREADY_ALIGNED=0 the heap allocator: every side uses Eigen's own aligned
+# allocator, whose free reads the block's origin from the block (whatever alignment each
+# side asked for), where by default a baseline build uses plain malloc and an AVX-512 one
+# Eigen's: a consumer built with -mavx512f freed the library's matrices with the wrong one
+# (tests/consumer crashed so).
 function(alcal_eigen_settings target)
   set(scope PRIVATE)
   get_target_property(type ${target} TYPE)
@@ -42,7 +47,8 @@ function(alcal_eigen_settings target)
   endif()
   target_compile_definitions(${target} ${scope} EIGEN_DONT_PARALLELIZE EIGEN_STACK_ALLOCATION_LIMIT=1048576)
   if(ALCAL_X86_KERNELS)
-    target_compile_definitions(${target} ${scope} EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MALLOC_ALREADY_ALIGNED=1)
+    target_compile_definitions(${target} ${scope} EIGEN_MAX_ALIGN_BYTES=64
+                                                  EIGEN_MAX_STATIC_ALIGN_BYTES=16 EIGEN_MALLOC_ALREADY_ALIGNED=0)
   endif()
 endfunction()
 

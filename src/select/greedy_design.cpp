@@ -465,7 +465,11 @@ void GreedyDesign::update(const Eigen::Ref<const Eigen::MatrixXd>& Phi_j, double
   for (Eigen::Index c = 0; c < chunks; ++c) {
     const Eigen::Index lo = c * kChunk, hi = std::min(n_, lo + kChunk);
     const auto rows = F_.Phi.middleRows(lo * k_, (hi - lo) * k_);
-    const Eigen::MatrixXd Z = rows * U;  // block i: Φ_i A⁻¹ Φ_jᵀ
+    // Z = Φ_chunk U (block i: Φ_i A⁻¹ Φ_jᵀ) by the dot kernels, compiled for the active
+    // instruction set: a tall product with k columns, where Eigen's would run the
+    // baseline's kernel in a portable build.
+    Eigen::MatrixXd Z(rows.rows(), k_);
+    dot_products(rows.rows(), k_, p_, rows.data(), p_, U.data(), p_, Z.data());
     const Eigen::MatrixXd ZM = Z * Minv;
     for (Eigen::Index i = lo; i < hi; ++i)
       G_.middleCols(i * k_, k_).noalias() -=

@@ -1,6 +1,5 @@
 #include <algorithm>
 #include <cmath>
-#include <cstdint>
 #include <limits>
 #include <numeric>
 
@@ -38,20 +37,6 @@ constexpr Eigen::Index kTile = 256;        // the argmax's tiles within a chunk
 struct Best {
   double value = kTaken;
   Eigen::Index index = -1;
-};
-
-// Heap storage for a matrix of doubles whose first element is 64-byte aligned.
-class CacheAligned {
- public:
-  Eigen::Map<Eigen::MatrixXd> matrix(Eigen::Index rows, Eigen::Index cols) {
-    raw_.assign(std::size_t(rows * cols + 8), 0.0);
-    const auto address = reinterpret_cast<std::uintptr_t>(raw_.data());
-    double* first = raw_.data() + (64 - address % 64) % 64 / sizeof(double);
-    return {first, rows, cols};
-  }
-
- private:
-  std::vector<double> raw_;
 };
 
 // d²(x_n, x) = sum over j of (X[n + j·ld] - x[j])², the columns added in order, for one
@@ -112,19 +97,14 @@ class GreedyScores {
  public:
   GreedyScores(const Pool& pool, const Eigen::VectorXd& scale, const Eigen::MatrixXd* outputs,
                int threads)
-      : threads_(threads),
-        X_(x_store_.matrix(pool.size(), pool.candidates().rows())),
-        F_(f_store_.matrix(pool.size(), outputs ? outputs->rows() : 0)),
-        score_(score_store_.matrix(pool.size(), 1).data(), pool.size()) {
+      : threads_(threads) {
     X_ = pool.candidates().transpose();  // N × d: one contiguous column per joint
     if (scale.size()) X_ = X_ * scale.asDiagonal();
     if (outputs) F_ = outputs->transpose();
-    score_.setConstant(std::numeric_limits<double>::infinity());
+    score_.setConstant(pool.size(), std::numeric_limits<double>::infinity());
     for (Eigen::Index n = 0; n < pool.size(); ++n)
       if (pool.taken(n)) score_[n] = kTaken;
   }
-  GreedyScores(const GreedyScores&) = delete;  // the maps point into this object's storage
-  GreedyScores& operator=(const GreedyScores&) = delete;
 
   // Folds reference point (x [scaled], y) into every score; returns the new argmax.
   Best update(const Eigen::VectorXd& x, const Eigen::VectorXd* y) {
@@ -193,11 +173,8 @@ class GreedyScores {
 
  private:
   [[maybe_unused]] int threads_;  // unused without OpenMP
-  // The arrays the fold streams through start on a cache line: its vector loads then
-  // never straddle two (a portable build's heap aligns to 16 bytes only).
-  CacheAligned x_store_, f_store_, score_store_;
-  Eigen::Map<Eigen::MatrixXd> X_, F_;
-  Eigen::Map<Eigen::VectorXd> score_;
+  Eigen::MatrixXd X_, F_;         // on a cache line, as every Eigen array (EIGEN_MAX_ALIGN_BYTES)
+  Eigen::VectorXd score_;
   Eigen::VectorXd weight_;
   std::vector<Best> best_;  // per-chunk argmax
 };
