@@ -29,12 +29,10 @@ constexpr Eigen::Index kFactorMaxDim = 128;
 // Small k × k matrices without heap use for the usual block heights (pose rows, outputs).
 using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, 8, 8>;
 
-// The dot kernels' lanes: 8 doubles, a GCC/clang vector of 64 bytes, on every instruction
-// set (one AVX-512 register, two AVX2 ones, four SSE2 or NEON ones), so the sums are the
-// same on each; core/isa_loops.hpp compiles them for the one in use. Loads are memcpy
-// (unaligned), and no function takes or returns a Lane (its ABI depends on the flags).
-constexpr int kLanes = 8;
-using Lane = double __attribute__((vector_size(8 * sizeof(double))));
+// The dot kernels' lanes: core/isa_loops.hpp's WideLane, 8 doubles on every instruction
+// set, so the sums are the same on each; run_for_isa compiles them for the one in use.
+constexpr int kLanes = kWideLanes;
+using Lane = WideLane;
 
 ALCAL_INLINE inline double lane_sum(const Lane& a) {
   double sum = 0;
