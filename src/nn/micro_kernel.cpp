@@ -43,17 +43,26 @@ void gemm_plain(int m, int n, int k, const float* a, long lda, const float* b, l
 bool kernel_vectorized() { return active_isa() != Isa::Generic; }
 
 void kernel_transpose(int rows, int cols, const float* src, long lds, float* dst, long ldd) {
+  int block = 0;  // the side of the square blocks a vector variant transposed
 #ifdef ALCAL_HAVE_X86_KERNELS
   switch (active_isa()) {
     case Isa::Avx512:
-      return kernel_variants::transpose_avx512(rows, cols, src, lds, dst, ldd);
+      block = kernel_variants::transpose_blocks_avx512(rows, cols, src, lds, dst, ldd);
+      break;
     case Isa::Avx2:
-      return kernel_variants::transpose_avx2(rows, cols, src, lds, dst, ldd);
+      block = kernel_variants::transpose_blocks_avx2(rows, cols, src, lds, dst, ldd);
+      break;
     case Isa::Generic:
       break;
   }
 #endif
-  for (int c = 0; c < cols; ++c)
+  // What the blocks left: the rows below the last full block of their columns, and the
+  // columns past the last full block.
+  const int block_cols = block ? cols / block * block : 0;
+  const int block_rows = block ? rows / block * block : 0;
+  for (int c = 0; c < block_cols; ++c)
+    for (int r = block_rows; r < rows; ++r) dst[c + r * ldd] = src[r + c * lds];
+  for (int c = block_cols; c < cols; ++c)
     for (int r = 0; r < rows; ++r) dst[c + r * ldd] = src[r + c * lds];
 }
 

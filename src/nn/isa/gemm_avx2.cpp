@@ -160,17 +160,12 @@ void gemm_avx2(int m, int n, int k, const float* a, long lda, const float* b, lo
   gemm_tiles<false>(m, n, k, a, lda, b, b_inner, c, ldc, e);  // b_col == 1
 }
 
-void transpose_avx2(int rows, int cols, const float* src, long lds, float* dst, long ldd) {
-  int c0 = 0;
+int transpose_blocks_avx2(int rows, int cols, const float* src, long lds, float* dst, long ldd) {
   // src is column-major: 8 columns of 8 rows are the 8 "rows" of transpose8.
-  for (; c0 + 8 <= cols; c0 += 8)
+  for (int c0 = 0; c0 + 8 <= cols; c0 += 8)
     for (int r0 = 0; r0 + 8 <= rows; r0 += 8)
       transpose8(src + r0 + c0 * lds, lds, dst + c0 + r0 * ldd, ldd);
-  const int full_rows = rows / 8 * 8;
-  for (int c = 0; c < c0; ++c)
-    for (int r = full_rows; r < rows; ++r) dst[c + r * ldd] = src[r + c * lds];
-  for (int c = c0; c < cols; ++c)
-    for (int r = 0; r < rows; ++r) dst[c + r * ldd] = src[r + c * lds];
+  return 8;
 }
 
 }  // namespace alcal::kernel_variants

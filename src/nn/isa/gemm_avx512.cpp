@@ -160,17 +160,12 @@ void gemm_avx512(int m, int n, int k, const float* a, long lda, const float* b, 
   gemm_tiles<false>(m, n, k, a, lda, b, b_inner, c, ldc, e);  // b_col == 1
 }
 
-void transpose_avx512(int rows, int cols, const float* src, long lds, float* dst, long ldd) {
-  int c0 = 0;
+int transpose_blocks_avx512(int rows, int cols, const float* src, long lds, float* dst, long ldd) {
   // src is column-major: 16 columns of 16 rows are the 16 "rows" of transpose16.
-  for (; c0 + 16 <= cols; c0 += 16)
+  for (int c0 = 0; c0 + 16 <= cols; c0 += 16)
     for (int r0 = 0; r0 + 16 <= rows; r0 += 16)
       transpose16(src + r0 + c0 * lds, lds, dst + c0 + r0 * ldd, ldd);
-  const int full_rows = rows / 16 * 16;
-  for (int c = 0; c < c0; ++c)
-    for (int r = full_rows; r < rows; ++r) dst[c + r * ldd] = src[r + c * lds];
-  for (int c = c0; c < cols; ++c)
-    for (int r = 0; r < rows; ++r) dst[c + r * ldd] = src[r + c * lds];
+  return 16;
 }
 
 }  // namespace alcal::kernel_variants

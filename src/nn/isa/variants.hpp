@@ -12,10 +12,12 @@ namespace alcal::kernel_variants {
 
 void gemm_avx512(int m, int n, int k, const float* a, long lda, const float* b, long b_inner,
                  long b_col, float* c, long ldc, const KernelEpilogue& e);
-void transpose_avx512(int rows, int cols, const float* src, long lds, float* dst, long ldd);
+// kernel_transpose's full square blocks only; returns their side (the caller transposes
+// the rows and columns left over).
+int transpose_blocks_avx512(int rows, int cols, const float* src, long lds, float* dst, long ldd);
 
 void gemm_avx2(int m, int n, int k, const float* a, long lda, const float* b, long b_inner,
                long b_col, float* c, long ldc, const KernelEpilogue& e);
-void transpose_avx2(int rows, int cols, const float* src, long lds, float* dst, long ldd);
+int transpose_blocks_avx2(int rows, int cols, const float* src, long lds, float* dst, long ldd);
 
 }  // namespace alcal::kernel_variants
