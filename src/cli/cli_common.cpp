@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
@@ -77,6 +78,11 @@ BoxMinimizer minimizer_for_option(const std::string& name, DirectMode& mode) {
   } catch (const ConfigError& e) {
     throw ConfigError(std::string("--") + e.what());  // "optimizer: ..." names the option
   }
+}
+
+std::string beside(const std::string& path, const std::string& suffix) {
+  const std::filesystem::path p(path);
+  return (p.parent_path() / (p.stem().string() + suffix)).string();
 }
 
 void write_output(const std::string& path, const std::string& text) {

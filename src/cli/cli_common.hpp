@@ -47,6 +47,10 @@ Dataset read_clampable_dataset(const std::string& path, const DhChain& chain,
 // direct | direct-l (ours), nlopt-orig-direct | nlopt-orig-direct-l (NLopt's).
 BoxMinimizer minimizer_for_option(const std::string& name, DirectMode& mode);
 
+// The file next to `path` named <path's stem><suffix> (results.csv, ".timing.csv":
+// results.timing.csv).
+std::string beside(const std::string& path, const std::string& suffix);
+
 // Writes text to `path` atomically, or to stdout when path is empty.
 void write_output(const std::string& path, const std::string& text);
 

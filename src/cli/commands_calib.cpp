@@ -14,6 +14,7 @@
 #include "alcal/io/scenario_file.hpp"
 #include "cli_common.hpp"
 #include "experiment_command.hpp"
+#include "replay_command.hpp"
 #include "report_command.hpp"
 #include "setting_options.hpp"
 
@@ -21,11 +22,6 @@ namespace alcal::cli {
 
 namespace {
 
-// The file beside the results `results` named <stem><suffix>.
-std::string beside(const std::string& results, const std::string& suffix) {
-  const std::filesystem::path p(results);
-  return (p.parent_path() / (p.stem().string() + suffix)).string();
-}
 std::string timing_path(const std::string& results) { return beside(results, ".timing.csv"); }
 std::string linearized_path(const std::string& results) {
   return beside(results, ".linearized.csv");
@@ -73,6 +69,7 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
   struct Opts {
     std::string true_robot, scenario, out, report;
     RobotOption robot;
+    ReplayOptions replay;
   };
   auto o = std::make_shared<Opts>();
   CLI::Option* true_robot = nullptr;
@@ -103,10 +100,27 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
                 "design regime to <name>.design.csv)")
       ->required();
   add_report_option(c, o->report);
+  add_replay_options(c, o->replay);
+  c->get_option("--replay")->excludes("--scenario")->excludes("--true-robot");
+  c->get_option("--report")->excludes("--replay");
   out.push_back(
       {c, [=] {
          const RunSettings s = settings->settings();
          CalibrationConfig cfg = calibration_config(s);
+         if (!o->replay.in.measurements.empty()) {
+           // A replay identifies the arm from the log's rows: model kind dh by default.
+           if (settings->option("--model-kind")->count() == 0) cfg.model.kind = ModelKind::Dh;
+           if (cfg.model.kind != ModelKind::Dh)
+             throw ConfigError(
+                 "--replay runs model kind dh (the arm identified from the log's "
+                 "rows), not " +
+                 to_string(cfg.model.kind));
+           validate_selection_naming_flags(cfg);
+           return replay_calibration(cfg, o->robot, o->replay, o->out);
+         }
+         for (const char* flag : {"--cell", "--test-fraction", "--length-unit", "--reject-sigma"})
+           if (c->get_option(flag)->count() > 0)
+             throw ConfigError(std::string(flag) + " is an option of --replay");
          cfg.selection.query.minimizer =
              minimizer_for_option(s.optimizer, cfg.selection.query.direct_mode);
          std::optional<Scenario> scenario;

@@ -69,22 +69,28 @@ class FeatureSource {
                 const Eigen::MatrixXd& basis_q)
       : map_(d.features) {
     validate(d);
-    if (map_ == FeatureMap::Auto && !in.kinematics && !in.model)
+    const bool kinematic = in.kinematics || in.measurements;
+    if (map_ == FeatureMap::Auto && !kinematic && !in.model)
       throw ConfigError(to_string(method) +
                         " with auto features needs a kinematic model (jacobian) or a network "
                         "(grad)");
-    if (map_ == FeatureMap::Auto) map_ = in.kinematics ? FeatureMap::Jacobian : FeatureMap::Grad;
+    if (map_ == FeatureMap::Auto) map_ = kinematic ? FeatureMap::Jacobian : FeatureMap::Grad;
     const std::string what = to_string(method) + " with " + to_string(map_) + " features";
     const bool jacobian = map_ == FeatureMap::Jacobian || map_ == FeatureMap::Combined;
-    if (jacobian && !in.kinematics)
+    if (jacobian && !kinematic)
       throw ConfigError(what +
                         " needs a kinematic model to linearize (a DH robot: model kind dh or "
                         "hybrid)");
+    if (map_ == FeatureMap::Combined && in.measurements)
+      throw ConfigError(what + " is for pose measurements of a hybrid model, not a sensor cell's");
     if (map_ != FeatureMap::Jacobian && !in.model)
       throw ConfigError(what + " needs a network (model kind mlp or hybrid)");
     if (map_ == FeatureMap::Combined && !in.model->base)
       throw ConfigError(what + " needs a hybrid model (a correction network over a DH model)");
-    if (jacobian) jf_.emplace(*in.kinematics, basis_q, d.jacobian);
+    if (jacobian && in.measurements)
+      mf_.emplace(*in.measurements, basis_q);
+    else if (jacobian)
+      jf_.emplace(*in.kinematics, basis_q, d.jacobian);
     model_ = in.model;
     if (map_ == FeatureMap::Grad || map_ == FeatureMap::Combined) {
       GradientSketchOptions so;
@@ -120,11 +126,11 @@ class FeatureSource {
         return f;
       }
       default:
-        return jf_->features(Q, threads);
+        return mf_ ? mf_->features(Q, threads) : jf_->features(Q, threads);
     }
   }
   Eigen::MatrixXd block(const Eigen::VectorXd& q) const {
-    if (map_ == FeatureMap::Jacobian) return jf_->block(q.data());
+    if (map_ == FeatureMap::Jacobian) return mf_ ? mf_->block(q.data()) : jf_->block(q.data());
     return features(q, 1).Phi;
   }
   // The blocks of the measured configurations (none: no rows).
@@ -136,10 +142,12 @@ class FeatureSource {
 
  private:
   static Eigen::Index basis_dof(const SelectionInputs& in) {
+    if (in.measurements) return in.measurements->chain->dof();
     return in.kinematics ? in.kinematics->dof() : in.model->joints();
   }
   FeatureMap map_;
   std::optional<JacobianFeatures> jf_;
+  std::optional<MeasurementFeatures> mf_;
   std::optional<GradientSketch> sketch_;
   const Model* model_ = nullptr;
   double sigma_pos_ = 0, sigma_rot_ = 0, grad_scale_ = 1;
@@ -187,6 +195,11 @@ RobustDesignPlan robust_plan(const DesignSettings& d, const SelectionInputs& in,
   if (d.features != FeatureMap::Auto)
     throw ConfigError("auto chooses its own features (the Jacobian, a kernel), not " +
                       to_string(d.features));
+  if (in.measurements) {
+    const MeasurementDesign& md = *in.measurements;
+    if (!md.measured || md.measured->size() == 0) return {};
+    return plan_robust_design(measurement_lack_of_fit(md, MeasurementFeatures(md, basis_q).rank()));
+  }
   if (!in.kinematics || !in.labeled_Q || in.labeled_Q->cols() == 0) return {};
   const JacobianFeatures jf(*in.kinematics, basis_q, d.jacobian);
   return plan_robust_design(lack_of_fit(*in.kinematics, *in.labeled_Q, *in.labeled_Y,

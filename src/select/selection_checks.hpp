@@ -17,7 +17,7 @@ inline void check_selection_inputs(Method method, const SelectionInputs& in, Eig
     if (in.labeled_Q->rows() != dof)
       throw ConfigError("the labeled set has " + std::to_string(in.labeled_Q->rows()) +
                         " joints, " + space + " " + std::to_string(dof));
-    if (!in.labeled_Y || in.labeled_Y->cols() != in.labeled_Q->cols())
+    if (!in.measurements && (!in.labeled_Y || in.labeled_Y->cols() != in.labeled_Q->cols()))
       throw ConfigError("the labeled set needs a pose for every configuration");
   }
   if (needs_model(method)) {
@@ -32,6 +32,10 @@ inline void check_selection_inputs(Method method, const SelectionInputs& in, Eig
   if (is_design_method(method) && in.model && in.model->joints() != dof)
     throw ConfigError("the model takes " + std::to_string(in.model->joints()) + " joints, " +
                       space + " has " + std::to_string(dof));
+  if (is_design_method(method) && in.measurements && in.measurements->chain->dof() != dof)
+    throw ConfigError("the measurement model's arm has " +
+                      std::to_string(in.measurements->chain->dof()) + " joints, " + space + " " +
+                      std::to_string(dof));
   if (method == Method::Igs && !in.labeler)
     throw ConfigError(
         "igs labels each pick at once and needs a labeler (SelectionInputs::labeler)");

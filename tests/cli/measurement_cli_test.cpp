@@ -186,3 +186,39 @@ TEST_CASE("alcal identify and eval reject bad measurement files and cells, writi
   check_cli_fails("eval --measurements " + d.file("ok.csv") + " --out " + d.file("e.csv"), "--cell",
                   d.file("e.csv"));
 }
+
+TEST_CASE(
+    "alcal calibrate --replay: a recorded log through the loop, the same bytes for 1 and 2 "
+    "threads") {
+  TempDir d("cli-replay");
+  simulate(d, 80, 5, d.file("log.csv"));
+  const std::string args = "calibrate --replay " + d.file("log.csv") +
+                           " --method maxdet --pose-counts 10,20,40 --reps 2 --seed 3 --out ";
+  for (const char* threads : {"1", "2"}) {
+    const std::string tag = threads;
+    const auto r =
+        run_cli(args + d.file("r" + tag + ".csv"), std::string("OMP_NUM_THREADS=") + threads);
+    REQUIRE_MESSAGE(r.status == 0, r.output);
+    CHECK(r.output.find("maxdet replay of") != std::string::npos);
+  }
+  CHECK(read_text(d.file("r1.csv")) == read_text(d.file("r2.csv")));
+  const auto rows = csv_rows(d.file("r1.csv"));
+  REQUIRE(rows.size() == 7);  // the header, 2 repetitions × 3 batches
+  CHECK(rows[0][0] == "method");
+  CHECK(rows[3][3] == "40");   // poses after the last batch
+  CHECK(rows[3][8] == "120");  // 40 test configurations × 3 reflectors
+  CHECK(std::filesystem::exists(d.file("r1.timing.csv")));
+  // The identified arm at 40 poses is far better than the nominal (a perturbed arm).
+  CHECK(std::stod(rows[3][9]) < std::stod(rows[1][9]) + 1e-9);
+
+  const std::string out = d.file("bad.csv");
+  const std::string replay =
+      "calibrate --replay " + d.file("log.csv") + " --pose-counts 10 --out " + out;
+  check_cli_fails(replay + " --model-kind mlp", "--replay runs model kind dh", out);
+  check_cli_fails(replay + " --method mcd", "--method = mcd", out);
+  check_cli_fails(replay + " --mode query", "--mode = query", out);
+  check_cli_fails("calibrate --replay " + d.file("log.csv") + " --pose-counts 10,41 --out " + out,
+                  "--pose-counts", out);
+  check_cli_fails("calibrate --cell " + d.file("true_cell.toml") + " --out " + out,
+                  "--cell is an option of --replay", out);
+}

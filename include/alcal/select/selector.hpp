@@ -41,6 +41,7 @@
 #include "alcal/select/greedy_design.hpp"
 #include "alcal/select/jacobian_features.hpp"
 #include "alcal/select/labeler.hpp"
+#include "alcal/select/measurement_features.hpp"
 #include "alcal/select/model_robust.hpp"
 #include "alcal/select/network_features.hpp"
 
@@ -121,13 +122,17 @@ struct Selection {
 
 // What a selector may look at: the labeled set T (configurations dof × n, poses 7 × n),
 // the current model (iGS, McD), the labeler (iGS labels each pick at once) and the
-// current kinematic estimate (maxdet and bait with jacobian features).
+// current kinematic estimate (maxdet and bait with jacobian features). When the cell
+// measures targets in a sensor frame, `measurements` replaces the kinematic estimate and
+// the poses: the jacobian features are then the measurement Jacobian's, and labeled_Y
+// may be null (the measured rows are in measurements->measured).
 struct SelectionInputs {
   const Eigen::MatrixXd* labeled_Q = nullptr;
   const Eigen::MatrixXd* labeled_Y = nullptr;
   const Model* model = nullptr;
   Labeler* labeler = nullptr;
   const DhChain* kinematics = nullptr;
+  const MeasurementDesign* measurements = nullptr;
 };
 
 // Chooses k points of `pool` and marks them taken. Throws ConfigError when k exceeds

@@ -1,0 +1,109 @@
+#include "replay_command.hpp"
+
+#include <fmt/core.h>
+
+#include "alcal/calib/replay.hpp"
+#include "alcal/core/atomic_file.hpp"
+#include "alcal/core/error.hpp"
+#include "alcal/io/exact_number.hpp"
+#include "alcal/io/sensor_cell_file.hpp"
+#include "alcal/select/method_registry.hpp"
+
+namespace alcal::cli {
+
+void add_replay_options(CLI::App* c, ReplayOptions& o) {
+  c->add_option("--replay", o.in.measurements,
+                "run the loop on a recorded measurement CSV (the log's configurations split into "
+                "a test set and a pool; each pick's rows looked up; model kind dh)")
+      ->check(CLI::ExistingFile);
+  c->add_option("--cell", o.in.cell,
+                "with --replay: the cell file (TOML); omitted: the sensor frame and every "
+                "target offset unknown")
+      ->check(CLI::ExistingFile);
+  c->add_option("--length-unit", o.in.length_unit, "with --replay: mm, m or in")
+      ->capture_default_str();
+  c->add_option("--test-fraction", o.test_fraction,
+                "with --replay: the fraction of the log's configurations held out for testing")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  c->add_option("--reject-sigma", o.reject_sigma,
+                "with --replay: each fit drops rows beyond this many sigma (0 keeps every row)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+}
+
+namespace {
+
+std::string replay_table(const std::vector<ReplayRecord>& records, const std::string& method) {
+  std::string s =
+      "method,rep,iteration,poses,rows,rejected,rank,parameters,test_rows,mean_mm,rms_mm,p95_mm,"
+      "max_mm,mean_deg,p95_deg,max_deg,regime,lack_of_fit\n";
+  for (const ReplayRecord& r : records)
+    s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", method,
+                     r.repetition, r.iteration, r.poses, r.rows, r.rejected, r.rank, r.parameters,
+                     r.test.n, exact_number(r.test.mean_mm), exact_number(r.test.rms_mm),
+                     exact_number(r.test.p95_mm), exact_number(r.test.max_mm),
+                     exact_number(r.test.mean_deg), exact_number(r.test.p95_deg),
+                     exact_number(r.test.max_deg), r.design_regime, exact_number(r.lack_of_fit));
+  return s;
+}
+
+std::string replay_timing(const std::vector<ReplayRecord>& records) {
+  std::string s = "rep,iteration,poses,seconds_select,seconds_identify\n";
+  for (const ReplayRecord& r : records)
+    s += fmt::format("{},{},{},{:.6f},{:.6f}\n", r.repetition, r.iteration, r.poses,
+                     r.seconds_select, r.seconds_identify);
+  return s;
+}
+
+}  // namespace
+
+int replay_calibration(const CalibrationConfig& c, const RobotOption& robot_option,
+                       const ReplayOptions& o, const std::string& out) {
+  const RobotSource robot = load_robot_file(robot_option.path, robot_option);
+  const MeasurementFile f = read_measurement_option(o.in, robot);
+  SensorCell cell;
+  if (!o.in.cell.empty()) cell = load_sensor_cell(o.in.cell);
+  ReplaySettings settings;
+  settings.test_fraction = o.test_fraction;
+  if (o.reject_sigma > 0 && o.reject_sigma < 1)
+    throw ConfigError("--reject-sigma must be 0 or >= 1");
+  settings.identification.reject_sigma = o.reject_sigma;
+  settings.identification.link_names = link_names(robot);
+  Progress bar("replay");
+  std::vector<ReplayRecord> records;
+  try {
+    records = run_replay(c, settings, robot.chain, f.set, cell, [&](const ReplayProgress& p) {
+      bar.update(double(p.repetition * p.iterations + p.iteration - 1) /
+                     double(p.repetitions * p.iterations),
+                 fmt::format("rep {}/{} batch {}/{}", p.repetition + 1, p.repetitions, p.iteration,
+                             p.iterations));
+    });
+  } catch (const FieldError& e) {
+    // The library names its fields; the command line names its flags.
+    const std::string& field = e.field();
+    if (field == "replay.test_fraction") throw ConfigError("--test-fraction" + e.detail());
+    if (field == "selection.mode") throw ConfigError("--mode" + e.detail());
+    if (field == "selection.method") throw ConfigError("--method" + e.detail());
+    if (field == "schedule.pose_counts") throw ConfigError("--pose-counts" + e.detail());
+    if (field == "schedule.batch") throw ConfigError("--batch" + e.detail());
+    throw;
+  }
+  bar.done();
+  const std::string method = to_string(c.selection.method);
+  write_file_atomically(out, replay_table(records, method));
+  write_file_atomically(beside(out, ".timing.csv"), replay_timing(records));
+  const auto configs = configuration_ids(f.set).size();
+  fmt::print(
+      "{} replay of {} ({} configurations, {} {} rows), test fraction {}, {} repetition(s); "
+      "mean ± SEM of the test rows' mean target error:\n",
+      method, o.in.measurements, configs, f.set.size(), target_kind_name(f.set.kind),
+      o.test_fraction, c.schedule.repetitions);
+  fmt::print("{:>9} {:>8} {:>22}\n", "iteration", "poses", "target error [mm]");
+  for (const ReplaySummary& s : summarize(records))
+    fmt::print("{:>9} {:>8} {:>12.4f} ± {:<7.4f}\n", s.iteration, s.poses, s.mean_mm, s.sem_mm);
+  fmt::print("wrote {} and {}\n", out, beside(out, ".timing.csv"));
+  return 0;
+}
+
+}  // namespace alcal::cli
