@@ -6,7 +6,10 @@
 #include <map>
 #include <optional>
 
+#include "alcal/calib/model_strategy.hpp"
 #include "alcal/core/error.hpp"
+#include "alcal/measure/flange_labels.hpp"
+#include "alcal/model/model.hpp"
 #include "alcal/select/method_registry.hpp"
 #include "alcal/select/selector.hpp"
 
@@ -44,7 +47,7 @@ ReplaySplit split_configurations(const MeasurementSet& m, double test_fraction, 
 namespace {
 
 // Independent streams of one repetition (the split does not depend on the selector).
-enum ReplayStream : std::uint64_t { kReplaySplit = 11, kReplaySelect };
+enum ReplayStream : std::uint64_t { kReplaySplit = 11, kReplaySelect, kReplayInit, kReplayTrain };
 
 }  // namespace
 
@@ -70,6 +73,28 @@ double median_positive(const Eigen::VectorXd& v, double fallback) {
   return x[x.size() / 2];
 }
 
+// A hybrid model over the fit's arm, its correction network trained on the flange poses
+// that the kept rows give through the fit's cell (flange_labels.hpp); the input
+// standardizer from the pool's configurations (the distribution the arm works in).
+Model train_hybrid(const CalibrationConfig& c, const CellIdentificationResult& fit,
+                   const MeasurementSet& measured, const Eigen::MatrixXd& Qpool, Rng init,
+                   Rng& train) {
+  std::vector<std::uint8_t> rejected(std::size_t(measured.size()), 0);
+  for (const RejectedRow& r : fit.rejected) rejected[std::size_t(r.row)] = 1;
+  std::vector<Eigen::Index> kept;
+  for (Eigen::Index r = 0; r < measured.size(); ++r)
+    if (!rejected[std::size_t(r)]) kept.push_back(r);
+  const FlangeLabels labels = flange_labels(fit.chain, fit.cell, measurement_rows(measured, kept));
+  Model model = hybrid_model(c.preset.residual_network, Qpool, fit.chain, init);
+  model.output = correction_standardizer(model.network_targets(labels.Q, labels.Y));
+  TrainOptions o = c.preset.residual;
+  o.threads = c.threads;
+  o.epochs = epochs_for_steps(c.preset.residual_steps, long(labels.Q.cols()), o.batch_size);
+  Adam<float> adam(model.net.num_params(), c.preset.adam);
+  train_correction(model, adam, labels.Q, labels.Y, o, c.preset.residual_holdout, train);
+  return model;
+}
+
 }  // namespace
 
 std::vector<ReplayRecord> run_replay(const CalibrationConfig& config,
@@ -80,12 +105,22 @@ std::vector<ReplayRecord> run_replay(const CalibrationConfig& config,
   validate_member("schedule", [&] { validate(config.schedule); });
   validate_selection(config);
   const Method method = config.selection.method;
-  if (method_info(method).needs_network || method == Method::Igs)
+  const bool hybrid = config.model.kind == ModelKind::Hybrid;
+  if (config.model.kind == ModelKind::Mlp)
+    throw FieldError("model.kind",
+                     " = mlp; a replay of target rows needs a kinematic model through the cell: "
+                     "dh, or hybrid (a correction network over it)");
+  if (method == Method::Igs)
+    throw FieldError(
+        "selection.method",
+        " = igs; igs labels each pick while selecting, which a recorded log cannot: "
+        "use " +
+            method_names_where([](const MethodInfo& i) { return i.method != Method::Igs; }));
+  if (method_info(method).needs_network && !hybrid)
     throw FieldError("selection.method",
-                     " = " + to_string(method) +
-                         "; a replay identifies the arm (model kind dh) and "
-                         "has no network: use " +
-                         method_names_where([](const MethodInfo& i) { return !i.needs_network; }));
+                     " = " + to_string(method) + "; model kind dh has no network: use " +
+                         method_names_where([](const MethodInfo& i) { return !i.needs_network; }) +
+                         " (or model kind hybrid)");
   if (config.selection.mode != SelectionMode::Pool)
     throw FieldError("selection.mode", " = query; a replay picks from the log: pool mode");
   if (m.dof() != nominal.dof())
@@ -122,7 +157,11 @@ std::vector<ReplayRecord> run_replay(const CalibrationConfig& config,
       Qpool.col(Eigen::Index(i)) = m.Q.col(first_row.at(split.pool[i]));
     std::optional<Pool> pool;
     pool.emplace(Qpool);
-    Rng rsel = Rng(schedule.seed + std::uint64_t(rep)).fork(kReplaySelect);
+    const Rng root(schedule.seed + std::uint64_t(rep));
+    Rng rsel = root.fork(kReplaySelect);
+    const Rng rinit = root.fork(kReplayInit);
+    Rng rtrain = root.fork(kReplayTrain);
+    std::optional<Model> model;  // hybrid: the correction network of the last batch
 
     std::vector<int> picked;
     Eigen::MatrixXd picked_q(m.dof(), 0);
@@ -149,8 +188,10 @@ std::vector<ReplayRecord> run_replay(const CalibrationConfig& config,
       SelectionInputs in;
       in.labeled_Q = &picked_q;
       in.measurements = &design;
-      const Selection s =
-          select_batch(c, nominal, pool, in, method, batch_size(schedule, it), rsel);
+      if (model) in.model = &*model;
+      // The network's methods pick at random until there is a network to ask.
+      const Method now = method_info(method).needs_network && !model ? Method::Random : method;
+      const Selection s = select_batch(c, nominal, pool, in, now, batch_size(schedule, it), rsel);
       if (s.plan) {
         rec.design_regime = to_string(s.plan->regime);
         rec.lack_of_fit = s.plan->fit.position;
@@ -165,19 +206,28 @@ std::vector<ReplayRecord> run_replay(const CalibrationConfig& config,
       measured = measurement_configs(m, picked);
 
       t0 = std::chrono::steady_clock::now();
+      CellIdentificationOptions id = settings.identification;
+      id.hold_kinematics = !c.model.identifies_dh();  // a hybrid on the nominal arm
       try {
-        fit.emplace(identify_with_cell(nominal, measured, start_cell, settings.identification));
+        fit.emplace(identify_with_cell(nominal, measured, start_cell, id));
       } catch (const ConfigError& e) {
         throw ConfigError("replay, repetition " + std::to_string(rep) + ", after " +
                           std::to_string(picked.size()) + " configurations: " + e.what());
       }
-      rec.seconds_identify = elapsed_seconds(t0);
       rec.poses = Eigen::Index(picked.size());
       rec.rows = measured.size();
       rec.rejected = Eigen::Index(fit->rejected.size());
       rec.rank = fit->observability.rank;
       rec.parameters = fit->observability.parameters;
-      const TargetErrors e = target_errors(fit->chain.forward_batch(test.Q), test, fit->cell);
+      Eigen::MatrixXd tips;
+      if (hybrid) {
+        model = train_hybrid(c, *fit, measured, Qpool, rinit.fork(std::uint64_t(it)), rtrain);
+        tips = model->predict_poses(test.Q, c.threads);
+      } else {
+        tips = fit->chain.forward_batch(test.Q, c.threads);
+      }
+      rec.seconds_fit = elapsed_seconds(t0);
+      const TargetErrors e = target_errors(tips, test, fit->cell);
       rec.test = summarize_target_errors(e, test).back();
       out.push_back(rec);
     }

@@ -110,11 +110,6 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
          if (!o->replay.in.measurements.empty()) {
            // A replay identifies the arm from the log's rows: model kind dh by default.
            if (settings->option("--model-kind")->count() == 0) cfg.model.kind = ModelKind::Dh;
-           if (cfg.model.kind != ModelKind::Dh)
-             throw ConfigError(
-                 "--replay runs model kind dh (the arm identified from the log's "
-                 "rows), not " +
-                 to_string(cfg.model.kind));
            validate_selection_naming_flags(cfg);
            return replay_calibration(cfg, o->robot, o->replay, o->out);
          }

@@ -14,7 +14,8 @@ namespace alcal::cli {
 void add_replay_options(CLI::App* c, ReplayOptions& o) {
   c->add_option("--replay", o.in.measurements,
                 "run the loop on a recorded measurement CSV (the log's configurations split into "
-                "a test set and a pool; each pick's rows looked up; model kind dh)")
+                "a test set and a pool; each pick's rows looked up; model kind dh by default, "
+                "or hybrid)")
       ->check(CLI::ExistingFile);
   c->add_option("--cell", o.in.cell,
                 "with --replay: the cell file (TOML); omitted: the sensor frame and every "
@@ -49,10 +50,10 @@ std::string replay_table(const std::vector<ReplayRecord>& records, const std::st
 }
 
 std::string replay_timing(const std::vector<ReplayRecord>& records) {
-  std::string s = "rep,iteration,poses,seconds_select,seconds_identify\n";
+  std::string s = "rep,iteration,poses,seconds_select,seconds_fit\n";
   for (const ReplayRecord& r : records)
     s += fmt::format("{},{},{},{:.6f},{:.6f}\n", r.repetition, r.iteration, r.poses,
-                     r.seconds_select, r.seconds_identify);
+                     r.seconds_select, r.seconds_fit);
   return s;
 }
 
@@ -84,6 +85,7 @@ int replay_calibration(const CalibrationConfig& c, const RobotOption& robot_opti
     const std::string& field = e.field();
     if (field == "replay.test_fraction") throw ConfigError("--test-fraction" + e.detail());
     if (field == "selection.mode") throw ConfigError("--mode" + e.detail());
+    if (field == "model.kind") throw ConfigError("--model-kind" + e.detail());
     if (field == "selection.method") throw ConfigError("--method" + e.detail());
     if (field == "schedule.pose_counts") throw ConfigError("--pose-counts" + e.detail());
     if (field == "schedule.batch") throw ConfigError("--batch" + e.detail());

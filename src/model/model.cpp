@@ -182,6 +182,9 @@ namespace {
 
 constexpr char kMagic[8] = {'A', 'L', 'C', 'A', 'L', 'M', 'L', 'P'};
 constexpr std::uint32_t kVersion = 2;
+// Version 3: each base link also carries its shape (a URDF joint's origin and axis); written
+// only when the base has such links, so DH models keep their version-2 bytes.
+constexpr std::uint32_t kOriginVersion = 3;
 
 std::uint64_t fnv1a(std::string_view s) {
   std::uint64_t h = 1469598103934665603ULL;
@@ -255,9 +258,6 @@ void put_chain(Writer& w, const DhChain& c) {
     throw ConfigError("hybrid model: its base robot '" + c.name() +
                       "' has joint errors (compliance or harmonics), which the model file cannot "
                       "hold yet");
-  if (!c.all_dh())
-    throw ConfigError("hybrid model: its base robot '" + c.name() +
-                      "' has URDF joints, which the model file cannot hold yet (DH robots only)");
   w.put(std::uint32_t(c.name().size()));
   w.out += c.name();
   for (int r = 0; r < 3; ++r)
@@ -268,10 +268,16 @@ void put_chain(Writer& w, const DhChain& c) {
     w.put(l.a), w.put(l.d), w.put(l.alpha), w.put(l.offset);
     w.put(std::uint8_t(l.fixed));
     w.put(l.fixed_value), w.put(l.min), w.put(l.max);
+    if (c.all_dh()) continue;
+    w.put(std::uint8_t(l.shape == LinkShape::Origin)), w.put(std::uint8_t(l.prismatic));
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) w.put(l.origin.R(i, k));
+    for (int i = 0; i < 3; ++i) w.put(l.origin.t[i]);
+    for (int i = 0; i < 3; ++i) w.put(l.axis[i]);
   }
 }
 
-DhChain get_chain(Reader& r) {
+DhChain get_chain(Reader& r, bool shapes) {
   const auto name_size = r.get<std::uint32_t>("base robot name size");
   r.need(name_size, 1, "the base robot name");
   std::string name(r.data.substr(r.pos, name_size));
@@ -297,6 +303,20 @@ DhChain get_chain(Reader& r) {
     if (fixed > 1) r.fail("base robot: fixed flag " + std::to_string(fixed) + " is not 0 or 1");
     l.fixed = fixed == 1;
     l.fixed_value = finite("fixed value"), l.min = finite("min"), l.max = finite("max");
+    if (!shapes) continue;
+    const auto origin = r.get<std::uint8_t>("link shape");
+    const auto prismatic = r.get<std::uint8_t>("prismatic flag");
+    if (origin > 1 || prismatic > 1) r.fail("base robot: a link's shape flags are not 0 or 1");
+    l.shape = origin ? LinkShape::Origin : LinkShape::Dh;
+    l.prismatic = prismatic == 1;
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) l.origin.R(i, k) = finite("origin rotation");
+    for (int i = 0; i < 3; ++i) l.origin.t[i] = finite("origin translation");
+    for (int i = 0; i < 3; ++i) l.axis[i] = finite("axis");
+    if (!(l.origin.R.transpose() * l.origin.R).isIdentity(1e-9))
+      r.fail("base robot: a link's origin rotation is not orthonormal");
+    if (l.shape == LinkShape::Origin && !(l.axis.norm() > 0))
+      r.fail("base robot: a link's joint axis is zero");
   }
   try {
     return DhChain(std::move(links), base, name);
@@ -310,7 +330,7 @@ DhChain get_chain(Reader& r) {
 std::string serialize_model(const Model& m) {
   Writer w;
   w.out.append(kMagic, 8);
-  w.put(kVersion);
+  w.put(m.base && !m.base->all_dh() ? kOriginVersion : kVersion);
   const auto& sizes = m.net.config().sizes;
   w.put(std::uint32_t(sizes.size()));
   for (int s : sizes) w.put(std::uint32_t(s));
@@ -333,14 +353,14 @@ Model deserialize_model(std::string_view bytes, const std::string& source) {
     r.fail("not an alcal model file (wrong magic)");
   r.pos = 8;
   const auto version = r.get<std::uint32_t>("version");
-  if (version != 1 && version != kVersion &&
-      (__builtin_bswap32(version) == 1 || __builtin_bswap32(version) == kVersion))
+  const auto known = [](std::uint32_t v) { return v >= 1 && v <= kOriginVersion; };
+  if (!known(version) && known(__builtin_bswap32(version)))
     r.fail(
         "the file is big-endian (version " + std::to_string(__builtin_bswap32(version)) +
         " written in the other byte order); alcal model files are little-endian on every machine");
-  if (version != 1 && version != kVersion)
+  if (!known(version))
     r.fail("unknown model file version " + std::to_string(version) +
-           " (this alcal reads versions 1 and 2)");
+           " (this alcal reads versions 1 to 3)");
   const auto count = r.get<std::uint32_t>("layer count");
   if (count < 2 || count > 64)
     r.fail("layer count " + std::to_string(count) + " is not in [2, 64]");
@@ -380,7 +400,7 @@ Model deserialize_model(std::string_view bytes, const std::string& source) {
                std::to_string(cfg.sizes.front()));
     }
     if (flags & 1) {
-      base = get_chain(r);
+      base = get_chain(r, version >= kOriginVersion);
       const int inputs = base->dof() * (features == InputFeatures::SinCos ? 2 : 1);
       if (inputs != cfg.sizes.front() || cfg.sizes.back() != 7)
         r.fail("the base robot has " + std::to_string(base->dof()) + " joints; the network takes " +

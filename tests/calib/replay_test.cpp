@@ -182,6 +182,10 @@ TEST_CASE("a replay refuses what it cannot run, naming the setting") {
     return std::string("none");
   };
   CHECK(field_of(replay_config(Method::Mcd, {5}), {}) == "selection.method");
+  CHECK(field_of(replay_config(Method::Igs, {5}), {}) == "selection.method");
+  CalibrationConfig mlp = replay_config(Method::Random, {5});
+  mlp.model.kind = ModelKind::Mlp;
+  CHECK(field_of(mlp, {}) == "model.kind");
   CalibrationConfig query = replay_config(Method::Random, {5});
   query.selection.mode = SelectionMode::Query;
   CHECK(field_of(query, {}) == "selection.mode");

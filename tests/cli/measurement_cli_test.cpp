@@ -214,8 +214,9 @@ TEST_CASE(
   const std::string out = d.file("bad.csv");
   const std::string replay =
       "calibrate --replay " + d.file("log.csv") + " --pose-counts 10 --out " + out;
-  check_cli_fails(replay + " --model-kind mlp", "--replay runs model kind dh", out);
-  check_cli_fails(replay + " --method mcd", "--method = mcd", out);
+  check_cli_fails(replay + " --model-kind mlp", "--model-kind = mlp; a replay of target rows", out);
+  check_cli_fails(replay + " --method mcd", "--method = mcd; model kind dh has no network", out);
+  check_cli_fails(replay + " --method igs --model-kind hybrid", "--method = igs", out);
   check_cli_fails(replay + " --mode query", "--mode = query", out);
   check_cli_fails("calibrate --replay " + d.file("log.csv") + " --pose-counts 10,41 --out " + out,
                   "--pose-counts", out);

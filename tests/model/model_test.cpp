@@ -82,7 +82,7 @@ TEST_CASE("corrupt model files give errors that say what is wrong") {
   std::string v = good;
   v[8] = 7;
   CHECK(error_of(v) ==
-        "m.alm: unknown model file version 7 (this alcal reads versions 1 and 2) (byte 12)");
+        "m.alm: unknown model file version 7 (this alcal reads versions 1 to 3) (byte 12)");
   std::string swapped = good;  // a writer of the other byte order
   std::swap(swapped[8], swapped[11]);
   std::swap(swapped[9], swapped[10]);
@@ -182,6 +182,29 @@ TEST_CASE("hybrid models round-trip through the file; version 1 files still load
       deserialize_model(with_checksum(bad), "b.alm"),
       doctest::Contains("b.alm: the base robot has 6 joints; the network takes 7 inputs"),
       FileError);
+}
+
+TEST_CASE("a hybrid model of a URDF arm (origin links) keeps its base's origins: version 3") {
+  Model m = random_hybrid(11);
+  m.base = origin_form(*m.base);  // the chain as URDF would give it
+  REQUIRE(!m.base->all_dh());
+  const std::string bytes = serialize_model(m);
+  std::uint32_t version = 0;
+  std::memcpy(&version, &bytes[8], 4);
+  CHECK(version == 3);
+  const Model r = deserialize_model(bytes, "u.alm");
+  REQUIRE(r.base);
+  CHECK(!r.base->all_dh());
+  CHECK(serialize_model(r) == bytes);
+  Rng rng(12);
+  const Eigen::MatrixXd Q = sample_configurations(*m.base, 30, rng);
+  CHECK(r.predict_poses(Q) == m.predict_poses(Q));
+  // The DH form of the same arm predicts the same poses, with a version-2 file.
+  Model dh = m;
+  dh.base = random_hybrid(11).base;
+  std::memcpy(&version, &serialize_model(dh)[8], 4);
+  CHECK(version == 2);
+  CHECK((dh.predict_poses(Q) - r.predict_poses(Q)).cwiseAbs().maxCoeff() < 1e-9);
 }
 
 TEST_CASE(

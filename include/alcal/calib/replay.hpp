@@ -4,7 +4,9 @@
 // the next campaign. The log's configurations are split, by configuration, into a
 // held-out test set and a pool; each pick's rows are looked up instead of measured; after
 // each batch the arm and the cell are identified from the rows picked so far
-// (cell_identification.hpp) and scored on the test configurations' rows. Repetition r
+// (cell_identification.hpp) — model kind hybrid then trains a correction network over
+// that arm on the flange poses the rows give (flange_labels.hpp) — and the model is
+// scored on the test configurations' rows through the identified cell. Repetition r
 // uses seed + r for its split and its selector's draws, so every method of one seed sees
 // the same split (paired comparisons).
 #include <Eigen/Core>
@@ -48,7 +50,7 @@ struct ReplayRecord {
   // auto: the regime this batch was chosen in and the position lack of fit behind it.
   std::string design_regime;
   double lack_of_fit = std::numeric_limits<double>::quiet_NaN();
-  double seconds_select = 0, seconds_identify = 0;
+  double seconds_select = 0, seconds_fit = 0;  // fit: identification (and training)
 };
 
 struct ReplayProgress {
@@ -57,10 +59,11 @@ struct ReplayProgress {
 using ReplayCallback = std::function<void(const ReplayProgress&)>;
 
 // Runs c's schedule (batch and iterations, or pose counts; repetitions; seed) with c's
-// selection method and settings in pool mode on the log m of `nominal` measured in
-// `cell` (blocks it lacks are unknown). Methods that need a network are refused (the
-// replay identifies the arm: model kind dh). Throws ConfigError for a schedule that the
-// pool cannot hold or a batch identification cannot start from.
+// selection method and settings in pool mode, c's model kind (dh or hybrid; hybrid with
+// the nominal base fits the cell only), on the log m of `nominal` measured in `cell`
+// (blocks it lacks are unknown). Throws FieldError for what a replay cannot run (model
+// kind mlp, igs, a network's method for dh, query mode) and ConfigError for a schedule
+// that the pool cannot hold or a batch identification cannot start from.
 std::vector<ReplayRecord> run_replay(const CalibrationConfig& c, const ReplaySettings& settings,
                                      const SerialChain& nominal, const MeasurementSet& m,
                                      const SensorCell& cell, const ReplayCallback& progress = {});

@@ -17,8 +17,11 @@
 //   u32 d_out, f64 mean[d_out], f64 std[d_out] | u8 flags (bit 0 hybrid, bit 1 sin/cos
 //   features) | [hybrid: base robot: u32 name size,
 //   name, f64 base R (row-major 3×3) and t, u32 links, per link f64 a, d, alpha, offset,
-//   u8 fixed, f64 fixed_value, min, max] |
+//   u8 fixed, f64 fixed_value, min, max [version 3: u8 origin shape, u8 prismatic, f64
+//   origin R (row-major 3×3), origin t, axis]] |
 //   u64 FNV-1a hash of all bytes before it.
+// Version 3 is written when the base robot has URDF joints (origin links), version 2
+// otherwise; every version is read.
 #include <Eigen/Core>
 #include <optional>
 #include <string>
