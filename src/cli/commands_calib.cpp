@@ -97,7 +97,8 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
   c->add_option("--out", o->out,
                 "results CSV (timings go to <name>.timing.csv beside it; model kind dh: the "
                 "linearized prediction to <name>.linearized.csv; method auto: each batch's "
-                "design regime to <name>.design.csv)")
+                "design regime to <name>.design.csv; --replay: the rows each repetition held out "
+                "to <name>.split.csv)")
       ->required();
   add_report_option(c, o->report);
   add_replay_options(c, o->replay);

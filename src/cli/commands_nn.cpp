@@ -22,15 +22,25 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
     struct Opts {
       std::string labeled, model, preset = "default", out, validation, hybrid;
       RobotOption robot;
+      MeasurementOptions measured;
       std::uint64_t seed = 1;
       int epochs = -1, batch = -1, patience = 0, threads = 1;
       double lr = -1;
     };
     auto o = std::make_shared<Opts>();
     add_robot_option(c, o->robot);
-    c->add_option("--labeled", o->labeled, "labeled set CSV (q0..q6, x,y,z,qw,qx,qy,qz)")
-        ->required()
-        ->check(CLI::ExistingFile);
+    auto* labeled =
+        c->add_option("--labeled", o->labeled, "labeled set CSV (q0..q6, x,y,z,qw,qx,qy,qz)")
+            ->check(CLI::ExistingFile);
+    add_measurement_options(
+        c, o->measured,
+        "with --measurements: the cell the rows are seen through (TOML, e.g. from identify "
+        "--cell-out), every block known");
+    c->get_option("--measurements")
+        ->description(
+            "with --hybrid: train the correction on sensor-frame measurements (a tracker or "
+            "camera log) through --cell instead of poses (docs/measurements.md)")
+        ->excludes(labeled);
     c->add_option("--model", o->model,
                   "model to continue from (calibration settings); omitted: a new network "
                   "(pretraining settings)")
@@ -38,8 +48,8 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
     c->add_option("--preset", o->preset, "thesis | thesis-as-reported | default")
         ->capture_default_str();
     c->add_option("--hybrid", o->hybrid,
-                  "a new hybrid model correcting this robot's poses (e.g. from alcal identify; the "
-                  "preset's residual settings)")
+                  "a new hybrid model correcting this robot's poses (TOML or URDF with --base and "
+                  "--tip, e.g. from alcal identify; the preset's residual settings)")
         ->check(CLI::ExistingFile)
         ->excludes("--model");
     c->add_option("--epochs", o->epochs, "override the preset's epochs")
@@ -60,8 +70,25 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
     c->add_option("--out", o->out, "output model file (.alm)")->required();
     out.push_back(
         {c, [=] {
-           const DhChain robot = load_robot_or_default(o->robot);
-           const Dataset data = read_dataset(o->labeled, robot, {.require_labels = true});
+           if (o->labeled.empty() && o->measured.measurements.empty())
+             throw ConfigError("--labeled or --measurements is required");
+           std::optional<RobotSource> hybrid_source;
+           if (!o->hybrid.empty()) hybrid_source = load_robot_file(o->hybrid, o->robot);
+           // The robot whose joints the data has: --robot, else the hybrid's own.
+           const DhChain robot = o->robot.path.empty() && hybrid_source
+                                     ? hybrid_source->chain
+                                     : load_robot_or_default(o->robot);
+           Dataset data;
+           if (!o->measured.measurements.empty()) {
+             if (!hybrid_source)
+               throw ConfigError(
+                   "--measurements trains a hybrid model: give --hybrid (the robot it corrects)");
+             if (o->measured.cell.empty())
+               throw ConfigError("--measurements needs --cell (e.g. from identify --cell-out)");
+             data = flange_dataset(*hybrid_source, o->measured);
+           } else {
+             data = read_dataset(o->labeled, robot, {.require_labels = true});
+           }
            std::optional<Model> start;
            if (!o->model.empty()) {
              start = load_model(o->model);
@@ -71,8 +98,8 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
                                  std::to_string(robot.dof()));
            }
            std::optional<DhChain> base;
-           if (!o->hybrid.empty()) {
-             base = load_robot(o->hybrid);
+           if (hybrid_source) {
+             base = hybrid_source->chain;
              if (base->dof() != robot.dof())
                throw ConfigError("--hybrid " + o->hybrid + " has " + std::to_string(base->dof()) +
                                  " joints, the robot has " + std::to_string(robot.dof()));

@@ -13,6 +13,7 @@
 #include "alcal/io/json_value.hpp"
 #include "alcal/io/measurement_csv.hpp"
 #include "alcal/io/sensor_cell_file.hpp"
+#include "alcal/measure/flange_labels.hpp"
 #include "alcal/measure/simulated_cell.hpp"
 #include "alcal/model/model.hpp"
 #include "report_command.hpp"
@@ -32,6 +33,30 @@ MeasurementFile read_measurement_option(const MeasurementOptions& o, const Robot
   for (const std::string& c : f.unused_columns)
     fmt::print(stderr, "{}: column '{}' is not read\n", o.measurements, c);
   return f;
+}
+
+Dataset flange_dataset(const RobotSource& robot, const MeasurementOptions& o) {
+  const MeasurementFile f = read_measurement_option(o, robot);
+  const SensorCell cell = load_sensor_cell(o.cell);
+  for (const SensorStation& st : cell.stations)
+    if (st.state != BlockState::Known)
+      fmt::print(stderr,
+                 "{}: station {} is {}; its frame is taken as given (identify the cell first: "
+                 "identify --measurements --cell-out)\n",
+                 o.cell, st.station, block_state_name(st.state));
+  FlangeLabels labels;
+  try {
+    labels = flange_labels(robot.chain, cell, f.set);
+  } catch (const ConfigError& e) {
+    throw ConfigError("--measurements with --cell " + o.cell + ": " + e.what());
+  }
+  if (labels.Q.cols() == 0)
+    throw ConfigError("--measurements " + o.measurements +
+                      ": no row of a target on the tip in --cell " + o.cell);
+  Dataset d;
+  d.Q = std::move(labels.Q);
+  d.Y = std::move(labels.Y);
+  return d;
 }
 
 namespace {

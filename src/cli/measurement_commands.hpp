@@ -21,6 +21,12 @@ void add_measurement_options(CLI::App* c, MeasurementOptions& o, const char* cel
 // the columns it does not read are listed on stderr.
 MeasurementFile read_measurement_option(const MeasurementOptions& o, const RobotSource& robot);
 
+// train --hybrid --measurements: the flange poses the rows of --measurements give through
+// --cell (measure/flange_labels.hpp) with `robot`'s kinematics, one per configuration.
+// Throws ConfigError when a row's station or target is not in the cell, or no row is of
+// a target on the tip.
+Dataset flange_dataset(const RobotSource& robot, const MeasurementOptions& o);
+
 struct IdentifyMeasurementOptions {
   MeasurementOptions in;
   std::string cell_out, predict_on, report;

@@ -2,6 +2,8 @@
 
 #include <fmt/core.h>
 
+#include <set>
+
 #include "alcal/calib/replay.hpp"
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
@@ -57,6 +59,20 @@ std::string replay_timing(const std::vector<ReplayRecord>& records) {
   return s;
 }
 
+// Which rows of the log each repetition held out: one line per row and repetition.
+std::string replay_split_table(const MeasurementSet& m, const CalibrationConfig& c,
+                               double test_fraction) {
+  std::string s = "rep,line,config,set\n";
+  for (int rep = 0; rep < c.schedule.repetitions; ++rep) {
+    const ReplaySplit split = replay_split(m, test_fraction, c.schedule.seed, rep);
+    const std::set<int> test(split.test.begin(), split.test.end());
+    for (Eigen::Index r = 0; r < m.size(); ++r)
+      s += fmt::format("{},{},{},{}\n", rep, m.line[std::size_t(r)], m.config[std::size_t(r)],
+                       test.count(m.config[std::size_t(r)]) ? "test" : "pool");
+  }
+  return s;
+}
+
 }  // namespace
 
 int replay_calibration(const CalibrationConfig& c, const RobotOption& robot_option,
@@ -95,6 +111,7 @@ int replay_calibration(const CalibrationConfig& c, const RobotOption& robot_opti
   const std::string method = to_string(c.selection.method);
   write_file_atomically(out, replay_table(records, method));
   write_file_atomically(beside(out, ".timing.csv"), replay_timing(records));
+  write_file_atomically(beside(out, ".split.csv"), replay_split_table(f.set, c, o.test_fraction));
   const auto configs = configuration_ids(f.set).size();
   fmt::print(
       "{} replay of {} ({} configurations, {} {} rows), test fraction {}, {} repetition(s); "
@@ -104,7 +121,8 @@ int replay_calibration(const CalibrationConfig& c, const RobotOption& robot_opti
   fmt::print("{:>9} {:>8} {:>22}\n", "iteration", "poses", "target error [mm]");
   for (const ReplaySummary& s : summarize(records))
     fmt::print("{:>9} {:>8} {:>12.4f} ± {:<7.4f}\n", s.iteration, s.poses, s.mean_mm, s.sem_mm);
-  fmt::print("wrote {} and {}\n", out, beside(out, ".timing.csv"));
+  fmt::print("wrote {}, {} and the split: {}\n", out, beside(out, ".timing.csv"),
+             beside(out, ".split.csv"));
   return 0;
 }
 

@@ -223,3 +223,45 @@ TEST_CASE(
   check_cli_fails("calibrate --cell " + d.file("true_cell.toml") + " --out " + out,
                   "--cell is an option of --replay", out);
 }
+
+TEST_CASE("alcal train --hybrid --measurements: a URDF arm's correction from a tracker log") {
+  TempDir d("cli-hybrid-measure");
+  simulate(d, 80, 1, d.file("train.csv"));
+  simulate(d, 60, 2, d.file("test.csv"));
+  const std::string urdf = " --robot " + alcal::test::data_path("icub_right_arm.urdf");
+  const auto id = run_cli("identify" + urdf + " --measurements " + d.file("train.csv") + " --out " +
+                          d.file("id.urdf") + " --cell-out " + d.file("cell.toml"));
+  REQUIRE_MESSAGE(id.status == 0, id.output);
+  const std::string train = "train --hybrid " + d.file("id.urdf") + " --cell " +
+                            d.file("cell.toml") + " --measurements " + d.file("train.csv") +
+                            " --seed 3 --out ";
+  const auto t = run_cli(train + d.file("h.alm"));
+  REQUIRE_MESSAGE(t.status == 0, t.output);
+  CHECK(t.output.find("on 80 samples") != std::string::npos);  // one flange pose a configuration
+  const std::string test =
+      " --cell " + d.file("cell.toml") + " --measurements " + d.file("test.csv");
+  const auto arm =
+      run_cli("eval --robot " + d.file("id.urdf") + test + " --out " + d.file("arm.csv"));
+  const auto hybrid = run_cli("eval --robot " + d.file("id.urdf") + " --model " + d.file("h.alm") +
+                              test + " --out " + d.file("hybrid.csv"));
+  REQUIRE_MESSAGE(arm.status == 0, arm.output);
+  REQUIRE_MESSAGE(hybrid.status == 0, hybrid.output);
+  // A geometric arm: the identified URDF already fits to the noise, and the correction
+  // network over it (a version-3 model file: URDF joints) must not spoil that.
+  const double mean_arm = std::stod(csv_rows(d.file("arm.csv"))[4][2]);
+  const double mean_hybrid = std::stod(csv_rows(d.file("hybrid.csv"))[4][2]);
+  CAPTURE(mean_arm);
+  CAPTURE(mean_hybrid);
+  CHECK(mean_arm < 0.05);
+  CHECK(mean_hybrid < 2 * mean_arm + 0.02);
+  CHECK(read_text(d.file("h.alm")).substr(8, 1) == std::string(1, '\3'));
+
+  check_cli_fails("train --measurements " + d.file("train.csv") + " --cell " + d.file("cell.toml") +
+                      " --seed 1 --out " + d.file("x.alm"),
+                  "--measurements trains a hybrid model: give --hybrid", d.file("x.alm"));
+  check_cli_fails("train --hybrid " + d.file("id.urdf") + " --measurements " + d.file("train.csv") +
+                      " --seed 1 --out " + d.file("x.alm"),
+                  "--measurements needs --cell", d.file("x.alm"));
+  check_cli_fails("train --seed 1 --out " + d.file("x.alm"),
+                  "--labeled or --measurements is required", d.file("x.alm"));
+}
