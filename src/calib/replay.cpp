@@ -63,16 +63,6 @@ double elapsed_seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// The median of the positive entries of v, or `fallback` when there are none.
-double median_positive(const Eigen::VectorXd& v, double fallback) {
-  std::vector<double> x;
-  for (Eigen::Index i = 0; i < v.size(); ++i)
-    if (v[i] > 0) x.push_back(v[i]);
-  if (x.empty()) return fallback;
-  std::nth_element(x.begin(), x.begin() + std::ptrdiff_t(x.size() / 2), x.end());
-  return x[x.size() / 2];
-}
-
 // A hybrid model over the fit's arm, its correction network trained on the flange poses
 // that the kept rows give through the fit's cell (flange_labels.hpp); the input
 // standardizer from the pool's configurations (the distribution the arm works in).
@@ -132,17 +122,11 @@ std::vector<ReplayRecord> run_replay(const CalibrationConfig& config,
   CalibrationConfig c = config;
   c.noise = {};
   JacobianFeatureOptions& jf = c.selection.design.jacobian;
-  jf.position_sigma_mm = median_positive(m.sigma_mm, jf.position_sigma_mm);
-  jf.rotation_sigma_rad =
-      median_positive(m.sigma_deg, jf.rotation_sigma_rad * 180 / 3.14159265358979323846) *
-      3.14159265358979323846 / 180;
-  std::vector<int> targets(m.target);
-  std::sort(targets.begin(), targets.end());
-  targets.erase(std::unique(targets.begin(), targets.end()), targets.end());
-
-  // Each configuration's joint values: those of its first row.
-  std::map<int, Eigen::Index> first_row;
-  for (Eigen::Index r = 0; r < m.size(); ++r) first_row.emplace(m.config[std::size_t(r)], r);
+  MeasurementDesign like = design_like(m, jf.position_sigma_mm, jf.rotation_sigma_rad);
+  jf.position_sigma_mm = like.position_sigma_mm;
+  jf.rotation_sigma_rad = like.rotation_sigma_rad;
+  like.include_fixed_links = settings.identification.include_fixed_links;
+  like.still_joint_deg = settings.identification.still_joint_deg;
 
   const ScheduleSettings& schedule = c.schedule;
   const int iterations = iteration_count(schedule);
@@ -152,9 +136,7 @@ std::vector<ReplayRecord> run_replay(const CalibrationConfig& config,
     validate_member("schedule",
                     [&] { validate_fits_pool(schedule, Eigen::Index(split.pool.size())); });
     const MeasurementSet test = measurement_configs(m, split.test);
-    Eigen::MatrixXd Qpool(m.dof(), Eigen::Index(split.pool.size()));
-    for (std::size_t i = 0; i < split.pool.size(); ++i)
-      Qpool.col(Eigen::Index(i)) = m.Q.col(first_row.at(split.pool[i]));
+    const Eigen::MatrixXd Qpool = configuration_joints(m, split.pool);
     std::optional<Pool> pool;
     pool.emplace(Qpool);
     const Rng root(schedule.seed + std::uint64_t(rep));
@@ -174,17 +156,10 @@ std::vector<ReplayRecord> run_replay(const CalibrationConfig& config,
       rec.repetition = rep;
       rec.iteration = it;
       auto t0 = std::chrono::steady_clock::now();
-      MeasurementDesign design;
+      MeasurementDesign design = like;
       design.chain = fit ? &fit->chain : &nominal;
       design.cell = fit ? &fit->cell : &start_cell;
-      design.kind = m.kind;
-      design.targets = targets;
-      design.station = m.station.front();
       design.measured = &measured;
-      design.position_sigma_mm = jf.position_sigma_mm;
-      design.rotation_sigma_rad = jf.rotation_sigma_rad;
-      design.include_fixed_links = settings.identification.include_fixed_links;
-      design.still_joint_deg = settings.identification.still_joint_deg;
       SelectionInputs in;
       in.labeled_Q = &picked_q;
       in.measurements = &design;

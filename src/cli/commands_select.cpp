@@ -1,19 +1,104 @@
 // alcal select
 #include <fmt/core.h>
 
+#include <fstream>
 #include <memory>
 #include <optional>
+#include <set>
+#include <sstream>
 
 #include "alcal/calib/calibration.hpp"
 #include "alcal/core/error.hpp"
 #include "alcal/io/csv.hpp"
 #include "alcal/io/robot_file.hpp"
+#include "alcal/io/sensor_cell_file.hpp"
 #include "alcal/select/batch.hpp"
 #include "alcal/select/query_selector.hpp"
 #include "cli_common.hpp"
+#include "measurement_commands.hpp"
 #include "setting_options.hpp"
 
 namespace alcal::cli {
+
+namespace {
+
+// Whether a pool file is a measurement log rather than a configuration list: by its header.
+bool is_measurement_log(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::set<std::string> columns;
+  std::stringstream header(line);
+  for (std::string name; std::getline(header, name, ',');) {
+    while (!name.empty() && (name.back() == '\r' || name.back() == ' ')) name.pop_back();
+    columns.insert(name);
+  }
+  for (const char* id : {"target", "config", "station", "sigma_mm"})
+    if (columns.count(id)) return true;
+  return columns.count("x") && !columns.count("qx");
+}
+
+// select --pool LOG: the log's configurations are the candidates, the picks their config
+// ids; the design selectors linearize the measurement model at --robot and --cell.
+int select_from_log(const CalibrationConfig& cfg, const RobotOption& robot_option,
+                    const std::string& pool_path, const std::string& labeled_path,
+                    const std::string& cell_path, const std::string& model_path, long k,
+                    const std::string& out) {
+  const RobotSource robot = load_robot_file(robot_option.path, robot_option);
+  MeasurementOptions mo;
+  mo.measurements = pool_path;
+  const MeasurementFile log = read_measurement_option(mo, robot);
+  std::optional<MeasurementFile> labeled;
+  if (!labeled_path.empty()) {
+    mo.measurements = labeled_path;
+    labeled = read_measurement_option(mo, robot);
+  }
+  SensorCell cell;
+  if (!cell_path.empty()) cell = load_sensor_cell(cell_path);
+  cell = complete_cell(cell, log.set, cell_path.empty() ? "the cell" : cell_path);
+  std::optional<Model> model;
+  if (!model_path.empty()) model = load_model(model_path);
+  if (needs_model(cfg.selection.method) && !model)
+    throw ConfigError(to_string(cfg.selection.method) + " needs a model (--model)");
+  if (cfg.selection.method == Method::Igs)
+    throw ConfigError("igs labels each pick while selecting: not from a recorded log");
+  // The candidates: every configuration of the log that is not already measured.
+  const std::vector<int> ids =
+      labeled ? unmeasured_configurations(log.set, labeled->set) : configuration_ids(log.set);
+  if (ids.empty()) throw ConfigError("--pool " + pool_path + ": every configuration is measured");
+  std::optional<Pool> pool;
+  pool.emplace(configuration_joints(log.set, ids));
+  const JacobianFeatureOptions& jf = cfg.selection.design.jacobian;
+  MeasurementDesign design = design_like(log.set, jf.position_sigma_mm, jf.rotation_sigma_rad);
+  design.chain = &robot.chain;
+  design.cell = &cell;
+  design.measured = labeled ? &labeled->set : nullptr;
+  const Eigen::MatrixXd TQ =
+      labeled ? configuration_joints(labeled->set, configuration_ids(labeled->set))
+              : Eigen::MatrixXd(robot.chain.dof(), 0);
+  SelectionInputs in;
+  in.labeled_Q = &TQ;
+  in.measurements = &design;
+  if (model) in.model = &*model;
+  Rng rng(cfg.schedule.seed);
+  CalibrationConfig c = cfg;
+  c.noise = {};  // the log's own σ, or the design's
+  c.selection.design.jacobian.position_sigma_mm = design.position_sigma_mm;
+  c.selection.design.jacobian.rotation_sigma_rad = design.rotation_sigma_rad;
+  const Selection s =
+      select_batch(c, robot.chain, pool, in, cfg.selection.method, Eigen::Index(k), rng);
+  std::vector<int> picked;
+  for (Eigen::Index i : s.indices) picked.push_back(ids[std::size_t(i)]);
+  write_output(out, format_picked_configurations(picked, s.Q));
+  if (s.plan)
+    fmt::print(stderr,
+               "select: auto chose the batch in the {} regime (lack of fit of the measured rows, "
+               "1 = the noise: position {:.3g})\n",
+               to_string(s.plan->regime), s.plan->fit.position);
+  return 0;
+}
+
+}  // namespace
 
 void register_select_commands(CLI::App& app, std::vector<Command>& out) {
   auto* c = app.add_subcommand(
@@ -21,15 +106,25 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
   // The selection settings come from the settings table (as `alcal calibrate` takes
   // them); the inputs, the batch size and the output are this command's own.
   struct Opts {
-    std::string pool, labeled, model, labels, robot, true_robot, out, order = "pick";
+    std::string pool, labeled, model, labels, true_robot, out, order = "pick", cell;
+    RobotOption robot;
     long k = 0;
     bool clamp = false;
   };
   auto o = std::make_shared<Opts>();
   c->add_option("--k", o->k, "batch size")->required()->check(CLI::Range(1L, 100000000L));
-  c->add_option("--pool", o->pool, "pool of candidate configurations (CSV, q0..q6); pool mode")
+  c->add_option("--pool", o->pool,
+                "pool of candidate configurations (CSV, q0..q6); pool mode. A measurement log "
+                "(a target, config, station or sigma_mm column, or x,y,z without a quaternion) "
+                "is a pool of its configurations: the picks are its config ids")
       ->check(CLI::ExistingFile);
-  c->add_option("--labeled", o->labeled, "labeled set T measured so far (CSV); omitted: T is empty")
+  c->add_option("--labeled", o->labeled,
+                "labeled set T measured so far (CSV; with a measurement log as the pool, a "
+                "measurement CSV of the same cell); omitted: T is empty")
+      ->check(CLI::ExistingFile);
+  c->add_option("--cell", o->cell,
+                "with a measurement log as the pool: the current cell estimate (TOML, e.g. from "
+                "identify --cell-out); omitted: the sensor frame and every target unknown")
       ->check(CLI::ExistingFile);
   c->add_option("--model", o->model,
                 "current model (.alm); needed by igs, mcd and the grad, last and combined "
@@ -69,6 +164,10 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
          const Method method = sel.method;
          const std::string features = to_string(sel.design.features);
          const bool pool_mode = sel.mode == SelectionMode::Pool;
+         if (pool_mode && !o->pool.empty() && is_measurement_log(o->pool))
+           return select_from_log(cfg, o->robot, o->pool, o->labeled, o->cell, o->model, o->k,
+                                  o->out);
+         if (!o->cell.empty()) throw ConfigError("--cell is for a measurement log as the --pool");
          const DhChain robot = load_robot_or_default(o->robot);
          Dataset T;
          if (!o->labeled.empty())
@@ -109,8 +208,8 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
            labeler = std::make_unique<TableLabeler>(L.Y);
          } else {
            labeler = std::make_unique<SimulatedLabeler>(
-               o->true_robot.empty() ? robot : load_robot_file(o->true_robot, {}).chain, cfg.noise,
-               rng.fork(1).key());
+               o->true_robot.empty() ? robot : load_robot_file(o->true_robot, o->robot).chain,
+               cfg.noise, rng.fork(1).key());
          }
          // maxdet and bait linearize --robot: the current estimate (e.g. an identified robot).
          const SelectionInputs in{T.size() ? &T.Q : nullptr, T.size() ? &T.Y : nullptr,

@@ -195,4 +195,18 @@ std::string format_measurements(const MeasurementSet& m) {
   return format_csv(header, v);
 }
 
+std::string format_picked_configurations(const std::vector<int>& ids, const Eigen::MatrixXd& Q) {
+  if (Eigen::Index(ids.size()) != Q.cols())
+    throw ConfigError("format_picked_configurations: " + std::to_string(ids.size()) + " ids, " +
+                      std::to_string(Q.cols()) + " configurations");
+  std::vector<std::string> header = {"config"};
+  for (Eigen::Index j = 0; j < Q.rows(); ++j) header.push_back("q" + std::to_string(j));
+  Eigen::MatrixXd v(Q.rows() + 1, Q.cols());
+  for (Eigen::Index c = 0; c < Q.cols(); ++c) {
+    v(0, c) = ids[std::size_t(c)];
+    v.col(c).tail(Q.rows()) = Q.col(c) / kDeg;
+  }
+  return format_csv(header, v);
+}
+
 }  // namespace alcal

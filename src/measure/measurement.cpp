@@ -1,7 +1,10 @@
 #include "alcal/measure/measurement.hpp"
 
 #include <algorithm>
+#include <map>
 #include <set>
+
+#include "alcal/core/error.hpp"
 
 namespace alcal {
 
@@ -45,6 +48,34 @@ std::vector<int> configuration_ids(const MeasurementSet& m) {
   for (int c : m.config)
     if (seen.insert(c).second) ids.push_back(c);
   return ids;
+}
+
+Eigen::MatrixXd configuration_joints(const MeasurementSet& m, const std::vector<int>& configs) {
+  std::map<int, Eigen::Index> first_row;
+  for (Eigen::Index r = 0; r < m.size(); ++r) first_row.emplace(m.config[std::size_t(r)], r);
+  Eigen::MatrixXd Q(m.dof(), Eigen::Index(configs.size()));
+  for (std::size_t i = 0; i < configs.size(); ++i) {
+    const auto it = first_row.find(configs[i]);
+    if (it == first_row.end())
+      throw ConfigError(m.source + ": no configuration " + std::to_string(configs[i]));
+    Q.col(Eigen::Index(i)) = m.Q.col(it->second);
+  }
+  return Q;
+}
+
+std::vector<int> unmeasured_configurations(const MeasurementSet& log,
+                                           const MeasurementSet& measured) {
+  const std::vector<int> ids = configuration_ids(log);
+  const Eigen::MatrixXd Q = configuration_joints(log, ids);
+  std::vector<int> out;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    bool seen = false;
+    for (Eigen::Index r = 0; r < measured.size() && !seen; ++r)
+      seen = measured.Q.rows() == Q.rows() &&
+             (measured.Q.col(r) - Q.col(Eigen::Index(i))).cwiseAbs().maxCoeff() <= 1e-9;
+    if (!seen) out.push_back(ids[i]);
+  }
+  return out;
 }
 
 MeasurementSet measurement_configs(const MeasurementSet& m, const std::vector<int>& configs) {

@@ -33,6 +33,36 @@ void validate(const MeasurementDesign& d) {
     throw ConfigError("measurement design: singular_cutoff must be in (0, 1)");
 }
 
+namespace {
+
+// The median of the positive entries of v, or `fallback` when there are none.
+double median_positive(const Eigen::VectorXd& v, double fallback) {
+  std::vector<double> x;
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    if (v[i] > 0) x.push_back(v[i]);
+  if (x.empty()) return fallback;
+  std::nth_element(x.begin(), x.begin() + std::ptrdiff_t(x.size() / 2), x.end());
+  return x[x.size() / 2];
+}
+
+}  // namespace
+
+MeasurementDesign design_like(const MeasurementSet& log, double position_sigma_mm,
+                              double rotation_sigma_rad) {
+  if (log.size() == 0) throw ConfigError(log.source + ": no measurements");
+  MeasurementDesign d;
+  d.kind = log.kind;
+  d.targets = log.target;
+  std::sort(d.targets.begin(), d.targets.end());
+  d.targets.erase(std::unique(d.targets.begin(), d.targets.end()), d.targets.end());
+  d.station = log.station.front();
+  d.position_sigma_mm = median_positive(log.sigma_mm, position_sigma_mm);
+  constexpr double kRadPerDeg = 3.14159265358979323846 / 180;
+  d.rotation_sigma_rad =
+      median_positive(log.sigma_deg, rotation_sigma_rad / kRadPerDeg) * kRadPerDeg;
+  return d;
+}
+
 MeasurementFeatures::MeasurementFeatures(const MeasurementDesign& d, const Eigen::MatrixXd& basis_q)
     : d_(d) {
   validate(d);

@@ -2,6 +2,7 @@
 #include <doctest/doctest.h>
 
 #include <filesystem>
+#include <set>
 #include <sstream>
 #include <vector>
 
@@ -264,4 +265,44 @@ TEST_CASE("alcal train --hybrid --measurements: a URDF arm's correction from a t
                   "--measurements needs --cell", d.file("x.alm"));
   check_cli_fails("train --seed 1 --out " + d.file("x.alm"),
                   "--labeled or --measurements is required", d.file("x.alm"));
+}
+
+TEST_CASE("alcal select --pool LOG: a recorded log's configurations as the pool, picked by id") {
+  TempDir d("cli-select-log");
+  simulate(d, 60, 4, d.file("log.csv"));
+  simulate(d, 60, 4, d.file("again.csv"));  // the same configurations (same seed)
+  for (const char* method : {"random", "gsx", "maxdet", "bait", "lcmd", "auto"}) {
+    CAPTURE(method);
+    const std::string args = std::string("select --pool ") + d.file("log.csv") + " --method " +
+                             method + " --k 6 --seed 2 --out ";
+    const auto r1 = run_cli(args + d.file("p1.csv"), "OMP_NUM_THREADS=1");
+    const auto r2 = run_cli(args + d.file("p2.csv"), "OMP_NUM_THREADS=2");
+    REQUIRE_MESSAGE(r1.status == 0, r1.output);
+    REQUIRE(r2.status == 0);
+    CHECK(read_text(d.file("p1.csv")) == read_text(d.file("p2.csv")));
+    const auto picks = csv_rows(d.file("p1.csv"));
+    REQUIRE(picks.size() == 7);
+    CHECK(picks[0][0] == "config");
+    std::set<std::string> ids;
+    for (std::size_t i = 1; i < picks.size(); ++i) ids.insert(picks[i][0]);
+    CHECK(ids.size() == 6);
+  }
+  // What is measured already is not picked again: the first 55 configurations measured
+  // leave 5, and a batch of 5 takes exactly those.
+  const auto rows = csv_rows(d.file("log.csv"));
+  std::string first;
+  for (std::size_t i = 0; i < 1 + 55 * 3; ++i) {
+    for (std::size_t f = 0; f < rows[i].size(); ++f) first += (f ? "," : "") + rows[i][f];
+    first += "\n";
+  }
+  write_text(d.file("measured.csv"), first);
+  REQUIRE(run_cli("select --pool " + d.file("again.csv") + " --labeled " + d.file("measured.csv") +
+                  " --method maxdet --k 5 --seed 2 --out " + d.file("rest.csv"))
+              .status == 0);
+  std::set<std::string> rest;
+  for (const auto& r : csv_rows(d.file("rest.csv"))) rest.insert(r[0]);
+  CHECK(rest == std::set<std::string>{"config", "55", "56", "57", "58", "59"});
+  check_cli_fails("select --pool " + d.file("again.csv") + " --labeled " + d.file("log.csv") +
+                      " --k 1 --seed 2 --out " + d.file("none.csv"),
+                  "every configuration is measured", d.file("none.csv"));
 }

@@ -38,4 +38,8 @@ MeasurementFile read_measurements(const std::string& path, const MeasurementRead
 // The CSV text of `m` (mm, degrees), with config, station and σ columns.
 std::string format_measurements(const MeasurementSet& m);
 
+// Configurations picked from a log: columns config, q0..q{n-1} [deg], one row per id
+// (Q: dof × ids.size() [rad], in the same order).
+std::string format_picked_configurations(const std::vector<int>& ids, const Eigen::MatrixXd& Q);
+
 }  // namespace alcal

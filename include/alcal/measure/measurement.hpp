@@ -40,6 +40,15 @@ MeasurementSet measurement_rows(const MeasurementSet& m, const std::vector<Eigen
 // The distinct configuration ids in order of first appearance.
 std::vector<int> configuration_ids(const MeasurementSet& m);
 
+// The joint values (dof × n) of configurations `configs` (ids as in configuration_ids):
+// those of each one's first row. Throws ConfigError for an id m does not have.
+Eigen::MatrixXd configuration_joints(const MeasurementSet& m, const std::vector<int>& configs);
+
+// The configuration ids of `log` whose joint values (within 1e-9 rad) are those of no row
+// of `measured`: what is left to measure (ids differ between files, joint values do not).
+std::vector<int> unmeasured_configurations(const MeasurementSet& log,
+                                           const MeasurementSet& measured);
+
 // The rows whose configuration is in `configs` (ids as in configuration_ids).
 MeasurementSet measurement_configs(const MeasurementSet& m, const std::vector<int>& configs);
 

@@ -36,6 +36,11 @@ struct MeasurementDesign {
 };
 // Throws ConfigError naming what is missing or inconsistent.
 void validate(const MeasurementDesign& d);
+// A design for configurations measured as in `log`: every target id it has, the station
+// of its first row, and the median σ of its rows where it states them (else the σ given).
+// The estimates and the measured rows are the caller's to set.
+MeasurementDesign design_like(const MeasurementSet& log, double position_sigma_mm,
+                              double rotation_sigma_rad);
 
 class MeasurementFeatures {
  public:
