@@ -8,7 +8,9 @@
 
 #include "alcal/calib/model_strategy.hpp"
 #include "alcal/core/error.hpp"
+#include "alcal/kinematics/sampling.hpp"
 #include "alcal/measure/flange_labels.hpp"
+#include "alcal/measure/simulated_cell.hpp"
 #include "alcal/model/model.hpp"
 #include "alcal/select/method_registry.hpp"
 #include "alcal/select/selector.hpp"
@@ -47,7 +49,15 @@ ReplaySplit split_configurations(const MeasurementSet& m, double test_fraction, 
 namespace {
 
 // Independent streams of one repetition (the split does not depend on the selector).
-enum ReplayStream : std::uint64_t { kReplaySplit = 11, kReplaySelect, kReplayInit, kReplayTrain };
+enum ReplayStream : std::uint64_t {
+  kReplaySplit = 11,
+  kReplaySelect,
+  kReplayInit,
+  kReplayTrain,
+  kCellPool,
+  kCellTest,
+  kCellNoise
+};
 
 }  // namespace
 
@@ -85,6 +95,194 @@ Model train_hybrid(const CalibrationConfig& c, const CellIdentificationResult& f
   return model;
 }
 
+// Where a loop on target rows gets its candidates, its measurements and its test rows.
+class RowSource {
+ public:
+  virtual ~RowSource() = default;
+  virtual const Eigen::MatrixXd& candidates() const = 0;  // dof × N
+  // The rows of candidates `picks` (columns of candidates()), measured in that order.
+  virtual MeasurementSet measure(const std::vector<Eigen::Index>& picks) = 0;
+  virtual const MeasurementSet& test() const = 0;  // the rows a model is scored on
+};
+
+// A recorded log split into a test set and a pool: each pick's rows looked up.
+class LogSource final : public RowSource {
+ public:
+  LogSource(const MeasurementSet& log, const ReplaySplit& split)
+      : log_(log),
+        pool_ids_(split.pool),
+        candidates_(configuration_joints(log, split.pool)),
+        test_(measurement_configs(log, split.test)) {}
+  const Eigen::MatrixXd& candidates() const override { return candidates_; }
+  MeasurementSet measure(const std::vector<Eigen::Index>& picks) override {
+    std::vector<int> ids;
+    for (Eigen::Index i : picks) ids.push_back(pool_ids_[std::size_t(i)]);
+    return measurement_configs(log_, ids);
+  }
+  const MeasurementSet& test() const override { return test_; }
+
+ private:
+  const MeasurementSet& log_;
+  std::vector<int> pool_ids_;
+  Eigen::MatrixXd candidates_;
+  MeasurementSet test_;
+};
+
+// A simulated cell: the true arm measured live, the candidates a sample of the joint box,
+// the test rows noise-free (the error to the real targets).
+class CellSource final : public RowSource {
+ public:
+  CellSource(const CalibrationConfig& c, const SerialChain& nominal, const TrueRobot& truth,
+             const SensorCell& cell, const SensorNoise& noise, const Rng& root)
+      : truth_(truth), cell_(cell), noise_(noise), rng_(root.fork(kCellNoise)) {
+    Rng rpool = root.fork(kCellPool), rtest = root.fork(kCellTest);
+    candidates_ = sample_configurations(nominal, c.selection.pool_size, rpool);
+    Rng unused(0);
+    test_ =
+        simulate_measurements(truth, sample_configurations(nominal, c.schedule.test_size, rtest),
+                              cell, MeasurementNoise{}, unused);
+    test_.source = "the simulated test configurations";
+  }
+  const Eigen::MatrixXd& candidates() const override { return candidates_; }
+  MeasurementSet measure(const std::vector<Eigen::Index>& picks) override {
+    Eigen::MatrixXd Q(candidates_.rows(), Eigen::Index(picks.size()));
+    for (std::size_t i = 0; i < picks.size(); ++i)
+      Q.col(Eigen::Index(i)) = candidates_.col(picks[i]);
+    MeasurementSet m = simulate_measurements(truth_, Q, cell_, noise_, rng_);
+    for (int& id : m.config) id = int(picks[std::size_t(id)]);  // configuration = candidate
+    m.source = "the simulated cell";
+    return m;
+  }
+  const MeasurementSet& test() const override { return test_; }
+
+ private:
+  const TrueRobot& truth_;
+  const SensorCell& cell_;
+  SensorNoise noise_;
+  Rng rng_;
+  Eigen::MatrixXd candidates_;
+  MeasurementSet test_;
+};
+
+// What a repetition on target rows needs beyond the source.
+struct RowLoop {
+  const CalibrationConfig& c;  // the design's σ set, noise cleared
+  const ReplaySettings& settings;
+  const SerialChain& nominal;
+  const SensorCell& start_cell;   // identification's start (and the design's before a fit)
+  const MeasurementDesign& like;  // targets, station, σ
+};
+
+void check_row_loop(const CalibrationConfig& config) {
+  const Method method = config.selection.method;
+  const bool hybrid = config.model.kind == ModelKind::Hybrid;
+  if (config.model.kind == ModelKind::Mlp)
+    throw FieldError("model.kind",
+                     " = mlp; a loop on target rows needs a kinematic model through the cell: "
+                     "dh, or hybrid (a correction network over it)");
+  if (method == Method::Igs)
+    throw FieldError(
+        "selection.method",
+        " = igs; igs labels each pick while selecting, which a loop on target rows cannot: "
+        "use " +
+            method_names_where([](const MethodInfo& i) { return i.method != Method::Igs; }));
+  if (method_info(method).needs_network && !hybrid)
+    throw FieldError("selection.method",
+                     " = " + to_string(method) + "; model kind dh has no network: use " +
+                         method_names_where([](const MethodInfo& i) { return !i.needs_network; }) +
+                         " (or model kind hybrid)");
+  if (config.selection.mode != SelectionMode::Pool)
+    throw FieldError("selection.mode",
+                     " = query; a loop on target rows picks from candidates: pool mode");
+}
+
+// One repetition: batches picked from the source, the arm and the cell identified (and a
+// hybrid's network trained) after each, scored on the source's test rows.
+void run_repetition(const RowLoop& loop, RowSource& source, int rep, const Rng& root,
+                    const ReplayCallback& progress, std::vector<ReplayRecord>& out) {
+  const CalibrationConfig& c = loop.c;
+  const ScheduleSettings& schedule = c.schedule;
+  const int iterations = iteration_count(schedule);
+  const Method method = c.selection.method;
+  const bool hybrid = c.model.kind == ModelKind::Hybrid;
+  validate_member("schedule", [&] { validate_fits_pool(schedule, source.candidates().cols()); });
+  const MeasurementSet& test = source.test();
+  std::optional<Pool> pool;
+  pool.emplace(source.candidates());
+  Rng rsel = root.fork(kReplaySelect);
+  const Rng rinit = root.fork(kReplayInit);
+  Rng rtrain = root.fork(kReplayTrain);
+  std::optional<Model> model;  // hybrid: the correction network of the last batch
+  Eigen::MatrixXd picked_q(loop.nominal.dof(), 0);
+  MeasurementSet measured;
+  measured.kind = loop.like.kind;
+  std::optional<CellIdentificationResult> fit;
+  for (int it = 1; it <= iterations; ++it) {
+    if (progress) progress({rep, schedule.repetitions, it, iterations});
+    ReplayRecord rec;
+    rec.repetition = rep;
+    rec.iteration = it;
+    auto t0 = std::chrono::steady_clock::now();
+    MeasurementDesign design = loop.like;
+    design.chain = fit ? &fit->chain : &loop.nominal;
+    design.cell = fit ? &fit->cell : &loop.start_cell;
+    design.measured = &measured;
+    SelectionInputs in;
+    in.labeled_Q = &picked_q;
+    in.measurements = &design;
+    if (model) in.model = &*model;
+    // The network's methods pick at random until there is a network to ask.
+    const Method now = method_info(method).needs_network && !model ? Method::Random : method;
+    const Selection s =
+        select_batch(c, loop.nominal, pool, in, now, batch_size(schedule, it), rsel);
+    if (s.plan) {
+      rec.design_regime = to_string(s.plan->regime);
+      rec.lack_of_fit = s.plan->fit.position;
+    }
+    rec.seconds_select = elapsed_seconds(t0);
+    const Eigen::Index before = picked_q.cols();
+    picked_q.conservativeResize(Eigen::NoChange, before + Eigen::Index(s.indices.size()));
+    for (std::size_t j = 0; j < s.indices.size(); ++j)
+      picked_q.col(before + Eigen::Index(j)) = source.candidates().col(s.indices[j]);
+    append_rows(measured, source.measure(s.indices));
+
+    t0 = std::chrono::steady_clock::now();
+    CellIdentificationOptions id = loop.settings.identification;
+    id.hold_kinematics = !c.model.identifies_dh();  // a hybrid on the nominal arm
+    try {
+      fit.emplace(identify_with_cell(loop.nominal, measured, loop.start_cell, id));
+    } catch (const ConfigError& e) {
+      throw ConfigError("repetition " + std::to_string(rep) + ", after " +
+                        std::to_string(picked_q.cols()) + " configurations: " + e.what());
+    }
+    rec.poses = picked_q.cols();
+    rec.rows = measured.size();
+    rec.rejected = Eigen::Index(fit->rejected.size());
+    rec.rank = fit->observability.rank;
+    rec.parameters = fit->observability.parameters;
+    Eigen::MatrixXd tips;
+    if (hybrid) {
+      model = train_hybrid(c, *fit, measured, source.candidates(), rinit.fork(std::uint64_t(it)),
+                           rtrain);
+      tips = model->predict_poses(test.Q, c.threads);
+    } else {
+      tips = fit->chain.forward_batch(test.Q, c.threads);
+    }
+    rec.seconds_fit = elapsed_seconds(t0);
+    rec.test = summarize_target_errors(target_errors(tips, test, fit->cell), test).back();
+    out.push_back(rec);
+  }
+}
+
+// c with the design's σ those of `like` and the labels' noise cleared (the rows carry it).
+CalibrationConfig design_config(const CalibrationConfig& config, const MeasurementDesign& like) {
+  CalibrationConfig c = config;
+  c.noise = {};
+  c.selection.design.jacobian.position_sigma_mm = like.position_sigma_mm;
+  c.selection.design.jacobian.rotation_sigma_rad = like.rotation_sigma_rad;
+  return c;
+}
+
 }  // namespace
 
 std::vector<ReplayRecord> run_replay(const CalibrationConfig& config,
@@ -94,118 +292,59 @@ std::vector<ReplayRecord> run_replay(const CalibrationConfig& config,
   validate_member("replay", [&] { settings.validate(); });
   validate_member("schedule", [&] { validate(config.schedule); });
   validate_selection(config);
-  const Method method = config.selection.method;
-  const bool hybrid = config.model.kind == ModelKind::Hybrid;
-  if (config.model.kind == ModelKind::Mlp)
-    throw FieldError("model.kind",
-                     " = mlp; a replay of target rows needs a kinematic model through the cell: "
-                     "dh, or hybrid (a correction network over it)");
-  if (method == Method::Igs)
-    throw FieldError(
-        "selection.method",
-        " = igs; igs labels each pick while selecting, which a recorded log cannot: "
-        "use " +
-            method_names_where([](const MethodInfo& i) { return i.method != Method::Igs; }));
-  if (method_info(method).needs_network && !hybrid)
-    throw FieldError("selection.method",
-                     " = " + to_string(method) + "; model kind dh has no network: use " +
-                         method_names_where([](const MethodInfo& i) { return !i.needs_network; }) +
-                         " (or model kind hybrid)");
-  if (config.selection.mode != SelectionMode::Pool)
-    throw FieldError("selection.mode", " = query; a replay picks from the log: pool mode");
+  check_row_loop(config);
   if (m.dof() != nominal.dof())
     throw ConfigError(m.source + ": " + std::to_string(m.dof()) + " joint columns, the robot has " +
                       std::to_string(nominal.dof()) + " joints");
   const SensorCell start_cell = complete_cell(given_cell, m, "the cell");
-
   // The design linearizes with the log's own noise where it states one.
-  CalibrationConfig c = config;
-  c.noise = {};
-  JacobianFeatureOptions& jf = c.selection.design.jacobian;
+  const JacobianFeatureOptions& jf = config.selection.design.jacobian;
   MeasurementDesign like = design_like(m, jf.position_sigma_mm, jf.rotation_sigma_rad);
-  jf.position_sigma_mm = like.position_sigma_mm;
-  jf.rotation_sigma_rad = like.rotation_sigma_rad;
   like.include_fixed_links = settings.identification.include_fixed_links;
   like.still_joint_deg = settings.identification.still_joint_deg;
-
-  const ScheduleSettings& schedule = c.schedule;
-  const int iterations = iteration_count(schedule);
+  const CalibrationConfig c = design_config(config, like);
+  const RowLoop loop{c, settings, nominal, start_cell, like};
   std::vector<ReplayRecord> out;
-  for (int rep = 0; rep < schedule.repetitions; ++rep) {
-    const ReplaySplit split = replay_split(m, settings.test_fraction, schedule.seed, rep);
-    validate_member("schedule",
-                    [&] { validate_fits_pool(schedule, Eigen::Index(split.pool.size())); });
-    const MeasurementSet test = measurement_configs(m, split.test);
-    const Eigen::MatrixXd Qpool = configuration_joints(m, split.pool);
-    std::optional<Pool> pool;
-    pool.emplace(Qpool);
-    const Rng root(schedule.seed + std::uint64_t(rep));
-    Rng rsel = root.fork(kReplaySelect);
-    const Rng rinit = root.fork(kReplayInit);
-    Rng rtrain = root.fork(kReplayTrain);
-    std::optional<Model> model;  // hybrid: the correction network of the last batch
+  for (int rep = 0; rep < c.schedule.repetitions; ++rep) {
+    LogSource source(m, replay_split(m, settings.test_fraction, c.schedule.seed, rep));
+    run_repetition(loop, source, rep, Rng(c.schedule.seed + std::uint64_t(rep)), progress, out);
+  }
+  return out;
+}
 
-    std::vector<int> picked;
-    Eigen::MatrixXd picked_q(m.dof(), 0);
-    MeasurementSet measured;
-    measured.kind = m.kind;
-    std::optional<CellIdentificationResult> fit;
-    for (int it = 1; it <= iterations; ++it) {
-      if (progress) progress({rep, schedule.repetitions, it, iterations});
-      ReplayRecord rec;
-      rec.repetition = rep;
-      rec.iteration = it;
-      auto t0 = std::chrono::steady_clock::now();
-      MeasurementDesign design = like;
-      design.chain = fit ? &fit->chain : &nominal;
-      design.cell = fit ? &fit->cell : &start_cell;
-      design.measured = &measured;
-      SelectionInputs in;
-      in.labeled_Q = &picked_q;
-      in.measurements = &design;
-      if (model) in.model = &*model;
-      // The network's methods pick at random until there is a network to ask.
-      const Method now = method_info(method).needs_network && !model ? Method::Random : method;
-      const Selection s = select_batch(c, nominal, pool, in, now, batch_size(schedule, it), rsel);
-      if (s.plan) {
-        rec.design_regime = to_string(s.plan->regime);
-        rec.lack_of_fit = s.plan->fit.position;
-      }
-      rec.seconds_select = elapsed_seconds(t0);
-      const Eigen::Index before = picked_q.cols();
-      picked_q.conservativeResize(Eigen::NoChange, before + Eigen::Index(s.indices.size()));
-      for (std::size_t j = 0; j < s.indices.size(); ++j) {
-        picked.push_back(split.pool[std::size_t(s.indices[j])]);
-        picked_q.col(before + Eigen::Index(j)) = Qpool.col(s.indices[j]);
-      }
-      measured = measurement_configs(m, picked);
-
-      t0 = std::chrono::steady_clock::now();
-      CellIdentificationOptions id = settings.identification;
-      id.hold_kinematics = !c.model.identifies_dh();  // a hybrid on the nominal arm
-      try {
-        fit.emplace(identify_with_cell(nominal, measured, start_cell, id));
-      } catch (const ConfigError& e) {
-        throw ConfigError("replay, repetition " + std::to_string(rep) + ", after " +
-                          std::to_string(picked.size()) + " configurations: " + e.what());
-      }
-      rec.poses = Eigen::Index(picked.size());
-      rec.rows = measured.size();
-      rec.rejected = Eigen::Index(fit->rejected.size());
-      rec.rank = fit->observability.rank;
-      rec.parameters = fit->observability.parameters;
-      Eigen::MatrixXd tips;
-      if (hybrid) {
-        model = train_hybrid(c, *fit, measured, Qpool, rinit.fork(std::uint64_t(it)), rtrain);
-        tips = model->predict_poses(test.Q, c.threads);
-      } else {
-        tips = fit->chain.forward_batch(test.Q, c.threads);
-      }
-      rec.seconds_fit = elapsed_seconds(t0);
-      const TargetErrors e = target_errors(tips, test, fit->cell);
-      rec.test = summarize_target_errors(e, test).back();
-      out.push_back(rec);
-    }
+std::vector<ReplayRecord> run_simulated_cell(const CalibrationConfig& config,
+                                             const ReplaySettings& settings,
+                                             const SerialChain& nominal, const TrueRobot& truth,
+                                             const SensorCell& true_cell, const SensorNoise& noise,
+                                             const ReplayCallback& progress) {
+  validate_member("replay", [&] { settings.validate(); });
+  validate_member("schedule", [&] { validate(config.schedule); });
+  validate_selection(config);
+  check_row_loop(config);
+  noise.validate();
+  if (truth.chain().dof() != nominal.dof())
+    throw ConfigError("the true robot has " + std::to_string(truth.chain().dof()) +
+                      " joints, the nominal robot " + std::to_string(nominal.dof()));
+  // What the sensor's rows will look like (their σ), from a few configurations.
+  Rng preview_rng(config.schedule.seed);
+  const MeasurementSet preview = simulate_measurements(
+      truth, sample_configurations(nominal, 16, preview_rng), true_cell, noise, preview_rng);
+  if (preview.size() == 0) throw ConfigError("the simulated cell loses every row");
+  const JacobianFeatureOptions& jf = config.selection.design.jacobian;
+  MeasurementDesign like = design_like(preview, jf.position_sigma_mm, jf.rotation_sigma_rad);
+  like.targets.clear();
+  for (const Target& t : true_cell.targets) like.targets.push_back(t.id);
+  like.include_fixed_links = settings.identification.include_fixed_links;
+  like.still_joint_deg = settings.identification.still_joint_deg;
+  // Identification knows nothing of the true cell: every block unknown, at the identity.
+  const SensorCell start_cell = complete_cell({}, preview, "the cell");
+  const CalibrationConfig c = design_config(config, like);
+  const RowLoop loop{c, settings, nominal, start_cell, like};
+  std::vector<ReplayRecord> out;
+  for (int rep = 0; rep < c.schedule.repetitions; ++rep) {
+    const Rng root(c.schedule.seed + std::uint64_t(rep));
+    CellSource source(c, nominal, truth, true_cell, noise, root);
+    run_repetition(loop, source, rep, root, progress, out);
   }
   return out;
 }

@@ -114,7 +114,7 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
            validate_selection_naming_flags(cfg);
            return replay_calibration(cfg, o->robot, o->replay, o->out);
          }
-         for (const char* flag : {"--cell", "--test-fraction", "--length-unit", "--reject-sigma"})
+         for (const char* flag : {"--cell", "--test-fraction", "--length-unit"})
            if (c->get_option(flag)->count() > 0)
              throw ConfigError(std::string(flag) + " is an option of --replay");
          cfg.selection.query.minimizer =
@@ -124,6 +124,14 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
            scenario = load_scenario(o->scenario);
            cfg.noise = scenario->noise;
          }
+         if (scenario && scenario->cell) {
+           // A cell measures target rows: the arm identified through it, dh by default.
+           if (settings->option("--model-kind")->count() == 0) cfg.model.kind = ModelKind::Dh;
+           validate_selection_naming_flags(cfg);
+           return simulated_cell_calibration(cfg, *scenario, o->replay.reject_sigma, o->out);
+         }
+         if (c->get_option("--reject-sigma")->count() > 0)
+           throw ConfigError("--reject-sigma is an option of --replay and of a scenario's cell");
          validate_naming_flags(cfg);
          const DhChain nominal = scenario ? scenario->nominal : load_robot_or_default(o->robot);
          const TrueRobot truth = scenario ? scenario->true_robot()

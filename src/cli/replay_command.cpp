@@ -2,6 +2,7 @@
 
 #include <fmt/core.h>
 
+#include <functional>
 #include <set>
 
 #include "alcal/calib/replay.hpp"
@@ -29,8 +30,10 @@ void add_replay_options(CLI::App* c, ReplayOptions& o) {
                 "with --replay: the fraction of the log's configurations held out for testing")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
-  c->add_option("--reject-sigma", o.reject_sigma,
-                "with --replay: each fit drops rows beyond this many sigma (0 keeps every row)")
+  c->add_option(
+       "--reject-sigma", o.reject_sigma,
+       "with --replay or a scenario with a cell: each fit drops rows beyond this many sigma (0 "
+       "keeps every row)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
 }
@@ -73,24 +76,13 @@ std::string replay_split_table(const MeasurementSet& m, const CalibrationConfig&
   return s;
 }
 
-}  // namespace
-
-int replay_calibration(const CalibrationConfig& c, const RobotOption& robot_option,
-                       const ReplayOptions& o, const std::string& out) {
-  const RobotSource robot = load_robot_file(robot_option.path, robot_option);
-  const MeasurementFile f = read_measurement_option(o.in, robot);
-  SensorCell cell;
-  if (!o.in.cell.empty()) cell = load_sensor_cell(o.in.cell);
-  ReplaySettings settings;
-  settings.test_fraction = o.test_fraction;
-  if (o.reject_sigma > 0 && o.reject_sigma < 1)
-    throw ConfigError("--reject-sigma must be 0 or >= 1");
-  settings.identification.reject_sigma = o.reject_sigma;
-  settings.identification.link_names = link_names(robot);
-  Progress bar("replay");
+// run() with its progress bar; a FieldError of the library rethrown naming the flag.
+std::vector<ReplayRecord> run_with_progress(
+    const char* what, const std::function<std::vector<ReplayRecord>(const ReplayCallback&)>& run) {
+  Progress bar(what);
   std::vector<ReplayRecord> records;
   try {
-    records = run_replay(c, settings, robot.chain, f.set, cell, [&](const ReplayProgress& p) {
+    records = run([&](const ReplayProgress& p) {
       bar.update(double(p.repetition * p.iterations + p.iteration - 1) /
                      double(p.repetitions * p.iterations),
                  fmt::format("rep {}/{} batch {}/{}", p.repetition + 1, p.repetitions, p.iteration,
@@ -108,21 +100,68 @@ int replay_calibration(const CalibrationConfig& c, const RobotOption& robot_opti
     throw;
   }
   bar.done();
-  const std::string method = to_string(c.selection.method);
-  write_file_atomically(out, replay_table(records, method));
+  return records;
+}
+
+// The results and timing files, then the summary table.
+void write_row_results(const std::vector<ReplayRecord>& records, const CalibrationConfig& c,
+                       const std::string& out) {
+  write_file_atomically(out, replay_table(records, to_string(c.selection.method)));
   write_file_atomically(beside(out, ".timing.csv"), replay_timing(records));
-  write_file_atomically(beside(out, ".split.csv"), replay_split_table(f.set, c, o.test_fraction));
-  const auto configs = configuration_ids(f.set).size();
-  fmt::print(
-      "{} replay of {} ({} configurations, {} {} rows), test fraction {}, {} repetition(s); "
-      "mean ± SEM of the test rows' mean target error:\n",
-      method, o.in.measurements, configs, f.set.size(), target_kind_name(f.set.kind),
-      o.test_fraction, c.schedule.repetitions);
   fmt::print("{:>9} {:>8} {:>22}\n", "iteration", "poses", "target error [mm]");
   for (const ReplaySummary& s : summarize(records))
     fmt::print("{:>9} {:>8} {:>12.4f} ± {:<7.4f}\n", s.iteration, s.poses, s.mean_mm, s.sem_mm);
+}
+
+ReplaySettings row_settings(double reject_sigma) {
+  ReplaySettings settings;
+  if (reject_sigma > 0 && reject_sigma < 1) throw ConfigError("--reject-sigma must be 0 or >= 1");
+  settings.identification.reject_sigma = reject_sigma;
+  return settings;
+}
+
+}  // namespace
+
+int replay_calibration(const CalibrationConfig& c, const RobotOption& robot_option,
+                       const ReplayOptions& o, const std::string& out) {
+  const RobotSource robot = load_robot_file(robot_option.path, robot_option);
+  const MeasurementFile f = read_measurement_option(o.in, robot);
+  SensorCell cell;
+  if (!o.in.cell.empty()) cell = load_sensor_cell(o.in.cell);
+  ReplaySettings settings = row_settings(o.reject_sigma);
+  settings.test_fraction = o.test_fraction;
+  settings.identification.link_names = link_names(robot);
+  const auto records = run_with_progress("replay", [&](const ReplayCallback& progress) {
+    return run_replay(c, settings, robot.chain, f.set, cell, progress);
+  });
+  write_file_atomically(beside(out, ".split.csv"), replay_split_table(f.set, c, o.test_fraction));
+  fmt::print(
+      "{} replay of {} ({} configurations, {} {} rows), test fraction {}, {} repetition(s); "
+      "mean ± SEM of the test rows' mean target error:\n",
+      to_string(c.selection.method), o.in.measurements, configuration_ids(f.set).size(),
+      f.set.size(), target_kind_name(f.set.kind), o.test_fraction, c.schedule.repetitions);
+  write_row_results(records, c, out);
   fmt::print("wrote {}, {} and the split: {}\n", out, beside(out, ".timing.csv"),
              beside(out, ".split.csv"));
+  return 0;
+}
+
+int simulated_cell_calibration(const CalibrationConfig& c, const Scenario& scenario,
+                               double reject_sigma, const std::string& out) {
+  const ReplaySettings settings = row_settings(reject_sigma);
+  const TrueRobot truth = scenario.true_robot();
+  const auto records = run_with_progress("calibrate", [&](const ReplayCallback& progress) {
+    return run_simulated_cell(c, settings, scenario.nominal, truth, *scenario.cell, scenario.sensor,
+                              progress);
+  });
+  fmt::print(
+      "{} calibration through the simulated cell of scenario {} ({} target(s)), model {}, {} "
+      "repetition(s); mean ± SEM of the mean target error on {} noise-free test "
+      "configurations:\n",
+      to_string(c.selection.method), scenario.name, scenario.cell->targets.size(),
+      to_string(c.model.kind), c.schedule.repetitions, c.schedule.test_size);
+  write_row_results(records, c, out);
+  fmt::print("wrote {} and {}\n", out, beside(out, ".timing.csv"));
   return 0;
 }
 

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "alcal/calib/calibration.hpp"
+#include "alcal/io/scenario_file.hpp"
 #include "measurement_commands.hpp"
 
 namespace alcal::cli {
@@ -17,5 +18,8 @@ void add_replay_options(CLI::App* c, ReplayOptions& o);
 // Runs the replay of c's schedule and method and writes `out` and its timing file.
 int replay_calibration(const CalibrationConfig& c, const RobotOption& robot, const ReplayOptions& o,
                        const std::string& out);
+// calibrate --scenario with a cell: the same loop through the scenario's simulated cell.
+int simulated_cell_calibration(const CalibrationConfig& c, const Scenario& scenario,
+                               double reject_sigma, const std::string& out);
 
 }  // namespace alcal::cli

@@ -5,6 +5,7 @@
 
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/io/robot_file.hpp"
+#include "alcal/io/sensor_cell_file.hpp"
 #include "alcal/io/urdf_robot.hpp"
 #include "toml_document.hpp"
 
@@ -31,7 +32,8 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
   const toml::table root = parse_toml(text, source);
   const TomlReader r{source};
   static const std::set<std::string> known = {"name", "robot",        "base_link", "tip_link",
-                                              "seed", "perturbation", "errors",    "noise"};
+                                              "seed", "perturbation", "errors",    "noise",
+                                              "cell", "sensor"};
   for (auto&& [k, v] : root)
     if (!known.count(std::string(k.str())))
       r.fail(v, "unknown field '" + std::string(k.str()) + "'");
@@ -59,7 +61,9 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
              {},
              {},
              {},
-             1};
+             1,
+             std::nullopt,
+             {}};
   s.seed = r.integer<std::uint64_t>(root, "seed", 1, 0);
   if (const toml::table* t =
           section(r, root, "perturbation", {"a_mm", "d_mm", "alpha_deg", "offset_deg"})) {
@@ -108,6 +112,35 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
   if (const toml::table* t = section(r, root, "noise", {"position_mm", "rotation_deg"})) {
     s.noise.position_mm = r.number(*t, "position_mm", 0);
     s.noise.rotation_deg = r.number(*t, "rotation_deg", 0);
+  }
+  s.sensor.isotropic = s.noise;
+  const std::string cell = r.string(root, "cell", "");
+  if (!cell.empty()) {
+    const std::filesystem::path p = std::filesystem::path(cell).is_absolute()
+                                        ? std::filesystem::path(cell)
+                                        : std::filesystem::path(directory) / cell;
+    try {
+      s.cell = load_sensor_cell(p.string());
+    } catch (const std::exception& e) {
+      r.fail(*root.get("cell"), std::string("field 'cell': ") + e.what());
+    }
+  }
+  if (const toml::table* t = section(r, root, "sensor",
+                                     {"along_mm", "along_mm_per_m", "across_mm_per_m",
+                                      "lost_fraction", "gross_fraction", "gross_mm"})) {
+    if (!s.cell) r.fail(*root.get("sensor"), "[sensor] describes the sensor of a 'cell'; give one");
+    SensorNoise& n = s.sensor;
+    n.along_mm = r.number(*t, "along_mm", 0);
+    n.along_mm_per_m = r.number(*t, "along_mm_per_m", 0);
+    n.across_mm_per_m = r.number(*t, "across_mm_per_m", 0);
+    n.lost_fraction = r.number(*t, "lost_fraction", 0);
+    n.gross_fraction = r.number(*t, "gross_fraction", 0);
+    n.gross_mm = r.number(*t, "gross_mm", 0);
+    try {
+      n.validate();
+    } catch (const ConfigError& e) {
+      r.fail(*root.get("sensor"), std::string("[sensor]: ") + e.what());
+    }
   }
   return s;
 }

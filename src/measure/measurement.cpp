@@ -42,6 +42,40 @@ MeasurementSet measurement_rows(const MeasurementSet& m, const std::vector<Eigen
   return out;
 }
 
+void append_rows(MeasurementSet& to, const MeasurementSet& more) {
+  if (more.size() == 0) return;
+  if (to.size() == 0) {
+    const std::string source = to.source.empty() ? more.source : to.source;
+    to = more;
+    to.source = source;
+    return;
+  }
+  if (to.kind != more.kind || to.Q.rows() != more.Q.rows())
+    throw ConfigError(more.source + ": rows of another kind or joint count than " + to.source);
+  const Eigen::Index n = to.size(), k = more.size();
+  auto grow = [&](auto& a, const auto& b) {
+    a.conservativeResize(Eigen::NoChange, n + k);
+    a.rightCols(k) = b;
+  };
+  grow(to.Q, more.Q);
+  grow(to.Y, more.Y);
+  auto grow_vector = [&](Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+    Eigen::VectorXd c = Eigen::VectorXd::Zero(n + k);
+    if (a.size()) c.head(n) = a;
+    if (b.size()) c.tail(k) = b;
+    a = c;
+  };
+  grow_vector(to.sigma_mm, more.sigma_mm);
+  grow_vector(to.sigma_deg, more.sigma_deg);
+  to.target.insert(to.target.end(), more.target.begin(), more.target.end());
+  to.config.insert(to.config.end(), more.config.begin(), more.config.end());
+  to.station.insert(to.station.end(), more.station.begin(), more.station.end());
+  std::vector<int> line = more.line;
+  line.resize(std::size_t(k), 0);
+  to.line.resize(std::size_t(n), 0);
+  to.line.insert(to.line.end(), line.begin(), line.end());
+}
+
 std::vector<int> configuration_ids(const MeasurementSet& m) {
   std::vector<int> ids;
   std::set<int> seen;

@@ -71,8 +71,8 @@ CalibrationConfig replay_config(Method method, std::vector<Eigen::Index> counts)
 TEST_CASE("a replay splits the log by configuration, the same way for the same seed") {
   const SerialChain arm = replay_test_arm();
   Rng rng(1);
-  MeasurementSet m =
-      simulate_measurements(arm, sample_configurations(arm, 40, rng), replay_test_cell(), {}, rng);
+  MeasurementSet m = simulate_measurements(arm, sample_configurations(arm, 40, rng),
+                                           replay_test_cell(), MeasurementNoise{}, rng);
   // A lost row: configuration 7 has only one of its two targets.
   std::vector<Eigen::Index> rows;
   for (Eigen::Index r = 0; r < m.size(); ++r)
@@ -101,7 +101,7 @@ TEST_CASE("a replay of a simulated log gives the errors of measuring the same po
   const SerialChain truth = replay_test_truth(nominal, rng);
   const SensorCell cell = replay_test_cell();
   const Eigen::MatrixXd Q = sample_configurations(nominal, 60, rng);
-  const MeasurementSet log = simulate_measurements(truth, Q, cell, {}, rng);
+  const MeasurementSet log = simulate_measurements(truth, Q, cell, MeasurementNoise{}, rng);
   SensorCell unknown = cell;
   for (auto& st : unknown.stations) st.state = BlockState::Unknown, st.base_from_sensor = {};
   for (auto& t : unknown.targets) t.state = BlockState::Unknown, t.offset = {};
@@ -126,9 +126,9 @@ TEST_CASE("a replay of a simulated log gives the errors of measuring the same po
   };
   Rng unused(0);
   const MeasurementSet live_pool =
-      simulate_measurements(truth, columns(split.pool), cell, {}, unused);
+      simulate_measurements(truth, columns(split.pool), cell, MeasurementNoise{}, unused);
   const MeasurementSet live_test =
-      simulate_measurements(truth, columns(split.test), cell, {}, unused);
+      simulate_measurements(truth, columns(split.test), cell, MeasurementNoise{}, unused);
   const CellIdentificationResult live = identify_with_cell(nominal, live_pool, unknown);
   const TargetErrors e = target_errors(live.chain.forward_batch(live_test.Q), live_test, live.cell);
   const TargetErrorSummary expected = summarize_target_errors(e, live_test).back();
@@ -172,7 +172,7 @@ TEST_CASE("a replay refuses what it cannot run, naming the setting") {
   const SerialChain nominal = replay_test_arm();
   Rng rng(4);
   const MeasurementSet log = simulate_measurements(nominal, sample_configurations(nominal, 20, rng),
-                                                   replay_test_cell(), {}, rng);
+                                                   replay_test_cell(), MeasurementNoise{}, rng);
   auto field_of = [&](const CalibrationConfig& c, const ReplaySettings& s) {
     try {
       run_replay(c, s, nominal, log, {});
@@ -193,4 +193,37 @@ TEST_CASE("a replay refuses what it cannot run, naming the setting") {
   ReplaySettings bad;
   bad.test_fraction = 1;
   CHECK(field_of(replay_config(Method::Random, {5}), bad) == "replay.test_fraction");
+}
+
+TEST_CASE(
+    "a simulated cell: the loop measures live, identifies through it, the same for 2 threads") {
+  const SerialChain nominal = replay_test_arm();
+  Rng rng(7);
+  const SerialChain truth = replay_test_truth(nominal, rng);
+  CalibrationConfig c = replay_config(Method::MaxDet, {15, 30});
+  c.selection.pool_size = 400;
+  c.schedule.test_size = 100;
+  SensorNoise exact;  // noise-free: the identified arm must fit the true targets
+  const auto records = run_simulated_cell(c, {}, nominal, truth, replay_test_cell(), exact);
+  REQUIRE(records.size() == 2);
+  CHECK(records[1].poses == 30);
+  CHECK(records[1].rows == 60);
+  CHECK(records[1].test.n == 200);  // 100 test configurations × 2 reflectors
+  CHECK(records[1].test.max_mm < 1e-6);
+  // A tracker's noise, lost rows and gross errors: rows go missing, gross ones are rejected.
+  SensorNoise tracker;
+  tracker.along_mm = 0.01;
+  tracker.across_mm_per_m = 0.005;
+  tracker.lost_fraction = 0.05;
+  tracker.gross_fraction = 0.02;
+  tracker.gross_mm = 3;
+  c.schedule.pose_counts = {40, 80};
+  const auto one = run_simulated_cell(c, {}, nominal, truth, replay_test_cell(), tracker);
+  c.threads = 2;
+  const auto two = run_simulated_cell(c, {}, nominal, truth, replay_test_cell(), tracker);
+  REQUIRE(one.size() == 2);
+  CHECK(one[1].rows < 160);
+  CHECK(one[1].rejected > 0);
+  CHECK(one[1].test.mean_mm < 0.05);
+  for (std::size_t i = 0; i < one.size(); ++i) CHECK(one[i].test.mean_mm == two[i].test.mean_mm);
 }

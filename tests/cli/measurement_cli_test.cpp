@@ -215,7 +215,7 @@ TEST_CASE(
   const std::string out = d.file("bad.csv");
   const std::string replay =
       "calibrate --replay " + d.file("log.csv") + " --pose-counts 10 --out " + out;
-  check_cli_fails(replay + " --model-kind mlp", "--model-kind = mlp; a replay of target rows", out);
+  check_cli_fails(replay + " --model-kind mlp", "--model-kind = mlp; a loop on target rows", out);
   check_cli_fails(replay + " --method mcd", "--method = mcd; model kind dh has no network", out);
   check_cli_fails(replay + " --method igs --model-kind hybrid", "--method = igs", out);
   check_cli_fails(replay + " --mode query", "--mode = query", out);
@@ -305,4 +305,31 @@ TEST_CASE("alcal select --pool LOG: a recorded log's configurations as the pool,
   check_cli_fails("select --pool " + d.file("again.csv") + " --labeled " + d.file("log.csv") +
                       " --k 1 --seed 2 --out " + d.file("none.csv"),
                   "every configuration is measured", d.file("none.csv"));
+}
+
+TEST_CASE(
+    "alcal calibrate --scenario with a cell: a simulated tracker on the UR5e, dh by default") {
+  TempDir d("cli-scenario-cell");
+  const std::string args = "calibrate --scenario " +
+                           alcal::test::data_path("scenarios/ur5e_tracker.toml") +
+                           " --method auto --pose-counts 20,40 --pool-size 2000 --seed 2 --out ";
+  for (const char* threads : {"1", "2"}) {
+    const std::string tag = threads;
+    const auto r = run_cli(args + d.file("c" + tag + ".csv") + " --threads " + tag);
+    REQUIRE_MESSAGE(r.status == 0, r.output);
+    CHECK(r.output.find("through the simulated cell of scenario ur5e_tracker (3 target(s)), model "
+                        "dh") != std::string::npos);
+  }
+  CHECK(read_text(d.file("c1.csv")) == read_text(d.file("c2.csv")));
+  const auto rows = csv_rows(d.file("c1.csv"));
+  REQUIRE(rows.size() == 3);
+  CHECK(rows[1][16] == "prior");  // auto's first batch: nothing measured yet
+  CHECK(rows[2][8] == "3000");    // 1000 noise-free test configurations × 3 reflectors
+  // A tracker scenario's own flags: --cell and --test-fraction belong to --replay.
+  check_cli_fails(args + d.file("bad.csv") + " --test-fraction 0.3", "--test-fraction is an option",
+                  d.file("bad.csv"));
+  write_text(d.file("sensorless.toml"), "[sensor]\nalong_mm = 0.01\n");
+  check_cli_fails(
+      "calibrate --scenario " + d.file("sensorless.toml") + " --out " + d.file("bad.csv"),
+      "[sensor] describes the sensor of a 'cell'", d.file("bad.csv"));
 }

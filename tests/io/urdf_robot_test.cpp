@@ -161,6 +161,18 @@ TEST_CASE(
   CHECK(robot.chain.lower()[3] == doctest::Approx(-3.0718));
 }
 
+TEST_CASE("the UR5e URDF agrees with KDL and puts the flange where UR's DH table does at zero") {
+  const UrdfRobot robot = load_urdf(test::data_path("ur5e.urdf"), {});
+  CHECK(robot.chain.dof() == 6);
+  const Distance d = compare_with_kdl(robot, 2000);
+  CHECK(d.position_mm <= 1e-9);
+  CHECK(d.rotation_rad <= 1e-12);
+  // UR's zero pose from its published table: x = a2 + a3, y = -(d4 + d6), z = d1 - d5.
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(6);
+  const Pose p = robot.chain.forward(zero.data());
+  CHECK((p.t - Eigen::Vector3d(-425 - 392.2, -(133.3 + 99.6), 162.5 - 99.7)).norm() < 1e-9);
+}
+
 TEST_CASE("a prismatic joint along y (the Panda's finger) agrees with KDL; its values are mm") {
   const UrdfRobot robot = panda_urdf("panda_leftfinger");
   REQUIRE(robot.chain.dof() == 8);

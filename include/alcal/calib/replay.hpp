@@ -18,6 +18,7 @@
 #include "alcal/calib/calibration.hpp"
 #include "alcal/core/rng.hpp"
 #include "alcal/measure/cell_identification.hpp"
+#include "alcal/measure/simulated_cell.hpp"
 #include "alcal/measure/target_errors.hpp"
 
 namespace alcal {
@@ -67,6 +68,18 @@ using ReplayCallback = std::function<void(const ReplayProgress&)>;
 std::vector<ReplayRecord> run_replay(const CalibrationConfig& c, const ReplaySettings& settings,
                                      const SerialChain& nominal, const MeasurementSet& m,
                                      const SensorCell& cell, const ReplayCallback& progress = {});
+
+// The same loop on a simulated cell instead of a log: the true arm measured live through
+// `true_cell` (its first station, every target) with `noise`, the candidates a seeded sample
+// of the nominal joint box (c.selection.pool_size), the test rows noise-free at
+// c.schedule.test_size random configurations (the error to the real targets).
+// Identification starts from every block of the cell unknown; the design's σ is that of
+// the sensor's rows. settings.test_fraction is not used.
+std::vector<ReplayRecord> run_simulated_cell(const CalibrationConfig& c,
+                                             const ReplaySettings& settings,
+                                             const SerialChain& nominal, const TrueRobot& truth,
+                                             const SensorCell& true_cell, const SensorNoise& noise,
+                                             const ReplayCallback& progress = {});
 
 // The mean and standard error of the test rows' mean error over repetitions, per iteration.
 struct ReplaySummary {

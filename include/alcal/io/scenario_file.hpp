@@ -10,11 +10,19 @@
 //                    gravity = [gx, gy, gz] [m/s^2, robot base frame], encoder_deg,
 //                    encoder_harmonics, backlash_deg
 //   [noise]          position_mm, rotation_deg
+//   cell = "tracker_cell.toml"          # optional: a sensor cell measures target rows
+//                                       # (the true cell: sensor frame, targets)
+//   [sensor]         along_mm, along_mm_per_m, across_mm_per_m, lost_fraction,
+//                    gross_fraction, gross_mm (simulated_cell.hpp; [noise] is its
+//                    isotropic part)
 // Every table and field is optional (default 0: the thesis's nominal robot).
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "alcal/kinematics/true_robot.hpp"
+#include "alcal/measure/cell.hpp"
+#include "alcal/measure/simulated_cell.hpp"
 
 namespace alcal {
 
@@ -25,6 +33,8 @@ struct Scenario {
   NonGeometricErrors errors;
   MeasurementNoise noise;
   std::uint64_t seed = 1;
+  std::optional<SensorCell> cell;  // set: the cell measures target rows, not poses
+  SensorNoise sensor;              // of the cell's sensor (isotropic part: noise)
 
   TrueRobot true_robot() const { return make_true_robot(nominal, perturbation, errors, seed); }
 };

@@ -37,6 +37,9 @@ struct MeasurementSet {
 // The rows `rows` of `m`, in that order.
 MeasurementSet measurement_rows(const MeasurementSet& m, const std::vector<Eigen::Index>& rows);
 
+// Appends the rows of `more` (of the same kind and joint count) to `to`.
+void append_rows(MeasurementSet& to, const MeasurementSet& more);
+
 // The distinct configuration ids in order of first appearance.
 std::vector<int> configuration_ids(const MeasurementSet& m);
 
