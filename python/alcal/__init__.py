@@ -60,7 +60,7 @@ __all__ = [
     "train",
 ]
 
-_TEXT_COLUMNS = ("method", "mode", "stopped_by", "scenario", "model")
+_TEXT_COLUMNS = ("method", "mode", "stopped_by", "scenario", "model", "regime")
 
 
 def calibrate(settings=None, *, progress=None, as_frame=None, **kwargs):
@@ -90,12 +90,22 @@ def calibrate(settings=None, *, progress=None, as_frame=None, **kwargs):
     validation_mm, uncertainty, stopped_by, scenario, model), the dh model's linearized
     prediction (predicted_mm, predicted_rms_mm) and the timing file's columns
     (select_s, label_s, train_s, eval_s).
+
+    On target rows (docs/measurements.md): ``replay`` (a measurement CSV's path, with
+    ``robot``, ``base``, ``tip``, ``cell`` (a Cell or a cell file), ``test_fraction``,
+    ``reject_sigma``, ``length_unit``) runs the loop on a recorded log as
+    ``alcal calibrate --replay``; a ``scenario`` with a cell runs it through that
+    simulated cell. Both default to model_kind='dh' and return one row per (repetition,
+    batch) with the columns of that results file: method, model, rep, iteration, poses,
+    rows, rejected, rank, parameters, test_rows, mean_mm, rms_mm, p95_mm, max_mm,
+    mean_deg, p95_deg, max_deg, regime, lack_of_fit, then select_s and fit_s.
     """
     merged = dict(settings or {})
     merged.update(kwargs)
     columns = _calibrate(merged, progress)
     for name in _TEXT_COLUMNS:
-        columns[name] = _np.array(columns[name], dtype=str)
+        if name in columns:
+            columns[name] = _np.array(columns[name], dtype=str)
     if as_frame is None or as_frame:
         try:
             import pandas

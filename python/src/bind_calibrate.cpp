@@ -8,9 +8,12 @@
 #include <variant>
 
 #include "alcal/calib/calibration.hpp"
+#include "alcal/calib/replay.hpp"
 #include "alcal/core/error.hpp"
+#include "alcal/io/measurement_csv.hpp"
 #include "alcal/io/results_file.hpp"
 #include "alcal/io/robot_file.hpp"
+#include "alcal/io/sensor_cell_file.hpp"
 #include "alcal/io/settings_table.hpp"
 #include "bindings.hpp"
 #include "convert.hpp"
@@ -34,7 +37,8 @@ std::string python_name(const SettingRow& row) {
 // objects or paths.
 const std::set<std::string>& setting_names() {
   static const std::set<std::string> names = [] {
-    std::set<std::string> n = {"robot", "true_robot", "base", "tip", "scenario"};
+    std::set<std::string> n = {"robot",  "true_robot",    "base",         "tip",         "scenario",
+                               "replay", "test_fraction", "reject_sigma", "length_unit", "cell"};
     for (const auto& row : settings_table())
       if (*row.flag) n.insert(python_name(row));
     return n;
@@ -149,11 +153,132 @@ void validate_naming_keywords(const std::function<void()>& check) {
 
 namespace {
 
+// The loop on target rows (calib/replay.hpp) as columns: those of `calibrate --replay`'s
+// results file, then its timing file's.
+py::dict row_loop_columns(const std::vector<ReplayRecord>& records, const CalibrationConfig& cfg) {
+  const std::size_t n = records.size();
+  auto ints = [&](auto field) {
+    py::array_t<std::int64_t> a(static_cast<py::ssize_t>(n));
+    auto v = a.mutable_unchecked<1>();
+    for (std::size_t i = 0; i < n; ++i) v(py::ssize_t(i)) = std::int64_t(field(records[i]));
+    return a;
+  };
+  auto reals = [&](auto field) {
+    py::array_t<double> a(static_cast<py::ssize_t>(n));
+    auto v = a.mutable_unchecked<1>();
+    for (std::size_t i = 0; i < n; ++i) v(py::ssize_t(i)) = field(records[i]);
+    return a;
+  };
+  py::list method, model, regime;
+  for (const auto& r : records) {
+    method.append(to_string(cfg.selection.method));
+    model.append(to_string(cfg.model.kind));
+    regime.append(r.design_regime);
+  }
+  py::dict out;
+  out["method"] = method;
+  out["model"] = model;
+  out["rep"] = ints([](const ReplayRecord& r) { return r.repetition; });
+  out["iteration"] = ints([](const ReplayRecord& r) { return r.iteration; });
+  out["poses"] = ints([](const ReplayRecord& r) { return r.poses; });
+  out["rows"] = ints([](const ReplayRecord& r) { return r.rows; });
+  out["rejected"] = ints([](const ReplayRecord& r) { return r.rejected; });
+  out["rank"] = ints([](const ReplayRecord& r) { return r.rank; });
+  out["parameters"] = ints([](const ReplayRecord& r) { return r.parameters; });
+  out["test_rows"] = ints([](const ReplayRecord& r) { return r.test.n; });
+  out["mean_mm"] = reals([](const ReplayRecord& r) { return r.test.mean_mm; });
+  out["rms_mm"] = reals([](const ReplayRecord& r) { return r.test.rms_mm; });
+  out["p95_mm"] = reals([](const ReplayRecord& r) { return r.test.p95_mm; });
+  out["max_mm"] = reals([](const ReplayRecord& r) { return r.test.max_mm; });
+  out["mean_deg"] = reals([](const ReplayRecord& r) { return r.test.mean_deg; });
+  out["p95_deg"] = reals([](const ReplayRecord& r) { return r.test.p95_deg; });
+  out["max_deg"] = reals([](const ReplayRecord& r) { return r.test.max_deg; });
+  out["regime"] = regime;
+  out["lack_of_fit"] = reals([](const ReplayRecord& r) { return r.lack_of_fit; });
+  out["select_s"] = reals([](const ReplayRecord& r) { return r.seconds_select; });
+  out["fit_s"] = reals([](const ReplayRecord& r) { return r.seconds_fit; });
+  return out;
+}
+
+// calibrate(replay=...) or a scenario with a cell: the loop on target rows.
+py::dict calibrate_on_rows(const Settings& s, CalibrationConfig cfg,
+                           const std::optional<ScenarioHandle>& scenario, py::object progress) {
+  if (!s.has("model_kind")) cfg.model.kind = ModelKind::Dh;  // the arm through the cell
+  ReplaySettings settings;
+  settings.test_fraction = s.value<double>("test_fraction", settings.test_fraction, "a number");
+  settings.identification.reject_sigma =
+      s.value<double>("reject_sigma", settings.identification.reject_sigma, "a number");
+  const ReplayCallback on_progress = [&](const ReplayProgress& p) {
+    py::gil_scoped_acquire gil;
+    check_python_signals();
+    if (!progress.is_none())
+      progress(py::dict("repetition"_a = p.repetition, "repetitions"_a = p.repetitions,
+                        "iteration"_a = p.iteration, "iterations"_a = p.iterations, "epoch"_a = 0,
+                        "epochs"_a = 0, "stage"_a = std::string("fit")));
+  };
+  std::vector<ReplayRecord> records;
+  if (scenario) {
+    for (const char* k : {"replay", "cell", "test_fraction", "length_unit"})
+      if (s.has(k))
+        throw py::value_error(std::string(k) + " is a setting of replay, not of a scenario's cell");
+    const TrueRobot truth = scenario->scenario.true_robot();
+    {
+      py::gil_scoped_release nogil;
+      validate_naming_keywords([&] {
+        records =
+            run_simulated_cell(cfg, settings, scenario->scenario.nominal, truth,
+                               *scenario->scenario.cell, scenario->scenario.sensor, on_progress);
+      });
+    }
+    return row_loop_columns(records, cfg);
+  }
+  for (const char* k : {"true_robot", "noise_pos", "noise_rot"})
+    if (s.has(k))
+      throw py::value_error(std::string("replay excludes ") + k + " (the log is the truth)");
+  const py::object robot = s.has("robot") ? s.get("robot") : py::cast(default_robot());
+  const std::optional<std::string> base =
+      s.has("base") ? std::optional(s.value<std::string>("base", "", "a string")) : std::nullopt;
+  const std::optional<std::string> tip =
+      s.has("tip") ? std::optional(s.value<std::string>("tip", "", "a string")) : std::nullopt;
+  const RobotSource source =
+      py::isinstance<py::str>(robot)
+          ? robot_from_source(robot.cast<std::string>(), base, tip)
+          : RobotSource{setting_cast<DhChain>(robot, "robot", "a Robot or a robot file path"),
+                        std::nullopt};
+  const MeasurementSet log =
+      read_measurements(s.value<std::string>("replay", "", "a measurement CSV's path"),
+                        {.dof = source.chain.dof(),
+                         .joint_names = joint_names(source),
+                         .length_scale = length_unit_scale(
+                             s.value<std::string>("length_unit", "mm", "a string"))})
+          .set;
+  SensorCell cell;
+  if (s.has("cell")) {
+    const py::object v = s.get("cell");
+    cell = py::isinstance<py::str>(v)
+               ? load_sensor_cell(v.cast<std::string>())
+               : setting_cast<SensorCell>(v, "cell", "a Cell or a cell file path");
+  }
+  settings.identification.link_names = link_names(source);
+  {
+    py::gil_scoped_release nogil;
+    validate_naming_keywords(
+        [&] { records = run_replay(cfg, settings, source.chain, log, cell, on_progress); });
+  }
+  return row_loop_columns(records, cfg);
+}
+
 py::dict calibrate(const py::dict& settings, py::object progress) {
   const Settings s(settings);
   const RunSettings run = run_settings(s);
   CalibrationConfig cfg = calibration_config(run);
   cfg.selection.query.minimizer = minimizer_by_name(run.optimizer, cfg.selection.query.direct_mode);
+  if (s.has("replay")) {
+    if (s.has("scenario")) throw py::value_error("replay excludes scenario (the log is the truth)");
+    return calibrate_on_rows(s, cfg, std::nullopt, progress);
+  }
+  for (const char* k : {"cell", "test_fraction", "length_unit"})
+    if (s.has(k)) throw py::value_error(std::string(k) + " is a setting of replay");
 
   std::optional<ScenarioHandle> scenario;
   if (s.has("scenario")) {
@@ -168,7 +293,10 @@ py::dict calibrate(const py::dict& settings, py::object progress) {
       scenario = setting_cast<ScenarioHandle>(v, "scenario", "a Scenario or a scenario file path");
     }
     cfg.noise = scenario->scenario.noise;
+    if (scenario->scenario.cell) return calibrate_on_rows(s, cfg, scenario, progress);
   }
+  if (s.has("reject_sigma"))
+    throw py::value_error("reject_sigma is a setting of replay and of a scenario with a cell");
   validate_naming_keywords([&] { validate(cfg); });
   if ((s.has("base") || s.has("tip")) &&
       !(s.has("robot") && py::isinstance<py::str>(s.get("robot"))))

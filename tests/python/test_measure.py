@@ -103,3 +103,36 @@ def test_report_gives_what_the_cli_writes(cli, tracker_log, monkeypatch):
     assert a["errors"] == b["errors"] and a["summary"] == b["summary"]
     assert a["provenance"]["date"] == b["provenance"]["date"] == "1970-01-01 00:00 UTC"
     assert (d / "py.json").read_text() == text
+
+
+def read_results(path):
+    return np.genfromtxt(path, delimiter=",", names=True, dtype=None, encoding="utf-8")
+
+
+def test_calibrate_replay_gives_what_the_cli_writes(cli, tracker_log):
+    d = tracker_log
+    cli("calibrate", "--replay", d / "train.csv", "--method", "maxdet", "--pose-counts", "10,20",
+        "--reps", 2, "--seed", 3, "--out", d / "replay.csv")
+    want = read_results(d / "replay.csv")
+    got = alcal.calibrate(replay=str(d / "train.csv"), method="maxdet", pose_counts=[10, 20], reps=2,
+                          seed=3, as_frame=False)
+    assert list(got["model"]) == ["dh"] * 4
+    assert list(got["poses"]) == list(want["poses"])
+    assert list(got["rows"]) == list(want["rows"])
+    np.testing.assert_array_equal(got["mean_mm"], want["mean_mm"])
+    np.testing.assert_array_equal(got["max_mm"], want["max_mm"])
+    with pytest.raises(ValueError, match="method = mcd; model kind dh has no network"):
+        alcal.calibrate(replay=str(d / "train.csv"), method="mcd", pose_counts=[10])
+    with pytest.raises(ValueError, match="test_fraction is a setting of replay"):
+        alcal.calibrate(test_fraction=0.3)
+
+
+def test_calibrate_through_a_scenario_cell_gives_what_the_cli_writes(cli, tmp_path, data_dir):
+    scenario = str(data_dir / "scenarios" / "ur5e_tracker.toml")
+    cli("calibrate", "--scenario", scenario, "--method", "auto", "--pose-counts", "20,40",
+        "--pool-size", 1000, "--seed", 2, "--out", tmp_path / "cell.csv")
+    want = read_results(tmp_path / "cell.csv")
+    got = alcal.calibrate(scenario=scenario, method="auto", pose_counts=[20, 40], pool_size=1000,
+                          seed=2, as_frame=False)
+    np.testing.assert_array_equal(got["mean_mm"], want["mean_mm"])
+    assert list(got["regime"]) == list(want["regime"])
