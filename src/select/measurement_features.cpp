@@ -83,6 +83,9 @@ MeasurementFeatures::MeasurementFeatures(const MeasurementDesign& d, const Eigen
         d.still_joint_deg * 3.14159265358979323846 / 180)
       still_[j] = basis_q.row(j).mean();
   const Eigen::MatrixXd J = jacobian(basis_q);
+  if (!J.allFinite())
+    throw ConfigError("measurement features: the measurement Jacobian at the current estimate is "
+                      "not finite");
   // Column scaling makes millimetres, radians and a sensor metres away comparable before
   // the cutoff decides which directions are unidentifiable; the basis is then the
   // orthonormal complement of those directions in the parameters' own units, so that
@@ -91,7 +94,16 @@ MeasurementFeatures::MeasurementFeatures(const MeasurementDesign& d, const Eigen
   const Eigen::Index P = J.cols();
   Eigen::VectorXd scale = J.colwise().norm().transpose();
   for (Eigen::Index c = 0; c < P; ++c) scale[c] = scale[c] > 0 ? 1 / scale[c] : 1;
-  const Eigen::BDCSVD<Eigen::MatrixXd> svd(J * scale.asDiagonal(), Eigen::ComputeFullV);
+  // The SVD of the triangular factor of a QR: the same singular values and right vectors as
+  // the tall Jacobian's, and a one-sided Jacobi SVD of a small square matrix (Eigen's
+  // divide-and-conquer SVD crashed here on a rank-deficient Jacobian of the iCub arm).
+  const Eigen::MatrixXd Js = J * scale.asDiagonal();
+  Eigen::MatrixXd square = Js;
+  if (Js.rows() > P) {
+    const Eigen::HouseholderQR<Eigen::MatrixXd> factor(Js);
+    square = factor.matrixQR().topRows(P).triangularView<Eigen::Upper>();
+  }
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(square, Eigen::ComputeFullV);
   const Eigen::VectorXd& s = svd.singularValues();
   Eigen::Index r = 0;
   while (r < s.size() && s[r] > d.singular_cutoff * s[0]) ++r;
