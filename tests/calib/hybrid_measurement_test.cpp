@@ -8,26 +8,11 @@
 #include "alcal/core/units.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/measure/flange_labels.hpp"
+#include "six_axis_arm.hpp"
 
 using namespace alcal;
 
 namespace {
-
-SerialChain hybrid_test_arm() {
-  const double a[] = {150, 600, 120, 0, 0, 0}, d[] = {450, 0, 0, 640, 0, 100},
-               alpha[] = {-90, 0, -90, 90, -90, 0};
-  std::vector<ChainLink> links;
-  for (int i = 0; i < 6; ++i) {
-    ChainLink l;
-    l.a = a[i];
-    l.d = d[i];
-    l.alpha = alpha[i] * kPi / 180;
-    l.min = -2.0;
-    l.max = 2.0;
-    links.push_back(l);
-  }
-  return origin_form(SerialChain(links));
-}
 
 // The real flange: the chain's, turned by a smooth configuration-dependent rotation of
 // about half a degree (what a DH table cannot hold, a correction network can).
@@ -76,7 +61,7 @@ SensorCell hybrid_test_cell(const std::vector<Eigen::Vector3d>& offsets) {
 
 // The mean orientation error [deg] on test configurations of a hybrid trained on `cell`'s rows.
 double orientation_error_after_training(const SensorCell& cell) {
-  const SerialChain arm = hybrid_test_arm();
+  const SerialChain arm = test::six_axis_origin_arm(2.0);
   Rng rng(21);
   const Eigen::MatrixXd Q = sample_configurations(arm, 300, rng);
   const Eigen::MatrixXd Qtest = sample_configurations(arm, 200, rng);
@@ -93,7 +78,7 @@ double orientation_error_after_training(const SensorCell& cell) {
 }  // namespace
 
 TEST_CASE("a hybrid trained on three point targets learns an orientation error one target cannot") {
-  const SerialChain arm = hybrid_test_arm();
+  const SerialChain arm = test::six_axis_origin_arm(2.0);
   Rng rng(22);
   const Eigen::MatrixXd Qtest = sample_configurations(arm, 200, rng);
   Eigen::MatrixXd truth(7, Qtest.cols());

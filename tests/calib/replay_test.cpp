@@ -9,26 +9,11 @@
 #include "alcal/core/units.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/measure/simulated_cell.hpp"
+#include "six_axis_arm.hpp"
 
 using namespace alcal;
 
 namespace {
-
-SerialChain replay_test_arm() {
-  const double a[] = {150, 600, 120, 0, 0, 0}, d[] = {450, 0, 0, 640, 0, 100},
-               alpha[] = {-90, 0, -90, 90, -90, 0};
-  std::vector<ChainLink> links;
-  for (int i = 0; i < 6; ++i) {
-    ChainLink l;
-    l.a = a[i];
-    l.d = d[i];
-    l.alpha = alpha[i] * kPi / 180;
-    l.min = -2.5;
-    l.max = 2.5;
-    links.push_back(l);
-  }
-  return origin_form(SerialChain(links));
-}
 
 // The arm with every identified parameter moved a little (a true arm to calibrate).
 SerialChain replay_test_truth(const SerialChain& nominal, Rng& rng) {
@@ -69,7 +54,7 @@ CalibrationConfig replay_config(Method method, std::vector<Eigen::Index> counts)
 }  // namespace
 
 TEST_CASE("a replay splits the log by configuration, the same way for the same seed") {
-  const SerialChain arm = replay_test_arm();
+  const SerialChain arm = test::six_axis_origin_arm();
   Rng rng(1);
   MeasurementSet m = simulate_measurements(arm, sample_configurations(arm, 40, rng),
                                            replay_test_cell(), MeasurementNoise{}, rng);
@@ -96,7 +81,7 @@ TEST_CASE("a replay splits the log by configuration, the same way for the same s
 }
 
 TEST_CASE("a replay of a simulated log gives the errors of measuring the same poses live") {
-  const SerialChain nominal = replay_test_arm();
+  const SerialChain nominal = test::six_axis_origin_arm();
   Rng rng(2);
   const SerialChain truth = replay_test_truth(nominal, rng);
   const SensorCell cell = replay_test_cell();
@@ -140,7 +125,7 @@ TEST_CASE("a replay of a simulated log gives the errors of measuring the same po
 }
 
 TEST_CASE("a replay gives the same records for 1 and 2 threads, and auto names its regime") {
-  const SerialChain nominal = replay_test_arm();
+  const SerialChain nominal = test::six_axis_origin_arm();
   Rng rng(3);
   const SerialChain truth = replay_test_truth(nominal, rng);
   MeasurementNoise noise;
@@ -169,7 +154,7 @@ TEST_CASE("a replay gives the same records for 1 and 2 threads, and auto names i
 }
 
 TEST_CASE("a replay refuses what it cannot run, naming the setting") {
-  const SerialChain nominal = replay_test_arm();
+  const SerialChain nominal = test::six_axis_origin_arm();
   Rng rng(4);
   const MeasurementSet log = simulate_measurements(nominal, sample_configurations(nominal, 20, rng),
                                                    replay_test_cell(), MeasurementNoise{}, rng);
@@ -197,7 +182,7 @@ TEST_CASE("a replay refuses what it cannot run, naming the setting") {
 
 TEST_CASE(
     "a simulated cell: the loop measures live, identifies through it, the same for 2 threads") {
-  const SerialChain nominal = replay_test_arm();
+  const SerialChain nominal = test::six_axis_origin_arm();
   Rng rng(7);
   const SerialChain truth = replay_test_truth(nominal, rng);
   CalibrationConfig c = replay_config(Method::MaxDet, {15, 30});

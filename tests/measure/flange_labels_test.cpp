@@ -7,26 +7,11 @@
 #include "alcal/core/rng.hpp"
 #include "alcal/core/units.hpp"
 #include "alcal/kinematics/sampling.hpp"
+#include "six_axis_arm.hpp"
 
 using namespace alcal;
 
 namespace {
-
-SerialChain label_test_arm() {
-  const double a[] = {150, 600, 120, 0, 0, 0}, d[] = {450, 0, 0, 640, 0, 100},
-               alpha[] = {-90, 0, -90, 90, -90, 0};
-  std::vector<ChainLink> links;
-  for (int i = 0; i < 6; ++i) {
-    ChainLink l;
-    l.a = a[i];
-    l.d = d[i];
-    l.alpha = alpha[i] * kPi / 180;
-    l.min = -2.5;
-    l.max = 2.5;
-    links.push_back(l);
-  }
-  return origin_form(SerialChain(links));
-}
 
 // A tracker away from the arm and point (or pose) targets at `offsets` on the tool.
 SensorCell label_test_cell(TargetKind kind, const std::vector<Eigen::Vector3d>& offsets) {
@@ -93,7 +78,7 @@ double rotation_between(const Eigen::Vector4d& a, const Eigen::Vector4d& b) {
 }  // namespace
 
 TEST_CASE("three point targets give each configuration's whole flange pose") {
-  const SerialChain chain = label_test_arm();
+  const SerialChain chain = test::six_axis_origin_arm();
   Rng rng(1);
   const Eigen::MatrixXd Q = sample_configurations(chain, 12, rng);
   const SensorCell cell =
@@ -109,7 +94,7 @@ TEST_CASE("three point targets give each configuration's whole flange pose") {
 }
 
 TEST_CASE("one point target moves the flange, keeping the chain's rotation") {
-  const SerialChain chain = label_test_arm();
+  const SerialChain chain = test::six_axis_origin_arm();
   Rng rng(2);
   const Eigen::MatrixXd Q = sample_configurations(chain, 12, rng);
   const SensorCell cell = label_test_cell(TargetKind::Point, {{60, -20, 90}});
@@ -127,7 +112,7 @@ TEST_CASE("one point target moves the flange, keeping the chain's rotation") {
 }
 
 TEST_CASE("pose targets give the flange through their offsets; base targets give none") {
-  const SerialChain chain = label_test_arm();
+  const SerialChain chain = test::six_axis_origin_arm();
   Rng rng(3);
   const Eigen::MatrixXd Q = sample_configurations(chain, 8, rng);
   SensorCell cell = label_test_cell(TargetKind::Pose, {{30, 10, 50}, {-20, 40, 10}});

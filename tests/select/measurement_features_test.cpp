@@ -8,27 +8,11 @@
 #include "alcal/measure/cell_identification.hpp"
 #include "alcal/select/jacobian_features.hpp"
 #include "alcal/select/selector.hpp"
+#include "six_axis_arm.hpp"
 
 using namespace alcal;
 
 namespace {
-
-// A 6R arm in origin form (URDF-like), its DH table a, d, alpha.
-SerialChain feature_test_arm() {
-  const double a[] = {150, 600, 120, 0, 0, 0}, d[] = {450, 0, 0, 640, 0, 100},
-               alpha[] = {-90, 0, -90, 90, -90, 0};
-  std::vector<ChainLink> links;
-  for (int i = 0; i < 6; ++i) {
-    ChainLink l;
-    l.a = a[i];
-    l.d = d[i];
-    l.alpha = alpha[i] * kPi / 180;
-    l.min = -2.5;
-    l.max = 2.5;
-    links.push_back(l);
-  }
-  return origin_form(SerialChain(links));
-}
 
 // One station and the targets at `offsets` on the tip, every block known.
 SensorCell known_cell(TargetKind kind, const std::vector<Eigen::Vector3d>& offsets) {
@@ -90,7 +74,7 @@ Eigen::MatrixXd gram(const BlockFeatures& f) { return f.Phi * f.Phi.transpose();
 }  // namespace
 
 TEST_CASE("a pose target at the tip of a known identity cell has the pose Jacobian's features") {
-  const SerialChain chain = feature_test_arm();
+  const SerialChain chain = test::six_axis_origin_arm();
   Rng rng(3);
   const Eigen::MatrixXd basis = sample_configurations(chain, 60, rng);
   const Eigen::MatrixXd C = sample_configurations(chain, 30, rng);
@@ -121,7 +105,7 @@ TEST_CASE("a pose target at the tip of a known identity cell has the pose Jacobi
 }
 
 TEST_CASE("three point targets on the tool carry the orientation that one point cannot") {
-  const SerialChain chain = feature_test_arm();
+  const SerialChain chain = test::six_axis_origin_arm();
   Rng rng(4);
   const Eigen::MatrixXd basis = sample_configurations(chain, 60, rng);
   const SensorCell pose = known_cell(TargetKind::Pose, {Eigen::Vector3d::Zero()});
@@ -138,7 +122,7 @@ TEST_CASE("three point targets on the tool carry the orientation that one point 
 }
 
 TEST_CASE("with the cell unknown, the features span what identification estimates") {
-  const SerialChain chain = feature_test_arm();
+  const SerialChain chain = test::six_axis_origin_arm();
   Rng rng(6);
   const Eigen::MatrixXd basis = sample_configurations(chain, 80, rng);
   SensorCell cell = known_cell(TargetKind::Point, {{60, 0, 20}, {-30, 50, 20}, {-30, -50, 20}});
@@ -153,7 +137,7 @@ TEST_CASE("with the cell unknown, the features span what identification estimate
 }
 
 TEST_CASE("the lack of fit of noisy target rows at the true arm and cell is about 1") {
-  const SerialChain chain = feature_test_arm();
+  const SerialChain chain = test::six_axis_origin_arm();
   Rng rng(8);
   SensorCell cell = known_cell(TargetKind::Point, {{60, 0, 20}, {-30, 50, 20}});
   cell.stations.front().base_from_sensor.t = Eigen::Vector3d(2500, 300, -200);
