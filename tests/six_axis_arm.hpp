@@ -1,6 +1,6 @@
 #pragma once
 // A 6R industrial arm for the measurement tests (DH a, d, alpha of a typical 6-axis arm,
-// joints within ±limit rad), in origin form as a URDF would give it.
+// joints within ±limit rad), as a DH table and in origin form (as a URDF would give it).
 #include <vector>
 
 #include "alcal/core/units.hpp"
@@ -8,7 +8,7 @@
 
 namespace alcal::test {
 
-inline SerialChain six_axis_origin_arm(double limit = 2.5) {
+inline SerialChain six_axis_dh_arm(double limit = 2.5) {
   const double a[] = {150, 600, 120, 0, 0, 0}, d[] = {450, 0, 0, 640, 0, 100},
                alpha[] = {-90, 0, -90, 90, -90, 0};
   std::vector<ChainLink> links;
@@ -21,7 +21,11 @@ inline SerialChain six_axis_origin_arm(double limit = 2.5) {
     l.max = limit;
     links.push_back(l);
   }
-  return origin_form(SerialChain(links));
+  return SerialChain(links);
+}
+
+inline SerialChain six_axis_origin_arm(double limit = 2.5) {
+  return origin_form(six_axis_dh_arm(limit));
 }
 
 }  // namespace alcal::test

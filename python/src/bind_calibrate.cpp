@@ -153,22 +153,28 @@ void validate_naming_keywords(const std::function<void()>& check) {
 
 namespace {
 
+// One column of a results table: field(record) for every record, as a NumPy array.
+template <class Record, class Field>
+py::array_t<std::int64_t> int_column(const std::vector<Record>& records, Field field) {
+  py::array_t<std::int64_t> a(static_cast<py::ssize_t>(records.size()));
+  auto v = a.mutable_unchecked<1>();
+  for (std::size_t i = 0; i < records.size(); ++i)
+    v(py::ssize_t(i)) = std::int64_t(field(records[i]));
+  return a;
+}
+template <class Record, class Field>
+py::array_t<double> real_column(const std::vector<Record>& records, Field field) {
+  py::array_t<double> a(static_cast<py::ssize_t>(records.size()));
+  auto v = a.mutable_unchecked<1>();
+  for (std::size_t i = 0; i < records.size(); ++i) v(py::ssize_t(i)) = field(records[i]);
+  return a;
+}
+
 // The loop on target rows (calib/replay.hpp) as columns: those of `calibrate --replay`'s
 // results file, then its timing file's.
 py::dict row_loop_columns(const std::vector<ReplayRecord>& records, const CalibrationConfig& cfg) {
-  const std::size_t n = records.size();
-  auto ints = [&](auto field) {
-    py::array_t<std::int64_t> a(static_cast<py::ssize_t>(n));
-    auto v = a.mutable_unchecked<1>();
-    for (std::size_t i = 0; i < n; ++i) v(py::ssize_t(i)) = std::int64_t(field(records[i]));
-    return a;
-  };
-  auto reals = [&](auto field) {
-    py::array_t<double> a(static_cast<py::ssize_t>(n));
-    auto v = a.mutable_unchecked<1>();
-    for (std::size_t i = 0; i < n; ++i) v(py::ssize_t(i)) = field(records[i]);
-    return a;
-  };
+  auto ints = [&](auto field) { return int_column(records, field); };
+  auto reals = [&](auto field) { return real_column(records, field); };
   py::list method, model, regime;
   for (const auto& r : records) {
     method.append(to_string(cfg.selection.method));
@@ -334,19 +340,8 @@ py::dict calibrate(const py::dict& settings, py::object progress) {
   }
 
   // The columns of the CLI's results file, then those of its timing file.
-  const std::size_t n = records.size();
-  auto ints = [&](auto field) {
-    py::array_t<std::int64_t> a(static_cast<py::ssize_t>(n));
-    auto v = a.mutable_unchecked<1>();
-    for (std::size_t i = 0; i < n; ++i) v(py::ssize_t(i)) = std::int64_t(field(records[i]));
-    return a;
-  };
-  auto reals = [&](auto field) {
-    py::array_t<double> a(static_cast<py::ssize_t>(n));
-    auto v = a.mutable_unchecked<1>();
-    for (std::size_t i = 0; i < n; ++i) v(py::ssize_t(i)) = field(records[i]);
-    return a;
-  };
+  auto ints = [&](auto field) { return int_column(records, field); };
+  auto reals = [&](auto field) { return real_column(records, field); };
   auto texts = [&](auto field) {
     py::list l;
     for (const auto& r : records) l.append(field(r));

@@ -84,8 +84,9 @@ MeasurementFeatures::MeasurementFeatures(const MeasurementDesign& d, const Eigen
       still_[j] = basis_q.row(j).mean();
   const Eigen::MatrixXd J = jacobian(basis_q);
   if (!J.allFinite())
-    throw ConfigError("measurement features: the measurement Jacobian at the current estimate is "
-                      "not finite");
+    throw ConfigError(
+        "measurement features: the measurement Jacobian at the current estimate is "
+        "not finite");
   // Column scaling makes millimetres, radians and a sensor metres away comparable before
   // the cutoff decides which directions are unidentifiable; the basis is then the
   // orthonormal complement of those directions in the parameters' own units, so that

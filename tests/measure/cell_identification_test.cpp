@@ -9,30 +9,14 @@
 #include "alcal/core/units.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/measure/target_errors.hpp"
+#include "six_axis_arm.hpp"
 
 using namespace alcal;
 
 namespace {
 
-// A 6R industrial arm (DH: a, d, alpha).
-SerialChain six_axis_dh() {
-  const double a[] = {150, 600, 120, 0, 0, 0}, d[] = {450, 0, 0, 640, 0, 100},
-               alpha[] = {-90, 0, -90, 90, -90, 0};
-  std::vector<ChainLink> links;
-  for (int i = 0; i < 6; ++i) {
-    ChainLink l;
-    l.a = a[i];
-    l.d = d[i];
-    l.alpha = alpha[i] * kPi / 180;
-    l.min = -2.5;
-    l.max = 2.5;
-    links.push_back(l);
-  }
-  return SerialChain(links);
-}
-
-// The same arm in origin form, as URDF would have it.
-SerialChain six_axis_arm() { return origin_form(six_axis_dh()); }
+SerialChain six_axis_dh() { return test::six_axis_dh_arm(); }
+SerialChain six_axis_arm() { return test::six_axis_origin_arm(); }
 
 Eigen::Matrix3d random_rotation(Rng& rng) {
   Eigen::Quaterniond q(rng.normal(), rng.normal(), rng.normal(), rng.normal());
