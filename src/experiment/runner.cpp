@@ -107,7 +107,16 @@ ShardReport run_experiment(const std::string& grid_path, const std::string& out_
   const TrueRobot grid_truth = grid.true_robot.empty() ? grid_nominal : load_robot(grid.true_robot);
   const auto cells = grid_cells(grid);
   std::map<std::string, Scenario> scenarios;  // each file read once
-  for (const auto& path : grid.scenarios) scenarios.emplace(path, load_scenario(path));
+  for (const auto& path : grid.scenarios) {
+    Scenario scenario = load_scenario(path);
+    // A cell's loop is on target rows, not poses: the grid's cells and summaries are not it.
+    if (scenario.cell)
+      throw ConfigError(grid_path + ": scenario " + path +
+                        " measures through a cell (target rows), which grids do not run yet: "
+                        "run it with calibrate --scenario, or compare selectors on it with "
+                        "tools/study-replay --scenario");
+    scenarios.emplace(path, std::move(scenario));
+  }
   auto config = [&](const Cell& cell) {
     return cell_config(
         grid, cell,

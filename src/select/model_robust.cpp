@@ -100,7 +100,9 @@ KernelHerding::KernelHerding(const Eigen::MatrixXd& target, const Eigen::MatrixX
                       " features of the measured configurations, " + std::to_string(target.rows()) +
                       " of the target's");
   mean_ = target.rowwise().mean();
-  sum_ = measured.rowwise().sum();
+  // Nothing measured yet: a zero sum (Eigen's row sums of no columns read a null pointer).
+  sum_ = measured.cols() ? Eigen::VectorXd(measured.rowwise().sum())
+                         : Eigen::VectorXd::Zero(target.rows());
   n_ = double(measured.cols());
 }
 

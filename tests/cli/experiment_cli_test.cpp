@@ -137,6 +137,8 @@ TEST_CASE("bad grids and options give errors naming the field, and write no resu
   fails("methods = [\"gsx\"]\nmodes = [\"pool\"]\npools = [100]\npose_counts = [10, 200]\n",
         "g.toml:4: field 'pose_counts' = 200; more poses than the pool holds (100)");
   fails(ok + "colour = 3\n", "unknown field 'colour'");
+  fails("scenarios = [\"" + alcal::test::data_path("scenarios/ur5e_tracker.toml") + "\"]\n" + ok,
+        "ur5e_tracker.toml measures through a cell (target rows), which grids do not run yet");
   fails("methods = [\"gsx\"\n", "g.toml:1:");
   const auto r =
       run_cli("experiment --config " + kGrid + " --out " + d.file("o2") + " --shard 3/2");
