@@ -194,6 +194,13 @@ void check_row_loop(const CalibrationConfig& config) {
   if (config.selection.mode != SelectionMode::Pool)
     throw FieldError("selection.mode",
                      " = query; a loop on target rows picks from candidates: pool mode");
+  if (config.stopping.any())
+    throw FieldError(config.stopping.max_poses > 0           ? "stopping.max_poses"
+                     : config.stopping.uncertainty_below > 0 ? "stopping.uncertainty_below"
+                     : config.stopping.target_mm > 0         ? "stopping.target_mm"
+                                                             : "stopping.plateau_batches",
+                     " is set; a loop on target rows has no stopping rules yet: its schedule "
+                     "is the pose counts");
 }
 
 // One repetition: batches picked from the source, the arm and the cell identified (and a
@@ -298,8 +305,14 @@ std::vector<ReplayRecord> run_replay(const CalibrationConfig& config,
                       std::to_string(nominal.dof()) + " joints");
   const SensorCell start_cell = complete_cell(given_cell, m, "the cell");
   // The design linearizes with the log's own noise where it states one.
+  // Where the log states no σ: the noise of the settings, else the design's default.
   const JacobianFeatureOptions& jf = config.selection.design.jacobian;
-  MeasurementDesign like = design_like(m, jf.position_sigma_mm, jf.rotation_sigma_rad);
+  const double position_sigma =
+      config.noise.position_mm > 0 ? config.noise.position_mm : jf.position_sigma_mm;
+  const double rotation_sigma = config.noise.rotation_deg > 0
+                                    ? config.noise.rotation_deg * 3.14159265358979323846 / 180
+                                    : jf.rotation_sigma_rad;
+  MeasurementDesign like = design_like(m, position_sigma, rotation_sigma);
   like.include_fixed_links = settings.identification.include_fixed_links;
   like.still_joint_deg = settings.identification.still_joint_deg;
   const CalibrationConfig c = design_config(config, like);

@@ -97,8 +97,9 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
   c->add_option("--out", o->out,
                 "results CSV (timings go to <name>.timing.csv beside it; model kind dh: the "
                 "linearized prediction to <name>.linearized.csv; method auto: each batch's "
-                "design regime to <name>.design.csv; --replay: the rows each repetition held out "
-                "to <name>.split.csv)")
+                "design regime to <name>.design.csv; --replay or a scenario with a cell: target "
+                "errors per batch, the regime in a column, the timing file only, and with "
+                "--replay the rows each repetition held out in <name>.split.csv)")
       ->required();
   add_report_option(c, o->report);
   add_replay_options(c, o->replay);
@@ -125,6 +126,8 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
            cfg.noise = scenario->noise;
          }
          if (scenario && scenario->cell) {
+           if (!o->report.empty())
+             throw ConfigError("--report is not written for a scenario with a cell yet");
            // A cell measures target rows: the arm identified through it, dh by default.
            if (settings->option("--model-kind")->count() == 0) cfg.model.kind = ModelKind::Dh;
            validate_selection_naming_flags(cfg);

@@ -69,7 +69,11 @@ int select_from_log(const CalibrationConfig& cfg, const RobotOption& robot_optio
   std::optional<Pool> pool;
   pool.emplace(configuration_joints(log.set, ids));
   const JacobianFeatureOptions& jf = cfg.selection.design.jacobian;
-  MeasurementDesign design = design_like(log.set, jf.position_sigma_mm, jf.rotation_sigma_rad);
+  // Where the log states no σ: --noise-pos/--noise-rot, else the design's default.
+  MeasurementDesign design =
+      design_like(log.set, cfg.noise.position_mm > 0 ? cfg.noise.position_mm : jf.position_sigma_mm,
+                  cfg.noise.rotation_deg > 0 ? cfg.noise.rotation_deg * 3.14159265358979323846 / 180
+                                             : jf.rotation_sigma_rad);
   design.chain = &robot.chain;
   design.cell = &cell;
   design.measured = labeled ? &labeled->set : nullptr;
@@ -164,9 +168,15 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
          const Method method = sel.method;
          const std::string features = to_string(sel.design.features);
          const bool pool_mode = sel.mode == SelectionMode::Pool;
-         if (pool_mode && !o->pool.empty() && is_measurement_log(o->pool))
+         if (pool_mode && !o->pool.empty() && is_measurement_log(o->pool)) {
+           if (o->order != "pick" || o->clamp || !o->labels.empty() || !o->true_robot.empty())
+             throw ConfigError(
+                 "--order route, --clamp, --labels and --true-robot are not for a measurement "
+                 "log as the --pool (" +
+                 o->pool + ")");
            return select_from_log(cfg, o->robot, o->pool, o->labeled, o->cell, o->model, o->k,
                                   o->out);
+         }
          if (!o->cell.empty()) throw ConfigError("--cell is for a measurement log as the --pool");
          const DhChain robot = load_robot_or_default(o->robot);
          Dataset T;

@@ -10,6 +10,7 @@
 #include "alcal/core/error.hpp"
 #include "alcal/io/exact_number.hpp"
 #include "alcal/io/sensor_cell_file.hpp"
+#include "alcal/io/settings_table.hpp"
 #include "alcal/select/method_registry.hpp"
 
 namespace alcal::cli {
@@ -27,13 +28,13 @@ void add_replay_options(CLI::App* c, ReplayOptions& o) {
   c->add_option("--length-unit", o.in.length_unit, "with --replay: mm, m or in")
       ->capture_default_str();
   c->add_option("--test-fraction", o.test_fraction,
-                "with --replay: the fraction of the log's configurations held out for testing")
-      ->check(CLI::Range(0.0, 1.0))
+                "with --replay: the fraction of the log's configurations held out for testing "
+                "(strictly between 0 and 1)")
       ->capture_default_str();
   c->add_option(
        "--reject-sigma", o.reject_sigma,
        "with --replay or a scenario with a cell: each fit drops rows beyond this many sigma (0 "
-       "keeps every row)")
+       "keeps every row; else >= 1)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
 }
@@ -97,6 +98,8 @@ std::vector<ReplayRecord> run_with_progress(
     if (field == "selection.method") throw ConfigError("--method" + e.detail());
     if (field == "schedule.pose_counts") throw ConfigError("--pose-counts" + e.detail());
     if (field == "schedule.batch") throw ConfigError("--batch" + e.detail());
+    if (const SettingRow* row = setting_by_field(field); row && *row->flag)
+      throw ConfigError(row->flag + e.detail());
     throw;
   }
   bar.done();

@@ -171,6 +171,9 @@ TEST_CASE("a replay refuses what it cannot run, naming the setting") {
   CalibrationConfig mlp = replay_config(Method::Random, {5});
   mlp.model.kind = ModelKind::Mlp;
   CHECK(field_of(mlp, {}) == "model.kind");
+  CalibrationConfig stopped = replay_config(Method::Random, {5});
+  stopped.stopping.max_poses = 3;
+  CHECK(field_of(stopped, {}) == "stopping.max_poses");
   CalibrationConfig query = replay_config(Method::Random, {5});
   query.selection.mode = SelectionMode::Query;
   CHECK(field_of(query, {}) == "selection.mode");

@@ -219,6 +219,7 @@ TEST_CASE(
   check_cli_fails(replay + " --method mcd", "--method = mcd; model kind dh has no network", out);
   check_cli_fails(replay + " --method igs --model-kind hybrid", "--method = igs", out);
   check_cli_fails(replay + " --mode query", "--mode = query", out);
+  check_cli_fails(replay + " --max-poses 5", "--max-poses is set; a loop on target rows", out);
   check_cli_fails("calibrate --replay " + d.file("log.csv") + " --pose-counts 10,41 --out " + out,
                   "--pose-counts", out);
   check_cli_fails("calibrate --cell " + d.file("true_cell.toml") + " --out " + out,
