@@ -256,6 +256,7 @@ void run_repetition(const RowLoop& loop, RowSource& source, int rep, const Rng& 
     t0 = std::chrono::steady_clock::now();
     CellIdentificationOptions id = loop.settings.identification;
     id.hold_kinematics = !c.model.identifies_dh();  // a hybrid on the nominal arm
+    id.joint_errors = c.model.identification.joint_errors;
     try {
       fit.emplace(identify_with_cell(loop.nominal, measured, loop.start_cell, id));
     } catch (const ConfigError& e) {

@@ -193,12 +193,11 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
         ->capture_default_str();
     c->add_option("--compliance", o->compliance,
                   "joint compliance under gravity identified with the geometry: none | lumped "
-                  "(--labeled; the robot file's gravity)")
+                  "(the robot file's gravity, in the base frame)")
         ->check(CLI::IsMember({"none", "lumped"}))
         ->capture_default_str();
     c->add_option("--harmonics", o->id.joint_errors.harmonics,
-                  "harmonics 1..K of each joint angle identified as transmission errors "
-                  "(--labeled)")
+                  "harmonics 1..K of each joint angle identified as transmission errors")
         ->check(CLI::Range(0, 16))
         ->capture_default_str();
     c->add_option("--out", o->out,
@@ -209,10 +208,7 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
         {c, [=] {
            o->id.joint_errors.compliance = compliance_form_from_string(o->compliance);
            if (!o->measured.in.measurements.empty()) {
-             if (o->id.joint_errors.any())
-               throw ConfigError(
-                   "--compliance and --harmonics work with --labeled poses; with --measurements "
-                   "they are not available yet");
+             o->measured.id.joint_errors = o->id.joint_errors;
              o->measured.id.include_fixed_links = !o->active_only;
              return identify_measurements(o->robot, o->measured, o->out);
            }

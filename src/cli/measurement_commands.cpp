@@ -2,6 +2,7 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <optional>
@@ -181,8 +182,31 @@ int identify_measurements(const RobotOption& robot_option, const IdentifyMeasure
         "linearized prediction on {}: rms {:.6g} mm (the identified parameters' share of "
         "the target error)\n",
         o.predict_on, r.predicted_rms_mm);
+  // A URDF (or a TOML of origin links) cannot hold joint errors: the file gets the
+  // geometry identified beside them, and the user its error exactly as written.
+  SerialChain written = r.chain;
+  if (!out.empty() && r.chain.joint_errors() && (is_urdf_file(out) || !r.chain.all_dh())) {
+    written = r.chain.with_joint_errors(nullptr);
+    std::vector<Eigen::Index> kept;
+    for (Eigen::Index k = 0; k < m.size(); ++k)
+      if (std::none_of(r.rejected.begin(), r.rejected.end(),
+                       [&](const RejectedRow& row) { return row.row == k; }))
+        kept.push_back(k);
+    const MeasurementSet used = measurement_rows(m, kept);
+    const auto rms = [&](const SerialChain& chain) {
+      return summarize_target_errors(target_errors(chain.forward_batch(used.Q), used, r.cell), used)
+          .back()
+          .rms_mm;
+    };
+    fmt::print(
+        stderr,
+        "warning: {} cannot hold the joint errors of --compliance and --harmonics; it gets the "
+        "geometry identified beside them, whose rms on the kept rows is {:.4f} mm as written "
+        "({:.4f} mm with the joint errors; identify without them for the best geometry alone)\n",
+        out, rms(written), rms(r.chain));
+  }
   // Everything is formatted before the first file is written.
-  const std::string robot_text = out.empty() ? "" : robot_source_text(robot, r.chain, out);
+  const std::string robot_text = out.empty() ? "" : robot_source_text(robot, written, out);
   const std::string cell_text = identified_cell_text(r, m.source);
   const std::string json = observability_json(r, m);
   const std::string json_path = stem_path(out.empty() ? o.cell_out : out) + ".observability.json";

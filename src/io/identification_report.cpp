@@ -20,6 +20,8 @@ const char* parameter_role_name(ParameterRole role) {
       return "held: joint never moves";
     case ParameterRole::HeldDuplicate:
       return "held: duplicates the joint zero or the next origin";
+    case ParameterRole::HeldNoLoad:
+      return "held: no load on the measured configurations";
     default:
       return "held: kinematics held";
   }

@@ -155,17 +155,16 @@ DhChain with_parameter_step(const DhChain& nominal, const DhChain& current,
   return with_parameters(nominal, current, params, total, step);
 }
 
-void point_jacobian(const DhChain& chain, const FkWorkspace& ws, const Eigen::Vector3d& point,
-                    const std::vector<DhParameter>& params, Eigen::Ref<Eigen::MatrixXd> J) {
+void point_jacobian(const DhChain& chain, const double* q, const FkWorkspace& ws,
+                    const Eigen::Vector3d& point, const std::vector<DhParameter>& params,
+                    Eigen::Ref<Eigen::MatrixXd> J) {
   // pose_jacobian's columns about `point`; kept apart so that pose_jacobian's rounding (and
   // every identification's output bytes) stays as it was.
   J.setZero();
-  for (std::size_t c = 0; c < params.size(); ++c) {
-    if (params[c].kind == kJointError)
-      throw ConfigError("point_jacobian: joint error terms need the commanded angles");
-    const int i = params[c].link;
+  const auto column = [&](const DhParameter& p, Eigen::Ref<Eigen::VectorXd> Jc) {
+    const int i = p.link;
     const DhLink& l = chain.links()[std::size_t(i)];
-    const int kind = params[c].kind;
+    const int kind = p.kind;
     Eigen::Vector3d w, at;
     bool translation;
     if (l.shape == LinkShape::Origin) {
@@ -182,10 +181,23 @@ void point_jacobian(const DhChain& chain, const FkWorkspace& ws, const Eigen::Ve
       at = kind == 2 ? after.t : before.t;
       translation = kind < 2;
     }
+    Jc.setZero();
     if (translation)
-      J.col(Eigen::Index(c)).head<3>() = w;
+      Jc.head<3>() = w;
     else
-      J.col(Eigen::Index(c)) << w.cross(point - at), w;
+      Jc << w.cross(point - at), w;
+  };
+  const Eigen::VectorXd r = joint_error_regressors_at(chain, q, params);
+  Eigen::Matrix<double, 6, 1> offset;
+  for (std::size_t c = 0; c < params.size(); ++c) {
+    if (params[c].kind != kJointError) {
+      column(params[c], J.col(Eigen::Index(c)));
+      continue;
+    }
+    // A deflection of the term's joint: its regressor times the joint offset's column.
+    const JointErrorTerm& t = chain.joint_errors()->terms[std::size_t(params[c].term)];
+    column(DhParameter{chain.active_link(t.joint), 3}, offset);
+    J.col(Eigen::Index(c)) = r[params[c].term] * offset;
   }
 }
 

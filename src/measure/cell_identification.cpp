@@ -19,6 +19,9 @@ void CellIdentificationOptions::validate() const {
   if (!(singular_cutoff > 0 && singular_cutoff < 1))
     throw FieldError("singular_cutoff", " must be in (0, 1)");
   if (!(still_joint_deg >= 0)) throw FieldError("still_joint_deg", " must be >= 0");
+  joint_errors.validate();
+  if (!(joint_error_prior_deg >= 0))
+    throw FieldError("joint_error_prior_deg", " must be >= 0 (0: no prior)");
 }
 
 namespace {
@@ -69,6 +72,9 @@ struct Problem {
   std::vector<Eigen::Index> rows;                          // measurement rows in use
   Eigen::VectorXd position_sigma, rotation_sigma, robust;  // per row of m [mm], [rad], weight
   Eigen::Index prior_rows = 0;
+  // Joint error terms with a prior at zero: (free column, σ), one row each after the
+  // cell's priors.
+  std::vector<std::pair<Eigen::Index, double>> joint_priors;
 
   Eigen::Index residual_size() const {
     return Eigen::Index(rows.size()) * residual_rows(m.kind) + prior_rows;
@@ -98,7 +104,13 @@ SerialChain chain_at(const SerialChain& nominal, const std::vector<DhParameter>&
   std::vector<ChainLink> links = nominal.links();
   std::vector<Eigen::Matrix<double, 6, 1>> origin(links.size(),
                                                   Eigen::Matrix<double, 6, 1>::Zero());
+  std::shared_ptr<JointErrors> errors;
+  if (const JointErrors* e = nominal.joint_errors()) errors = std::make_shared<JointErrors>(*e);
   for (std::size_t c = 0; c < all.size(); ++c) {
+    if (all[c].kind == kJointError) {
+      errors->values[all[c].term] += total[Eigen::Index(c)];
+      continue;
+    }
     ChainLink& l = links[std::size_t(all[c].link)];
     if (all[c].kind >= kOriginTranslationX) {
       origin[std::size_t(all[c].link)][all[c].kind - kOriginTranslationX] = total[Eigen::Index(c)];
@@ -115,7 +127,8 @@ SerialChain chain_at(const SerialChain& nominal, const std::vector<DhParameter>&
     links[i].origin = nominal.links()[i].origin.compose(d);
   }
   return SerialChain(std::move(links), nominal.base(), nominal.name())
-      .with_gravity(nominal.gravity());
+      .with_gravity(nominal.gravity())
+      .with_joint_errors(std::move(errors));
 }
 
 // Per parameter of Problem::all, the columns of the local Jacobian (point_jacobian's:
@@ -185,7 +198,7 @@ Eigen::VectorXd evaluate(const Problem& p, const State& s, Eigen::MatrixXd* J) {
     if (k == 6) e.segment<3>(row + 3) = wr * log_so3(pred.R * meas.R.transpose());
     if (!J) continue;
     if (K > 0 && t.link == TargetLink::Tip) {
-      point_jacobian(s.chain, ws, pred.t, p.all, Jall);
+      point_jacobian(s.chain, p.m.Q.col(r).data(), ws, pred.t, p.all, Jall);
       for (Eigen::Index f = 0; f < K; ++f) {
         Jk.col(f).setZero();
         for (const auto& [col, w] : global.mix[p.free[std::size_t(f)]])
@@ -233,6 +246,11 @@ Eigen::VectorXd evaluate(const Problem& p, const State& s, Eigen::MatrixXd* J) {
       row += 3;
     }
   }
+  for (const auto& [column, sigma] : p.joint_priors) {
+    e[row] = s.total[Eigen::Index(p.free[std::size_t(column)])] / sigma;
+    if (J) (*J)(row, column) = 1 / sigma;
+    ++row;
+  }
   return e;
 }
 
@@ -275,8 +293,12 @@ Decomposition decompose(const Eigen::MatrixXd& J, double cutoff) {
   Decomposition d;
   const Eigen::Index P = J.cols();
   d.scale = J.colwise().norm().transpose();
+  // A column that rounding alone keeps from zero (a joint error term whose regressor
+  // vanishes, e.g. a link's moment along its own joint's axis) stays unscaled, and so
+  // is truncated, instead of growing into a direction of its own.
+  const double tiny = 1e-12 * (P > 0 ? d.scale.maxCoeff() : 0.0);
   for (Eigen::Index c = 0; c < P; ++c)
-    if (!(d.scale[c] > 0)) d.scale[c] = 1;
+    if (!(d.scale[c] > tiny)) d.scale[c] = 1;
   Eigen::MatrixXd Js = J * d.scale.cwiseInverse().asDiagonal();
   if (Js.rows() < P) Js.conservativeResize(P, P), Js.bottomRows(P - J.rows()).setZero();
   d.qr.compute(Js);
@@ -380,10 +402,15 @@ void refine_cell(const Problem& p, State& s, const CellIdentificationOptions& o,
 
 }  // namespace
 
-CellIdentificationResult identify_with_cell(const SerialChain& nominal,
+CellIdentificationResult identify_with_cell(const SerialChain& given_nominal,
                                             const MeasurementSet& measured, const SensorCell& given,
                                             const CellIdentificationOptions& o) {
   o.validate();
+  // Joint errors asked for start at zero; a chain's own start from their values.
+  const SerialChain nominal = o.joint_errors.any() && !given_nominal.joint_errors()
+                                  ? given_nominal.with_joint_errors(std::make_shared<JointErrors>(
+                                        zero_joint_errors(given_nominal, o.joint_errors)))
+                                  : given_nominal;
   MeasurementSet m = measured;
   std::vector<std::string> out_warnings_early;
   if (m.size() == 0) throw ConfigError(m.source + ": no measurements");
@@ -447,10 +474,33 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
         if (std::abs(a[k]) > 1 - 1e-9) next_along_first_axis = k;
     }
   }
+  // Each joint error term's regressor, rms over the measured configurations on the nominal
+  // arm: a term that vanishes there (a vertical joint's torque, a link's mass on the axis
+  // of the joint before it) has nothing to be identified from, and is held at zero.
+  Eigen::VectorXd term_rms;
+  if (const JointErrors* je = nominal.joint_errors()) {
+    Eigen::VectorXd r(je->values.size());
+    term_rms.setZero(je->values.size());
+    FkWorkspace geometric(nominal);
+    for (Eigen::Index n = 0; n < m.size(); ++n) {
+      nominal.geometric_frames(m.Q.col(n).data(), geometric);
+      joint_error_regressors(nominal, *je, m.Q.col(n).data(), geometric, r);
+      term_rms += r.cwiseAbs2();
+    }
+    term_rms = (term_rms / double(m.size())).cwiseSqrt();
+  }
   const auto role_of = [&](const DhParameter& q) {
+    if (o.hold_kinematics) return ParameterRole::HeldKinematics;
+    if (q.kind == kJointError) {
+      if (!(term_rms[q.term] > 1e-9 * term_rms.maxCoeff())) return ParameterRole::HeldNoLoad;
+      // A harmonic of a joint that never moved is a constant: its zero's, held with it.
+      const JointErrorTerm& t = nominal.joint_errors()->terms[std::size_t(q.term)];
+      const bool still = std::find(out.still_joints.begin(), out.still_joints.end(), t.joint) !=
+                         out.still_joints.end();
+      return still && !t.compliance() ? ParameterRole::HeldStillJoint : ParameterRole::Estimated;
+    }
     const ChainLink& l = nominal.links()[std::size_t(q.link)];
     const bool origin = l.shape == LinkShape::Origin;
-    if (o.hold_kinematics) return ParameterRole::HeldKinematics;
     if (every_station_unknown) {
       if (q.link < first_link) return ParameterRole::HeldGauge;
       // Before (or commuting with) the first moving joint's motion: origin and zero; DH d, θ.
@@ -517,6 +567,7 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
   std::vector<std::size_t> report_of_column;
   IdentificationOptions kin_options;
   kin_options.include_fixed_links = o.include_fixed_links;
+  kin_options.joint_errors = o.joint_errors;
   p.all = identified_parameters(nominal, kin_options);
   for (std::size_t c = 0; c < p.all.size(); ++c) {
     const ParameterRole role = role_of(p.all[c]);
@@ -526,6 +577,17 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
     report_of_column.push_back(out.parameters.size() - 1);
   }
   p.columns = Eigen::Index(p.free.size());
+  if (o.joint_error_prior_deg > 0) {
+    // Each term's σ: the value that deflects its joint by joint_error_prior_deg, rms over
+    // the measured configurations.
+    for (std::size_t f = 0; f < p.free.size(); ++f) {
+      const DhParameter& q = p.all[p.free[f]];
+      if (q.kind == kJointError)
+        p.joint_priors.push_back(
+            {Eigen::Index(f), o.joint_error_prior_deg * kDeg / term_rms[q.term]});
+    }
+    p.prior_rows += Eigen::Index(p.joint_priors.size());
+  }
   static const char* axis6[] = {"tx", "ty", "tz", "rx", "ry", "rz"};
   static const char* point3[] = {"x", "y", "z"};
   for (std::size_t i = 0; i < start.stations.size(); ++i) {
@@ -605,6 +667,20 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
           " mm (median) from the measured points, " +
           std::to_string(100 * out.registration.median_mm / sp) +
           " % of their spread: check the joint order and zeros, and the robot file");
+  }
+
+  // Joint errors start from the geometry and the cell fitted without them: from the nominal
+  // arm their poorly determined combinations soak up the geometric error, far from where
+  // their Jacobian (which holds the loads' lever arms fixed) holds.
+  if (o.joint_errors.any() && !given_nominal.joint_errors() && !o.hold_kinematics) {
+    CellIdentificationOptions plain = o;
+    plain.joint_errors = {};
+    plain.predict_on = nullptr;
+    const CellIdentificationResult warm = identify_with_cell(given_nominal, measured, given, plain);
+    for (std::size_t c = 0; c < p.all.size(); ++c)
+      if (p.all[c].kind != kJointError) s.total[Eigen::Index(c)] = warm.parameters[c].change;
+    s.chain = chain_at(p.nominal, p.all, s.total);
+    s.cell = warm.cell;
   }
 
   const Eigen::Index M = m.size();

@@ -226,6 +226,31 @@ TEST_CASE(
                   "--cell is an option of --replay", out);
 }
 
+TEST_CASE("alcal identify --measurements --harmonics: joint errors beside the arm and the cell") {
+  TempDir d("cli-measure-joint-errors");
+  simulate(d, 80, 1, d.file("train.csv"));
+  simulate(d, 60, 2, d.file("test.csv"));
+  const std::string train = " --measurements " + d.file("train.csv") + " --harmonics 1";
+  const auto id = run_cli("identify" + train + " --out " + d.file("id.toml") + " --cell-out " +
+                          d.file("cell.toml"));
+  REQUIRE_MESSAGE(id.status == 0, id.output);
+  const std::string robot = read_text(d.file("id.toml"));
+  CHECK(robot.find("[joint_errors]") != std::string::npos);
+  CHECK(robot.find("harmonics = 1") != std::string::npos);
+  const auto ev =
+      run_cli("eval --robot " + d.file("id.toml") + " --cell " + d.file("cell.toml") +
+              " --measurements " + d.file("test.csv") + " --out " + d.file("after.csv"));
+  REQUIRE_MESSAGE(ev.status == 0, ev.output);
+  CHECK(std::stod(csv_rows(d.file("after.csv"))[4][2]) < 0.05);  // a geometric arm: the noise
+  // A URDF cannot hold them: the geometry is written, and what that costs is said.
+  const auto urdf =
+      run_cli("identify --robot " + alcal::test::data_path("icub_right_arm.urdf") + train +
+              " --out " + d.file("id.urdf") + " --cell-out " + d.file("cell2.toml"));
+  REQUIRE_MESSAGE(urdf.status == 0, urdf.output);
+  CHECK(urdf.output.find("cannot hold the joint errors") != std::string::npos);
+  CHECK(std::filesystem::exists(d.file("id.urdf")));
+}
+
 TEST_CASE("alcal train --hybrid --measurements: a URDF arm's correction from a tracker log") {
   TempDir d("cli-hybrid-measure");
   simulate(d, 80, 1, d.file("train.csv"));

@@ -352,3 +352,97 @@ TEST_CASE("two tracker stations and a reflector on the base: every frame recover
   for (int id : {0, 1, 7})
     CHECK((r.cell.target(id)->offset.t - cell.target(id)->offset.t).norm() < 1e-9);
 }
+
+namespace {
+
+// The arm with lumped compliance and `harmonics` transmission terms, every value drawn:
+// compliance products of about 0.005°/(N m) times a kilogram (or 50 g m), harmonics of
+// about 0.03°.
+SerialChain with_drawn_joint_errors(const SerialChain& chain, int harmonics, Rng& rng) {
+  auto e = std::make_shared<JointErrors>(
+      zero_joint_errors(chain, {.compliance = ComplianceForm::Lumped, .harmonics = harmonics}));
+  for (std::size_t p = 0; p < e->terms.size(); ++p)
+    e->values[Eigen::Index(p)] =
+        (e->terms[p].compliance() ? (e->terms[p].moment < 0 ? 0.005 : 0.00025) : 0.03) * kDeg *
+        rng.normal();
+  return chain.with_joint_errors(e);
+}
+
+}  // namespace
+
+TEST_CASE("the measurement Jacobian's joint error columns match central differences") {
+  Rng rng(51);
+  const SerialChain chain =
+      with_drawn_joint_errors(perturbed_in_gauge(six_axis_arm(), rng), 2, rng);
+  const auto params = identified_parameters(chain, {});
+  const SensorCell cell = random_cell(2, TargetKind::Point, 3000, rng);
+  const MeasurementSet m = measure(chain, cell, sample_configurations(chain, 4, rng), 0.5, rng);
+  const MeasurementLinearization at = linearize_measurements(chain, m, cell, params);
+  const double h = 1e-6;
+  int columns = 0;
+  for (std::size_t c = 0; c < params.size(); ++c) {
+    if (params[c].kind != kJointError) continue;
+    ++columns;
+    Eigen::VectorXd step = Eigen::VectorXd::Zero(at.jacobian.cols());
+    step[Eigen::Index(c)] = h;
+    const auto [c_plus, cell_plus] = step_measurement_model(chain, cell, params, step);
+    const auto [c_minus, cell_minus] = step_measurement_model(chain, cell, params, -step);
+    const Eigen::VectorXd numeric = (linearize_measurements(c_plus, m, cell_plus, {}).residual -
+                                     linearize_measurements(c_minus, m, cell_minus, {}).residual) /
+                                    (2 * h);
+    CAPTURE(c);
+    CHECK((numeric - at.jacobian.col(Eigen::Index(c))).norm() <= 1e-5 * (1 + numeric.norm()));
+  }
+  CHECK(columns == int(chain.joint_errors()->terms.size()));
+}
+
+TEST_CASE("compliance and harmonics are identified beside the arm and the cell from points") {
+  const SerialChain nominal = six_axis_arm();
+  Rng rng(53);
+  const SerialChain truth = with_drawn_joint_errors(perturbed_in_gauge(nominal, rng), 1, rng);
+  const SensorCell cell = random_cell(3, TargetKind::Point, 3000, rng);
+  const MeasurementSet m = measure(truth, cell, sample_configurations(nominal, 150, rng), 0, rng);
+  const MeasurementSet fresh =
+      measure(truth, cell, sample_configurations(nominal, 60, rng), 0, rng);
+  CellIdentificationOptions o;
+  o.joint_errors = {.compliance = ComplianceForm::Lumped, .harmonics = 1};
+  o.joint_error_prior_deg = 0;  // the exact model: nothing to pull the values towards zero
+  const CellIdentificationResult r = identify_with_cell(nominal, m, unknown_like(cell), o);
+  REQUIRE(r.chain.joint_errors() != nullptr);
+  CHECK(r.rejected.empty());
+  CHECK(max_target_error(r, m) < 1e-8);
+  CHECK(max_target_error(r, fresh) < 1e-7);
+  // The joint errors are named in the report.
+  CHECK(std::any_of(r.parameters.begin(), r.parameters.end(),
+                    [](const ParameterReport& p) { return p.name == "j1 sin q"; }));
+  // Without them the same rows leave a residual well above the floor.
+  CellIdentificationOptions plain;
+  plain.reject_sigma = 0;
+  const CellIdentificationResult g = identify_with_cell(nominal, m, unknown_like(cell), plain);
+  CHECK(max_target_error(g, fresh) > 0.05);
+}
+
+TEST_CASE("the joint error prior bounds the deflections the terms may take") {
+  const SerialChain nominal = six_axis_arm();
+  Rng rng(55);
+  const SerialChain truth = perturbed_in_gauge(nominal, rng);
+  const SensorCell cell = random_cell(1, TargetKind::Point, 3000, rng);
+  const MeasurementSet m = measure(truth, cell, sample_configurations(nominal, 60, rng), 0.02, rng);
+  const Eigen::MatrixXd fresh = sample_configurations(nominal, 200, rng);
+  // The largest deflection |δq| [rad] the identified terms give on fresh configurations.
+  const auto deflection = [&](double prior_deg) {
+    CellIdentificationOptions o;
+    o.joint_errors = {.compliance = ComplianceForm::Lumped, .harmonics = 1};
+    o.joint_error_prior_deg = prior_deg;
+    const SerialChain chain = identify_with_cell(nominal, m, unknown_like(cell), o).chain;
+    double largest = 0;
+    for (Eigen::Index n = 0; n < fresh.cols(); ++n)
+      largest = std::max(
+          largest, (chain.joint_angles(fresh.col(n).data()) - fresh.col(n)).cwiseAbs().maxCoeff());
+    return largest;
+  };
+  CHECK(deflection(1e-9) < 1e-9);
+  // Without a prior, 60 noisy points (fewer rows than parameters beside the geometry's)
+  // give the terms room to fit the noise.
+  CHECK(deflection(0) > 1e-5);
+}

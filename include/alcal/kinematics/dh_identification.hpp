@@ -71,9 +71,11 @@ std::string parameter_name(const DhChain& chain, const DhParameter& p,
 Eigen::MatrixXd pose_jacobian(const DhChain& chain, const double* q,
                               const std::vector<DhParameter>& params);
 // The same for a point rigidly attached to the end frame, at `point` (world frame), from
-// frames that forward_frames filled (rows 3–5 are the frame's rotation as above).
-void point_jacobian(const DhChain& chain, const FkWorkspace& ws, const Eigen::Vector3d& point,
-                    const std::vector<DhParameter>& params, Eigen::Ref<Eigen::MatrixXd> J);
+// frames that forward_frames filled at the commanded angles q (rows 3–5 are the frame's
+// rotation as above).
+void point_jacobian(const DhChain& chain, const double* q, const FkWorkspace& ws,
+                    const Eigen::Vector3d& point, const std::vector<DhParameter>& params,
+                    Eigen::Ref<Eigen::MatrixXd> J);
 
 // `nominal` with the parameters moved: DH parameters and joint offsets to nominal +
 // total, origin parameters (a local change) composed onto `current`'s origins with `step`

@@ -1,6 +1,7 @@
 #pragma once
 // Identification from measurements in a sensor frame (measurement.hpp) over parameter
-// blocks: the arm's kinematic parameters (dh_identification.hpp's {link, kind}), each
+// blocks: the arm's kinematic parameters (dh_identification.hpp's {link, kind}) and its
+// joint errors (compliance, transmission harmonics; joint_errors.hpp), each
 // unknown or prior sensor station (6: a translation and a rotation about the robot's
 // base axes, so that a tracker metres away does not dominate) and each target offset (3
 // for a point, 6 for a pose). One residual block a row (3 rows a point, 6 a pose),
@@ -31,6 +32,15 @@ enum class RobustLoss : std::uint8_t { None, Huber, Cauchy };
 struct CellIdentificationOptions {
   bool hold_kinematics = false;     // fit the cell only (the nominal arm's error, "before")
   bool include_fixed_links = true;  // DH chains: identify fixed links too (held if gauge)
+  // Compliance and transmission terms identified beside the geometry (joint_errors.hpp;
+  // gravity: the chain's, in the base frame). A chain that has joint errors identifies its
+  // own terms, from their values.
+  JointErrorShape joint_errors{};
+  // A prior at zero on each joint error term: σ the value that deflects its joint by this
+  // many degrees (rms over the measured configurations). On a real arm the terms' many
+  // nearly collinear combinations otherwise fit the noise with values far beyond any
+  // deflection; 0: no prior.
+  double joint_error_prior_deg = 0.1;
   RobustLoss loss = RobustLoss::Huber;
   double reject_sigma = 4;  // drop rows beyond this many σ after the fit; 0 keeps all
   int max_iterations = 100;
@@ -50,7 +60,8 @@ enum class ParameterRole : std::uint8_t {
   HeldGauge,
   HeldStillJoint,
   HeldKinematics,
-  HeldDuplicate
+  HeldDuplicate,
+  HeldNoLoad  // a joint error term whose regressor vanishes on the measured configurations
 };
 
 struct ParameterReport {
