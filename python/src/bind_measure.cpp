@@ -163,7 +163,8 @@ Identified identify_from_measurements(py::handle robot_arg, py::handle measureme
                                       const std::optional<std::string>& base,
                                       const std::optional<std::string>& tip, bool hold_kinematics,
                                       double reject_sigma, const std::string& loss,
-                                      const std::string& length_unit) {
+                                      const std::string& length_unit, const std::string& compliance,
+                                      int harmonics) {
   const RobotSource robot = robot_argument(robot_arg, base, tip);
   const MeasurementSet m = measurements_argument(measurements, robot, length_unit);
   if (loss != "huber" && loss != "cauchy" && loss != "none")
@@ -175,7 +176,11 @@ Identified identify_from_measurements(py::handle robot_arg, py::handle measureme
            : loss == "none" ? RobustLoss::None
                             : RobustLoss::Huber;
   o.link_names = link_names(robot);
-  validate_naming_keywords([&] { o.validate(); });
+  validate_naming_keywords([&] {
+    o.joint_errors = {.compliance = compliance_form_from_string(compliance),
+                      .harmonics = harmonics};
+    o.validate();
+  });
   const SensorCell start = complete_cell(cell.value_or(SensorCell{}), m, "cell");
   Identified out{identify_with_cell(robot.chain, m, start, o), "", "", {}};
   out.cell_text = identified_cell_text(out.result, m.source);
@@ -319,9 +324,11 @@ and each target's offset on its link, each known, unknown or a prior (docs/file-
 
   m.def("identify", &identify_from_measurements, "robot"_a, "measurements"_a, "cell"_a = py::none(),
         py::kw_only(), "base"_a = py::none(), "tip"_a = py::none(), "hold_kinematics"_a = false,
-        "reject_sigma"_a = 4.0, "loss"_a = "huber", "length_unit"_a = "mm",
+        "reject_sigma"_a = 4.0, "loss"_a = "huber", "length_unit"_a = "mm", "compliance"_a = "none",
+        "harmonics"_a = 0,
         R"(Identifies the robot and the cell from measurements in the sensor's frame, as
-`alcal identify --measurements` (docs/measurements.md).
+`alcal identify --measurements` (docs/measurements.md); compliance ("none" or "lumped")
+and harmonics add joint errors beside the geometry, as --compliance and --harmonics.
 
 robot: a robot file's path (base, tip choose a URDF chain; its joint names name the
   parameters) or a Robot.

@@ -191,6 +191,12 @@ void check_row_loop(const CalibrationConfig& config) {
                      " = " + to_string(method) + "; model kind dh has no network: use " +
                          method_names_where([](const MethodInfo& i) { return !i.needs_network; }) +
                          " (or model kind hybrid)");
+  if (hybrid && config.model.identification.joint_errors.any())
+    throw FieldError(config.model.identification.joint_errors.compliance != ComplianceForm::None
+                         ? "model.identification.joint_errors.compliance"
+                         : "model.identification.joint_errors.harmonics",
+                     " is set; a hybrid on target rows corrects the nominal arm, which holds no "
+                     "joint errors: identify them with model kind dh");
   if (config.selection.mode != SelectionMode::Pool)
     throw FieldError("selection.mode",
                      " = query; a loop on target rows picks from candidates: pool mode");

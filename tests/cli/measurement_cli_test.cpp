@@ -219,6 +219,8 @@ TEST_CASE(
   check_cli_fails(replay + " --method mcd", "--method = mcd; model kind dh has no network", out);
   check_cli_fails(replay + " --method igs --model-kind hybrid", "--method = igs", out);
   check_cli_fails(replay + " --mode query", "--mode = query", out);
+  check_cli_fails(replay + " --model-kind hybrid --harmonics 1",
+                  "--harmonics is set; a hybrid on target rows", out);
   check_cli_fails(replay + " --max-poses 5", "--max-poses is set; a loop on target rows", out);
   check_cli_fails("calibrate --replay " + d.file("log.csv") + " --pose-counts 10,41 --out " + out,
                   "--pose-counts", out);

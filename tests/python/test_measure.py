@@ -58,6 +58,18 @@ def test_identify_and_eval_give_what_the_cli_writes(cli, tracker_log):
     assert e["mean_mm"][-1] < 0.05
 
 
+def test_identify_with_joint_errors_gives_what_the_cli_writes(cli, tracker_log):
+    d = tracker_log
+    cli("identify", "--measurements", d / "train.csv", "--harmonics", 1, "--out", d / "je.toml",
+        "--cell-out", d / "je_cell.toml")
+    r = alcal.identify(alcal.Robot.icub_right_arm(), str(d / "train.csv"), harmonics=1)
+    assert "[joint_errors]" in r.robot.to_toml()
+    assert r.robot.to_toml() == (d / "je.toml").read_text()
+    assert r.cell_toml == (d / "je_cell.toml").read_text()
+    with pytest.raises(ValueError, match="compliance form 'stiff'"):
+        alcal.identify(alcal.Robot.icub_right_arm(), str(d / "train.csv"), compliance="stiff")
+
+
 def test_arrays_give_the_same_result_as_the_file(tracker_log):
     d = tracker_log
     robot = alcal.Robot.icub_right_arm()
