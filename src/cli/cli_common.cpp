@@ -48,6 +48,11 @@ void add_robot_option(CLI::App* app, RobotOption& robot, const char* what) {
                   "URDF robots: the chain's base link (default: the root link)");
   app->add_option("--tip", robot.tip,
                   "URDF robots: the chain's tip link (default: the only leaf below the base)");
+  app->add_option("--gravity", robot.gravity,
+                  "gravity in the robot's base frame, x,y,z [m/s^2], what joint compliance "
+                  "carries (default: the robot file's gravity, else 0,0,-9.81)")
+      ->expected(3)
+      ->delimiter(',');
 }
 
 DhChain load_robot_or_default(const RobotOption& robot) {
@@ -60,7 +65,13 @@ RobotSource load_robot_file(const std::string& path, const RobotOption& links) {
     throw ConfigError(
         "--base and --tip choose the chain of a URDF robot (a .urdf file); " +
         (path.empty() ? std::string("no --robot given") : "--robot " + path + " is not one"));
-  return load_robot_source(path, {.base_link = links.base, .tip_link = links.tip});
+  RobotSource robot = load_robot_source(path, {.base_link = links.base, .tip_link = links.tip});
+  if (!links.gravity.empty()) {
+    const Eigen::Vector3d g(links.gravity.data());
+    if (!g.allFinite()) throw ConfigError("--gravity: three finite numbers x,y,z [m/s^2]");
+    robot.chain = robot.chain.with_gravity(g);
+  }
+  return robot;
 }
 
 Dataset read_clampable_dataset(const std::string& path, const DhChain& chain,

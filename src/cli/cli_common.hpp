@@ -30,6 +30,7 @@ DhChain load_robot_or_default(const std::string& path);
 // and --tip LINK choosing the URDF chain (default: the root link and the only leaf).
 struct RobotOption {
   std::string path, base, tip;
+  std::vector<double> gravity;  // --gravity x,y,z: replaces the robot file's; empty: keep it
 };
 void add_robot_option(CLI::App* app, RobotOption& robot,
                       const char* what = "robot description (TOML or URDF)");

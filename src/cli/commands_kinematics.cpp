@@ -175,6 +175,7 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
       bool active_only = false;
       IdentificationOptions id{.include_fixed_links = true};
       std::string compliance = "none";
+      std::vector<double> payload_com{0, 0, 0};
       IdentifyMeasurementOptions measured;
     };
     auto o = std::make_shared<Opts>();
@@ -193,9 +194,17 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
         ->capture_default_str();
     c->add_option("--compliance", o->compliance,
                   "joint compliance under gravity identified with the geometry: none | lumped "
-                  "(the robot file's gravity, in the base frame)")
-        ->check(CLI::IsMember({"none", "lumped"}))
+                  "(products of compliances and mass moments) | joints (one compliance a joint, "
+                  "the masses from the robot file); the robot file's gravity, in the base frame")
+        ->check(CLI::IsMember({"none", "lumped", "joints"}))
         ->capture_default_str();
+    c->add_option("--payload-kg", o->id.joint_errors.payload_kg,
+                  "--compliance joints: a known payload at the tip [kg]")
+        ->check(CLI::NonNegativeNumber);
+    c->add_option("--payload-com", o->payload_com,
+                  "--compliance joints: the payload's centre of mass in the tip frame, x,y,z [mm]")
+        ->expected(3)
+        ->delimiter(',');
     c->add_option("--harmonics", o->id.joint_errors.harmonics,
                   "harmonics 1..K of each joint angle identified as transmission errors")
         ->check(CLI::Range(0, 16))
@@ -207,6 +216,15 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
     out.push_back(
         {c, [=] {
            o->id.joint_errors.compliance = compliance_form_from_string(o->compliance);
+           o->id.joint_errors.payload_com_mm = Eigen::Vector3d(o->payload_com.data());
+           try {
+             o->id.joint_errors.validate();
+           } catch (const FieldError& e) {
+             const std::string flag = e.field() == "payload_kg"       ? "--payload-kg"
+                                      : e.field() == "payload_com_mm" ? "--payload-com"
+                                                                      : "--" + e.field();
+             throw ConfigError(flag + e.detail());
+           }
            if (!o->measured.in.measurements.empty()) {
              o->measured.id.joint_errors = o->id.joint_errors;
              o->measured.id.include_fixed_links = !o->active_only;

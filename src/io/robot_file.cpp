@@ -65,7 +65,9 @@ Pose parse_base(const Context& ctx, const toml::node& node) {
   return p;
 }
 
-Eigen::Vector3d parse_gravity(const Context& ctx, const toml::node& node) {
+// Three finite numbers, or ConfigError naming `field` (its owner's prefix) and `unit`.
+Eigen::Vector3d parse_vector3(const Context& ctx, const toml::node& node, const std::string& field,
+                              const std::string& unit) {
   const toml::array* a = node.as_array();
   Eigen::Vector3d g;
   for (int k = 0; a && a->size() == 3 && k < 3; ++k) {
@@ -74,7 +76,15 @@ Eigen::Vector3d parse_gravity(const Context& ctx, const toml::node& node) {
     g[k] = *v;
     if (k == 2) return g;
   }
-  throw ConfigError(ctx.where(node) + "field 'gravity': must be 3 finite numbers [m/s^2]");
+  throw ConfigError(ctx.where(node) + field + ": must be 3 finite numbers [" + unit + "]");
+}
+
+Eigen::Vector3d parse_gravity(const Context& ctx, const toml::node& node) {
+  return parse_vector3(ctx, node, "field 'gravity'", "m/s^2");
+}
+
+std::string vector3_text(const Eigen::Vector3d& v) {
+  return "[" + exact_number(v[0]) + ", " + exact_number(v[1]) + ", " + exact_number(v[2]) + "]";
 }
 
 // [joint_errors]: the shape, then one [[joint_errors.term]] per term, named and in order.
@@ -84,7 +94,8 @@ std::shared_ptr<const JointErrors> parse_joint_errors(const Context& ctx, const 
   if (!t) throw ConfigError(ctx.where(node) + "field 'joint_errors' must be a table");
   for (auto&& [key, value] : *t) {
     const std::string k(key.str());
-    if (k != "compliance" && k != "harmonics" && k != "term")
+    if (k != "compliance" && k != "harmonics" && k != "term" && k != "payload_kg" &&
+        k != "payload_com_mm")
       throw ConfigError(ctx.where(value) + "joint_errors: unknown field '" + k + "'");
   }
   JointErrorShape shape;
@@ -103,7 +114,19 @@ std::shared_ptr<const JointErrors> parse_joint_errors(const Context& ctx, const 
                         "joint_errors: field 'harmonics' must be an integer in [0, 16]");
     shape.harmonics = int(*n->value<std::int64_t>());
   }
-  JointErrors e = zero_joint_errors(chain, shape);
+  bool has_payload = false;
+  shape.payload_kg = number(ctx, *t, "payload_kg", "joint_errors", &has_payload);
+  if (const toml::node* n = t->get("payload_com_mm"))
+    shape.payload_com_mm = parse_vector3(ctx, *n, "joint_errors: field 'payload_com_mm'", "mm");
+  JointErrors e;
+  try {
+    shape.validate();
+    e = zero_joint_errors(chain, shape);
+  } catch (const FieldError& err) {
+    throw ConfigError(ctx.where(node) + "joint_errors: field '" + err.field() + "'" + err.detail());
+  } catch (const ConfigError& err) {
+    throw ConfigError(ctx.where(node) + "joint_errors: " + err.what());
+  }
   const toml::node* terms_node = t->get("term");
   const toml::array* terms = terms_node ? terms_node->as_array() : nullptr;
   const std::size_t given = terms ? terms->size() : 0;
@@ -149,7 +172,7 @@ DhChain parse_robot(const std::string& text, const std::string& source) {
     for (auto&& [key, value] : *t) {
       const std::string k(key.str());
       if (k != "a" && k != "d" && k != "alpha" && k != "offset" && k != "fixed" && k != "min" &&
-          k != "max")
+          k != "max" && k != "mass_kg" && k != "com_mm")
         throw ConfigError(ctx.where(value) + owner + ": unknown field '" + k + "'");
     }
     DhLink l;
@@ -176,6 +199,14 @@ DhChain parse_robot(const std::string& text, const std::string& source) {
                           std::to_string(hi) + ")");
       l.min = lo * kDeg;
       l.max = hi * kDeg;
+    }
+    bool has_mass = false;
+    l.mass_kg = number(ctx, *t, "mass_kg", owner, &has_mass);
+    if (!(l.mass_kg >= 0))
+      throw ConfigError(ctx.where(*t) + owner + ": field 'mass_kg' must be >= 0");
+    if (const toml::node* n = t->get("com_mm")) {
+      if (!has_mass) throw ConfigError(ctx.where(*n) + owner + ": field 'com_mm' needs 'mass_kg'");
+      l.moment_kg_mm = l.mass_kg * parse_vector3(ctx, *n, owner + ": field 'com_mm'", "mm");
     }
     out.push_back(l);
   }
@@ -225,11 +256,19 @@ std::string robot_to_toml(const DhChain& chain) {
       s += "fixed = " + exact_number(l.fixed_value / kDeg) + "\n";
     else
       s += "min = " + exact_number(l.min / kDeg) + "\nmax = " + exact_number(l.max / kDeg) + "\n";
+    if (l.mass_kg > 0)
+      s += "mass_kg = " + exact_number(l.mass_kg) +
+           "\ncom_mm = " + vector3_text(l.moment_kg_mm / l.mass_kg) +
+           "   # in the frame after the link\n";
   }
   if (const JointErrors* e = chain.joint_errors()) {
     s += "\n# What the joints deflect beyond the table: q* = q + sum of value x term.\n";
     s += "[joint_errors]\ncompliance = \"" + to_string(e->shape.compliance) +
          "\"\nharmonics = " + std::to_string(e->shape.harmonics) + "\n";
+    if (e->shape.payload_kg > 0)
+      s += "payload_kg = " + exact_number(e->shape.payload_kg) +
+           "\npayload_com_mm = " + vector3_text(e->shape.payload_com_mm) +
+           "   # in the tip frame\n";
     for (std::size_t p = 0; p < e->terms.size(); ++p)
       s += "\n[[joint_errors.term]]\nname = \"" + term_name(e->terms[p]) +
            "\"\nvalue = " + exact_number(e->values[Eigen::Index(p)]) + "   # " +

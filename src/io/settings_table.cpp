@@ -120,13 +120,41 @@ std::vector<SettingRow> make_table() {
        none, none},
       {"--compliance", "compliance", "model.identification.joint_errors.compliance",
        "dh and hybrid: joint compliance identified with the geometry: none | lumped (the "
-       "products of compliances and mass moments)",
+       "products of compliances and mass moments) | joints (one compliance a joint, the "
+       "masses from the robot file)",
        access<std::string>(
            [](const S& s) {
              return to_string(s.config.model.identification.joint_errors.compliance);
            },
            [](S& s, const std::string& v) {
              s.config.model.identification.joint_errors.compliance = compliance_form_from_string(v);
+           }),
+       none, none},
+      {"--payload-kg", "payload_kg", "model.identification.joint_errors.payload_kg",
+       "compliance joints: a known payload at the tip [kg]",
+       access<double>(
+           [](const S& s) { return s.config.model.identification.joint_errors.payload_kg; },
+           [](S& s, const double& v) {
+             s.config.model.identification.joint_errors.payload_kg = v;
+           }),
+       nonneg, nonneg},
+      {"--payload-com", "payload_com_mm", "model.identification.joint_errors.payload_com_mm",
+       "compliance joints: the payload's centre of mass in the tip frame, x,y,z [mm]",
+       access<std::string>(
+           [](const S& s) {
+             const Eigen::Vector3d& c = s.config.model.identification.joint_errors.payload_com_mm;
+             char text[96];
+             std::snprintf(text, sizeof text, "%.17g,%.17g,%.17g", c[0], c[1], c[2]);
+             return std::string(text);
+           },
+           [](S& s, const std::string& v) {
+             Eigen::Vector3d c;
+             char tail = 0;
+             if (std::sscanf(v.c_str(), "%lf,%lf,%lf%c", &c[0], &c[1], &c[2], &tail) != 3 ||
+                 !c.allFinite())
+               throw FieldError("model.identification.joint_errors.payload_com_mm",
+                                " = '" + v + "'; expected three numbers x,y,z [mm]");
+             s.config.model.identification.joint_errors.payload_com_mm = c;
            }),
        none, none},
       {"--harmonics", "harmonics", "model.identification.joint_errors.harmonics",

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <locale>
 #include <map>
 #include <mutex>
@@ -15,6 +16,7 @@
 #include <sstream>
 
 #include "alcal/core/error.hpp"
+#include "alcal/kinematics/joint_errors.hpp"
 
 namespace alcal {
 namespace {
@@ -199,6 +201,34 @@ UrdfRobot parse_urdf(const std::string& xml, const std::string& source, const Ur
     l = l->getParent();
   }
 
+  // The links' loads: each URDF link's <inertial>, with those of the links hanging off it
+  // that are not on the path (at zero joint values), in the frame after the chain link it
+  // moves with. Links before the first moving joint carry no joint.
+  std::set<std::string> on_path;
+  for (const auto& j : path) on_path.insert(j->child_link_name);
+  std::vector<LinkLoad> loads;
+  const std::function<void(const urdf::Link&, const Pose&, LinkLoad&)> add_load =
+      [&](const urdf::Link& link, const Pose& at, LinkLoad& load) {
+        if (link.inertial) {
+          const urdf::Vector3& c = link.inertial->origin.position;
+          const Eigen::Vector3d com = kMmPerM * Eigen::Vector3d(c.x, c.y, c.z);
+          if (!(link.inertial->mass >= 0) || !std::isfinite(link.inertial->mass) ||
+              !com.allFinite())
+            throw ConfigError(
+                lines.at(lines.links.count(link.name) ? lines.links.at(link.name) : nullptr) +
+                "<link name=\"" + link.name +
+                "\"> <inertial>: the mass or the centre of mass is not a finite "
+                "number (or the mass is negative)");
+          load.mass_kg += link.inertial->mass;
+          load.moment_kg_mm += link.inertial->mass * (at.R * com + at.t);
+        }
+        for (const auto& child : link.child_joints)
+          if (!on_path.count(child->child_link_name))
+            add_load(*model->getLink(child->child_link_name),
+                     at.compose(to_pose(child->parent_to_joint_origin_transform)), load);
+      };
+  Pose since_moving;  // the current URDF link's frame in the frame after the last moving joint
+
   std::vector<ChainLink> links;
   std::vector<std::string> pending;  // fixed joints not yet folded
   std::vector<Pose> pending_origins;
@@ -212,7 +242,12 @@ UrdfRobot parse_urdf(const std::string& xml, const std::string& source, const Ur
     pending.push_back(j.name);
     pending_origins.push_back(origin);
     folded = folded.compose(origin);
-    if (j.type == urdf::Joint::FIXED) continue;
+    const urdf::Link& child = *model->getLink(j.child_link_name);
+    if (j.type == urdf::Joint::FIXED) {
+      since_moving = since_moving.compose(origin);
+      if (!loads.empty()) add_load(child, since_moving, loads.back());
+      continue;
+    }
     if (j.type != urdf::Joint::REVOLUTE && j.type != urdf::Joint::CONTINUOUS &&
         j.type != urdf::Joint::PRISMATIC)
       throw ConfigError(where + ": a " + type_name(j.type) + " joint is on the path from '" +
@@ -234,6 +269,9 @@ UrdfRobot parse_urdf(const std::string& xml, const std::string& source, const Ur
                           " > upper " + std::to_string(j.limits->upper));
     }
     links.push_back(joint_link(folded, axis, lo, hi, prismatic));
+    since_moving = {};
+    loads.emplace_back();
+    add_load(child, since_moving, loads.back());
     out.joints.push_back(std::move(pending));
     out.joint_origins.push_back(std::move(pending_origins));
     pending.clear(), pending_origins.clear();
@@ -247,6 +285,12 @@ UrdfRobot parse_urdf(const std::string& xml, const std::string& source, const Ur
     out.joints.push_back(std::move(pending));
     out.joint_origins.push_back(std::move(pending_origins));
   }
+  // Every moving link took its load; a tool link's folded children went to the last one.
+  for (std::size_t i = 0, moving = 0; i < links.size(); ++i)
+    if (!links[i].fixed) {
+      links[i].mass_kg = loads[moving].mass_kg;
+      links[i].moment_kg_mm = loads[moving++].moment_kg_mm;
+    }
   try {
     return UrdfRobot{SerialChain(std::move(links), Pose{}, model->getName()),
                      source,

@@ -9,14 +9,23 @@ namespace alcal {
 ComplianceForm compliance_form_from_string(const std::string& name) {
   if (name == "none") return ComplianceForm::None;
   if (name == "lumped") return ComplianceForm::Lumped;
-  throw ConfigError("unknown compliance form '" + name + "' (none or lumped)");
+  if (name == "joints") return ComplianceForm::Joints;
+  throw ConfigError("unknown compliance form '" + name + "' (none, lumped or joints)");
 }
 
-std::string to_string(ComplianceForm f) { return f == ComplianceForm::Lumped ? "lumped" : "none"; }
+std::string to_string(ComplianceForm f) {
+  return f == ComplianceForm::Lumped ? "lumped" : f == ComplianceForm::Joints ? "joints" : "none";
+}
 
 void JointErrorShape::validate() const {
   if (harmonics < 0 || harmonics > 16)
     throw FieldError("harmonics", " = " + std::to_string(harmonics) + "; must be in [0, 16]");
+  if (!(payload_kg >= 0 && std::isfinite(payload_kg)))
+    throw FieldError("payload_kg", " = " + std::to_string(payload_kg) + "; must be >= 0");
+  if (!payload_com_mm.allFinite()) throw FieldError("payload_com_mm", " is not finite");
+  if (payload_kg > 0 && compliance != ComplianceForm::Joints)
+    throw FieldError("payload_kg",
+                     " is set; a payload enters the gravity torques of compliance form joints");
 }
 
 std::vector<JointErrorTerm> joint_error_terms(const SerialChain& chain,
@@ -32,6 +41,9 @@ std::vector<JointErrorTerm> joint_error_terms(const SerialChain& chain,
     for (int h = 1; h <= shape.harmonics; ++h)
       for (bool cosine : {false, true}) terms.push_back({j, h, cosine, -1, -1});
   }
+  if (shape.compliance == ComplianceForm::Joints)
+    for (int j = 0; j < chain.dof(); ++j)
+      if (revolute(j)) terms.push_back({j, 0, false, -1, -1});
   if (shape.compliance == ComplianceForm::Lumped)
     for (int j = 0; j < chain.dof(); ++j) {
       if (!revolute(j)) continue;
@@ -43,6 +55,7 @@ std::vector<JointErrorTerm> joint_error_terms(const SerialChain& chain,
 
 std::string term_name(const JointErrorTerm& t) {
   const std::string j = "j" + std::to_string(t.joint);
+  if (t.joint_compliance()) return j + " compliance";
   if (!t.compliance())
     return j + (t.cosine ? " cos " : " sin ") + (t.harmonic > 1 ? std::to_string(t.harmonic) : "") +
            "q";
@@ -52,6 +65,7 @@ std::string term_name(const JointErrorTerm& t) {
 
 std::string term_unit(const JointErrorTerm& t) {
   if (!t.compliance()) return "rad";
+  if (t.joint_compliance()) return "rad/(N m)";
   return t.moment < 0 ? "rad kg/(N m)" : "rad kg m/(N m)";
 }
 
@@ -61,6 +75,15 @@ JointErrors zero_joint_errors(const SerialChain& chain, const JointErrorShape& s
   e.gravity = chain.gravity();
   e.terms = joint_error_terms(chain, shape);
   e.values = Eigen::VectorXd::Zero(Eigen::Index(e.terms.size()));
+  if (shape.compliance != ComplianceForm::Joints) return e;
+  if (!chain.has_loads())
+    throw ConfigError("robot '" + chain.name() +
+                      "': compliance form joints needs the links' masses and centres of mass "
+                      "(<inertial> in a URDF, mass_kg and com_mm of a TOML robot file's links), "
+                      "and no link of this chain has one: use compliance form lumped");
+  for (const ChainLink& l : chain.links()) e.loads.push_back({l.mass_kg, l.moment_kg_mm});
+  e.loads.back().mass_kg += shape.payload_kg;
+  e.loads.back().moment_kg_mm += shape.payload_kg * shape.payload_com_mm;
   return e;
 }
 
@@ -80,6 +103,17 @@ void joint_error_regressors(const SerialChain& chain, const JointErrors& errors,
     if (t.joint != axis_joint) {
       chain.joint_axis(chain.active_link(t.joint), geometric, z, o);
       axis_joint = t.joint;
+    }
+    if (t.joint_compliance()) {
+      // τ_j of the known loads outboard of the joint [N m].
+      Eigen::Vector3d arm = Eigen::Vector3d::Zero();  // Σ m_k (p_k + R_k c_k − o) [kg m]
+      for (int k = chain.active_link(t.joint); k < chain.num_links(); ++k) {
+        const Pose& after = geometric.frames[std::size_t(k) + 1];
+        const LinkLoad& load = errors.loads[std::size_t(k)];
+        arm += (load.mass_kg * (after.t - o) + after.R * load.moment_kg_mm) * 1e-3;
+      }
+      r[Eigen::Index(p)] = z.dot(arm.cross(errors.gravity));
+      continue;
     }
     const Pose& after = geometric.frames[std::size_t(t.link) + 1];
     const Eigen::Vector3d lever = t.moment < 0 ? Eigen::Vector3d((after.t - o) * 1e-3)

@@ -87,6 +87,8 @@ SerialChain::SerialChain(std::vector<ChainLink> links, Pose base, std::string na
         !std::isfinite(l.offset) || !std::isfinite(l.fixed_value) || !std::isfinite(l.min) ||
         !std::isfinite(l.max))
       throw ConfigError(which + ": a parameter is not finite");
+    if (!(l.mass_kg >= 0 && std::isfinite(l.mass_kg)) || !l.moment_kg_mm.allFinite())
+      throw ConfigError(which + ": its load's mass is negative or not finite");
     if (!l.fixed) {
       if (!(l.min <= l.max)) throw ConfigError(which + ": min > max");
       active_.push_back(i);
@@ -143,6 +145,12 @@ inline void SerialChain::apply(int i, const double* q, int& j, Pose& T) const {
   if (l.fixed) return;
   apply_z_motion(T, l.offset + q[j++], l.prismatic);
   if (s.has_axis_back) T.R = T.R * s.axis_back;
+}
+
+bool SerialChain::has_loads() const {
+  for (const ChainLink& l : links_)
+    if (l.mass_kg > 0) return true;
+  return false;
 }
 
 SerialChain SerialChain::with_gravity(const Eigen::Vector3d& g) const {
@@ -252,6 +260,10 @@ SerialChain origin_form(const SerialChain& chain) {
     throw ConfigError("robot '" + chain.name() +
                       "': a chain with joint errors has no origin form (its compliance terms "
                       "belong to its own links)");
+  if (chain.has_loads())
+    throw ConfigError("robot '" + chain.name() +
+                      "': a chain whose links carry loads has no origin form (the loads "
+                      "belong to its own link frames)");
   std::vector<ChainLink> out;
   Pose tail;  // the fixed transform since the last joint's motion
   for (const ChainLink& l : chain.links()) {

@@ -5,8 +5,11 @@
 #include <string>
 
 #include "alcal/calib/metrics.hpp"
+#include "alcal/core/units.hpp"
 #include "alcal/io/csv.hpp"
+#include "alcal/io/robot_file.hpp"
 #include "alcal/io/scenario_file.hpp"
+#include "alcal/kinematics/joint_errors.hpp"
 #include "test_support.hpp"
 
 using alcal::test::run_cli;
@@ -240,4 +243,39 @@ TEST_CASE(
   check_cli_fails("calibrate --scenario " + scenario + " --model-kind mlp --compliance lumped " +
                       "--pose-counts 10 --out " + d.file("c.csv"),
                   "--compliance", d.file("c.csv"));
+}
+
+TEST_CASE("alcal identify --compliance joints: the links' masses, a payload and gravity") {
+  TempDir d("cli-joint-compliance");
+  // The iCub arm with a 0.4 kg load at the end of each moving link.
+  std::string robot = alcal::test::read_text(alcal::test::data_path("icub_right_arm.toml"));
+  for (std::size_t at = robot.find("\nmax = "); at != std::string::npos;
+       at = robot.find("\nmax = ", at + 1)) {
+    const std::size_t end = robot.find('\n', at + 1);
+    robot.insert(end, "\nmass_kg = 0.4\ncom_mm = [0, 0, 0]");
+  }
+  alcal::test::write_text(d.file("loaded.toml"), robot);
+  REQUIRE(
+      run_cli("sample --n 80 --seed 2 --label --noise-pos 0.01 --out " + d.file("a.csv")).status ==
+      0);
+  const std::string identify =
+      "identify --labeled " + d.file("a.csv") + " --out " + d.file("j.toml");
+  const auto r = run_cli(identify + " --robot " + d.file("loaded.toml") +
+                         " --compliance joints --payload-kg 0.3 --payload-com 0,0,40 --gravity "
+                         "-9.81,0,0");
+  REQUIRE_MESSAGE(r.status == 0, r.output);
+  const std::string written = alcal::test::read_text(d.file("j.toml"));
+  CHECK(written.find("compliance = \"joints\"") != std::string::npos);
+  CHECK(written.find("payload_kg = 0.29999") != std::string::npos);  // %.17g of 0.3
+  CHECK(written.find("name = \"j6 compliance\"") != std::string::npos);
+  CHECK(written.find("mass_kg = 0.4") != std::string::npos);
+  // The arm the poses came from is rigid: the identified compliances are the noise's.
+  const alcal::DhChain back = alcal::load_robot(d.file("j.toml"));
+  REQUIRE(back.joint_errors() != nullptr);
+  CHECK(back.joint_errors()->values.cwiseAbs().maxCoeff() < 0.01 * alcal::kDeg);
+  std::filesystem::remove(d.file("j.toml"));
+  check_cli_fails(identify + " --compliance joints", "needs the links' masses", d.file("j.toml"));
+  check_cli_fails(identify + " --robot " + d.file("loaded.toml") + " --payload-kg 1",
+                  "--payload-kg is set", d.file("j.toml"));
+  check_cli_fails(identify + " --gravity 0,0", "--gravity", d.file("j.toml"));
 }

@@ -37,6 +37,7 @@ Given non_default(const alcal::SettingRow& row) {
   if (key == "compliance") return {"lumped", "\"lumped\""};
   if (key == "optimizer") return {"direct-l", "\"direct-l\""};
   if (key == "pose_counts") return {"5,9", "[5, 9]"};
+  if (key == "payload_com_mm") return {"0,0,50", "\"0,0,50\""};
   return std::visit(
       [](const auto& a) -> Given {
         using T = std::decay_t<decltype(a.get(alcal::RunSettings{}))>;

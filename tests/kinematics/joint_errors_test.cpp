@@ -326,3 +326,135 @@ TEST_CASE("identification names the joint error combinations the poses cannot se
     CHECK(int(r.unidentifiable.size()) == r.parameters - r.rank);
   }
 }
+
+namespace {
+
+// `chain` with `in` as its links' loads (the moments in kg mm).
+DhChain with_loads(const DhChain& chain, const Inertials& in) {
+  std::vector<ChainLink> links = chain.links();
+  for (std::size_t k = 0; k < links.size(); ++k) {
+    links[k].mass_kg = in.mass[k];
+    links[k].moment_kg_mm = 1e3 * in.moment[k];
+  }
+  return DhChain(links, chain.base(), chain.name()).with_gravity(chain.gravity());
+}
+
+}  // namespace
+
+TEST_CASE("compliance form joints: each joint's regressor is the gravity torque of the loads") {
+  for (const DhChain& chain : arms()) {
+    CAPTURE(chain.name());
+    const Inertials in = draw_inertials(chain, 13);
+    const DhChain loaded = with_loads(chain, in);
+    const JointErrors e = zero_joint_errors(loaded, {.compliance = ComplianceForm::Joints});
+    REQUIRE(e.terms.size() == std::size_t(chain.dof()));
+    Rng rng(14);
+    const Eigen::MatrixXd Q = sample_configurations(chain, 20, rng);
+    FkWorkspace ws(loaded);
+    Eigen::VectorXd r(e.values.size());
+    for (Eigen::Index n = 0; n < Q.cols(); ++n) {
+      const Eigen::VectorXd q = Q.col(n);
+      loaded.geometric_frames(q.data(), ws);
+      joint_error_regressors(loaded, e, q.data(), ws, r);
+      const Eigen::VectorXd tau = torques_from_potential(chain, in, q);
+      CHECK((r - tau).cwiseAbs().maxCoeff() <= 1e-7 * tau.cwiseAbs().maxCoeff());
+    }
+  }
+  // A payload at the tip is a load of the last link.
+  const DhChain chain = icub();
+  Inertials in = draw_inertials(chain, 15);
+  const JointErrorShape payload{.compliance = ComplianceForm::Joints,
+                                .payload_kg = 1.5,
+                                .payload_com_mm = Eigen::Vector3d(10, -20, 60)};
+  const JointErrors with_payload = zero_joint_errors(with_loads(chain, in), payload);
+  in.mass.back() += 1.5;
+  in.moment.back() += 1.5e-3 * Eigen::Vector3d(10, -20, 60);
+  const JointErrors heavier =
+      zero_joint_errors(with_loads(chain, in), {.compliance = ComplianceForm::Joints});
+  CHECK(with_payload.loads.back().mass_kg == doctest::Approx(heavier.loads.back().mass_kg));
+  CHECK((with_payload.loads.back().moment_kg_mm - heavier.loads.back().moment_kg_mm).norm() <
+        1e-12);
+  // Without loads, the form is refused with what to give.
+  CHECK(thrown_message([&] {
+          zero_joint_errors(chain, {.compliance = ComplianceForm::Joints});
+        }).find("needs the links' masses and centres of mass") != std::string::npos);
+}
+
+TEST_CASE("compliance form joints reproduces the simulator's compliance, written apart from it") {
+  const DhChain chain = icub();
+  NonGeometricErrors truth;
+  truth.compliance_deg_per_nm = 0.1;
+  truth.link_mass_kg = {0, 0, 0, 0.2, 0.2, 0.8, 0.2, 0.5, 0.1, 0.2};
+  truth.gravity = chain.gravity();
+  const TrueRobot robot(chain, truth, Rng(1));
+  Inertials in;
+  in.mass = truth.link_mass_kg;
+  in.moment.assign(in.mass.size(), Eigen::Vector3d::Zero());
+  in.mass[0] = 1e-3;  // a load the simulator leaves out, on a link before every joint
+  auto e = std::make_shared<JointErrors>(
+      zero_joint_errors(with_loads(chain, in), {.compliance = ComplianceForm::Joints}));
+  e->values.setConstant(truth.compliance_deg_per_nm * kDeg);
+  const DhChain model = with_loads(chain, in).with_joint_errors(e);
+  Rng rng(2);
+  const Eigen::MatrixXd Q = sample_configurations(chain, 50, rng);
+  const ArmState state = robot.start_state();
+  for (Eigen::Index n = 0; n < Q.cols(); ++n) {
+    const Eigen::VectorXd a = robot.actual_angles(Q.col(n).data(), state);
+    CHECK((a - model.joint_angles(Q.col(n).data())).cwiseAbs().maxCoeff() <= 1e-12);
+    CHECK((a - Q.col(n)).cwiseAbs().maxCoeff() >= 1e-3 * kDeg);
+  }
+}
+
+TEST_CASE("compliance form joints and a payload are identified to the noise-free floor") {
+  const DhChain nominal = with_loads(icub(), draw_inertials(icub(), 16));
+  const JointErrorShape shape{.compliance = ComplianceForm::Joints,
+                              .harmonics = 1,
+                              .payload_kg = 0.4,
+                              .payload_com_mm = Eigen::Vector3d(0, 0, 80)};
+  auto errors = std::make_shared<JointErrors>(zero_joint_errors(nominal, shape));
+  Rng draw(17);
+  for (Eigen::Index p = 0; p < errors->values.size(); ++p)
+    errors->values[p] = (errors->terms[std::size_t(p)].joint_compliance() ? 0.1 : 0.03) * kDeg *
+                        (1 + draw.uniform(0, 1));
+  const DhChain truth = nominal.with_joint_errors(errors);
+  Rng rng(18);
+  const Eigen::MatrixXd Q = sample_configurations(nominal, 200, rng);
+  const Eigen::MatrixXd Qtest = sample_configurations(nominal, 100, rng);
+  IdentificationOptions o;
+  o.joint_errors = shape;
+  const IdentificationResult r = identify_dh(nominal, Q, truth.forward_batch(Q), o);
+  REQUIRE(r.chain.joint_errors() != nullptr);
+  CHECK(r.rms_position_mm <= 1e-9);
+  CHECK((r.chain.forward_batch(Qtest) - truth.forward_batch(Qtest)).cwiseAbs().maxCoeff() <= 1e-6);
+  // The written robot holds the loads and the payload, and reads back to the same arm.
+  const DhChain back = parse_robot(robot_to_toml(r.chain), "arm.toml");
+  CHECK(back.joint_errors()->shape.payload_kg == 0.4);
+  CHECK((back.forward_batch(Qtest) - r.chain.forward_batch(Qtest)).cwiseAbs().maxCoeff() <= 1e-9);
+}
+
+#ifdef ALCAL_HAVE_URDF
+TEST_CASE("a URDF's inertials become the loads of the chain links they move with") {
+  // base -j1-> a (1 kg at 0.1 x) -fixed 0.2 z-> b (2 kg at its origin, a box beside the
+  // path at 0.05 y: 0.5 kg) -j2-> c (3 kg at 0.3 x) -fixed-> tip (massless).
+  const std::string urdf = R"(<robot name="two">
+  <link name="base"/>
+  <link name="a"><inertial><mass value="1"/><origin xyz="0.1 0 0"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+  <link name="b"><inertial><mass value="2"/><origin xyz="0 0 0"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+  <link name="box"><inertial><mass value="0.5"/><origin xyz="0 0 0"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+  <link name="c"><inertial><mass value="3"/><origin xyz="0.3 0 0"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+  <link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="f" type="fixed"><parent link="a"/><child link="b"/><origin xyz="0 0 0.2"/></joint>
+  <joint name="side" type="fixed"><parent link="b"/><child link="box"/><origin xyz="0 0.05 0"/></joint>
+  <joint name="j2" type="revolute"><parent link="b"/><child link="c"/><origin xyz="0 0 0.1"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="t" type="fixed"><parent link="c"/><child link="tip"/><origin xyz="0.5 0 0"/></joint>
+</robot>)";
+  const SerialChain chain = parse_urdf(urdf, "two.urdf", {"base", "tip"}).chain;
+  REQUIRE(chain.num_links() == 3);
+  CHECK(chain.links()[0].mass_kg == doctest::Approx(3.5));
+  CHECK((chain.links()[0].moment_kg_mm - Eigen::Vector3d(100, 25, 500)).norm() < 1e-9);
+  CHECK(chain.links()[1].mass_kg == doctest::Approx(3));
+  CHECK((chain.links()[1].moment_kg_mm - Eigen::Vector3d(900, 0, 0)).norm() < 1e-9);
+  CHECK(chain.links()[2].mass_kg == 0);
+}
+#endif

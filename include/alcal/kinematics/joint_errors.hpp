@@ -8,11 +8,13 @@
 //   compliance    the deflection c_j τ_j under the gravity torque τ_j the joint carries,
 //                 τ_j = z_j · Σ_{k ≥ link(j)} (m_k (p_k − o_j) + R_k s_k) × g, with link k's
 //                 mass m_k and first mass moment s_k = m_k c_k (in the frame after link k,
-//                 at p_k with rotation R_k), the axis z_j through o_j. Lumped form: the
-//                 products c_j m_k [rad kg / (N m)] and c_j s_k [rad kg m / (N m)] are the
-//                 parameters, 4 per joint and outboard link, for arms whose masses are not
-//                 known: r = z_j · ((p_k − o_j) × g) for the mass and z_j · (R_k e_a × g)
-//                 for the moment's axis a.
+//                 at p_k with rotation R_k), the axis z_j through o_j. Joints form: the
+//                 masses and moments are known (the links' loads, serial_chain.hpp, and a
+//                 payload at the tip) and c_j [rad/(N m)] is the parameter, one per joint,
+//                 r = τ_j. Lumped form: the products c_j m_k [rad kg / (N m)] and c_j s_k
+//                 [rad kg m / (N m)] are the parameters, 4 per joint and outboard link, for
+//                 arms whose masses are not known: r = z_j · ((p_k − o_j) × g) for the mass
+//                 and z_j · (R_k e_a × g) for the moment's axis a.
 // The deflection is evaluated on the chain's own geometry at the commanded angles (first
 // order: the deflection does not move the loads). Revolute joints only.
 #include <Eigen/Core>
@@ -23,21 +25,25 @@
 
 namespace alcal {
 
-enum class ComplianceForm : std::uint8_t { None, Lumped };
-ComplianceForm compliance_form_from_string(const std::string& name);  // "none", "lumped"
+enum class ComplianceForm : std::uint8_t { None, Lumped, Joints };
+// "none", "lumped", "joints"
+ComplianceForm compliance_form_from_string(const std::string& name);
 std::string to_string(ComplianceForm f);
 
 // Which terms a model has.
 struct JointErrorShape {
   ComplianceForm compliance = ComplianceForm::None;
   int harmonics = 0;  // K
+  // Joints form: a known payload at the tip, its mass and centre of mass in the tip frame.
+  double payload_kg = 0;
+  Eigen::Vector3d payload_com_mm = Eigen::Vector3d::Zero();
   bool any() const { return compliance != ComplianceForm::None || harmonics > 0; }
   void validate() const;  // throws FieldError naming the field
 };
 
-// One parameter: a harmonic of joint `joint` (harmonic h >= 1, sine or cosine), or a
+// One parameter: a harmonic of joint `joint` (harmonic h >= 1, sine or cosine), a
 // compliance product of joint `joint` with link `link`'s mass (moment -1) or the
-// moment's axis 0..2 (harmonic 0).
+// moment's axis 0..2 (harmonic 0), or joint `joint`'s compliance (harmonic 0, link -1).
 struct JointErrorTerm {
   int joint = 0;
   int harmonic = 0;
@@ -45,15 +51,23 @@ struct JointErrorTerm {
   int link = -1;
   int moment = -1;
   bool compliance() const { return harmonic == 0; }
+  bool joint_compliance() const { return harmonic == 0 && link < 0; }
 };
 // The terms of `shape` on `chain`, in order: every joint's harmonics, then every joint's
 // compliance products (outboard links in chain order, mass before the moment's x, y, z).
 std::vector<JointErrorTerm> joint_error_terms(const SerialChain& chain,
                                               const JointErrorShape& shape);
-// A name for reports and files: "j3 sin 2q", "j3 link 5 mass", "j3 link 5 moment y".
+// A name for reports and files: "j3 sin 2q", "j3 link 5 mass", "j3 link 5 moment y",
+// "j3 compliance".
 std::string term_name(const JointErrorTerm& t);
-// The term's unit: "rad", "rad kg/(N m)" or "rad kg m/(N m)".
+// The term's unit: "rad", "rad kg/(N m)", "rad kg m/(N m)" or "rad/(N m)".
 std::string term_unit(const JointErrorTerm& t);
+
+// A link's known load: mass [kg] and first mass moment m·c [kg mm] in the frame after it.
+struct LinkLoad {
+  double mass_kg = 0;
+  Eigen::Vector3d moment_kg_mm = Eigen::Vector3d::Zero();
+};
 
 // A chain's joint errors: the shape, gravity and one value per term.
 struct JointErrors {
@@ -61,8 +75,11 @@ struct JointErrors {
   Eigen::Vector3d gravity{0, 0, -9.81};  // [m/s^2] in the frame of the poses
   std::vector<JointErrorTerm> terms;     // joint_error_terms(chain, shape)
   Eigen::VectorXd values;                // θ, one per term
+  // Joints form: every link's load (the chain's, the payload added to the last link).
+  std::vector<LinkLoad> loads;
 };
-// Zero-valued joint errors of `shape` for `chain` (gravity: the chain's).
+// Zero-valued joint errors of `shape` for `chain` (gravity and loads: the chain's). Throws
+// ConfigError for the joints form on a chain whose links carry no load.
 JointErrors zero_joint_errors(const SerialChain& chain, const JointErrorShape& shape);
 
 // r_p(q) of every term, from the frames of the chain's geometry at the commanded angles

@@ -36,6 +36,11 @@ struct ChainLink {
   Pose origin;                                      // origin: fixed part [mm]
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  // origin: joint axis (normalized by the chain)
   bool prismatic = false;                           // origin: translation along the axis
+  // The load the link carries (URDF <inertial>, a TOML link's mass_kg and com_mm): its
+  // mass and first mass moment m·c [kg mm] in the frame after the link, what
+  // `--compliance joints` turns into gravity torques. Zero: no load.
+  double mass_kg = 0;
+  Eigen::Vector3d moment_kg_mm = Eigen::Vector3d::Zero();
 };
 
 // An active origin link (revolute unless `prismatic`), and a fixed one (a tool frame or
@@ -74,6 +79,9 @@ class SerialChain {
   // Joint limits of the active joints [rad], size dof().
   const Eigen::VectorXd& lower() const { return lower_; }
   const Eigen::VectorXd& upper() const { return upper_; }
+
+  // True when a link carries a load (mass_kg > 0).
+  bool has_loads() const;
 
   // Gravity [m/s^2] in the frame the poses are in, after base() (the robot file's
   // `gravity`; default 0, 0, -9.81): what the joints' compliance carries.
