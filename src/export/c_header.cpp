@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "alcal/core/error.hpp"
+#include "alcal/kinematics/joint_errors.hpp"
 
 namespace alcal {
 namespace {
@@ -51,6 +52,148 @@ const char* activation_name(Activation a) {
       return "tanh";
   }
   return nullptr;
+}
+
+template <class T>
+void int_array(std::ostringstream& out, const char* type, const std::string& name,
+               const std::vector<T>& v, const std::string& comment) {
+  out << "/* " << comment << " */\n"
+      << "static const " << type << " " << name << "[" << v.size() << "] = {";
+  for (std::size_t i = 0; i < v.size(); ++i) out << (i ? ", " : "") << int(v[i]);
+  out << "};\n";
+}
+
+bool any_term(const JointErrors& e, bool (*is)(const JointErrorTerm&)) {
+  for (const JointErrorTerm& t : e.terms)
+    if (is(t)) return true;
+  return false;
+}
+bool lumped_term(const JointErrorTerm& t) { return t.compliance() && !t.joint_compliance(); }
+bool joint_term(const JointErrorTerm& t) { return t.joint_compliance(); }
+bool compliance_term(const JointErrorTerm& t) { return t.compliance(); }
+
+// The joint error terms (joint_errors.hpp) as tables: what each term is and its value, and
+// for compliance the gravity, the active links and (joints form) every link's load.
+void emit_joint_error_tables(std::ostringstream& o, const std::string& p, const DhChain& c,
+                             const JointErrors& e) {
+  std::vector<int> joint, harmonic, cosine, link, moment;
+  for (const JointErrorTerm& t : e.terms) {
+    joint.push_back(t.joint), harmonic.push_back(t.harmonic), cosine.push_back(t.cosine);
+    link.push_back(t.link), moment.push_back(t.moment);
+  }
+  o << "/* joint errors: the joints reach q + sum of value x term(q) when commanded q */\n";
+  int_array(o, "signed char", p + "_je_joint", joint, "the joint each term deflects");
+  int_array(o, "unsigned char", p + "_je_harmonic", harmonic,
+            "the harmonic of a transmission term, 0 for compliance");
+  int_array(o, "unsigned char", p + "_je_cosine", cosine, "1: the cosine harmonic");
+  int_array(o, "signed char", p + "_je_link", link,
+            "compliance: the link whose load the term carries, -1 every outboard load");
+  int_array(o, "signed char", p + "_je_moment", moment,
+            "compliance: -1 the link's mass, 0..2 its mass moment's axis");
+  float_array(
+      o, p + "_je_value", Eigen::Index(e.values.size()),
+      [&](Eigen::Index i) { return e.values[i]; },
+      "each term's value [rad per unit of its regressor]");
+  if (!any_term(e, compliance_term)) return;
+  float_array(
+      o, p + "_gravity", 3, [&](Eigen::Index i) { return e.gravity[i]; },
+      "gravity in the base frame [m/s^2]");
+  std::vector<int> active;
+  for (int j = 0; j < c.dof(); ++j) active.push_back(c.active_link(j));
+  int_array(o, "signed char", p + "_joint_link", active, "the link each active joint moves");
+  if (!any_term(e, joint_term)) return;
+  const Eigen::Index L = Eigen::Index(e.loads.size());
+  float_array(
+      o, p + "_load_mass", L, [&](Eigen::Index i) { return e.loads[std::size_t(i)].mass_kg; },
+      "each link's load: mass [kg]");
+  float_array(
+      o, p + "_load_moment", 3 * L,
+      [&](Eigen::Index i) { return e.loads[std::size_t(i / 3)].moment_kg_mm[i % 3]; },
+      "each link's load: mass moment in the frame after it [kg mm], x y z a link");
+}
+
+// p_frames (every frame of the base at q) and p_deflect (the angles the joints reach).
+void emit_deflection(std::ostringstream& o, const std::string& p, const DhChain& c,
+                     const JointErrors& e) {
+  const std::string L = std::to_string(c.num_links()), F = std::to_string(c.num_links() + 1);
+  const bool compliance = any_term(e, compliance_term);
+  if (compliance)
+    o << "\n/* Every frame of the base robot at q [rad] (frame 0 the base, frame i + 1 after\n"
+      << " * link i): R row-major, t [mm]. */\n"
+      << "static inline void " << p << "_frames(const float *q, float FR[9 * " << F
+      << "], float Ft[3 * " << F << "])\n{\n"
+      << "  int i, r;\n"
+      << "  for (i = 0; i < 9; ++i) FR[i] = " << p << "_base_R[i];\n"
+      << "  for (i = 0; i < 3; ++i) Ft[i] = " << p << "_base_t[i];\n"
+      << "  for (i = 0; i < " << L << "; ++i) {\n"
+      << "    const float *R = FR + 9 * i, *t = Ft + 3 * i;\n"
+      << "    float *Rn = FR + 9 * (i + 1), *tn = Ft + 3 * (i + 1);\n"
+      << "    const int j = " << p << "_link_joint[i];\n"
+      << "    const float ct = j < 0 ? " << p << "_link_cos_fixed[i] : cosf(" << p
+      << "_link_offset[i] + q[j]);\n"
+      << "    const float st = j < 0 ? " << p << "_link_sin_fixed[i] : sinf(" << p
+      << "_link_offset[i] + q[j]);\n"
+      << "    const float ca = " << p << "_link_cos_alpha[i], sa = " << p << "_link_sin_alpha[i];\n"
+      << "    for (r = 0; r < 3; ++r) {\n"
+      << "      const float c0 = ct * R[3 * r] + st * R[3 * r + 1];\n"
+      << "      const float c1 = ct * R[3 * r + 1] - st * R[3 * r];\n"
+      << "      const float c2 = R[3 * r + 2];\n"
+      << "      tn[r] = t[r] + " << p << "_link_a[i] * c0 + " << p << "_link_d[i] * c2;\n"
+      << "      Rn[3 * r] = c0;\n"
+      << "      Rn[3 * r + 1] = ca * c1 + sa * c2;\n"
+      << "      Rn[3 * r + 2] = ca * c2 - sa * c1;\n"
+      << "    }\n"
+      << "  }\n"
+      << "}\n";
+  o << "\n/* The angles [rad] the joints reach when commanded q [rad]. A compliance term's\n"
+    << " * regressor is z . (lever x g): z the joint's axis through o, the lever a load's arm\n"
+    << " * [m] about o (a link's mass), a frame axis (its mass moment), or their sum weighted\n"
+    << " * by the known loads (the joint's compliance). */\n"
+    << "static inline void " << p << "_deflect(const float *q, float *qs)\n{\n";
+  if (compliance) o << "  float FR[9 * " << F << "], Ft[3 * " << F << "];\n";
+  o << "  int n, i;\n"
+    << "  for (i = 0; i < " << c.dof() << "; ++i) qs[i] = q[i];\n";
+  if (compliance) o << "  " << p << "_frames(q, FR, Ft);\n";
+  o << "  for (n = 0; n < " << e.terms.size() << "; ++n) {\n"
+    << "    const int j = " << p << "_je_joint[n];\n"
+    << "    float r = 0.0f;\n"
+    << "    if (" << p << "_je_harmonic[n] > 0) {\n"
+    << "      const float angle = (float)" << p << "_je_harmonic[n] * q[j];\n"
+    << "      r = " << p << "_je_cosine[n] ? cosf(angle) : sinf(angle);\n"
+    << "    }";
+  if (compliance) {
+    o << " else {\n"
+      << "      const int a = " << p << "_joint_link[j];\n"
+      << "      const float *z = FR + 9 * a, *o = Ft + 3 * a, *g = " << p << "_gravity;\n"
+      << "      float lever[3] = {0.0f, 0.0f, 0.0f};\n";
+    if (any_term(e, joint_term))
+      o << "      if (" << p << "_je_link[n] < 0) {\n"
+        << "        int k;\n"
+        << "        for (k = a; k < " << L << "; ++k) {\n"
+        << "          const float *Rk = FR + 9 * (k + 1), *tk = Ft + 3 * (k + 1);\n"
+        << "          const float *s = " << p << "_load_moment + 3 * k;\n"
+        << "          for (i = 0; i < 3; ++i)\n"
+        << "            lever[i] += 0.001f * (" << p << "_load_mass[k] * (tk[i] - o[i]) +\n"
+        << "                                  Rk[3 * i] * s[0] + Rk[3 * i + 1] * s[1] + Rk[3 * i + "
+           "2] "
+           "* s[2]);\n"
+        << "        }\n"
+        << "      }\n";
+    if (any_term(e, lumped_term))
+      o << "      if (" << p << "_je_link[n] >= 0) {\n"
+        << "        const int k = " << p << "_je_link[n], axis = " << p << "_je_moment[n];\n"
+        << "        const float *Rk = FR + 9 * (k + 1), *tk = Ft + 3 * (k + 1);\n"
+        << "        for (i = 0; i < 3; ++i)\n"
+        << "          lever[i] = axis < 0 ? 0.001f * (tk[i] - o[i]) : Rk[3 * i + axis];\n"
+        << "      }\n";
+    o << "      r = z[2] * (lever[1] * g[2] - lever[2] * g[1]) + z[5] * (lever[2] * g[0] - "
+         "lever[0] * g[2]) +\n"
+      << "          z[8] * (lever[0] * g[1] - lever[1] * g[0]);\n"
+      << "    }";
+  }
+  o << "\n    qs[j] += r * " << p << "_je_value[n];\n"
+    << "  }\n"
+    << "}\n";
 }
 
 }  // namespace
@@ -115,10 +258,9 @@ std::string export_c_header(const Model& m, const CHeaderOptions& options) {
 
   if (m.base) {
     const DhChain& c = *m.base;
-    if (c.joint_errors())
+    if (!c.all_dh())
       throw ConfigError("C export: the base robot '" + c.name() +
-                        "' has joint errors (compliance or harmonics), which the export cannot "
-                        "hold yet");
+                        "' has URDF joints; the C path computes DH chains only");
     const int L = c.num_links();
     const auto link = [&](auto get) {
       return [&c, get](Eigen::Index i) { return get(c.links()[i]); };
@@ -148,6 +290,8 @@ std::string export_c_header(const Model& m, const CHeaderOptions& options) {
       << "static const signed char " << p << "_link_joint[" << L << "] = {";
     for (int i = 0, j = 0; i < L; ++i) o << (i ? ", " : "") << (c.links()[i].fixed ? -1 : j++);
     o << "};\n";
+    if (const JointErrors* e = c.joint_errors(); e && !e->terms.empty())
+      emit_joint_error_tables(o, p, c, *e);
   }
 
   // The forward pass: one fully connected layer, y = W x + b, then the activation.
@@ -218,6 +362,8 @@ std::string export_c_header(const Model& m, const CHeaderOptions& options) {
       << "    }\n"
       << "  }\n"
       << "}\n";
+    if (const JointErrors* e = m.base->joint_errors(); e && !e->terms.empty())
+      emit_deflection(o, p, *m.base, *e);
   }
 
   o << "\n/* The pose (x, y, z [mm], qw, qx, qy, qz with qw >= 0) at joint angles q_deg [deg]. */\n"
@@ -258,9 +404,12 @@ std::string export_c_header(const Model& m, const CHeaderOptions& options) {
       << "    for (i = 3; i < 7; ++i) pose[i] = " << y << "[i] / n;\n"
       << "  }\n";
   } else {
-    // Hybrid: t = t_base + dt, R = R_base · R(dq) with dq normalized.
+    // Hybrid: t = t_base + dt, R = R_base · R(dq) with dq normalized; the base at the angles
+    // the joints reach when it has joint errors.
+    const bool deflects = m.base->joint_errors() && !m.base->joint_errors()->terms.empty();
     o << "  {\n"
-      << "    float Rb[9], tb[3], Rd[9], R[9];\n"
+      << "    float Rb[9], tb[3], Rd[9], R[9]" << (deflects ? ", qs[" + P + "_JOINTS]" : "")
+      << ";\n"
       << "    const float *d = " << y << ";\n"
       << "    float n = sqrtf(d[3] * d[3] + d[4] * d[4] + d[5] * d[5] + d[6] * d[6]);\n"
       << "    float w = 1.0f, x = 0.0f, y = 0.0f, z = 0.0f;\n"
@@ -272,7 +421,8 @@ std::string export_c_header(const Model& m, const CHeaderOptions& options) {
          "* x);\n"
       << "    Rd[6] = 2 * (x * z - w * y); Rd[7] = 2 * (y * z + w * x); Rd[8] = 1 - 2 * (x * x + y "
          "* y);\n"
-      << "    " << p << "_base_pose(q, Rb, tb);\n"
+      << (deflects ? "    " + p + "_deflect(q, qs);\n    " + p + "_base_pose(qs, Rb, tb);\n"
+                   : "    " + p + "_base_pose(q, Rb, tb);\n")
       << "    for (r = 0; r < 3; ++r)\n"
       << "      for (c = 0; c < 3; ++c)\n"
       << "        R[3 * r + c] = Rb[3 * r] * Rd[c] + Rb[3 * r + 1] * Rd[3 + c] + Rb[3 * r + 2] * "

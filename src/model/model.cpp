@@ -7,6 +7,7 @@
 
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
+#include "alcal/kinematics/joint_errors.hpp"
 #include "alcal/kinematics/pose.hpp"
 
 namespace alcal {
@@ -185,6 +186,11 @@ constexpr std::uint32_t kVersion = 2;
 // Version 3: each base link also carries its shape (a URDF joint's origin and axis); written
 // only when the base has such links, so DH models keep their version-2 bytes.
 constexpr std::uint32_t kOriginVersion = 3;
+// Version 4: after the base (with shapes, as version 3) its gravity, every link's load and
+// its joint errors; written only when the base has loads or joint errors.
+constexpr std::uint32_t kJointErrorVersion = 4;
+
+bool needs_joint_error_version(const DhChain& c) { return c.joint_errors() || c.has_loads(); }
 
 std::uint64_t fnv1a(std::string_view s) {
   std::uint64_t h = 1469598103934665603ULL;
@@ -254,10 +260,7 @@ Standardizer get_standardizer(Reader& r, std::uint32_t expected, const char* whi
 }
 
 void put_chain(Writer& w, const DhChain& c) {
-  if (c.joint_errors())
-    throw ConfigError("hybrid model: its base robot '" + c.name() +
-                      "' has joint errors (compliance or harmonics), which the model file cannot "
-                      "hold yet");
+  const bool extended = needs_joint_error_version(c);
   w.put(std::uint32_t(c.name().size()));
   w.out += c.name();
   for (int r = 0; r < 3; ++r)
@@ -268,16 +271,30 @@ void put_chain(Writer& w, const DhChain& c) {
     w.put(l.a), w.put(l.d), w.put(l.alpha), w.put(l.offset);
     w.put(std::uint8_t(l.fixed));
     w.put(l.fixed_value), w.put(l.min), w.put(l.max);
-    if (c.all_dh()) continue;
+    if (c.all_dh() && !extended) continue;
     w.put(std::uint8_t(l.shape == LinkShape::Origin)), w.put(std::uint8_t(l.prismatic));
     for (int i = 0; i < 3; ++i)
       for (int k = 0; k < 3; ++k) w.put(l.origin.R(i, k));
     for (int i = 0; i < 3; ++i) w.put(l.origin.t[i]);
     for (int i = 0; i < 3; ++i) w.put(l.axis[i]);
   }
+  if (!extended) return;
+  for (int i = 0; i < 3; ++i) w.put(c.gravity()[i]);
+  for (const DhLink& l : c.links()) {
+    w.put(l.mass_kg);
+    for (int i = 0; i < 3; ++i) w.put(l.moment_kg_mm[i]);
+  }
+  const JointErrors* e = c.joint_errors();
+  w.put(std::uint8_t(e ? 1 : 0));
+  if (!e) return;
+  w.put(std::uint8_t(e->shape.compliance)), w.put(std::uint32_t(e->shape.harmonics));
+  w.put(e->shape.payload_kg);
+  for (int i = 0; i < 3; ++i) w.put(e->shape.payload_com_mm[i]);
+  w.put(std::uint32_t(e->values.size()));
+  for (Eigen::Index p = 0; p < e->values.size(); ++p) w.put(e->values[p]);
 }
 
-DhChain get_chain(Reader& r, bool shapes) {
+DhChain get_chain(Reader& r, bool shapes, bool extended) {
   const auto name_size = r.get<std::uint32_t>("base robot name size");
   r.need(name_size, 1, "the base robot name");
   std::string name(r.data.substr(r.pos, name_size));
@@ -318,8 +335,44 @@ DhChain get_chain(Reader& r, bool shapes) {
     if (l.shape == LinkShape::Origin && !(l.axis.norm() > 0))
       r.fail("base robot: a link's joint axis is zero");
   }
+  if (!extended) try {
+      return DhChain(std::move(links), base, name);
+    } catch (const ConfigError& e) {
+      r.fail(std::string("base robot: ") + e.what());
+    }
+  Eigen::Vector3d gravity;
+  for (int i = 0; i < 3; ++i) gravity[i] = finite("gravity");
+  for (DhLink& l : links) {
+    l.mass_kg = finite("link mass");
+    for (int i = 0; i < 3; ++i) l.moment_kg_mm[i] = finite("link mass moment");
+  }
+  const auto has_errors = r.get<std::uint8_t>("joint error flag");
+  if (has_errors > 1) r.fail("base robot: joint error flag " + std::to_string(has_errors));
+  JointErrorShape shape;
+  Eigen::VectorXd values;
+  if (has_errors) {
+    const auto form = r.get<std::uint8_t>("compliance form");
+    if (form > std::uint8_t(ComplianceForm::Joints))
+      r.fail("base robot: unknown compliance form " + std::to_string(form));
+    shape.compliance = ComplianceForm(form);
+    shape.harmonics = int(r.get<std::uint32_t>("harmonics"));
+    shape.payload_kg = finite("payload mass");
+    for (int i = 0; i < 3; ++i) shape.payload_com_mm[i] = finite("payload centre of mass");
+    const auto n = r.get<std::uint32_t>("joint error count");
+    r.need(n, sizeof(double), "the joint errors");
+    values.resize(n);
+    for (std::uint32_t p = 0; p < n; ++p) values[p] = finite("joint error value");
+  }
   try {
-    return DhChain(std::move(links), base, name);
+    DhChain chain = DhChain(std::move(links), base, name).with_gravity(gravity);
+    if (!has_errors) return chain;
+    shape.validate();
+    auto e = std::make_shared<JointErrors>(zero_joint_errors(chain, shape));
+    if (e->values.size() != values.size())
+      r.fail("base robot: " + std::to_string(values.size()) + " joint error values for " +
+             std::to_string(e->values.size()) + " terms");
+    e->values = values;
+    return chain.with_joint_errors(std::move(e));
   } catch (const ConfigError& e) {
     r.fail(std::string("base robot: ") + e.what());
   }
@@ -330,7 +383,9 @@ DhChain get_chain(Reader& r, bool shapes) {
 std::string serialize_model(const Model& m) {
   Writer w;
   w.out.append(kMagic, 8);
-  w.put(m.base && !m.base->all_dh() ? kOriginVersion : kVersion);
+  w.put(m.base && needs_joint_error_version(*m.base) ? kJointErrorVersion
+        : m.base && !m.base->all_dh()                ? kOriginVersion
+                                                     : kVersion);
   const auto& sizes = m.net.config().sizes;
   w.put(std::uint32_t(sizes.size()));
   for (int s : sizes) w.put(std::uint32_t(s));
@@ -353,14 +408,14 @@ Model deserialize_model(std::string_view bytes, const std::string& source) {
     r.fail("not an alcal model file (wrong magic)");
   r.pos = 8;
   const auto version = r.get<std::uint32_t>("version");
-  const auto known = [](std::uint32_t v) { return v >= 1 && v <= kOriginVersion; };
+  const auto known = [](std::uint32_t v) { return v >= 1 && v <= kJointErrorVersion; };
   if (!known(version) && known(__builtin_bswap32(version)))
     r.fail(
         "the file is big-endian (version " + std::to_string(__builtin_bswap32(version)) +
         " written in the other byte order); alcal model files are little-endian on every machine");
   if (!known(version))
     r.fail("unknown model file version " + std::to_string(version) +
-           " (this alcal reads versions 1 to 3)");
+           " (this alcal reads versions 1 to 4)");
   const auto count = r.get<std::uint32_t>("layer count");
   if (count < 2 || count > 64)
     r.fail("layer count " + std::to_string(count) + " is not in [2, 64]");
@@ -400,7 +455,7 @@ Model deserialize_model(std::string_view bytes, const std::string& source) {
                std::to_string(cfg.sizes.front()));
     }
     if (flags & 1) {
-      base = get_chain(r, version >= kOriginVersion);
+      base = get_chain(r, version >= kOriginVersion, version >= kJointErrorVersion);
       const int inputs = base->dof() * (features == InputFeatures::SinCos ? 2 : 1);
       if (inputs != cfg.sizes.front() || cfg.sizes.back() != 7)
         r.fail("the base robot has " + std::to_string(base->dof()) + " joints; the network takes " +

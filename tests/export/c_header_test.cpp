@@ -13,6 +13,7 @@
 #include "alcal/core/error.hpp"
 #include "alcal/io/csv.hpp"
 #include "alcal/io/robot_file.hpp"
+#include "alcal/kinematics/joint_errors.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/kinematics/true_robot.hpp"
 #include "alcal/model/model.hpp"
@@ -46,6 +47,23 @@ Model hybrid(const DhChain& robot, Rng& rng) {
   Model m = hybrid_model(MlpConfig{}, Q, robot, rng);
   m.net.params() = Mlp<float>(m.net.config(), rng).params();
   m.output = correction_standardizer(m.network_targets(Q, truth.forward_batch(Q)));
+  return m;
+}
+
+// `hybrid` over the iCub with joint errors of `shape`: its links loaded for the joints form,
+// every term's value drawn (deflections of a few hundredths of a degree).
+Model hybrid_with_joint_errors(const DhChain& robot, const JointErrorShape& shape, Rng& rng) {
+  std::vector<DhLink> links = robot.links();
+  for (DhLink& l : links) {
+    l.mass_kg = rng.uniform(0.2, 1.5);
+    l.moment_kg_mm = 30 * Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal());
+  }
+  const DhChain loaded = DhChain(links, robot.base(), robot.name()).with_gravity(robot.gravity());
+  auto e = std::make_shared<JointErrors>(zero_joint_errors(loaded, shape));
+  for (Eigen::Index p = 0; p < e->values.size(); ++p)
+    e->values[p] =
+        0.03 * M_PI / 180 * rng.normal() * (e->terms[std::size_t(p)].compliance() ? 0.3 : 1);
+  Model m = hybrid(loaded.with_joint_errors(e), rng);
   return m;
 }
 
@@ -121,6 +139,15 @@ struct ExportFixture {
     Rng rng(16);
     save_model(dir.file("plain.alm"), plain_model(robot, rng));
     save_model(dir.file("hybrid.alm"), hybrid(robot, rng));
+    save_model(dir.file("lumped.alm"),
+               hybrid_with_joint_errors(
+                   robot, {.compliance = ComplianceForm::Lumped, .harmonics = 2}, rng));
+    save_model(dir.file("joints.alm"),
+               hybrid_with_joint_errors(robot,
+                                        {.compliance = ComplianceForm::Joints,
+                                         .payload_kg = 0.5,
+                                         .payload_com_mm = Eigen::Vector3d(0, 10, 50)},
+                                        rng));
     degrees = float_degrees(robot, 1000, rng);
     alcal::test::write_text(dir.file("configurations.csv"), configuration_csv(degrees));
   }
@@ -188,10 +215,10 @@ TEST_CASE("the exported C header builds warning-free with gcc -std=c99 and for a
 }
 
 TEST_CASE(
-    "the exported C header's poses equal alcal predict's on 1000 configurations, plain and "
-    "hybrid") {
+    "the exported C header's poses equal alcal predict's on 1000 configurations, plain, "
+    "hybrid, and hybrid over a base with joint errors") {
   ExportFixture f;
-  for (const std::string model : {"plain", "hybrid"}) {
+  for (const std::string model : {"plain", "hybrid", "lumped", "joints"}) {
     CAPTURE(model);
     const std::string inc = f.export_header(model);
     const auto build = run_shell("gcc " + kWarnings + " -I" + inc + " " + kEmbedded +
@@ -248,6 +275,7 @@ TEST_CASE(
                             Standardizer::fit(robot.forward_batch(Q).topRows(3))};
   save_model(d.file("position.alm"), position_only);
   save_model(d.file("plain.alm"), plain_model(robot, rng));
+  save_model(d.file("urdf.alm"), hybrid(origin_form(robot), rng));
   const std::string out = d.file("model.h");
   auto fails = [&](const std::string& args, const std::string& text) {
     alcal::test::check_cli_fails(args, text, out);
@@ -255,6 +283,8 @@ TEST_CASE(
   fails("export --model " + d.file("position.alm") + " --format c --out " + out,
         "position.alm: C export: the network has 3 outputs; the C path supports pose networks (7 "
         "outputs) only");
+  fails("export --model " + d.file("urdf.alm") + " --format c --out " + out,
+        "has URDF joints; the C path computes DH chains only");
   fails("export --model " + d.file("plain.alm") + " --format c --prefix 9lives --out " + out,
         "C export: the prefix '9lives' is not a C identifier");
   fails("export --model " + d.file("plain.alm") + " --format onnx --out " + out,

@@ -7,6 +7,7 @@
 
 #include "alcal/core/error.hpp"
 #include "alcal/io/robot_file.hpp"
+#include "alcal/kinematics/joint_errors.hpp"
 #include "alcal/kinematics/sampling.hpp"
 #include "alcal/kinematics/true_robot.hpp"
 #include "alcal/nn/trainer.hpp"
@@ -82,7 +83,7 @@ TEST_CASE("corrupt model files give errors that say what is wrong") {
   std::string v = good;
   v[8] = 7;
   CHECK(error_of(v) ==
-        "m.alm: unknown model file version 7 (this alcal reads versions 1 to 3) (byte 12)");
+        "m.alm: unknown model file version 7 (this alcal reads versions 1 to 4) (byte 12)");
   std::string swapped = good;  // a writer of the other byte order
   std::swap(swapped[8], swapped[11]);
   std::swap(swapped[9], swapped[10]);
@@ -205,6 +206,43 @@ TEST_CASE("a hybrid model of a URDF arm (origin links) keeps its base's origins:
   std::memcpy(&version, &serialize_model(dh)[8], 4);
   CHECK(version == 2);
   CHECK((dh.predict_poses(Q) - r.predict_poses(Q)).cwiseAbs().maxCoeff() < 1e-9);
+}
+
+TEST_CASE("a hybrid model over a base with joint errors keeps them and its loads: version 4") {
+  for (const ComplianceForm form : {ComplianceForm::Lumped, ComplianceForm::Joints}) {
+    CAPTURE(to_string(form));
+    Model m = random_hybrid(13);
+    std::vector<DhLink> links = m.base->links();
+    for (std::size_t k = 0; k < links.size(); ++k) {
+      links[k].mass_kg = 0.1 * double(k + 1);
+      links[k].moment_kg_mm = Eigen::Vector3d(1, -2, 3) * double(k);
+    }
+    const DhChain loaded =
+        DhChain(links, m.base->base(), m.base->name()).with_gravity(Eigen::Vector3d(-9.81, 0, 1));
+    auto e = std::make_shared<JointErrors>(
+        zero_joint_errors(loaded, {.compliance = form,
+                                   .harmonics = 1,
+                                   .payload_kg = form == ComplianceForm::Joints ? 0.2 : 0.0}));
+    for (Eigen::Index p = 0; p < e->values.size(); ++p) e->values[p] = 1e-4 * double(p % 7 + 1);
+    m.base = loaded.with_joint_errors(e);
+    const std::string bytes = serialize_model(m);
+    std::uint32_t version = 0;
+    std::memcpy(&version, &bytes[8], 4);
+    CHECK(version == 4);
+    const Model r = deserialize_model(bytes, "j.alm");
+    REQUIRE(r.base);
+    REQUIRE(r.base->joint_errors() != nullptr);
+    CHECK(r.base->joint_errors()->values == e->values);
+    CHECK(r.base->gravity() == loaded.gravity());
+    CHECK(serialize_model(r) == bytes);
+    Rng rng(14);
+    const Eigen::MatrixXd Q = sample_configurations(*m.base, 30, rng);
+    CHECK(r.predict_poses(Q) == m.predict_poses(Q));
+    // The joint errors matter: without them the poses differ.
+    Model rigid = m;
+    rigid.base = m.base->with_joint_errors(nullptr);
+    CHECK((rigid.predict_poses(Q) - m.predict_poses(Q)).cwiseAbs().maxCoeff() > 1e-3);
+  }
 }
 
 TEST_CASE(
