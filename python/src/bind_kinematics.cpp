@@ -270,7 +270,8 @@ Starts from this robot and runs Levenberg-Marquardt on position and orientation 
 q: measured configurations [deg] (N, dof); poses: their measured poses (N, 7).
 active_only: identify the active links only (default: the fixed links too).
 orientation_weight: weight of orientation residuals per rad (positions weigh 1 per mm).
-compliance: "none" or "lumped", joint compliance under gravity identified with the geometry;
+compliance: "none", "lumped" or "joints" (one compliance a joint, from the robot's link
+loads), joint compliance under gravity identified with the geometry;
 harmonics: K, harmonics 1..K of each joint angle identified as transmission errors
 (docs/model-kinds.md, "Joint errors"). The identified robot then carries them.
 Returns an Identification (the identified robot, rank, residuals).)")

@@ -327,7 +327,7 @@ and each target's offset on its link, each known, unknown or a prior (docs/file-
         "reject_sigma"_a = 4.0, "loss"_a = "huber", "length_unit"_a = "mm", "compliance"_a = "none",
         "harmonics"_a = 0,
         R"(Identifies the robot and the cell from measurements in the sensor's frame, as
-`alcal identify --measurements` (docs/measurements.md); compliance ("none" or "lumped")
+`alcal identify --measurements` (docs/measurements.md); compliance ("none", "lumped" or "joints")
 and harmonics add joint errors beside the geometry, as --compliance and --harmonics.
 
 robot: a robot file's path (base, tip choose a URDF chain; its joint names name the

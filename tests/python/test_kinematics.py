@@ -173,3 +173,21 @@ def test_identify_with_joint_errors_writes_the_cli_robot(cli, data_dir, tmp_path
     assert result.rms_position_mm < plain.rms_position_mm
     with pytest.raises(ValueError, match="unknown compliance form 'soft'"):
         nominal.identify(q, poses, compliance="soft")
+
+
+def test_identify_with_joint_compliance_writes_the_cli_robot(cli, data_dir, tmp_path):
+    """One compliance a joint, from the links' known loads, as the CLI identifies it."""
+    import re
+    text = (data_dir / "icub_right_arm.toml").read_text()
+    loaded = re.sub(r"(\nmax = [^\n]*)", r"\1\nmass_kg = 0.4\ncom_mm = [0, 0, 10]", text)
+    (tmp_path / "loaded.toml").write_text(loaded)
+    scenario = alcal.Scenario.from_file(str(data_dir / "scenarios" / "compliant.toml"))
+    q, poses = scenario.sample(80, seed=5)
+    write_labeled(tmp_path / "l.csv", q, poses)
+    cli("identify", "--robot", tmp_path / "loaded.toml", "--labeled", tmp_path / "l.csv",
+        "--compliance", "joints", "--out", tmp_path / "id.toml")
+    result = alcal.Robot.from_file(str(tmp_path / "loaded.toml")).identify(q, poses, compliance="joints")
+    assert result.robot.to_toml() == (tmp_path / "id.toml").read_text()
+    assert 'name = "j6 compliance"' in result.robot.to_toml()
+    with pytest.raises(ValueError, match="needs the links' masses"):
+        alcal.Robot.from_file(str(data_dir / "icub_right_arm.toml")).identify(q, poses, compliance="joints")
