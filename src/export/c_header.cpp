@@ -112,6 +112,21 @@ void emit_joint_error_tables(std::ostringstream& o, const std::string& p, const 
       "each link's load: mass moment in the frame after it [kg mm], x y z a link");
 }
 
+// The start of a DH link's step in the emitted C, from frame R (row-major) at joint angles
+// q: the link's cos and sin of theta and alpha, then per row r of R its x and y turned by
+// theta (c0, c1) and its z (c2).
+std::string dh_step_start(const std::string& p) {
+  return "    const int j = " + p + "_link_joint[i];\n" + "    const float ct = j < 0 ? " + p +
+         "_link_cos_fixed[i] : cosf(" + p + "_link_offset[i] + q[j]);\n" +
+         "    const float st = j < 0 ? " + p + "_link_sin_fixed[i] : sinf(" + p +
+         "_link_offset[i] + q[j]);\n" + "    const float ca = " + p +
+         "_link_cos_alpha[i], sa = " + p + "_link_sin_alpha[i];\n" +
+         "    for (r = 0; r < 3; ++r) {\n" +
+         "      const float c0 = ct * R[3 * r] + st * R[3 * r + 1];\n" +
+         "      const float c1 = ct * R[3 * r + 1] - st * R[3 * r];\n" +
+         "      const float c2 = R[3 * r + 2];\n";
+}
+
 // p_frames (every frame of the base at q) and p_deflect (the angles the joints reach).
 void emit_deflection(std::ostringstream& o, const std::string& p, const DhChain& c,
                      const JointErrors& e) {
@@ -128,17 +143,8 @@ void emit_deflection(std::ostringstream& o, const std::string& p, const DhChain&
       << "  for (i = 0; i < " << L << "; ++i) {\n"
       << "    const float *R = FR + 9 * i, *t = Ft + 3 * i;\n"
       << "    float *Rn = FR + 9 * (i + 1), *tn = Ft + 3 * (i + 1);\n"
-      << "    const int j = " << p << "_link_joint[i];\n"
-      << "    const float ct = j < 0 ? " << p << "_link_cos_fixed[i] : cosf(" << p
-      << "_link_offset[i] + q[j]);\n"
-      << "    const float st = j < 0 ? " << p << "_link_sin_fixed[i] : sinf(" << p
-      << "_link_offset[i] + q[j]);\n"
-      << "    const float ca = " << p << "_link_cos_alpha[i], sa = " << p << "_link_sin_alpha[i];\n"
-      << "    for (r = 0; r < 3; ++r) {\n"
-      << "      const float c0 = ct * R[3 * r] + st * R[3 * r + 1];\n"
-      << "      const float c1 = ct * R[3 * r + 1] - st * R[3 * r];\n"
-      << "      const float c2 = R[3 * r + 2];\n"
-      << "      tn[r] = t[r] + " << p << "_link_a[i] * c0 + " << p << "_link_d[i] * c2;\n"
+      << dh_step_start(p) << "      tn[r] = t[r] + " << p << "_link_a[i] * c0 + " << p
+      << "_link_d[i] * c2;\n"
       << "      Rn[3 * r] = c0;\n"
       << "      Rn[3 * r + 1] = ca * c1 + sa * c2;\n"
       << "      Rn[3 * r + 2] = ca * c2 - sa * c1;\n"
@@ -345,17 +351,8 @@ std::string export_c_header(const Model& m, const CHeaderOptions& options) {
       << "  for (i = 0; i < 9; ++i) R[i] = " << p << "_base_R[i];\n"
       << "  for (i = 0; i < 3; ++i) t[i] = " << p << "_base_t[i];\n"
       << "  for (i = 0; i < " << m.base->num_links() << "; ++i) {\n"
-      << "    const int j = " << p << "_link_joint[i];\n"
-      << "    const float ct = j < 0 ? " << p << "_link_cos_fixed[i] : cosf(" << p
-      << "_link_offset[i] + q[j]);\n"
-      << "    const float st = j < 0 ? " << p << "_link_sin_fixed[i] : sinf(" << p
-      << "_link_offset[i] + q[j]);\n"
-      << "    const float ca = " << p << "_link_cos_alpha[i], sa = " << p << "_link_sin_alpha[i];\n"
-      << "    for (r = 0; r < 3; ++r) {\n"
-      << "      const float c0 = ct * R[3 * r] + st * R[3 * r + 1];\n"
-      << "      const float c1 = ct * R[3 * r + 1] - st * R[3 * r];\n"
-      << "      const float c2 = R[3 * r + 2];\n"
-      << "      t[r] += " << p << "_link_a[i] * c0 + " << p << "_link_d[i] * c2;\n"
+      << dh_step_start(p) << "      t[r] += " << p << "_link_a[i] * c0 + " << p
+      << "_link_d[i] * c2;\n"
       << "      R[3 * r] = c0;\n"
       << "      R[3 * r + 1] = ca * c1 + sa * c2;\n"
       << "      R[3 * r + 2] = ca * c2 - sa * c1;\n"

@@ -128,18 +128,34 @@ TEST_CASE("lumped compliance deflects each joint by its compliance times the gra
   }
 }
 
-TEST_CASE("the lumped model reproduces the simulator's compliance, written apart from it") {
-  // The simulator's point masses sit at the end of each link: the lumped terms with those
-  // masses and no moments.
-  const DhChain chain = icub();
+namespace {
+
+// The simulator's compliant iCub: 0.1°/(N m) and point masses at the end of each link.
+NonGeometricErrors compliant_truth(const DhChain& chain) {
   NonGeometricErrors truth;
   truth.compliance_deg_per_nm = 0.1;
   truth.link_mass_kg = {0, 0, 0, 0.2, 0.2, 0.8, 0.2, 0.5, 0.1, 0.2};
   truth.gravity = chain.gravity();
-  const TrueRobot robot(chain, truth, Rng(1));
+  return truth;
+}
+
+// Its loads as inertials: the masses, no moments.
+Inertials point_masses(const NonGeometricErrors& truth) {
   Inertials in;
   in.mass = truth.link_mass_kg;
   in.moment.assign(in.mass.size(), Eigen::Vector3d::Zero());
+  return in;
+}
+
+}  // namespace
+
+TEST_CASE("the lumped model reproduces the simulator's compliance, written apart from it") {
+  // The simulator's point masses sit at the end of each link: the lumped terms with those
+  // masses and no moments.
+  const DhChain chain = icub();
+  const NonGeometricErrors truth = compliant_truth(chain);
+  const TrueRobot robot(chain, truth, Rng(1));
+  const Inertials in = point_masses(truth);
   const DhChain model = chain.with_joint_errors(lumped(
       chain, in, Eigen::VectorXd::Constant(chain.dof(), truth.compliance_deg_per_nm * kDeg)));
   Rng rng(2);
@@ -382,14 +398,9 @@ TEST_CASE("compliance form joints: each joint's regressor is the gravity torque 
 
 TEST_CASE("compliance form joints reproduces the simulator's compliance, written apart from it") {
   const DhChain chain = icub();
-  NonGeometricErrors truth;
-  truth.compliance_deg_per_nm = 0.1;
-  truth.link_mass_kg = {0, 0, 0, 0.2, 0.2, 0.8, 0.2, 0.5, 0.1, 0.2};
-  truth.gravity = chain.gravity();
+  const NonGeometricErrors truth = compliant_truth(chain);
   const TrueRobot robot(chain, truth, Rng(1));
-  Inertials in;
-  in.mass = truth.link_mass_kg;
-  in.moment.assign(in.mass.size(), Eigen::Vector3d::Zero());
+  Inertials in = point_masses(truth);
   in.mass[0] = 1e-3;  // a load the simulator leaves out, on a link before every joint
   auto e = std::make_shared<JointErrors>(
       zero_joint_errors(with_loads(chain, in), {.compliance = ComplianceForm::Joints}));
