@@ -90,6 +90,7 @@ void register_calib_commands(CLI::App& app, std::vector<Command>& out) {
                               "errors and noise in one place")
                     ->check(CLI::ExistingFile)
                     ->excludes(true_robot)
+                    ->excludes("--gravity")
                     ->excludes("--noise-pos")
                     ->excludes("--noise-rot")
                     ->excludes("--robot");

@@ -80,6 +80,7 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
                   "remembers it)")
         ->check(CLI::ExistingFile)
         ->excludes("--robot")
+        ->excludes("--gravity")
         ->excludes("--true-robot")
         ->excludes("--noise-pos")
         ->excludes("--noise-rot");

@@ -203,7 +203,7 @@ DhChain parse_robot(const std::string& text, const std::string& source) {
     bool has_mass = false;
     l.mass_kg = number(ctx, *t, "mass_kg", owner, &has_mass);
     if (!(l.mass_kg >= 0))
-      throw ConfigError(ctx.where(*t) + owner + ": field 'mass_kg' must be >= 0");
+      throw ConfigError(ctx.where(*t->get("mass_kg")) + owner + ": field 'mass_kg' must be >= 0");
     if (const toml::node* n = t->get("com_mm")) {
       if (!has_mass) throw ConfigError(ctx.where(*n) + owner + ": field 'com_mm' needs 'mass_kg'");
       l.moment_kg_mm = l.mass_kg * parse_vector3(ctx, *n, owner + ": field 'com_mm'", "mm");

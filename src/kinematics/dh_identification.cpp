@@ -313,6 +313,7 @@ IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& 
   if (Q.rows() != nominal.dof() || Y.rows() != 7 || Y.cols() != Q.cols() || Q.cols() == 0)
     throw ConfigError("identify_dh: expected configurations (" + std::to_string(nominal.dof()) +
                       " x N) and poses (7 x N) of equal N > 0");
+  check_asked_joint_errors(nominal, o.joint_errors);
   // With joint errors to identify, they start at zero beside the nominal geometry.
   const DhChain start = o.joint_errors.any() && !nominal.joint_errors()
                             ? nominal.with_joint_errors(std::make_shared<JointErrors>(

@@ -17,12 +17,29 @@ std::string to_string(ComplianceForm f) {
   return f == ComplianceForm::Lumped ? "lumped" : f == ComplianceForm::Joints ? "joints" : "none";
 }
 
+std::string to_string(const JointErrorShape& s) {
+  std::string text =
+      "compliance " + to_string(s.compliance) + ", " + std::to_string(s.harmonics) + " harmonics";
+  if (s.payload_kg > 0) text += ", a payload of " + std::to_string(s.payload_kg) + " kg";
+  return text;
+}
+
+void check_asked_joint_errors(const SerialChain& chain, const JointErrorShape& asked) {
+  const JointErrors* own = chain.joint_errors();
+  if (!asked.any() || !own || own->shape == asked) return;
+  throw ConfigError("robot '" + chain.name() + "' already has joint errors (" +
+                    to_string(own->shape) + "), not the ones asked for (" + to_string(asked) +
+                    "): identify them from a robot without joint errors");
+}
+
 void JointErrorShape::validate() const {
   if (harmonics < 0 || harmonics > 16)
     throw FieldError("harmonics", " = " + std::to_string(harmonics) + "; must be in [0, 16]");
   if (!(payload_kg >= 0 && std::isfinite(payload_kg)))
     throw FieldError("payload_kg", " = " + std::to_string(payload_kg) + "; must be >= 0");
   if (!payload_com_mm.allFinite()) throw FieldError("payload_com_mm", " is not finite");
+  if (payload_kg == 0 && !payload_com_mm.isZero())
+    throw FieldError("payload_com_mm", " is set without a payload mass");
   if (payload_kg > 0 && compliance != ComplianceForm::Joints)
     throw FieldError("payload_kg",
                      " is set; a payload enters the gravity torques of compliance form joints");
@@ -80,7 +97,7 @@ JointErrors zero_joint_errors(const SerialChain& chain, const JointErrorShape& s
     throw ConfigError("robot '" + chain.name() +
                       "': compliance form joints needs the links' masses and centres of mass "
                       "(<inertial> in a URDF, mass_kg and com_mm of a TOML robot file's links), "
-                      "and no link of this chain has one: use compliance form lumped");
+                      "and no link of this chain has one (the lumped form needs none)");
   for (const ChainLink& l : chain.links()) e.loads.push_back({l.mass_kg, l.moment_kg_mm});
   e.loads.back().mass_kg += shape.payload_kg;
   e.loads.back().moment_kg_mm += shape.payload_kg * shape.payload_com_mm;

@@ -87,8 +87,10 @@ SerialChain::SerialChain(std::vector<ChainLink> links, Pose base, std::string na
         !std::isfinite(l.offset) || !std::isfinite(l.fixed_value) || !std::isfinite(l.min) ||
         !std::isfinite(l.max))
       throw ConfigError(which + ": a parameter is not finite");
-    if (!(l.mass_kg >= 0 && std::isfinite(l.mass_kg)) || !l.moment_kg_mm.allFinite())
+    if (!(l.mass_kg >= 0 && std::isfinite(l.mass_kg)))
       throw ConfigError(which + ": its load's mass is negative or not finite");
+    if (!l.moment_kg_mm.allFinite())
+      throw ConfigError(which + ": its load's mass moment is not finite");
     if (!l.fixed) {
       if (!(l.min <= l.max)) throw ConfigError(which + ": min > max");
       active_.push_back(i);
@@ -157,6 +159,11 @@ SerialChain SerialChain::with_gravity(const Eigen::Vector3d& g) const {
   if (!g.allFinite()) throw ConfigError("SerialChain: gravity is not finite");
   SerialChain c = *this;
   c.gravity_ = g;
+  if (joint_errors_ && joint_errors_->gravity != g) {  // the deflection carries the new gravity
+    auto e = std::make_shared<JointErrors>(*joint_errors_);
+    e->gravity = g;
+    c.joint_errors_ = std::move(e);
+  }
   return c;
 }
 
@@ -175,6 +182,17 @@ SerialChain SerialChain::with_joint_errors(std::shared_ptr<const JointErrors> er
                       std::to_string(expected.size()));
   if (!e.values.allFinite() || !e.gravity.allFinite())
     throw ConfigError("SerialChain: a joint error value or gravity is not finite");
+  if (e.gravity != gravity_)
+    throw ConfigError("SerialChain: the joint errors' gravity is not the chain's");
+  // The joints form's loads: the links' (the payload on the last), as written in files.
+  if (e.shape.compliance == ComplianceForm::Joints) {
+    const std::vector<LinkLoad> expected_loads = zero_joint_errors(*this, e.shape).loads;
+    bool equal = e.loads.size() == expected_loads.size();
+    for (std::size_t k = 0; equal && k < e.loads.size(); ++k)
+      equal = e.loads[k].mass_kg == expected_loads[k].mass_kg &&
+              e.loads[k].moment_kg_mm == expected_loads[k].moment_kg_mm;
+    if (!equal) throw ConfigError("SerialChain: the joint errors' loads are not the links' loads");
+  }
   return c;
 }
 

@@ -294,12 +294,14 @@ Decomposition decompose(const Eigen::MatrixXd& J, double cutoff) {
   const Eigen::Index P = J.cols();
   d.scale = J.colwise().norm().transpose();
   // A column that rounding alone keeps from zero (a joint error term whose regressor
-  // vanishes, e.g. a link's moment along its own joint's axis) stays unscaled, and so
-  // is truncated, instead of growing into a direction of its own.
+  // vanishes, e.g. a link's moment along its own joint's axis) is zeroed, and so
+  // truncated, instead of growing into a direction of its own.
   const double tiny = 1e-12 * (P > 0 ? d.scale.maxCoeff() : 0.0);
+  std::vector<Eigen::Index> zero;
   for (Eigen::Index c = 0; c < P; ++c)
-    if (!(d.scale[c] > tiny)) d.scale[c] = 1;
+    if (!(d.scale[c] > tiny)) d.scale[c] = 1, zero.push_back(c);
   Eigen::MatrixXd Js = J * d.scale.cwiseInverse().asDiagonal();
+  for (Eigen::Index c : zero) Js.col(c).setZero();
   if (Js.rows() < P) Js.conservativeResize(P, P), Js.bottomRows(P - J.rows()).setZero();
   d.qr.compute(Js);
   const Eigen::MatrixXd R = d.qr.matrixQR().topRows(P).triangularView<Eigen::Upper>();
@@ -406,6 +408,7 @@ CellIdentificationResult identify_with_cell(const SerialChain& given_nominal,
                                             const MeasurementSet& measured, const SensorCell& given,
                                             const CellIdentificationOptions& o) {
   o.validate();
+  check_asked_joint_errors(given_nominal, o.joint_errors);
   // Joint errors asked for start at zero; a chain's own start from their values.
   const SerialChain nominal = o.joint_errors.any() && !given_nominal.joint_errors()
                                   ? given_nominal.with_joint_errors(std::make_shared<JointErrors>(

@@ -187,10 +187,11 @@ constexpr std::uint32_t kVersion = 2;
 // only when the base has such links, so DH models keep their version-2 bytes.
 constexpr std::uint32_t kOriginVersion = 3;
 // Version 4: after the base (with shapes, as version 3) its gravity, every link's load and
-// its joint errors; written only when the base has loads or joint errors.
+// its joint errors; written only when the base has joint errors (loads alone change no
+// prediction, and the older versions keep their bytes).
 constexpr std::uint32_t kJointErrorVersion = 4;
 
-bool needs_joint_error_version(const DhChain& c) { return c.joint_errors() || c.has_loads(); }
+bool needs_joint_error_version(const DhChain& c) { return c.joint_errors() != nullptr; }
 
 std::uint64_t fnv1a(std::string_view s) {
   std::uint64_t h = 1469598103934665603ULL;

@@ -262,7 +262,7 @@ TEST_CASE("alcal identify --compliance joints: the links' masses, a payload and 
       "identify --labeled " + d.file("a.csv") + " --out " + d.file("j.toml");
   const auto r = run_cli(identify + " --robot " + d.file("loaded.toml") +
                          " --compliance joints --payload-kg 0.3 --payload-com 0,0,40 --gravity "
-                         "-9.81,0,0");
+                         "0,-9.81,0");
   REQUIRE_MESSAGE(r.status == 0, r.output);
   const std::string written = alcal::test::read_text(d.file("j.toml"));
   CHECK(written.find("compliance = \"joints\"") != std::string::npos);
@@ -273,9 +273,24 @@ TEST_CASE("alcal identify --compliance joints: the links' masses, a payload and 
   const alcal::DhChain back = alcal::load_robot(d.file("j.toml"));
   REQUIRE(back.joint_errors() != nullptr);
   CHECK(back.joint_errors()->values.cwiseAbs().maxCoeff() < 0.01 * alcal::kDeg);
+  // --gravity replaced the file's (-9.81, 0, 0), for the chain and its joint errors.
+  CHECK(back.gravity() == Eigen::Vector3d(0, -9.81, 0));
+  CHECK(back.joint_errors()->gravity == Eigen::Vector3d(0, -9.81, 0));
   std::filesystem::remove(d.file("j.toml"));
   check_cli_fails(identify + " --compliance joints", "needs the links' masses", d.file("j.toml"));
   check_cli_fails(identify + " --robot " + d.file("loaded.toml") + " --payload-kg 1",
                   "--payload-kg is set", d.file("j.toml"));
   check_cli_fails(identify + " --gravity 0,0", "--gravity", d.file("j.toml"));
+  check_cli_fails(
+      identify + " --robot " + d.file("loaded.toml") + " --compliance joints --payload-com 0,0,40",
+      "--payload-com is set without a payload mass", d.file("j.toml"));
+  // A robot that already has joint errors identifies its own, not another shape.
+  REQUIRE(run_cli(identify + " --robot " + d.file("loaded.toml") + " --harmonics 1").status == 0);
+  alcal::test::write_text(d.file("h1.toml"), alcal::test::read_text(d.file("j.toml")));
+  std::filesystem::remove(d.file("j.toml"));
+  check_cli_fails(identify + " --robot " + d.file("h1.toml") + " --compliance joints",
+                  "already has joint errors (compliance none, 1 harmonics)", d.file("j.toml"));
+  check_cli_fails("sample --scenario " + alcal::test::data_path("scenarios/compliant.toml") +
+                      " --gravity 0,0,-9.81 --n 2 --out " + d.file("s.csv"),
+                  "excludes", d.file("s.csv"));
 }

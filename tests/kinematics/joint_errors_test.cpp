@@ -445,8 +445,9 @@ TEST_CASE("compliance form joints and a payload are identified to the noise-free
 
 #ifdef ALCAL_HAVE_URDF
 TEST_CASE("a URDF's inertials become the loads of the chain links they move with") {
-  // base -j1-> a (1 kg at 0.1 x) -fixed 0.2 z-> b (2 kg at its origin, a box beside the
-  // path at 0.05 y: 0.5 kg) -j2-> c (3 kg at 0.3 x) -fixed-> tip (massless).
+  // base -j1-> a (1 kg at 0.1 x) -fixed 0.2 z, turned 90° about z-> b (2 kg at its origin,
+  // a box beside the path at 0.05 y of b, -0.05 x of a: 0.5 kg) -j2-> c (3 kg at 0.3 x)
+  // -fixed-> tip (massless).
   const std::string urdf = R"(<robot name="two">
   <link name="base"/>
   <link name="a"><inertial><mass value="1"/><origin xyz="0.1 0 0"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
@@ -455,7 +456,7 @@ TEST_CASE("a URDF's inertials become the loads of the chain links they move with
   <link name="c"><inertial><mass value="3"/><origin xyz="0.3 0 0"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
   <link name="tip"/>
   <joint name="j1" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
-  <joint name="f" type="fixed"><parent link="a"/><child link="b"/><origin xyz="0 0 0.2"/></joint>
+  <joint name="f" type="fixed"><parent link="a"/><child link="b"/><origin xyz="0 0 0.2" rpy="0 0 1.5707963267948966"/></joint>
   <joint name="side" type="fixed"><parent link="b"/><child link="box"/><origin xyz="0 0.05 0"/></joint>
   <joint name="j2" type="revolute"><parent link="b"/><child link="c"/><origin xyz="0 0 0.1"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
   <joint name="t" type="fixed"><parent link="c"/><child link="tip"/><origin xyz="0.5 0 0"/></joint>
@@ -463,7 +464,7 @@ TEST_CASE("a URDF's inertials become the loads of the chain links they move with
   const SerialChain chain = parse_urdf(urdf, "two.urdf", {"base", "tip"}).chain;
   REQUIRE(chain.num_links() == 3);
   CHECK(chain.links()[0].mass_kg == doctest::Approx(3.5));
-  CHECK((chain.links()[0].moment_kg_mm - Eigen::Vector3d(100, 25, 500)).norm() < 1e-9);
+  CHECK((chain.links()[0].moment_kg_mm - Eigen::Vector3d(75, 0, 500)).norm() < 1e-9);
   CHECK(chain.links()[1].mass_kg == doctest::Approx(3));
   CHECK((chain.links()[1].moment_kg_mm - Eigen::Vector3d(900, 0, 0)).norm() < 1e-9);
   CHECK(chain.links()[2].mass_kg == 0);

@@ -224,9 +224,15 @@ TEST_CASE("a hybrid model over a base with joint errors keeps them and its loads
                                    .harmonics = 1,
                                    .payload_kg = form == ComplianceForm::Joints ? 0.2 : 0.0}));
     for (Eigen::Index p = 0; p < e->values.size(); ++p) e->values[p] = 1e-4 * double(p % 7 + 1);
+    std::uint32_t version = 0;
+    // Loads alone change no prediction: the version-2 bytes of the same model.
+    Model unloaded = m;
+    m.base = loaded;
+    std::memcpy(&version, &serialize_model(m)[8], 4);
+    CHECK(version == 2);
+    CHECK(serialize_model(m) == serialize_model(unloaded));
     m.base = loaded.with_joint_errors(e);
     const std::string bytes = serialize_model(m);
-    std::uint32_t version = 0;
     std::memcpy(&version, &bytes[8], 4);
     CHECK(version == 4);
     const Model r = deserialize_model(bytes, "j.alm");

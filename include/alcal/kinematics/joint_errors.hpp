@@ -39,7 +39,13 @@ struct JointErrorShape {
   Eigen::Vector3d payload_com_mm = Eigen::Vector3d::Zero();
   bool any() const { return compliance != ComplianceForm::None || harmonics > 0; }
   void validate() const;  // throws FieldError naming the field
+  bool operator==(const JointErrorShape&) const = default;
 };
+// "compliance lumped, 3 harmonics" (and the payload's mass when there is one).
+std::string to_string(const JointErrorShape& s);
+// Throws ConfigError when `asked` has terms and `chain` already has joint errors of another
+// shape: identification identifies a chain's own terms.
+void check_asked_joint_errors(const SerialChain& chain, const JointErrorShape& asked);
 
 // One parameter: a harmonic of joint `joint` (harmonic h >= 1, sine or cosine), a
 // compliance product of joint `joint` with link `link`'s mass (moment -1) or the

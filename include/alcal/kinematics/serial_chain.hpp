@@ -144,8 +144,8 @@ class SerialChain {
 // The same kinematics with every DH link written as origin links: each joint's origin
 // is the previous link's Tz(d)·Tx(a)·Rx(alpha) (fixed DH links folded in), the axis z,
 // the offset kept, and the last link's tail a fixed tool link. FK equal up to rounding.
-// Gravity is kept; a chain with joint errors is refused (ConfigError): their compliance
-// terms belong to the links they were identified on.
+// Gravity is kept; a chain with joint errors or link loads is refused (ConfigError): their
+// compliance terms and loads belong to the links they were identified on.
 SerialChain origin_form(const SerialChain& chain);
 
 }  // namespace alcal

@@ -36,8 +36,9 @@ struct CellIdentificationOptions {
   // gravity: the chain's, in the base frame). A chain that has joint errors identifies its
   // own terms, from their values.
   JointErrorShape joint_errors{};
-  // A prior at zero on each joint error term: σ the value that deflects its joint by this
-  // many degrees (rms over the measured configurations). On a real arm the terms' many
+  // A prior on each joint error term's change from its start (zero for terms asked for by
+  // joint_errors): σ the value that deflects its joint by this many degrees (rms over the
+  // measured configurations). On a real arm the terms' many
   // nearly collinear combinations otherwise fit the noise with values far beyond any
   // deflection; 0: no prior.
   double joint_error_prior_deg = 0.1;
