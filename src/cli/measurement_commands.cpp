@@ -138,6 +138,20 @@ void add_identify_measurement_options(CLI::App* c, IdentifyMeasurementOptions& o
       ->capture_default_str();
 }
 
+namespace {
+
+// The rows of `m` that identification kept (not rejected).
+MeasurementSet kept_rows(const CellIdentificationResult& r, const MeasurementSet& m) {
+  std::vector<char> kept(std::size_t(m.size()), 1);
+  for (const RejectedRow& row : r.rejected) kept[std::size_t(row.row)] = 0;
+  std::vector<Eigen::Index> rows;
+  for (Eigen::Index k = 0; k < m.size(); ++k)
+    if (kept[std::size_t(k)]) rows.push_back(k);
+  return measurement_rows(m, rows);
+}
+
+}  // namespace
+
 int identify_measurements(const RobotOption& robot_option, const IdentifyMeasurementOptions& o,
                           const std::string& out) {
   if (o.cell_out.empty()) throw ConfigError("--measurements needs --cell-out");
@@ -187,12 +201,7 @@ int identify_measurements(const RobotOption& robot_option, const IdentifyMeasure
   SerialChain written = r.chain;
   if (!out.empty() && r.chain.joint_errors() && (is_urdf_file(out) || !r.chain.all_dh())) {
     written = r.chain.with_joint_errors(nullptr);
-    std::vector<Eigen::Index> kept;
-    for (Eigen::Index k = 0; k < m.size(); ++k)
-      if (std::none_of(r.rejected.begin(), r.rejected.end(),
-                       [&](const RejectedRow& row) { return row.row == k; }))
-        kept.push_back(k);
-    const MeasurementSet used = measurement_rows(m, kept);
+    const MeasurementSet used = kept_rows(r, m);
     const auto rms = [&](const SerialChain& chain) {
       return summarize_target_errors(target_errors(chain.forward_batch(used.Q), used, r.cell), used)
           .back()
@@ -222,12 +231,7 @@ int identify_measurements(const RobotOption& robot_option, const IdentifyMeasure
     in.upper = robot.chain.upper();
     // The rows identification kept; before: the nominal arm with only its cell fitted
     // (identify --hold-kinematics), after: the identified arm.
-    std::vector<char> kept(std::size_t(m.size()), 1);
-    for (const RejectedRow& row : r.rejected) kept[std::size_t(row.row)] = 0;
-    std::vector<Eigen::Index> rows;
-    for (Eigen::Index k = 0; k < m.size(); ++k)
-      if (kept[std::size_t(k)]) rows.push_back(k);
-    const MeasurementSet used = measurement_rows(m, rows);
+    const MeasurementSet used = kept_rows(r, m);
     CellIdentificationOptions hold = id;
     hold.hold_kinematics = true;
     hold.predict_on = nullptr;
