@@ -221,6 +221,35 @@ void symmetrize(Eigen::Ref<Eigen::MatrixXd> S) {
     for (Eigen::Index r = 0; r < c; ++r) S(r, c) = S(c, r) = 0.5 * (S(r, c) + S(c, r));
 }
 
+// P ← P − U M Uᵀ for U (p × k) and a symmetric M (k × k): with W = U M, entry (r, c) less
+// ½ (W_r · U_c + U_r · W_c), both sums over the k terms in order. Its mirror (c, r) sums the
+// same products in the same order, so a symmetric P stays exactly symmetric without a
+// pass over its transpose (for p = 512 that pass cost more than the update). Column by
+// column, on `threads` when p is large: each entry's arithmetic is its own.
+void subtract_symmetric(Eigen::MatrixXd& P, const Eigen::MatrixXd& U, const Eigen::MatrixXd& M,
+                        int threads) {
+  const Eigen::MatrixXd W = U * M;
+  const Eigen::Index p = P.rows(), k = U.cols();
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1 && p >= 256)
+  for (Eigen::Index c = 0; c < p; ++c) {
+    thread_local std::vector<double> sums;
+    sums.assign(std::size_t(2 * p), 0.0);
+    double* x = sums.data();
+    double* y = x + p;
+    for (Eigen::Index a = 0; a < k; ++a) {
+      const double* w = W.col(a).data();
+      const double* u = U.col(a).data();
+      const double uc = u[c], wc = w[c];
+      for (Eigen::Index r = 0; r < p; ++r) {
+        x[r] += w[r] * uc;
+        y[r] += u[r] * wc;
+      }
+    }
+    double* out = P.col(c).data();
+    for (Eigen::Index r = 0; r < p; ++r) out[r] -= 0.5 * (x[r] + y[r]);
+  }
+}
+
 Eigen::MatrixXd inverse_spd(const Eigen::MatrixXd& A) {
   Eigen::MatrixXd P = A.llt().solve(Eigen::MatrixXd::Identity(A.rows(), A.cols()));
   return 0.5 * (P + P.transpose());
@@ -388,10 +417,10 @@ void GreedyDesign::refresh(const std::vector<Eigen::Index>& candidates) {
     // a loaded machine). Without the factor, one product for every stale block (a product
     // per block would spend its time packing A⁻¹, and the deferred terms theirs on small
     // temporaries); with it, each block through L on its own.
-    std::vector<Eigen::Index> anew;
+    std::vector<Eigen::Index> anew;  // those bring_up_to_date would recompute anew
     if (!factored_)
       for (Eigen::Index i : candidates)
-        if (applied_[std::size_t(i)] < updates_) anew.push_back(i);
+        if ((updates_ - applied_[std::size_t(i)]) * k_ > p_) anew.push_back(i);
     if (!anew.empty()) {
       const auto cols = Eigen::Index(anew.size()) * k_;
       Eigen::MatrixXd stacked(p_, cols);  // [Φ_iᵀ ...]
@@ -410,8 +439,8 @@ void GreedyDesign::refresh(const std::vector<Eigen::Index>& candidates) {
     for (Eigen::Index i : candidates) bring_up_to_date(i);
     return;
   }
-  // Each candidate's arithmetic is its own.
-#pragma omp parallel for num_threads(o_.threads) schedule(static) if (o_.threads > 1)
+  // Each candidate's arithmetic is its own; their costs differ (by the updates due).
+#pragma omp parallel for num_threads(o_.threads) schedule(dynamic, 1) if (o_.threads > 1)
   for (std::int64_t j = 0; j < m; ++j) bring_up_to_date(candidates[std::size_t(j)]);
 }
 
@@ -452,8 +481,7 @@ void GreedyDesign::update(const Eigen::Ref<const Eigen::MatrixXd>& Phi_j, double
     U_history_.middleRows(updates_ * k_, k_) = U.transpose();
     M_history_.middleCols(updates_ * k_, k_) = Minv;
     ++updates_;
-    P_.noalias() -= U * Minv * U.transpose();
-    symmetrize(P_);
+    subtract_symmetric(P_, U, Minv, o_.threads);
     return;
   }
   const Eigen::MatrixXd UR =
@@ -475,8 +503,7 @@ void GreedyDesign::update(const Eigen::Ref<const Eigen::MatrixXd>& Phi_j, double
     if (bait) E_.middleRows(lo * k_, (hi - lo) * k_).noalias() -= ZM * UR;
     refresh_gains(lo, hi);
   }
-  P_.noalias() -= U * Minv * U.transpose();
-  symmetrize(P_);
+  subtract_symmetric(P_, U, Minv, o_.threads);
 }
 
 std::vector<Eigen::Index> greedy_picks(GreedyDesign& design, std::vector<std::uint8_t>& taken,

@@ -131,6 +131,8 @@ TEST_CASE("rank-k updates equal full recomputation to 1e-9 after 100 picks") {
       const Eigen::MatrixXd A = information(design.ridge(), f, measured, picks);
       const Eigen::MatrixXd P = A.llt().solve(Eigen::MatrixXd::Identity(p, p));
       CHECK((design.covariance() - P).norm() <= 1e-9 * P.norm());
+      // Exactly symmetric: the kernels read A⁻¹'s columns as its rows.
+      CHECK(design.covariance() == design.covariance().transpose());
       const Eigen::VectorXd g = brute_gains(c, A, f, W);
       // Relative to the largest gain: after 100 picks some gains are tiny differences.
       CHECK((design.gains() - g).cwiseAbs().maxCoeff() <= 1e-9 * g.cwiseAbs().maxCoeff());
@@ -141,6 +143,7 @@ TEST_CASE("rank-k updates equal full recomputation to 1e-9 after 100 picks") {
         std::vector<std::uint8_t> lazy_taken(std::size_t(n), 0);
         CHECK(greedy_picks(lazy, lazy_taken, 100) == picks);
         CHECK((lazy.covariance() - P).norm() <= 1e-9 * P.norm());
+        CHECK(lazy.covariance() == lazy.covariance().transpose());
         // Its stored gains bound the current ones from above (submodularity).
         for (Eigen::Index i = 0; i < n; ++i)
           CHECK(lazy.gains()[i] >= g[i] - 1e-9 * g.cwiseAbs().maxCoeff());
