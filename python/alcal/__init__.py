@@ -68,7 +68,7 @@ def calibrate(settings=None, *, progress=None, as_frame=None, **kwargs):
 
     settings: a dict of the CLI's options named without dashes (``--pool-size`` is
       ``pool_size``); keyword arguments add to it. The defaults are the CLI's:
-      preset='default', method='gsx', mode='pool', batch=250, iterations=5,
+      preset='default', method='auto', mode='pool', batch=250, iterations=5,
       pool_size=20000, reps=1, seed=1, model_kind='mlp', threads=1. ``robot``,
       ``true_robot`` and ``scenario`` take a file path or a Robot / TrueRobot /
       Scenario; ``base`` and ``tip`` choose the chain of URDF robot files (the CLI's

@@ -22,6 +22,21 @@ namespace alcal::cli {
 
 namespace {
 
+// What auto's batch was chosen by, for standard error. In the prior regime there is no
+// lack of fit to give: nothing measured, too few for the parameters, or no kinematics.
+std::string regime_note(const RobustDesignPlan& plan, const char* measured, bool rotation) {
+  const std::string head =
+      fmt::format("select: auto chose the batch in the {} regime", to_string(plan.regime));
+  if (plan.regime == DesignRegime::Prior)
+    return head + fmt::format(
+                      " (kernel herding: no lack of fit to test, for want of measured {} beyond "
+                      "the parameters or of a kinematic model)",
+                      measured);
+  std::string fit = fmt::format("position {:.3g}", plan.fit.position);
+  if (rotation) fit += fmt::format(", rotation {:.3g}", plan.fit.rotation);
+  return head + fmt::format(" (lack of fit of the measured {}, 1 = the noise: {})", measured, fit);
+}
+
 // Whether a pool file is a measurement log rather than a configuration list: by its header.
 bool is_measurement_log(const std::string& path) {
   std::ifstream in(path);
@@ -94,11 +109,7 @@ int select_from_log(const CalibrationConfig& cfg, const RobotOption& robot_optio
   std::vector<int> picked;
   for (Eigen::Index i : s.indices) picked.push_back(ids[std::size_t(i)]);
   write_output(out, format_picked_configurations(picked, s.Q));
-  if (s.plan)
-    fmt::print(stderr,
-               "select: auto chose the batch in the {} regime (lack of fit of the measured rows, "
-               "1 = the noise: position {:.3g})\n",
-               to_string(s.plan->regime), s.plan->fit.position);
+  if (s.plan) fmt::print(stderr, "{}\n", regime_note(*s.plan, "rows", false));
   return 0;
 }
 
@@ -250,10 +261,7 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
          }
          write_output(o->out, format_csv(header, values));
          if (s.plan)  // on standard error: the picks may go to standard output
-           fmt::print(stderr,
-                      "select: auto chose the batch in the {} regime (lack of fit of the "
-                      "measured poses, 1 = the noise: position {:.3g}, rotation {:.3g})\n",
-                      to_string(s.plan->regime), s.plan->fit.position, s.plan->fit.rotation);
+           fmt::print(stderr, "{}\n", regime_note(*s.plan, "poses", true));
          return 0;
        }});
 }

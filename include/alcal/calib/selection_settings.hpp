@@ -1,6 +1,7 @@
 #pragma once
 // How a calibration chooses the configurations it measures: the selector, pool or query
-// synthesis, and the settings of each. The defaults are the thesis's (§4.5).
+// synthesis, and the settings of each. The defaults are the thesis's (§4.5) but for the
+// selector: auto, the model-robust design (docs/selectors.md has the study behind it).
 #include <string>
 
 #include "alcal/opt/direct.hpp"
@@ -26,7 +27,7 @@ struct QueryBudget {
 void validate(const QueryBudget& q);  // throws FieldError naming the member
 
 struct SelectionSettings {
-  Method method = Method::Gsx;
+  Method method = Method::Auto;
   SelectionMode mode = SelectionMode::Pool;
   Eigen::Index pool_size = kPoolSize;   // pool mode (thesis: 10000 or 20000)
   bool normalize_inputs = false;        // distances on joints scaled to their range
