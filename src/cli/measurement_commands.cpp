@@ -85,6 +85,13 @@ void print_report(const CellIdentificationResult& r, const MeasurementSet& m,
     for (const auto& h : held) list += (list.empty() ? "" : ", ") + h;
     fmt::print("held at nominal by the gauge (the cell's frames take them): {}\n", list);
   }
+  if (r.cell.gravity_in_sensor && r.chain.joint_errors()) {
+    const Eigen::Vector3d& g = r.chain.gravity();
+    fmt::print(
+        "gravity in the base frame, from the cell's sensor frame: {:.6g}, {:.6g}, {:.6g} "
+        "m/s^2\n",
+        g.x(), g.y(), g.z());
+  }
   fmt::print(
       "observability: rank {} of {} estimated parameters, scaled condition number {:.4g}, "
       "O1 {:.4g}\n",

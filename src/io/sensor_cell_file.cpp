@@ -99,9 +99,24 @@ SensorCell parse_sensor_cell(const std::string& text, const std::string& source)
   const CellReader c{{source}};
   SensorCell cell;
   for (const auto& [k, v] : doc)
-    if (k.str() != "sensor" && k.str() != "target")
-      c.r.fail(v,
-               "unknown table '" + std::string(k.str()) + "' (expected [sensor] and [[target]])");
+    if (k.str() != "sensor" && k.str() != "target" && k.str() != "gravity_frame" &&
+        k.str() != "gravity" && k.str() != "gravity_station")
+      c.r.fail(v, "unknown table or field '" + std::string(k.str()) +
+                      "' (expected [sensor], [[target]], gravity_frame, gravity, gravity_station)");
+  const std::string frame = c.r.string(doc, "gravity_frame", "base");
+  if (frame != "base" && frame != "sensor")
+    c.r.fail(*doc.get("gravity_frame"),
+             "field 'gravity_frame' = '" + frame + "'; expected base or sensor");
+  if (frame == "sensor") {
+    cell.gravity_in_sensor = c.vector<3>(doc, "gravity", Eigen::Vector3d(0, 0, -9.81));
+    cell.gravity_station = c.r.integer<int>(doc, "gravity_station", -1, 0);
+  } else {
+    for (const char* key : {"gravity", "gravity_station"})
+      if (const toml::node* n = doc.get(key))
+        c.r.fail(*n, std::string("field '") + key +
+                         "' needs gravity_frame = \"sensor\" (gravity in the base frame is the "
+                         "robot's: its file's gravity key or --gravity)");
+  }
   std::vector<const toml::table*> sensors, targets;
   if (const toml::node* s = doc.get("sensor")) {
     if (const toml::array* a = s->as_array())
@@ -185,6 +200,10 @@ std::string format_sensor_cell(const SensorCell& cell, const std::string& header
       }
     }
   };
+  if (cell.gravity_in_sensor) {
+    s << "gravity_frame = \"sensor\"\ngravity = " << array(*cell.gravity_in_sensor) << "\n";
+    if (cell.gravity_station >= 0) s << "gravity_station = " << cell.gravity_station << "\n";
+  }
   for (const SensorStation& st : cell.stations) {
     s << (cell.stations.size() > 1 ? "\n[[sensor]]\n" : "\n[sensor]\n");
     s << "station = " << st.station << "\n";

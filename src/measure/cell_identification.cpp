@@ -402,11 +402,13 @@ void refine_cell(const Problem& p, State& s, const CellIdentificationOptions& o,
   reg.cell = s.cell;
 }
 
-}  // namespace
-
-CellIdentificationResult identify_with_cell(const SerialChain& given_nominal,
-                                            const MeasurementSet& measured, const SensorCell& given,
-                                            const CellIdentificationOptions& o) {
+// identify_with_cell with the cell's gravity already in the chain; warm_fit: the fit
+// without joint errors to start from (null: made here when needed).
+CellIdentificationResult identify_in_base_gravity(const SerialChain& given_nominal,
+                                                  const MeasurementSet& measured,
+                                                  const SensorCell& given,
+                                                  const CellIdentificationOptions& o,
+                                                  const CellIdentificationResult* warm_fit) {
   o.validate();
   check_asked_joint_errors(given_nominal, o.joint_errors);
   // Joint errors asked for start at zero; a chain's own start from their values.
@@ -679,7 +681,8 @@ CellIdentificationResult identify_with_cell(const SerialChain& given_nominal,
     CellIdentificationOptions plain = o;
     plain.joint_errors = {};
     plain.predict_on = nullptr;
-    const CellIdentificationResult warm = identify_with_cell(given_nominal, measured, given, plain);
+    const CellIdentificationResult warm =
+        warm_fit ? *warm_fit : identify_with_cell(given_nominal, measured, given, plain);
     for (std::size_t c = 0; c < p.all.size(); ++c)
       if (p.all[c].kind != kJointError) s.total[Eigen::Index(c)] = warm.parameters[c].change;
     s.chain = chain_at(p.nominal, p.all, s.total);
@@ -880,6 +883,50 @@ CellIdentificationResult identify_with_cell(const SerialChain& given_nominal,
                            std::to_string(ob.parameters) + "): measure more poses");
   out.chain = s.chain;
   out.cell = s.cell;
+  return out;
+}
+
+}  // namespace
+
+CellIdentificationResult identify_with_cell(const SerialChain& nominal,
+                                            const MeasurementSet& measured, const SensorCell& given,
+                                            const CellIdentificationOptions& o) {
+  if (!given.gravity_in_sensor || !(o.joint_errors.any() || nominal.joint_errors()))
+    return identify_in_base_gravity(nominal, measured, given, o, nullptr);
+  // Gravity from the sensor's frame: the station's rotation from the fit without joint
+  // errors (which gravity does not enter), then the fit with them under that gravity. The
+  // joint errors the first fit lacked bias its station a little, and the fit with them
+  // moves it: again with the gravity of the station found, until it no longer moves it
+  // (the coupling is weak, so a pass or two).
+  SensorCell cell = given;
+  cell.gravity_in_sensor.reset();
+  CellIdentificationOptions plain = o;
+  plain.joint_errors = {};
+  plain.predict_on = nullptr;
+  const CellIdentificationResult first =
+      identify_in_base_gravity(nominal.with_joint_errors(nullptr), measured, cell, plain, nullptr);
+  int id = given.gravity_station;
+  if (id < 0 && !measured.station.empty())
+    id = *std::min_element(measured.station.begin(), measured.station.end());
+  if (std::find(measured.station.begin(), measured.station.end(), id) == measured.station.end())
+    throw ConfigError("the cell's gravity is in station " + std::to_string(id) +
+                      "'s frame (gravity_station), which " + measured.source + " does not measure");
+  const auto in_base = [&](const SensorCell& c) -> Eigen::Vector3d {
+    return c.station(id)->base_from_sensor.R * *given.gravity_in_sensor;
+  };
+  const CellIdentificationResult* warm =
+      o.joint_errors.any() && !nominal.joint_errors() && !o.hold_kinematics ? &first : nullptr;
+  Eigen::Vector3d gravity = in_base(first.cell);
+  CellIdentificationResult out =
+      identify_in_base_gravity(nominal.with_gravity(gravity), measured, cell, o, warm);
+  for (int pass = 0; pass < 4; ++pass) {
+    const Eigen::Vector3d moved = in_base(out.cell);
+    if ((moved - gravity).norm() <= 1e-10 * given.gravity_in_sensor->norm()) break;
+    gravity = moved;
+    out = identify_in_base_gravity(nominal.with_gravity(gravity), measured, cell, o, warm);
+  }
+  out.cell.gravity_in_sensor = given.gravity_in_sensor;
+  out.cell.gravity_station = given.gravity_station;
   return out;
 }
 

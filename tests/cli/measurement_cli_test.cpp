@@ -361,3 +361,26 @@ TEST_CASE(
       "calibrate --scenario " + d.file("sensorless.toml") + " --out " + d.file("bad.csv"),
       "[sensor] describes the sensor of a 'cell'", d.file("bad.csv"));
 }
+
+TEST_CASE("the cell file's gravity in a sensor frame reads back; given otherwise it is an error") {
+  const alcal::SensorCell cell = alcal::parse_sensor_cell(
+      std::string("gravity_frame = \"sensor\"\ngravity = [0.1, 0, -9.8]\ngravity_station = 1\n") +
+          kTrueCell,
+      "g.toml");
+  REQUIRE(cell.gravity_in_sensor.has_value());
+  CHECK(*cell.gravity_in_sensor == Eigen::Vector3d(0.1, 0, -9.8));
+  CHECK(cell.gravity_station == 1);
+  const alcal::SensorCell again =
+      alcal::parse_sensor_cell(alcal::format_sensor_cell(cell), "again.toml");
+  CHECK(again.gravity_in_sensor == cell.gravity_in_sensor);
+  CHECK(again.gravity_station == 1);
+  // The default: a levelled sensor, z up.
+  const alcal::SensorCell level =
+      alcal::parse_sensor_cell(std::string("gravity_frame = \"sensor\"\n") + kTrueCell, "l.toml");
+  CHECK(*level.gravity_in_sensor == Eigen::Vector3d(0, 0, -9.81));
+  CHECK_FALSE(alcal::parse_sensor_cell(kTrueCell, "none.toml").gravity_in_sensor.has_value());
+  CHECK_THROWS_WITH(alcal::parse_sensor_cell("gravity = [0, 0, -9.81]\n", "b.toml"),
+                    doctest::Contains("b.toml:1: field 'gravity' needs gravity_frame"));
+  CHECK_THROWS_WITH(alcal::parse_sensor_cell("gravity_frame = \"tracker\"\n", "f.toml"),
+                    doctest::Contains("field 'gravity_frame' = 'tracker'"));
+}

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "alcal/core/error.hpp"
 #include "alcal/core/rng.hpp"
 #include "alcal/core/units.hpp"
 #include "alcal/kinematics/sampling.hpp"
@@ -445,4 +446,35 @@ TEST_CASE("the joint error prior bounds the deflections the terms may take") {
   // Without a prior, 60 noisy points (fewer rows than parameters beside the geometry's)
   // give the terms room to fit the noise.
   CHECK(deflection(0) > 1e-5);
+}
+
+TEST_CASE("gravity in a levelled sensor's frame reaches the joint errors through the station") {
+  const SerialChain nominal = six_axis_arm();
+  Rng rng(57);
+  const SensorCell cell = random_cell(3, TargetKind::Point, 3000, rng);
+  // The tracker stands level; the robot's base is turned every way against it.
+  const Eigen::Vector3d in_sensor(0, 0, -9.81);
+  const Eigen::Vector3d in_base = cell.stations.front().base_from_sensor.R * in_sensor;
+  const SerialChain truth =
+      with_drawn_joint_errors(perturbed_in_gauge(nominal, rng).with_gravity(in_base), 0, rng);
+  const MeasurementSet m = measure(truth, cell, sample_configurations(nominal, 150, rng), 0, rng);
+  const MeasurementSet fresh =
+      measure(truth, cell, sample_configurations(nominal, 60, rng), 0, rng);
+  CellIdentificationOptions o;
+  o.joint_errors = {.compliance = ComplianceForm::Lumped};
+  o.joint_error_prior_deg = 0;  // the exact model
+  SensorCell start = unknown_like(cell);
+  start.gravity_in_sensor = in_sensor;
+  const CellIdentificationResult r = identify_with_cell(nominal, m, start, o);
+  CHECK((r.chain.gravity() - in_base).norm() < 1e-8);
+  CHECK(max_target_error(r, fresh) < 1e-7);
+  REQUIRE(r.cell.gravity_in_sensor.has_value());
+  CHECK(*r.cell.gravity_in_sensor == in_sensor);
+  // Taking the base for level instead leaves the compliance with the wrong torques.
+  const CellIdentificationResult level = identify_with_cell(nominal, m, unknown_like(cell), o);
+  CHECK(max_target_error(level, fresh) > 1e-3);
+  // A station the measurements do not have is named.
+  start.gravity_station = 4;
+  CHECK_THROWS_WITH_AS(identify_with_cell(nominal, m, start, o),
+                       doctest::Contains("station 4's frame (gravity_station)"), ConfigError);
 }

@@ -1,5 +1,8 @@
 #pragma once
 // The cell file (TOML): the sensor's frame per station and the targets on the arm.
+//   gravity_frame = "sensor"      # base (default: the robot's gravity) | sensor
+//   gravity = [0, 0, -9.81]       # m/s² in that station's frame (sensor only; the default)
+//   gravity_station = 0           # default: the lowest station measured
 //   [sensor]                      # or [[sensor]] tables with station = 0, 1, …
 //   xyz_mm = [x, y, z]            # p_base = R·p_sensor + t
 //   quat_wxyz = [w, x, y, z]

@@ -46,6 +46,12 @@ struct Target {
 struct SensorCell {
   std::vector<SensorStation> stations;
   std::vector<Target> targets;
+  // Gravity given in a station's own frame (a levelled tracker: 0, 0, -9.81 m/s²) rather
+  // than in the robot's base frame. Identification with joint errors turns it into the base
+  // frame through that station's estimated rotation; it is never identified itself.
+  // Unset: the robot's own gravity. gravity_station -1: the lowest station measured.
+  std::optional<Eigen::Vector3d> gravity_in_sensor;
+  int gravity_station = -1;
 
   const SensorStation* station(int id) const;
   const Target* target(int id) const;
