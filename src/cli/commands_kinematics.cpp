@@ -89,7 +89,8 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
         "with --scenario: the exact poses of its true robot, without its noise (a test set)");
     c->add_option("--cell", o->cell,
                   "with --label: write what this cell's sensor measures (a measurement CSV of its "
-                  "targets in the sensor frame, the noise per target) instead of poses")
+                  "targets in the sensor frame, the noise per target) instead of poses; a "
+                  "--scenario with a cell does so by default, with its [sensor] noise")
         ->check(CLI::ExistingFile);
     c->add_option("--out", o->out, "output CSV")->required();
     out.push_back(
@@ -119,8 +120,17 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
                                             : scenario    ? scenario->noise
                                                           : o->noise;
              Rng noise_rng = rng.fork(1);
-             if (!o->cell.empty()) {
-               write_output(o->out, simulate_measurements(truth, d.Q, o->cell, noise, noise_rng));
+             // A cell's sensor measures target rows: --cell's, else the scenario's, with
+             // the scenario's sensor noise (beam ellipsoid, lost and gross rows).
+             if (!o->cell.empty() || (scenario && scenario->cell)) {
+               SensorNoise sensor;
+               sensor.isotropic = noise;
+               if (scenario && !o->noise_free) sensor = scenario->sensor;
+               const SensorCell none;
+               write_output(o->out, simulate_measurements(
+                                        truth, d.Q, o->cell,
+                                        scenario && scenario->cell ? *scenario->cell : none, sensor,
+                                        noise_rng));
                return 0;
              }
              d.Y = measure_batch(truth, d.Q, noise, noise_rng);

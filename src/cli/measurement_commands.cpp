@@ -310,8 +310,10 @@ int eval_measurements(const RobotOption& robot_option, const MeasurementOptions&
 }
 
 std::string simulate_measurements(const TrueRobot& truth, const Eigen::MatrixXd& Q,
-                                  const std::string& cell_path, const MeasurementNoise& noise,
-                                  Rng& rng) {
+                                  const std::string& cell_path, const SensorCell& cell,
+                                  const SensorNoise& noise, Rng& rng) {
+  if (cell_path.empty())
+    return format_measurements(alcal::simulate_measurements(truth, Q, cell, noise, rng));
   try {
     return format_measurements(
         alcal::simulate_measurements(truth, Q, load_sensor_cell(cell_path), noise, rng));

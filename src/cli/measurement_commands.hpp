@@ -8,6 +8,7 @@
 #include "alcal/io/measurement_csv.hpp"
 #include "alcal/kinematics/true_robot.hpp"
 #include "alcal/measure/cell_identification.hpp"
+#include "alcal/measure/simulated_cell.hpp"
 #include "cli_common.hpp"
 
 namespace alcal::cli {
@@ -42,10 +43,10 @@ int eval_measurements(const RobotOption& robot, const MeasurementOptions& o,
                       const std::string& model, const std::string& out,
                       const std::string& report = "");
 
-// sample --label --cell: the targets of `cell` seen from its first station, with
-// `noise` per target.
+// sample --label --cell, or a scenario's cell: the targets of the cell file at cell_path
+// (empty: `cell`) seen from its first station, with `noise`.
 std::string simulate_measurements(const TrueRobot& truth, const Eigen::MatrixXd& Q,
-                                  const std::string& cell_path, const MeasurementNoise& noise,
-                                  Rng& rng);
+                                  const std::string& cell_path, const SensorCell& cell,
+                                  const SensorNoise& noise, Rng& rng);
 
 }  // namespace alcal::cli

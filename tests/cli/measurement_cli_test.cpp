@@ -6,6 +6,8 @@
 #include <sstream>
 #include <vector>
 
+#include "alcal/io/measurement_csv.hpp"
+#include "alcal/io/scenario_file.hpp"
 #include "alcal/io/sensor_cell_file.hpp"
 #include "test_support.hpp"
 
@@ -383,4 +385,42 @@ TEST_CASE("the cell file's gravity in a sensor frame reads back; given otherwise
                     doctest::Contains("b.toml:1: field 'gravity' needs gravity_frame"));
   CHECK_THROWS_WITH(alcal::parse_sensor_cell("gravity_frame = \"tracker\"\n", "f.toml"),
                     doctest::Contains("field 'gravity_frame' = 'tracker'"));
+}
+
+TEST_CASE("alcal sample --scenario with a cell: its tracker's rows, with its [sensor] noise") {
+  TempDir d("cli-sample-cell");
+  const std::string path = alcal::test::data_path("scenarios/ur5e_tracker.toml");
+  const std::string args = "sample --scenario " + path + " --n 30 --seed 3 --label --out ";
+  REQUIRE(run_cli(args + d.file("m.csv")).status == 0);
+  REQUIRE(run_cli(args + d.file("exact.csv") + " --noise-free").status == 0);
+  alcal::MeasurementReadOptions six;
+  six.dof = 6;
+  const alcal::MeasurementSet m = alcal::read_measurements(d.file("m.csv"), six).set;
+  const alcal::MeasurementSet exact = alcal::read_measurements(d.file("exact.csv"), six).set;
+  // The beam's σ grows with the range: no two rows alike, unlike --noise-pos.
+  CHECK(m.size() > 0);
+  CHECK(m.sigma_mm.maxCoeff() > 1.001 * m.sigma_mm.minCoeff());
+  // Without noise, each row is where the scenario's true robot puts the target, seen from
+  // its cell's station (the configurations in the order they were visited).
+  const alcal::Scenario s = alcal::load_scenario(path);
+  REQUIRE(s.cell.has_value());
+  REQUIRE(exact.size() == 30 * Eigen::Index(s.cell->targets.size()));
+  const alcal::TrueRobot truth = s.true_robot();
+  Eigen::MatrixXd Q(exact.dof(), 30);
+  for (Eigen::Index r = 0; r < exact.size(); ++r)
+    Q.col(exact.config[std::size_t(r)]) = exact.Q.col(r);
+  alcal::Rng unused(1);
+  const Eigen::MatrixXd poses = alcal::measure_batch(truth, Q, {}, unused);
+  const alcal::Pose sensor_from_base = s.cell->stations.front().base_from_sensor.inverse();
+  double worst = 0;
+  for (Eigen::Index r = 0; r < exact.size(); ++r) {
+    const Eigen::Index n = exact.config[std::size_t(r)];
+    alcal::Pose tip;
+    tip.t = poses.col(n).head<3>();
+    tip.R = alcal::rotation_from_quaternion(poses.col(n).tail<4>());
+    const alcal::Target& t = *s.cell->target(exact.target[std::size_t(r)]);
+    const Eigen::Vector3d expected = sensor_from_base.compose(tip.compose(t.offset)).t;
+    worst = std::max(worst, (exact.Y.col(r).head<3>() - expected).norm());
+  }
+  CHECK(worst < 1e-6);
 }
