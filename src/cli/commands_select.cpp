@@ -57,11 +57,12 @@ bool is_measurement_log(const std::string& path) {
 // ids; the design selectors linearize the measurement model at --robot and --cell.
 int select_from_log(const CalibrationConfig& cfg, const RobotOption& robot_option,
                     const std::string& pool_path, const std::string& labeled_path,
-                    const std::string& cell_path, const std::string& model_path, long k,
-                    const std::string& out) {
+                    const std::string& cell_path, const std::string& length_unit,
+                    const std::string& model_path, long k, const std::string& out) {
   const RobotSource robot = load_robot_file(robot_option.path, robot_option);
   MeasurementOptions mo;
   mo.measurements = pool_path;
+  mo.length_unit = length_unit;
   const MeasurementFile log = read_measurement_option(mo, robot);
   std::optional<MeasurementFile> labeled;
   if (!labeled_path.empty()) {
@@ -71,6 +72,17 @@ int select_from_log(const CalibrationConfig& cfg, const RobotOption& robot_optio
   SensorCell cell;
   if (!cell_path.empty()) cell = load_sensor_cell(cell_path);
   cell = complete_cell(cell, log.set, cell_path.empty() ? "the cell" : cell_path);
+  // Without --cell, the frames the measured rows put the robot in (the robot as given): at
+  // the identity the rows are metres off, and the design's Jacobian and auto's lack of fit
+  // would be those of a cell that is not there.
+  if (cell_path.empty() && labeled) {
+    CellIdentificationOptions hold;
+    hold.hold_kinematics = true;
+    cell = identify_with_cell(robot.chain, labeled->set, cell, hold).cell;
+    fmt::print(stderr,
+               "select: no --cell: the sensor frame and targets fitted to --labeled's rows, the "
+               "robot as given\n");
+  }
   std::optional<Model> model;
   if (!model_path.empty()) model = load_model(model_path);
   if (needs_model(cfg.selection.method) && !model)
@@ -122,6 +134,7 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
   // them); the inputs, the batch size and the output are this command's own.
   struct Opts {
     std::string pool, labeled, model, labels, true_robot, out, order = "pick", cell;
+    std::string length_unit;
     RobotOption robot;
     long k = 0;
     bool clamp = false;
@@ -139,8 +152,12 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
       ->check(CLI::ExistingFile);
   c->add_option("--cell", o->cell,
                 "with a measurement log as the pool: the current cell estimate (TOML, e.g. from "
-                "identify --cell-out); omitted: the sensor frame and every target unknown")
+                "identify --cell-out); omitted: fitted to --labeled's rows with the robot as "
+                "given, or without them unknown")
       ->check(CLI::ExistingFile);
+  c->add_option("--length-unit", o->length_unit,
+                "with a measurement log as the pool: its length unit (and --labeled's), mm, m or "
+                "in (default mm)");
   c->add_option("--model", o->model,
                 "current model (.alm); needed by igs, mcd and the grad, last and combined "
                 "features")
@@ -185,10 +202,13 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
                  "--order route, --clamp, --labels and --true-robot are not for a measurement "
                  "log as the --pool (" +
                  o->pool + ")");
-           return select_from_log(cfg, o->robot, o->pool, o->labeled, o->cell, o->model, o->k,
+           return select_from_log(cfg, o->robot, o->pool, o->labeled, o->cell,
+                                  o->length_unit.empty() ? "mm" : o->length_unit, o->model, o->k,
                                   o->out);
          }
          if (!o->cell.empty()) throw ConfigError("--cell is for a measurement log as the --pool");
+         if (!o->length_unit.empty())
+           throw ConfigError("--length-unit is for a measurement log as the --pool");
          const DhChain robot = load_robot_or_default(o->robot);
          Dataset T;
          if (!o->labeled.empty())

@@ -1,11 +1,13 @@
 // identify and eval on a simulated tracker log, through the command line.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <set>
 #include <sstream>
 #include <vector>
 
+#include "alcal/io/exact_number.hpp"
 #include "alcal/io/measurement_csv.hpp"
 #include "alcal/io/scenario_file.hpp"
 #include "alcal/io/sensor_cell_file.hpp"
@@ -335,6 +337,42 @@ TEST_CASE("alcal select --pool LOG: a recorded log's configurations as the pool,
   check_cli_fails("select --pool " + d.file("again.csv") + " --labeled " + d.file("log.csv") +
                       " --k 1 --seed 2 --out " + d.file("none.csv"),
                   "every configuration is measured", d.file("none.csv"));
+  // The same log in metres picks the same with --length-unit m: auto's lack of fit reads
+  // the measured rows' positions, and in metres taken for mm they would fit far too well.
+  const std::size_t x =
+      std::size_t(std::find(rows[0].begin(), rows[0].end(), "x") - rows[0].begin());
+  const auto first_lines = [&](std::size_t lines, double scale) {
+    std::string text;
+    for (std::size_t i = 0; i < lines; ++i) {
+      for (std::size_t f = 0; f < rows[i].size(); ++f) {
+        const bool length = i > 0 && f >= x && f < x + 3;
+        text += (f ? "," : "") +
+                (length ? alcal::exact_number(std::stod(rows[i][f]) * scale) : rows[i][f]);
+      }
+      text += "\n";
+    }
+    return text;
+  };
+  write_text(d.file("twenty.csv"), first_lines(1 + 20 * 3, 1));
+  write_text(d.file("twenty_m.csv"), first_lines(1 + 20 * 3, 1e-3));
+  write_text(d.file("log_m.csv"), first_lines(rows.size(), 1e-3));
+  const std::string pick = " --method auto --k 5 --seed 2 --out ";
+  const auto mm = run_cli("select --pool " + d.file("log.csv") + " --labeled " +
+                          d.file("twenty.csv") + pick + d.file("mm.csv"));
+  REQUIRE(mm.status == 0);
+  const auto m = run_cli("select --pool " + d.file("log_m.csv") + " --labeled " +
+                         d.file("twenty_m.csv") + " --length-unit m" + pick + d.file("m.csv"));
+  REQUIRE(m.status == 0);
+  CHECK(read_text(d.file("mm.csv")) == read_text(d.file("m.csv")));
+  CHECK(mm.output == m.output);  // the same regime and lack of fit
+  const auto wrong = run_cli("select --pool " + d.file("log_m.csv") + " --labeled " +
+                             d.file("twenty_m.csv") + pick + d.file("wrong.csv"));
+  CHECK((wrong.status != 0 || wrong.output != mm.output));
+  check_cli_fails(
+      "select --pool " + d.file("log.csv") + " --length-unit ft" + pick + d.file("ft.csv"),
+      "--length-unit", d.file("ft.csv"));
+  check_cli_fails("select --length-unit m --mode query --k 1 --seed 1 --out " + d.file("q.csv"),
+                  "--length-unit is for a measurement log", d.file("q.csv"));
 }
 
 TEST_CASE(
