@@ -74,6 +74,20 @@ RobotSource load_robot_file(const std::string& path, const RobotOption& links) {
   return robot;
 }
 
+Model load_model_option(const std::string& path, const RobotOption& robot,
+                        bool gravity_for_model_only) {
+  Model model = load_model(path);
+  if (robot.gravity.empty()) return model;
+  const Eigen::Vector3d g(robot.gravity.data());
+  if (!g.allFinite()) throw ConfigError("--gravity: three finite numbers x,y,z [m/s^2]");
+  if (model.base)
+    model.base = model.base->with_gravity(g);
+  else if (gravity_for_model_only)
+    throw ConfigError("--gravity: " + path +
+                      " is a network without kinematics (not a hybrid): gravity does not enter it");
+  return model;
+}
+
 Dataset read_clampable_dataset(const std::string& path, const DhChain& chain,
                                const ReadOptions& opt) {
   try {

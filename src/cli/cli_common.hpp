@@ -10,6 +10,7 @@
 #include "alcal/io/csv.hpp"
 #include "alcal/io/robot_source.hpp"
 #include "alcal/kinematics/dh_chain.hpp"
+#include "alcal/model/model.hpp"
 #include "alcal/select/query_selector.hpp"
 
 namespace alcal::cli {
@@ -35,6 +36,11 @@ struct RobotOption {
 void add_robot_option(CLI::App* app, RobotOption& robot,
                       const char* what = "robot description (TOML or URDF)");
 DhChain load_robot_or_default(const RobotOption& robot);
+// A model file, its hybrid base under --gravity when given (what its joint compliance
+// carries). A plain network has no kinematics for gravity to act on: with --gravity that
+// is an error when the model is all the command uses (`gravity_for_model_only`).
+Model load_model_option(const std::string& path, const RobotOption& robot,
+                        bool gravity_for_model_only);
 
 // `path` (load_robot_source) with the chain --base/--tip of `links` choose; empty: the embedded
 // arm.

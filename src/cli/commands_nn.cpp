@@ -91,7 +91,7 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
            }
            std::optional<Model> start;
            if (!o->model.empty()) {
-             start = load_model(o->model);
+             start = load_model_option(o->model, o->robot, false);
              if (start->joints() != robot.dof())
                throw ConfigError("--model " + o->model + " takes " +
                                  std::to_string(start->joints()) + " joints, the robot has " +
@@ -153,7 +153,7 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
     c->add_option("--threads", o->threads, "threads")->check(CLI::Range(1, 256));
     out.push_back({c, [=] {
                      const DhChain robot = load_robot_or_default(o->robot);
-                     const Model model = load_model(o->model);
+                     const Model model = load_model_option(o->model, o->robot, true);
                      Dataset d = read_dataset(o->in, robot);
                      d.Y = model.predict_poses(d.Q, o->threads, o->clip);
                      write_output(o->out, format_dataset(d));
@@ -185,23 +185,23 @@ void register_nn_commands(CLI::App& app, std::vector<Command>& out) {
     c->add_option("--out", o->out,
                   "with --measurements: per-target errors CSV "
                   "(target,n,mean_mm,rms_mm,p95_mm,max_mm,mean_deg,p95_deg,max_deg)");
-    out.push_back({c, [=] {
-                     if (!o->measured.measurements.empty())
-                       return eval_measurements(o->robot, o->measured, o->model, o->out, o->report);
-                     if (!o->report.empty()) throw ConfigError("--report needs --measurements");
-                     if (o->test.empty()) throw ConfigError("--test or --measurements is required");
-                     if (!o->out.empty()) throw ConfigError("--out needs --measurements");
-                     const DhChain robot = load_robot_or_default(o->robot);
-                     const Dataset d = read_dataset(o->test, robot, {.require_labels = true});
-                     const Eigen::MatrixXd predicted =
-                         o->model.empty() ? robot.forward_batch(d.Q)
-                                          : load_model(o->model).predict_poses(d.Q);
-                     const PoseErrors e = pose_errors(predicted, d.Y);
-                     fmt::print(
-                         "samples,position_mm,angular_rad,geodesic_deg\n{},{:.6f},{:.6f},{:.6f}\n",
-                         d.size(), e.position_mm, e.angular_rad, e.geodesic_deg);
-                     return 0;
-                   }});
+    out.push_back(
+        {c, [=] {
+           if (!o->measured.measurements.empty())
+             return eval_measurements(o->robot, o->measured, o->model, o->out, o->report);
+           if (!o->report.empty()) throw ConfigError("--report needs --measurements");
+           if (o->test.empty()) throw ConfigError("--test or --measurements is required");
+           if (!o->out.empty()) throw ConfigError("--out needs --measurements");
+           const DhChain robot = load_robot_or_default(o->robot);
+           const Dataset d = read_dataset(o->test, robot, {.require_labels = true});
+           const Eigen::MatrixXd predicted =
+               o->model.empty() ? robot.forward_batch(d.Q)
+                                : load_model_option(o->model, o->robot, true).predict_poses(d.Q);
+           const PoseErrors e = pose_errors(predicted, d.Y);
+           fmt::print("samples,position_mm,angular_rad,geodesic_deg\n{},{:.6f},{:.6f},{:.6f}\n",
+                      d.size(), e.position_mm, e.angular_rad, e.geodesic_deg);
+           return 0;
+         }});
   }
 }
 

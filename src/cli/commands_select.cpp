@@ -84,7 +84,7 @@ int select_from_log(const CalibrationConfig& cfg, const RobotOption& robot_optio
                "robot as given\n");
   }
   std::optional<Model> model;
-  if (!model_path.empty()) model = load_model(model_path);
+  if (!model_path.empty()) model = load_model_option(model_path, robot_option, false);
   if (needs_model(cfg.selection.method) && !model)
     throw ConfigError(to_string(cfg.selection.method) + " needs a model (--model)");
   if (cfg.selection.method == Method::Igs)
@@ -215,7 +215,7 @@ void register_select_commands(CLI::App& app, std::vector<Command>& out) {
            T = read_clampable_dataset(o->labeled, robot,
                                       {.require_labels = true, .clamp = o->clamp});
          std::optional<Model> model;
-         if (!o->model.empty()) model = load_model(o->model);
+         if (!o->model.empty()) model = load_model_option(o->model, o->robot, false);
          if (needs_model(method) && !model)
            throw ConfigError(to_string(method) + " needs a model (--model)");
          const FeatureMap f = sel.design.features;

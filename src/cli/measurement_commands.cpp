@@ -278,7 +278,7 @@ int eval_measurements(const RobotOption& robot_option, const MeasurementOptions&
   if (model_path.empty()) {
     tips = robot.chain.forward_batch(m.Q);
   } else {
-    const Model model = load_model(model_path);
+    const Model model = load_model_option(model_path, robot_option, true);
     tips = model.predict_poses(m.Q);
   }
   const TargetErrors errors = target_errors(tips, m, cell);

@@ -3,10 +3,13 @@
 #include <filesystem>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "alcal/calib/metrics.hpp"
 #include "alcal/core/units.hpp"
 #include "alcal/io/csv.hpp"
+#include "alcal/io/exact_number.hpp"
 #include "alcal/io/robot_file.hpp"
 #include "alcal/io/scenario_file.hpp"
 #include "alcal/kinematics/joint_errors.hpp"
@@ -237,6 +240,36 @@ TEST_CASE(
       (p.values.middleRows(7, 3) - labeled.values.middleRows(7, 3)).colwise().norm().mean();
   CHECK(mean < 0.2);
   CHECK(mean > 0.5 * residual);
+  // A hybrid over the file keeps its joint errors, and predict --gravity bends its base:
+  // the file's own gravity gives the same bytes, twice that gravity other poses.
+  REQUIRE(run_cli("train --labeled " + d.file("a.csv") + " --hybrid " + d.file("je.toml") +
+                  " --epochs 1 --seed 1 --out " + d.file("h.alm"))
+              .status == 0);
+  std::string gravity = "0,0,-9.81", doubled = "0,0,-19.62";
+  const std::string file = alcal::test::read_text(d.file("je.toml"));
+  if (const auto at = file.find("\ngravity = ["); at != std::string::npos) {
+    std::istringstream g(file.substr(at + 12, file.find(']', at) - at - 12));
+    double x, y, z;
+    char comma;
+    g >> x >> comma >> y >> comma >> z;
+    gravity = alcal::exact_number(x) + "," + alcal::exact_number(y) + "," + alcal::exact_number(z);
+    doubled = alcal::exact_number(2 * x) + "," + alcal::exact_number(2 * y) + "," +
+              alcal::exact_number(2 * z);
+  }
+  const std::string predict = "predict --model " + d.file("h.alm") + " --in " + d.file("q.csv");
+  for (const auto& [name, extra] :
+       std::vector<std::pair<std::string, std::string>>{{"h0.csv", ""},
+                                                        {"h1.csv", " --gravity " + gravity},
+                                                        {"h2.csv", " --gravity " + doubled}})
+    REQUIRE(run_cli(predict + extra + " --out " + d.file(name)).status == 0);
+  CHECK(alcal::test::read_text(d.file("h0.csv")) == alcal::test::read_text(d.file("h1.csv")));
+  CHECK(alcal::test::read_text(d.file("h0.csv")) != alcal::test::read_text(d.file("h2.csv")));
+  REQUIRE(run_cli("train --labeled " + d.file("a.csv") + " --epochs 1 --seed 1 --out " +
+                  d.file("m.alm"))
+              .status == 0);
+  check_cli_fails("predict --model " + d.file("m.alm") + " --in " + d.file("q.csv") +
+                      " --gravity 0,0,-9.81 --out " + d.file("m.csv"),
+                  "is a network without kinematics", d.file("m.csv"));
   check_cli_fails(
       "identify --labeled " + d.file("a.csv") + " --compliance lumped --out " + d.file("x.urdf"),
       "a URDF cannot hold them", d.file("x.urdf"));
