@@ -127,6 +127,49 @@ std::string dh_step_start(const std::string& p) {
          "      const float c2 = R[3 * r + 2];\n";
 }
 
+// p_origin_step: an origin link (URDF joint) from frame R (row-major), t: the fixed origin,
+// then the joint's rotation about its axis (Rodrigues), an active link only.
+void emit_origin_step(std::ostringstream& o, const std::string& p) {
+  o << "\n/* Link i of origin form (a URDF joint) after frame R (row-major), t [mm]: its fixed\n"
+    << " * origin, then for an active joint the rotation by q about its axis. */\n"
+    << "static inline void " << p
+    << "_origin_step(const float *R, const float *t, int i, const float *q, float *Rn, float "
+       "*tn)\n{\n"
+    << "  const float *A = " << p << "_link_origin_R + 9 * i, *b = " << p
+    << "_link_origin_t + 3 * i;\n"
+    << "  const int j = " << p << "_link_joint[i];\n"
+    << "  float M[9], K[9];\n"
+    << "  int r, c;\n"
+    << "  for (r = 0; r < 3; ++r) {\n"
+    << "    tn[r] = t[r] + R[3 * r] * b[0] + R[3 * r + 1] * b[1] + R[3 * r + 2] * b[2];\n"
+    << "    for (c = 0; c < 3; ++c)\n"
+    << "      M[3 * r + c] = R[3 * r] * A[c] + R[3 * r + 1] * A[3 + c] + R[3 * r + 2] * A[6 + c];\n"
+    << "  }\n"
+    << "  if (j < 0) {\n"
+    << "    for (r = 0; r < 9; ++r) Rn[r] = M[r];\n"
+    << "    return;\n"
+    << "  }\n"
+    << "  {\n"
+    << "    const float *k = " << p << "_link_axis + 3 * i;\n"
+    << "    const float v = " << p << "_link_offset[i] + q[j];\n"
+    << "    const float cv = cosf(v), sv = sinf(v), w = 1.0f - cv;\n"
+    << "    K[0] = cv + w * k[0] * k[0]; K[1] = w * k[0] * k[1] - sv * k[2]; K[2] = w * k[0] * "
+       "k[2] "
+       "+ sv * k[1];\n"
+    << "    K[3] = w * k[1] * k[0] + sv * k[2]; K[4] = cv + w * k[1] * k[1]; K[5] = w * k[1] * "
+       "k[2] "
+       "- sv * k[0];\n"
+    << "    K[6] = w * k[2] * k[0] - sv * k[1]; K[7] = w * k[2] * k[1] + sv * k[0]; K[8] = cv + w "
+       "* "
+       "k[2] * k[2];\n"
+    << "    for (r = 0; r < 3; ++r)\n"
+    << "      for (c = 0; c < 3; ++c)\n"
+    << "        Rn[3 * r + c] = M[3 * r] * K[c] + M[3 * r + 1] * K[3 + c] + M[3 * r + 2] * K[6 + "
+       "c];\n"
+    << "  }\n"
+    << "}\n";
+}
+
 // p_frames (every frame of the base at q) and p_deflect (the angles the joints reach).
 void emit_deflection(std::ostringstream& o, const std::string& p, const DhChain& c,
                      const JointErrors& e) {
@@ -143,6 +186,9 @@ void emit_deflection(std::ostringstream& o, const std::string& p, const DhChain&
       << "  for (i = 0; i < " << L << "; ++i) {\n"
       << "    const float *R = FR + 9 * i, *t = Ft + 3 * i;\n"
       << "    float *Rn = FR + 9 * (i + 1), *tn = Ft + 3 * (i + 1);\n"
+      << (c.all_dh() ? ""
+                     : "    if (" + p + "_link_shape[i]) {\n      " + p +
+                           "_origin_step(R, t, i, q, Rn, tn);\n      continue;\n    }\n")
       << dh_step_start(p) << "      tn[r] = t[r] + " << p << "_link_a[i] * c0 + " << p
       << "_link_d[i] * c2;\n"
       << "      Rn[3 * r] = c0;\n"
@@ -169,9 +215,18 @@ void emit_deflection(std::ostringstream& o, const std::string& p, const DhChain&
     << "    }";
   if (compliance) {
     o << " else {\n"
-      << "      const int a = " << p << "_joint_link[j];\n"
-      << "      const float *z = FR + 9 * a, *o = Ft + 3 * a, *g = " << p << "_gravity;\n"
-      << "      float lever[3] = {0.0f, 0.0f, 0.0f};\n";
+      << "      const int a = " << p << "_joint_link[j];\n";
+    if (c.all_dh())
+      o << "      const float *z = FR + 9 * a, *o = Ft + 3 * a, *g = " << p << "_gravity;\n";
+    else  // an origin link's axis is its own, through the frame after it
+      o << "      const float *g = " << p << "_gravity, *u = " << p << "_link_axis + 3 * a;\n"
+        << "      const float *F = FR + 9 * (a + " << p << "_link_shape[a]);\n"
+        << "      const float *o = Ft + 3 * (a + " << p << "_link_shape[a]);\n"
+        << "      float z[9];\n"
+        << "      for (i = 0; i < 3; ++i)\n"
+        << "        z[3 * i + 2] = " << p << "_link_shape[a] ? F[3 * i] * u[0] + F[3 * i + 1] * "
+        << "u[1] + F[3 * i + 2] * u[2] : F[3 * i + 2];\n";
+    o << "      float lever[3] = {0.0f, 0.0f, 0.0f};\n";
     if (any_term(e, joint_term))
       o << "      if (" << p << "_je_link[n] < 0) {\n"
         << "        int k;\n"
@@ -231,7 +286,9 @@ std::string export_c_header(const Model& m, const CHeaderOptions& options) {
   o << "/* " << p << ": a forward-kinematics model calibrated by alcal, as plain C99.\n"
     << " *\n"
     << " * Model: "
-    << (m.base ? "hybrid (a network correcting the DH robot '" + m.base->name() + "')" : "plain")
+    << (m.base ? std::string("hybrid (a network correcting the ") +
+                     (m.base->all_dh() ? "DH" : "URDF") + " robot '" + m.base->name() + "')"
+               : "plain")
     << ", network " << sizes << " (" << activation
     << "), inputs: " << (sincos ? "sin and cos of the joint angles" : "the joint angles") << ".\n"
     << " * Use:   float pose[7]; " << p << "_predict(q_deg, pose);\n"
@@ -264,9 +321,10 @@ std::string export_c_header(const Model& m, const CHeaderOptions& options) {
 
   if (m.base) {
     const DhChain& c = *m.base;
-    if (!c.all_dh())
-      throw ConfigError("C export: the base robot '" + c.name() +
-                        "' has URDF joints; the C path computes DH chains only");
+    for (const ChainLink& l : c.links())
+      if (l.prismatic)
+        throw ConfigError("C export: the base robot '" + c.name() +
+                          "' has a prismatic joint; the C path computes revolute joints only");
     const int L = c.num_links();
     const auto link = [&](auto get) {
       return [&c, get](Eigen::Index i) { return get(c.links()[i]); };
@@ -296,6 +354,26 @@ std::string export_c_header(const Model& m, const CHeaderOptions& options) {
       << "static const signed char " << p << "_link_joint[" << L << "] = {";
     for (int i = 0, j = 0; i < L; ++i) o << (i ? ", " : "") << (c.links()[i].fixed ? -1 : j++);
     o << "};\n";
+    if (!c.all_dh()) {  // URDF joints: their fixed origins and axes (the DH numbers unused)
+      std::vector<int> shape;
+      for (const ChainLink& l : c.links()) shape.push_back(l.shape == LinkShape::Origin);
+      int_array(o, "unsigned char", p + "_link_shape", shape,
+                "1: a link of origin form (a URDF joint), 0: a DH link");
+      float_array(
+          o, p + "_link_origin_R", 9 * L,
+          [&](Eigen::Index i) {
+            return c.links()[std::size_t(i / 9)].origin.R((i % 9) / 3, i % 3);
+          },
+          "origin links: the origin's rotation, row-major, a link");
+      float_array(
+          o, p + "_link_origin_t", 3 * L,
+          [&](Eigen::Index i) { return c.links()[std::size_t(i / 3)].origin.t[i % 3]; },
+          "origin links: the origin's translation [mm]");
+      float_array(
+          o, p + "_link_axis", 3 * L,
+          [&](Eigen::Index i) { return c.links()[std::size_t(i / 3)].axis[i % 3]; },
+          "origin links: the joint axis in the origin's frame");
+    }
     if (const JointErrors* e = c.joint_errors(); e && !e->terms.empty())
       emit_joint_error_tables(o, p, c, *e);
   }
@@ -344,13 +422,21 @@ std::string export_c_header(const Model& m, const CHeaderOptions& options) {
       << "  for (i = 0; i < 4; ++i) q[i] /= n;\n"
       << "}\n";
 
-    // DH forward kinematics: T = base · Π Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i).
+    // DH forward kinematics: T = base · Π Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i); a link of
+    // origin form: T · origin · Rot(axis, theta_i).
+    const bool origins = !m.base->all_dh();
+    if (origins) emit_origin_step(o, p);
     o << "\n/* The base robot's pose (R row-major, t [mm]) for joint angles q [rad]. */\n"
       << "static inline void " << p << "_base_pose(const float *q, float *R, float *t)\n{\n"
       << "  int i, r;\n"
       << "  for (i = 0; i < 9; ++i) R[i] = " << p << "_base_R[i];\n"
       << "  for (i = 0; i < 3; ++i) t[i] = " << p << "_base_t[i];\n"
       << "  for (i = 0; i < " << m.base->num_links() << "; ++i) {\n"
+      << (origins ? "    if (" + p + "_link_shape[i]) {\n      float Rn[9], tn[3];\n      " + p +
+                        "_origin_step(R, t, i, q, Rn, tn);\n      for (r = 0; r < 9; ++r) R[r] = "
+                        "Rn[r];\n      for (r = 0; r < 3; ++r) t[r] = tn[r];\n      continue;\n"
+                        "    }\n"
+                  : "")
       << dh_step_start(p) << "      t[r] += " << p << "_link_a[i] * c0 + " << p
       << "_link_d[i] * c2;\n"
       << "      R[3 * r] = c0;\n"

@@ -67,6 +67,27 @@ Model hybrid_with_joint_errors(const DhChain& robot, const JointErrorShape& shap
   return m;
 }
 
+// The robot in origin form (URDF joints) with every active joint turned about an axis of
+// its own, not z, and a fixed tool link after it.
+DhChain urdf_like(const DhChain& robot, Rng& rng) {
+  const DhChain origins = origin_form(robot);
+  std::vector<ChainLink> links;
+  for (const ChainLink& l : origins.links()) {
+    if (l.fixed) {
+      links.push_back(l);
+      continue;
+    }
+    const Eigen::Vector3d axis(rng.normal(), rng.normal(), rng.normal());
+    links.push_back(joint_link(l.origin, axis.normalized(), l.min, l.max));
+    links.back().offset = 0.1 * rng.normal();
+  }
+  Pose tool;
+  tool.t = Eigen::Vector3d(10, -20, 60);
+  tool.R = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  links.push_back(fixed_link(tool));
+  return DhChain(links, robot.base(), "urdf-like").with_gravity(robot.gravity());
+}
+
 // Configurations inside the limits as float degrees (what the C API takes), so that the
 // header and alcal predict read the same numbers.
 Eigen::MatrixXf float_degrees(const DhChain& robot, int n, Rng& rng) {
@@ -148,6 +169,13 @@ struct ExportFixture {
                                          .payload_kg = 0.5,
                                          .payload_com_mm = Eigen::Vector3d(0, 10, 50)},
                                         rng));
+    const DhChain urdf = urdf_like(robot, rng);
+    save_model(dir.file("urdf.alm"), hybrid(urdf, rng));
+    save_model(dir.file("urdf_joints.alm"),
+               hybrid_with_joint_errors(
+                   urdf, {.compliance = ComplianceForm::Joints, .harmonics = 1}, rng));
+    save_model(dir.file("urdf_lumped.alm"),
+               hybrid_with_joint_errors(urdf, {.compliance = ComplianceForm::Lumped}, rng));
     degrees = float_degrees(robot, 1000, rng);
     alcal::test::write_text(dir.file("configurations.csv"), configuration_csv(degrees));
   }
@@ -175,7 +203,7 @@ struct ExportFixture {
 TEST_CASE("the exported C header builds warning-free with gcc -std=c99 and for a Cortex-M4" *
           doctest::test_suite("slow")) {
   ExportFixture f;
-  for (const std::string model : {"plain", "hybrid"}) {
+  for (const std::string model : {"plain", "hybrid", "urdf_joints"}) {
     CAPTURE(model);
     const std::string inc = f.export_header(model);
     // Two translation units include it (static inline: no duplicate symbols), one without
@@ -216,9 +244,10 @@ TEST_CASE("the exported C header builds warning-free with gcc -std=c99 and for a
 
 TEST_CASE(
     "the exported C header's poses equal alcal predict's on 1000 configurations, plain, "
-    "hybrid, and hybrid over a base with joint errors") {
+    "hybrid, and hybrid over a DH or URDF base with or without joint errors") {
   ExportFixture f;
-  for (const std::string model : {"plain", "hybrid", "lumped", "joints"}) {
+  for (const std::string model :
+       {"plain", "hybrid", "lumped", "joints", "urdf", "urdf_joints", "urdf_lumped"}) {
     CAPTURE(model);
     const std::string inc = f.export_header(model);
     const auto build = run_shell("gcc " + kWarnings + " -I" + inc + " " + kEmbedded +
@@ -275,7 +304,10 @@ TEST_CASE(
                             Standardizer::fit(robot.forward_batch(Q).topRows(3))};
   save_model(d.file("position.alm"), position_only);
   save_model(d.file("plain.alm"), plain_model(robot, rng));
-  save_model(d.file("urdf.alm"), hybrid(origin_form(robot), rng));
+  std::vector<ChainLink> links = origin_form(robot).links();
+  links.push_back(joint_link(Pose{}, Eigen::Vector3d::UnitZ(), 0, 100, true));
+  save_model(d.file("prismatic.alm"),
+             hybrid(DhChain(links, robot.base(), "slider").with_gravity(robot.gravity()), rng));
   const std::string out = d.file("model.h");
   auto fails = [&](const std::string& args, const std::string& text) {
     alcal::test::check_cli_fails(args, text, out);
@@ -283,8 +315,8 @@ TEST_CASE(
   fails("export --model " + d.file("position.alm") + " --format c --out " + out,
         "position.alm: C export: the network has 3 outputs; the C path supports pose networks (7 "
         "outputs) only");
-  fails("export --model " + d.file("urdf.alm") + " --format c --out " + out,
-        "has URDF joints; the C path computes DH chains only");
+  fails("export --model " + d.file("prismatic.alm") + " --format c --out " + out,
+        "has a prismatic joint; the C path computes revolute joints only");
   fails("export --model " + d.file("plain.alm") + " --format c --prefix 9lives --out " + out,
         "C export: the prefix '9lives' is not a C identifier");
   fails("export --model " + d.file("plain.alm") + " --format onnx --out " + out,
