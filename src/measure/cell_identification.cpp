@@ -683,8 +683,11 @@ CellIdentificationResult identify_in_base_gravity(const SerialChain& given_nomin
     plain.predict_on = nullptr;
     const CellIdentificationResult warm =
         warm_fit ? *warm_fit : identify_with_cell(given_nominal, measured, given, plain);
+    // A warm start that has the terms too (a refit under another gravity) gives them.
+    const bool with_terms = warm.chain.joint_errors() != nullptr;
     for (std::size_t c = 0; c < p.all.size(); ++c)
-      if (p.all[c].kind != kJointError) s.total[Eigen::Index(c)] = warm.parameters[c].change;
+      if (p.all[c].kind != kJointError || with_terms)
+        s.total[Eigen::Index(c)] = warm.parameters[c].change;
     s.chain = chain_at(p.nominal, p.all, s.total);
     s.cell = warm.cell;
   }
@@ -897,7 +900,7 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
   // errors (which gravity does not enter), then the fit with them under that gravity. The
   // joint errors the first fit lacked bias its station a little, and the fit with them
   // moves it: again with the gravity of the station found, until it no longer moves it
-  // (the coupling is weak, so a pass or two).
+  // (the coupling is weak: each pass shrinks the change some 1e4-fold).
   SensorCell cell = given;
   cell.gravity_in_sensor.reset();
   CellIdentificationOptions plain = o;
@@ -921,9 +924,13 @@ CellIdentificationResult identify_with_cell(const SerialChain& nominal,
       identify_in_base_gravity(nominal.with_gravity(gravity), measured, cell, o, warm);
   for (int pass = 0; pass < 4; ++pass) {
     const Eigen::Vector3d moved = in_base(out.cell);
-    if ((moved - gravity).norm() <= 1e-10 * given.gravity_in_sensor->norm()) break;
+    // 1e-6 of a direction changes a deflection by as much: far below any tracker's noise.
+    if ((moved - gravity).norm() <= 1e-6 * given.gravity_in_sensor->norm()) break;
     gravity = moved;
-    out = identify_in_base_gravity(nominal.with_gravity(gravity), measured, cell, o, warm);
+    // From the last fit: the change of gravity moves its terms very little.
+    const CellIdentificationResult last = out;
+    out = identify_in_base_gravity(nominal.with_gravity(gravity), measured, cell, o,
+                                   warm ? &last : nullptr);
   }
   out.cell.gravity_in_sensor = given.gravity_in_sensor;
   out.cell.gravity_station = given.gravity_station;

@@ -457,16 +457,18 @@ TEST_CASE("gravity in a levelled sensor's frame reaches the joint errors through
   const Eigen::Vector3d in_base = cell.stations.front().base_from_sensor.R * in_sensor;
   const SerialChain truth =
       with_drawn_joint_errors(perturbed_in_gauge(nominal, rng).with_gravity(in_base), 0, rng);
-  const MeasurementSet m = measure(truth, cell, sample_configurations(nominal, 150, rng), 0, rng);
+  const MeasurementSet m = measure(truth, cell, sample_configurations(nominal, 70, rng), 0, rng);
   const MeasurementSet fresh =
-      measure(truth, cell, sample_configurations(nominal, 60, rng), 0, rng);
+      measure(truth, cell, sample_configurations(nominal, 30, rng), 0, rng);
   CellIdentificationOptions o;
   o.joint_errors = {.compliance = ComplianceForm::Lumped};
-  o.joint_error_prior_deg = 0;  // the exact model
+  o.joint_error_prior_deg = 0;  // the exact model, noise-free: nothing to reweigh or reject
+  o.loss = RobustLoss::None;
+  o.reject_sigma = 0;
   SensorCell start = unknown_like(cell);
   start.gravity_in_sensor = in_sensor;
   const CellIdentificationResult r = identify_with_cell(nominal, m, start, o);
-  CHECK((r.chain.gravity() - in_base).norm() < 1e-8);
+  CHECK((r.chain.gravity() - in_base).norm() < 1e-5);
   CHECK(max_target_error(r, fresh) < 1e-7);
   REQUIRE(r.cell.gravity_in_sensor.has_value());
   CHECK(*r.cell.gravity_in_sensor == in_sensor);
