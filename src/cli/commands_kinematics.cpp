@@ -245,19 +245,29 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
            if (o->out.empty()) throw ConfigError("--out is required");
            const RobotSource robot = load_robot_file(o->robot.path, o->robot);
            const DhChain& nominal = robot.chain;
-           if (o->id.joint_errors.any() && (is_urdf_file(o->out) || !nominal.all_dh()))
-             throw ConfigError(
-                 "--out " + o->out +
-                 ": the joint errors of --compliance and --harmonics are written into a TOML "
-                 "robot file of DH links; a URDF cannot hold them (identify without them for a "
-                 "URDF)");
            const Dataset d = read_dataset(o->labeled, nominal, {.require_labels = true});
            IdentificationOptions id = o->id;
            id.include_fixed_links = !o->active_only;
            const PoseErrors before = pose_errors(nominal.forward_batch(d.Q), d.Y);
            const IdentificationResult r = identify_dh(nominal, d.Q, d.Y, id);
            const PoseErrors after = pose_errors(r.chain.forward_batch(d.Q), d.Y);
-           write_file_atomically(o->out, robot_source_text(robot, r.chain, o->out));
+           // A URDF (or a TOML of origin links) cannot hold joint errors: the file gets the
+           // geometry identified beside them, and the user its error exactly as written.
+           const bool drop = r.chain.joint_errors() && (is_urdf_file(o->out) || !r.chain.all_dh());
+           const SerialChain written = drop ? r.chain.with_joint_errors(nullptr) : r.chain;
+           const std::string text = robot_source_text(robot, written, o->out);
+           if (drop) {
+             const PoseErrors as_written = pose_errors(written.forward_batch(d.Q), d.Y);
+             fmt::print(stderr,
+                        "warning: {} cannot hold the joint errors of --compliance and "
+                        "--harmonics; it gets the geometry identified beside them, whose error on "
+                        "the measured poses is {:.4f} mm / {:.4f} deg as written ({:.4f} mm / "
+                        "{:.4f} deg with the joint errors; identify without them for the best "
+                        "geometry alone)\n",
+                        o->out, as_written.position_mm, as_written.geodesic_deg, after.position_mm,
+                        after.geodesic_deg);
+           }
+           write_file_atomically(o->out, text);
            fmt::print("identified {} of {} {}{} parameters (rank) from {} poses in {} iterations\n",
                       r.rank, r.parameters, nominal.all_dh() ? "DH" : "joint origin and offset",
                       id.joint_errors.any() ? " and joint error" : "", d.size(), r.iterations);

@@ -272,7 +272,7 @@ TEST_CASE(
                   "is a network without kinematics", d.file("m.csv"));
   check_cli_fails(
       "identify --labeled " + d.file("a.csv") + " --compliance lumped --out " + d.file("x.urdf"),
-      "a URDF cannot hold them", d.file("x.urdf"));
+      "this robot is a DH table", d.file("x.urdf"));
   check_cli_fails("calibrate --scenario " + scenario + " --model-kind mlp --compliance lumped " +
                       "--pose-counts 10 --out " + d.file("c.csv"),
                   "--compliance", d.file("c.csv"));
@@ -326,4 +326,28 @@ TEST_CASE("alcal identify --compliance joints: the links' masses, a payload and 
   check_cli_fails("sample --scenario " + alcal::test::data_path("scenarios/compliant.toml") +
                       " --gravity 0,0,-9.81 --n 2 --out " + d.file("s.csv"),
                   "excludes", d.file("s.csv"));
+}
+
+TEST_CASE(
+    "alcal identify --labeled --harmonics --out x.urdf: the geometry, and its error as written") {
+  TempDir d("cli-joint-errors-urdf");
+  const std::string panda = alcal::test::data_path("franka_panda.urdf");
+  const std::string robot = " --robot " + panda + " --tip panda_hand_tcp";
+  REQUIRE(run_cli("perturb" + robot + " --seed 5 --out " + d.file("true.urdf")).status == 0);
+  REQUIRE(run_cli("sample --n 120 --seed 4 --label" + robot + " --true-robot " +
+                  d.file("true.urdf") + " --noise-pos 0.02 --out " + d.file("a.csv"))
+              .status == 0);
+  const auto r = run_cli("identify --labeled " + d.file("a.csv") + robot + " --harmonics 1 --out " +
+                         d.file("x.urdf"));
+  REQUIRE_MESSAGE(r.status == 0, r.output);
+  const auto at = r.output.find("whose error on the measured poses is ");
+  REQUIRE(at != std::string::npos);
+  const double as_written = std::stod(r.output.substr(at + 37));
+  // The file holds exactly what the warning measured: eval of it on the same poses.
+  const auto e = run_cli("eval --robot " + d.file("x.urdf") + " --tip panda_hand_tcp --test " +
+                         d.file("a.csv"));
+  REQUIRE(e.status == 0);
+  const auto rows = e.output.substr(e.output.find("\n", e.output.find("position_mm")) + 1);
+  const double evaluated = std::stod(rows.substr(rows.find(',') + 1));
+  CHECK(std::abs(evaluated - as_written) < 1e-4);
 }
