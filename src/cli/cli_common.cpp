@@ -59,6 +59,13 @@ DhChain load_robot_or_default(const RobotOption& robot) {
   return load_robot_file(robot.path, robot).chain;
 }
 
+std::optional<Eigen::Vector3d> gravity_option(const RobotOption& robot) {
+  if (robot.gravity.empty()) return std::nullopt;
+  const Eigen::Vector3d g(robot.gravity.data());
+  if (!g.allFinite()) throw ConfigError("--gravity: three finite numbers x,y,z [m/s^2]");
+  return g;
+}
+
 RobotSource load_robot_file(const std::string& path, const RobotOption& links) {
   // The library names the fields; here the flags (which a user of the CLI typed).
   if (!is_urdf_file(path) && (!links.base.empty() || !links.tip.empty()))
@@ -66,22 +73,17 @@ RobotSource load_robot_file(const std::string& path, const RobotOption& links) {
         "--base and --tip choose the chain of a URDF robot (a .urdf file); " +
         (path.empty() ? std::string("no --robot given") : "--robot " + path + " is not one"));
   RobotSource robot = load_robot_source(path, {.base_link = links.base, .tip_link = links.tip});
-  if (!links.gravity.empty()) {
-    const Eigen::Vector3d g(links.gravity.data());
-    if (!g.allFinite()) throw ConfigError("--gravity: three finite numbers x,y,z [m/s^2]");
-    robot.chain = robot.chain.with_gravity(g);
-  }
+  if (const auto g = gravity_option(links)) robot.chain = robot.chain.with_gravity(*g);
   return robot;
 }
 
 Model load_model_option(const std::string& path, const RobotOption& robot,
                         bool gravity_for_model_only) {
   Model model = load_model(path);
-  if (robot.gravity.empty()) return model;
-  const Eigen::Vector3d g(robot.gravity.data());
-  if (!g.allFinite()) throw ConfigError("--gravity: three finite numbers x,y,z [m/s^2]");
+  const auto g = gravity_option(robot);
+  if (!g) return model;
   if (model.base)
-    model.base = model.base->with_gravity(g);
+    model.base = model.base->with_gravity(*g);
   else if (gravity_for_model_only)
     throw ConfigError("--gravity: " + path +
                       " is a network without kinematics (not a hybrid): gravity does not enter it");

@@ -36,6 +36,8 @@ struct RobotOption {
 void add_robot_option(CLI::App* app, RobotOption& robot,
                       const char* what = "robot description (TOML or URDF)");
 DhChain load_robot_or_default(const RobotOption& robot);
+// --gravity, checked finite; none when not given.
+std::optional<Eigen::Vector3d> gravity_option(const RobotOption& robot);
 // A model file, its hybrid base under --gravity when given (what its joint compliance
 // carries). A plain network has no kinematics for gravity to act on: with --gravity that
 // is an error when the model is all the command uses (`gravity_for_model_only`).
