@@ -198,7 +198,8 @@ TEST_CASE(
 }
 
 TEST_CASE(
-    "alcal identify --compliance --harmonics explains a compliant arm and fk applies the file") {
+    "alcal identify --compliance --harmonics explains a compliant arm and fk applies the file" *
+    doctest::test_suite("slow")) {
   TempDir d("cli-joint-errors");
   const std::string scenario = alcal::test::data_path("scenarios/compliant.toml");
   REQUIRE(run_cli("sample --n 150 --seed 4 --label --scenario " + scenario + " --out " +

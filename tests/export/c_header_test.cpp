@@ -244,7 +244,8 @@ TEST_CASE("the exported C header builds warning-free with gcc -std=c99 and for a
 
 TEST_CASE(
     "the exported C header's poses equal alcal predict's on 1000 configurations, plain, "
-    "hybrid, and hybrid over a DH or URDF base with or without joint errors") {
+    "hybrid, and hybrid over a DH or URDF base with or without joint errors" *
+    doctest::test_suite("slow")) {
   ExportFixture f;
   for (const std::string model :
        {"plain", "hybrid", "lumped", "joints", "urdf", "urdf_joints", "urdf_lumped"}) {
