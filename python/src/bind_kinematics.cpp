@@ -118,7 +118,8 @@ DhChain perturb_robot(const DhChain& c, std::uint64_t seed, double a, double d, 
 
 IdentificationResult identify(const DhChain& c, py::object q, py::object poses, bool active_only,
                               double orientation_weight, const std::string& compliance,
-                              int harmonics) {
+                              int harmonics, int gear_harmonics,
+                              const std::vector<double>& gear_ratios) {
   if (!(orientation_weight > 0) || !std::isfinite(orientation_weight))
     throw py::value_error("orientation_weight: must be a positive number, got " +
                           std::to_string(orientation_weight));
@@ -130,7 +131,9 @@ IdentificationResult identify(const DhChain& c, py::object q, py::object poses, 
   o.orientation_weight = orientation_weight;
   try {
     o.joint_errors = {.compliance = compliance_form_from_string(compliance),
-                      .harmonics = harmonics};
+                      .harmonics = harmonics,
+                      .gear_harmonics = gear_harmonics,
+                      .gear_ratios = gear_ratios};
     o.joint_errors.validate();
   } catch (const ConfigError& e) {
     throw py::value_error(std::string(e.what()));
@@ -264,6 +267,7 @@ Gaussian errors of these standard deviations (as `alcal perturb`).)")
       .def(
           "identify", &identify, "q"_a, "poses"_a, py::kw_only(), "active_only"_a = false,
           "orientation_weight"_a = 100.0, "compliance"_a = "none", "harmonics"_a = 0,
+          "gear_harmonics"_a = 0, "gear_ratios"_a = std::vector<double>{},
           R"(Classical calibration: the DH parameters that explain measured poses (as `alcal identify`).
 
 Starts from this robot and runs Levenberg-Marquardt on position and orientation residuals.
@@ -272,7 +276,9 @@ active_only: identify the active links only (default: the fixed links too).
 orientation_weight: weight of orientation residuals per rad (positions weigh 1 per mm).
 compliance: "none", "lumped" or "joints" (one compliance a joint, from the robot's link
 loads), joint compliance under gravity identified with the geometry;
-harmonics: K, harmonics 1..K of each joint angle identified as transmission errors
+harmonics: K, harmonics 1..K of each joint angle identified as transmission errors;
+gear_harmonics: K, harmonics 1..K of each motor's angle (gear ratio x joint angle), with
+gear_ratios one ratio a joint (0 where not known)
 (docs/model-kinds.md, "Joint errors"). The identified robot then carries them.
 Returns an Identification (the identified robot, rank, residuals).)")
       .def("__repr__", [](const DhChain& c) {

@@ -164,7 +164,8 @@ Identified identify_from_measurements(py::handle robot_arg, py::handle measureme
                                       const std::optional<std::string>& tip, bool hold_kinematics,
                                       double reject_sigma, const std::string& loss,
                                       const std::string& length_unit, const std::string& compliance,
-                                      int harmonics) {
+                                      int harmonics, int gear_harmonics,
+                                      const std::vector<double>& gear_ratios) {
   const RobotSource robot = robot_argument(robot_arg, base, tip);
   const MeasurementSet m = measurements_argument(measurements, robot, length_unit);
   if (loss != "huber" && loss != "cauchy" && loss != "none")
@@ -178,7 +179,9 @@ Identified identify_from_measurements(py::handle robot_arg, py::handle measureme
   o.link_names = link_names(robot);
   validate_naming_keywords([&] {
     o.joint_errors = {.compliance = compliance_form_from_string(compliance),
-                      .harmonics = harmonics};
+                      .harmonics = harmonics,
+                      .gear_harmonics = gear_harmonics,
+                      .gear_ratios = gear_ratios};
     o.validate();
   });
   const SensorCell start = complete_cell(cell.value_or(SensorCell{}), m, "cell");
@@ -325,10 +328,11 @@ and each target's offset on its link, each known, unknown or a prior (docs/file-
   m.def("identify", &identify_from_measurements, "robot"_a, "measurements"_a, "cell"_a = py::none(),
         py::kw_only(), "base"_a = py::none(), "tip"_a = py::none(), "hold_kinematics"_a = false,
         "reject_sigma"_a = 4.0, "loss"_a = "huber", "length_unit"_a = "mm", "compliance"_a = "none",
-        "harmonics"_a = 0,
+        "harmonics"_a = 0, "gear_harmonics"_a = 0, "gear_ratios"_a = std::vector<double>{},
         R"(Identifies the robot and the cell from measurements in the sensor's frame, as
-`alcal identify --measurements` (docs/measurements.md); compliance ("none", "lumped" or "joints")
-and harmonics add joint errors beside the geometry, as --compliance and --harmonics.
+`alcal identify --measurements` (docs/measurements.md); compliance ("none", "lumped" or "joints"),
+harmonics, gear_harmonics and gear_ratios add joint errors beside the geometry, as
+--compliance, --harmonics, --gear-harmonics and --gear-ratios.
 
 robot: a robot file's path (base, tip choose a URDF chain; its joint names name the
   parameters) or a Robot.

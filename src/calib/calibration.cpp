@@ -52,11 +52,8 @@ void validate(const CalibrationConfig& c) {
   const JointErrorShape& joint_errors = c.model.identification.joint_errors;
   validate_member("model.identification.joint_errors", [&] { joint_errors.validate(); });
   if (joint_errors.any() && !c.model.identifies_dh())
-    fail(joint_errors.compliance != ComplianceForm::None
-             ? "model.identification.joint_errors.compliance"
-             : "model.identification.joint_errors.harmonics",
-         joint_errors.compliance != ComplianceForm::None ? to_string(joint_errors.compliance)
-                                                         : std::to_string(joint_errors.harmonics),
+    fail(std::string("model.identification.joint_errors.") + asking_field(joint_errors),
+         to_string(joint_errors),
          "joint errors (compliance, harmonics) are identified with the DH parameters: model kind "
          "dh, or hybrid on the identified base");
   if (kind == ModelKind::Dh && c.stopping.uncertainty_below > 0)

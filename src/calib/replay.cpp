@@ -192,9 +192,8 @@ void check_row_loop(const CalibrationConfig& config) {
                          method_names_where([](const MethodInfo& i) { return !i.needs_network; }) +
                          " (or model kind hybrid)");
   if (hybrid && config.model.identification.joint_errors.any())
-    throw FieldError(config.model.identification.joint_errors.compliance != ComplianceForm::None
-                         ? "model.identification.joint_errors.compliance"
-                         : "model.identification.joint_errors.harmonics",
+    throw FieldError(std::string("model.identification.joint_errors.") +
+                         asking_field(config.model.identification.joint_errors),
                      " is set; a hybrid on target rows corrects the nominal arm, which holds no "
                      "joint errors: identify them with model kind dh");
   if (config.selection.mode != SelectionMode::Pool)

@@ -1,6 +1,7 @@
 // alcal fk | sample | perturb | identify
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <optional>
 
 #include "alcal/calib/metrics.hpp"
@@ -220,6 +221,16 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
                   "harmonics 1..K of each joint angle identified as transmission errors")
         ->check(CLI::Range(0, 16))
         ->capture_default_str();
+    c->add_option("--gear-harmonics", o->id.joint_errors.gear_harmonics,
+                  "harmonics 1..K of each motor's angle (the gear ratio times the joint's) "
+                  "identified as transmission errors; needs --gear-ratios")
+        ->check(CLI::Range(0, 16))
+        ->capture_default_str();
+    c->add_option("--gear-ratios", o->id.joint_errors.gear_ratios,
+                  "--gear-harmonics: each joint's gear ratio N1,N2,... (the motor turns N times "
+                  "per joint turn; 0 where it is not known)")
+        ->delimiter(',')
+        ->check(CLI::NonNegativeNumber);
     c->add_option("--out", o->out,
                   "identified robot: a .urdf (--robot's URDF, joint origins rewritten) or TOML; "
                   "with --measurements its stem names <stem>.observability.json (required but "
@@ -231,9 +242,9 @@ void register_kinematics_commands(CLI::App& app, std::vector<Command>& out) {
            try {
              o->id.joint_errors.validate();
            } catch (const FieldError& e) {
-             const std::string flag = e.field() == "payload_kg"       ? "--payload-kg"
-                                      : e.field() == "payload_com_mm" ? "--payload-com"
-                                                                      : "--" + e.field();
+             std::string flag = "--" + e.field();
+             std::replace(flag.begin(), flag.end(), '_', '-');
+             if (e.field() == "payload_com_mm") flag = "--payload-com";
              throw ConfigError(flag + e.detail());
            }
            if (!o->measured.in.measurements.empty()) {

@@ -76,15 +76,18 @@ bool compliance_term(const JointErrorTerm& t) { return t.compliance(); }
 // for compliance the gravity, the active links and (joints form) every link's load.
 void emit_joint_error_tables(std::ostringstream& o, const std::string& p, const DhChain& c,
                              const JointErrors& e) {
-  std::vector<int> joint, harmonic, cosine, link, moment;
+  std::vector<int> joint, cosine, link, moment;
   for (const JointErrorTerm& t : e.terms) {
-    joint.push_back(t.joint), harmonic.push_back(t.harmonic), cosine.push_back(t.cosine);
+    joint.push_back(t.joint), cosine.push_back(t.cosine);
     link.push_back(t.link), moment.push_back(t.moment);
   }
   o << "/* joint errors: the joints reach q + sum of value x term(q) when commanded q */\n";
   int_array(o, "signed char", p + "_je_joint", joint, "the joint each term deflects");
-  int_array(o, "unsigned char", p + "_je_harmonic", harmonic,
-            "the harmonic of a transmission term, 0 for compliance");
+  float_array(
+      o, p + "_je_frequency", Eigen::Index(e.terms.size()),
+      [&](Eigen::Index i) { return e.terms[std::size_t(i)].frequency(); },
+      "a transmission term's multiple of its joint's angle (harmonic x gear ratio for the "
+      "motor's), 0 for compliance");
   int_array(o, "unsigned char", p + "_je_cosine", cosine, "1: the cosine harmonic");
   int_array(o, "signed char", p + "_je_link", link,
             "compliance: the link whose load the term carries, -1 every outboard load");
@@ -209,8 +212,8 @@ void emit_deflection(std::ostringstream& o, const std::string& p, const DhChain&
   o << "  for (n = 0; n < " << e.terms.size() << "; ++n) {\n"
     << "    const int j = " << p << "_je_joint[n];\n"
     << "    float r = 0.0f;\n"
-    << "    if (" << p << "_je_harmonic[n] > 0) {\n"
-    << "      const float angle = (float)" << p << "_je_harmonic[n] * q[j];\n"
+    << "    if (" << p << "_je_frequency[n] > 0.0f) {\n"
+    << "      const float angle = " << p << "_je_frequency[n] * q[j];\n"
     << "      r = " << p << "_je_cosine[n] ? cosf(angle) : sinf(angle);\n"
     << "    }";
   if (compliance) {

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
@@ -95,7 +96,7 @@ std::shared_ptr<const JointErrors> parse_joint_errors(const Context& ctx, const 
   for (auto&& [key, value] : *t) {
     const std::string k(key.str());
     if (k != "compliance" && k != "harmonics" && k != "term" && k != "payload_kg" &&
-        k != "payload_com_mm")
+        k != "payload_com_mm" && k != "gear_harmonics" && k != "gear_ratios")
       throw ConfigError(ctx.where(value) + "joint_errors: unknown field '" + k + "'");
   }
   JointErrorShape shape;
@@ -113,6 +114,22 @@ std::shared_ptr<const JointErrors> parse_joint_errors(const Context& ctx, const 
       throw ConfigError(ctx.where(*n) +
                         "joint_errors: field 'harmonics' must be an integer in [0, 16]");
     shape.harmonics = int(*n->value<std::int64_t>());
+  }
+  if (const toml::node* n = t->get("gear_harmonics")) {
+    if (!n->is_integer() || *n->value<std::int64_t>() < 0 || *n->value<std::int64_t>() > 16)
+      throw ConfigError(ctx.where(*n) +
+                        "joint_errors: field 'gear_harmonics' must be an integer in [0, 16]");
+    shape.gear_harmonics = int(*n->value<std::int64_t>());
+  }
+  if (const toml::node* n = t->get("gear_ratios")) {
+    const toml::array* ratios = n->as_array();
+    if (!ratios)
+      throw ConfigError(ctx.where(*n) + "joint_errors: field 'gear_ratios' must be an array");
+    for (const toml::node& ratio : *ratios) {
+      const std::optional<double> v = ratio.value<double>();
+      if (!v) throw ConfigError(ctx.where(ratio) + "joint_errors: gear_ratios: not a number");
+      shape.gear_ratios.push_back(*v);
+    }
   }
   bool has_payload = false;
   shape.payload_kg = number(ctx, *t, "payload_kg", "joint_errors", &has_payload);
@@ -265,6 +282,12 @@ std::string robot_to_toml(const DhChain& chain) {
     s += "\n# What the joints deflect beyond the table: q* = q + sum of value x term.\n";
     s += "[joint_errors]\ncompliance = \"" + to_string(e->shape.compliance) +
          "\"\nharmonics = " + std::to_string(e->shape.harmonics) + "\n";
+    if (e->shape.gear_harmonics > 0) {
+      s += "gear_harmonics = " + std::to_string(e->shape.gear_harmonics) + "\ngear_ratios = [";
+      for (std::size_t j = 0; j < e->shape.gear_ratios.size(); ++j)
+        s += (j ? ", " : "") + exact_number(e->shape.gear_ratios[j]);
+      s += "]   # the motor turns N times per joint turn; 0: not known\n";
+    }
     if (e->shape.payload_kg > 0)
       s += "payload_kg = " + exact_number(e->shape.payload_kg) +
            "\npayload_com_mm = " + vector3_text(e->shape.payload_com_mm) +

@@ -1,6 +1,9 @@
 #include "alcal/io/settings_table.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 #include "alcal/select/method_registry.hpp"
@@ -163,6 +166,44 @@ std::vector<SettingRow> make_table() {
            [](const S& s) { return s.config.model.identification.joint_errors.harmonics; },
            [](S& s, const int& v) { s.config.model.identification.joint_errors.harmonics = v; }),
        Check::range(0, 16), Check::range(0, 16)},
+      {"--gear-harmonics", "gear_harmonics", "model.identification.joint_errors.gear_harmonics",
+       "dh and hybrid: harmonics 1..K of each motor's angle (gear ratio x joint angle) "
+       "identified as transmission errors; needs --gear-ratios",
+       access<int>(
+           [](const S& s) { return s.config.model.identification.joint_errors.gear_harmonics; },
+           [](S& s, const int& v) {
+             s.config.model.identification.joint_errors.gear_harmonics = v;
+           }),
+       Check::range(0, 16), Check::range(0, 16)},
+      {"--gear-ratios", "gear_ratios", "model.identification.joint_errors.gear_ratios",
+       "gear harmonics: each joint's gear ratio N1,N2,... (0 where it is not known)",
+       access<std::string>(
+           [](const S& s) {
+             std::string text;
+             for (double n : s.config.model.identification.joint_errors.gear_ratios) {
+               char number[32];
+               std::snprintf(number, sizeof number, "%.17g", n);
+               text += (text.empty() ? "" : ",") + std::string(number);
+             }
+             return text;
+           },
+           [](S& s, const std::string& v) {
+             std::vector<double> ratios;
+             std::size_t at = 0;
+             while (!v.empty() && at <= v.size()) {
+               const std::size_t comma = std::min(v.find(',', at), v.size());
+               const std::string item = v.substr(at, comma - at);
+               char* end = nullptr;
+               const double n = std::strtod(item.c_str(), &end);
+               if (item.empty() || *end != 0 || !(n >= 0 && std::isfinite(n)))
+                 throw FieldError("model.identification.joint_errors.gear_ratios",
+                                  " = '" + v + "'; expected numbers >= 0, N1,N2,...");
+               ratios.push_back(n);
+               at = comma + 1;
+             }
+             s.config.model.identification.joint_errors.gear_ratios = ratios;
+           }),
+       none, none},
       {"--pose-counts", "pose_counts", "schedule.pose_counts",
        "measured poses after each iteration, e.g. 25,50,100,250 (replaces --batch/--iterations)",
        access<std::vector<long>>(

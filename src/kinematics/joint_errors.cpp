@@ -1,5 +1,6 @@
 #include "alcal/kinematics/joint_errors.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "alcal/core/error.hpp"
@@ -20,8 +21,16 @@ std::string to_string(ComplianceForm f) {
 std::string to_string(const JointErrorShape& s) {
   std::string text =
       "compliance " + to_string(s.compliance) + ", " + std::to_string(s.harmonics) + " harmonics";
+  if (s.gear_harmonics > 0)
+    text += ", " + std::to_string(s.gear_harmonics) + " harmonics of the motors' angles";
   if (s.payload_kg > 0) text += ", a payload of " + std::to_string(s.payload_kg) + " kg";
   return text;
+}
+
+const char* asking_field(const JointErrorShape& s) {
+  if (s.compliance == ComplianceForm::None && s.harmonics > 0) return "harmonics";
+  if (s.compliance == ComplianceForm::None && s.gear_harmonics > 0) return "gear_harmonics";
+  return "compliance";
 }
 
 void check_asked_joint_errors(const SerialChain& chain, const JointErrorShape& asked) {
@@ -35,6 +44,18 @@ void check_asked_joint_errors(const SerialChain& chain, const JointErrorShape& a
 void JointErrorShape::validate() const {
   if (harmonics < 0 || harmonics > 16)
     throw FieldError("harmonics", " = " + std::to_string(harmonics) + "; must be in [0, 16]");
+  if (gear_harmonics < 0 || gear_harmonics > 16)
+    throw FieldError("gear_harmonics",
+                     " = " + std::to_string(gear_harmonics) + "; must be in [0, 16]");
+  for (double n : gear_ratios)
+    if (!(n >= 0 && std::isfinite(n)))
+      throw FieldError("gear_ratios", " has " + std::to_string(n) + "; a ratio must be >= 0");
+  const bool any_ratio =
+      std::any_of(gear_ratios.begin(), gear_ratios.end(), [](double n) { return n > 0; });
+  if (gear_harmonics > 0 && !any_ratio)
+    throw FieldError("gear_ratios", " are not given; gear harmonics need a joint's gear ratio");
+  if (gear_harmonics == 0 && !gear_ratios.empty())
+    throw FieldError("gear_ratios", " are set without gear harmonics");
   if (!(payload_kg >= 0 && std::isfinite(payload_kg)))
     throw FieldError("payload_kg", " = " + std::to_string(payload_kg) + "; must be >= 0");
   if (!payload_com_mm.allFinite()) throw FieldError("payload_com_mm", " is not finite");
@@ -48,6 +69,10 @@ void JointErrorShape::validate() const {
 std::vector<JointErrorTerm> joint_error_terms(const SerialChain& chain,
                                               const JointErrorShape& shape) {
   shape.validate();
+  if (shape.gear_harmonics > 0 && int(shape.gear_ratios.size()) != chain.dof())
+    throw FieldError("gear_ratios", " has " + std::to_string(shape.gear_ratios.size()) +
+                                        " ratios; robot '" + chain.name() + "' has " +
+                                        std::to_string(chain.dof()) + " joints");
   std::vector<JointErrorTerm> terms;
   auto revolute = [&](int j) {
     const ChainLink& l = chain.links()[std::size_t(chain.active_link(j))];
@@ -57,6 +82,10 @@ std::vector<JointErrorTerm> joint_error_terms(const SerialChain& chain,
     if (!revolute(j)) continue;
     for (int h = 1; h <= shape.harmonics; ++h)
       for (bool cosine : {false, true}) terms.push_back({j, h, cosine, -1, -1});
+    const double ratio = shape.gear_harmonics > 0 ? shape.gear_ratios[std::size_t(j)] : 0;
+    if (ratio > 0)
+      for (int h = 1; h <= shape.gear_harmonics; ++h)
+        for (bool cosine : {false, true}) terms.push_back({j, h, cosine, -1, -1, ratio});
   }
   if (shape.compliance == ComplianceForm::Joints)
     for (int j = 0; j < chain.dof(); ++j)
@@ -74,8 +103,8 @@ std::string term_name(const JointErrorTerm& t) {
   const std::string j = "j" + std::to_string(t.joint);
   if (t.joint_compliance()) return j + " compliance";
   if (!t.compliance())
-    return j + (t.cosine ? " cos " : " sin ") + (t.harmonic > 1 ? std::to_string(t.harmonic) : "") +
-           "q";
+    return j + (t.gear_ratio > 0 ? " gear" : "") + (t.cosine ? " cos " : " sin ") +
+           (t.harmonic > 1 ? std::to_string(t.harmonic) : "") + "q";
   const std::string link = j + " link " + std::to_string(t.link);
   return t.moment < 0 ? link + " mass" : link + " moment " + "xyz"[t.moment];
 }
@@ -113,7 +142,7 @@ void joint_error_regressors(const SerialChain& chain, const JointErrors& errors,
   for (std::size_t p = 0; p < errors.terms.size(); ++p) {
     const JointErrorTerm& t = errors.terms[p];
     if (!t.compliance()) {
-      const double angle = double(t.harmonic) * q[t.joint];
+      const double angle = t.frequency() * q[t.joint];
       r[Eigen::Index(p)] = t.cosine ? std::cos(angle) : std::sin(angle);
       continue;
     }

@@ -190,8 +190,14 @@ constexpr std::uint32_t kOriginVersion = 3;
 // its joint errors; written only when the base has joint errors (loads alone change no
 // prediction, and the older versions keep their bytes).
 constexpr std::uint32_t kJointErrorVersion = 4;
+// Version 5: after the payload, the harmonics of the motors' angles and the gear ratios;
+// written only when there are such harmonics.
+constexpr std::uint32_t kGearVersion = 5;
 
 bool needs_joint_error_version(const DhChain& c) { return c.joint_errors() != nullptr; }
+bool needs_gear_version(const DhChain& c) {
+  return c.joint_errors() && c.joint_errors()->shape.gear_harmonics > 0;
+}
 
 std::uint64_t fnv1a(std::string_view s) {
   std::uint64_t h = 1469598103934665603ULL;
@@ -291,11 +297,16 @@ void put_chain(Writer& w, const DhChain& c) {
   w.put(std::uint8_t(e->shape.compliance)), w.put(std::uint32_t(e->shape.harmonics));
   w.put(e->shape.payload_kg);
   for (int i = 0; i < 3; ++i) w.put(e->shape.payload_com_mm[i]);
+  if (e->shape.gear_harmonics > 0) {
+    w.put(std::uint32_t(e->shape.gear_harmonics));
+    w.put(std::uint32_t(e->shape.gear_ratios.size()));
+    for (double n : e->shape.gear_ratios) w.put(n);
+  }
   w.put(std::uint32_t(e->values.size()));
   for (Eigen::Index p = 0; p < e->values.size(); ++p) w.put(e->values[p]);
 }
 
-DhChain get_chain(Reader& r, bool shapes, bool extended) {
+DhChain get_chain(Reader& r, bool shapes, bool extended, bool gears) {
   const auto name_size = r.get<std::uint32_t>("base robot name size");
   r.need(name_size, 1, "the base robot name");
   std::string name(r.data.substr(r.pos, name_size));
@@ -359,6 +370,13 @@ DhChain get_chain(Reader& r, bool shapes, bool extended) {
     shape.harmonics = int(r.get<std::uint32_t>("harmonics"));
     shape.payload_kg = finite("payload mass");
     for (int i = 0; i < 3; ++i) shape.payload_com_mm[i] = finite("payload centre of mass");
+    if (gears) {
+      shape.gear_harmonics = int(r.get<std::uint32_t>("gear harmonics"));
+      const auto ratios = r.get<std::uint32_t>("gear ratio count");
+      r.need(ratios, sizeof(double), "the gear ratios");
+      shape.gear_ratios.resize(ratios);
+      for (double& n : shape.gear_ratios) n = finite("gear ratio");
+    }
     const auto n = r.get<std::uint32_t>("joint error count");
     r.need(n, sizeof(double), "the joint errors");
     values.resize(n);
@@ -384,9 +402,10 @@ DhChain get_chain(Reader& r, bool shapes, bool extended) {
 std::string serialize_model(const Model& m) {
   Writer w;
   w.out.append(kMagic, 8);
-  w.put(m.base && needs_joint_error_version(*m.base) ? kJointErrorVersion
-        : m.base && !m.base->all_dh()                ? kOriginVersion
-                                                     : kVersion);
+  w.put(m.base && needs_gear_version(*m.base)          ? kGearVersion
+        : m.base && needs_joint_error_version(*m.base) ? kJointErrorVersion
+        : m.base && !m.base->all_dh()                  ? kOriginVersion
+                                                       : kVersion);
   const auto& sizes = m.net.config().sizes;
   w.put(std::uint32_t(sizes.size()));
   for (int s : sizes) w.put(std::uint32_t(s));
@@ -409,14 +428,14 @@ Model deserialize_model(std::string_view bytes, const std::string& source) {
     r.fail("not an alcal model file (wrong magic)");
   r.pos = 8;
   const auto version = r.get<std::uint32_t>("version");
-  const auto known = [](std::uint32_t v) { return v >= 1 && v <= kJointErrorVersion; };
+  const auto known = [](std::uint32_t v) { return v >= 1 && v <= kGearVersion; };
   if (!known(version) && known(__builtin_bswap32(version)))
     r.fail(
         "the file is big-endian (version " + std::to_string(__builtin_bswap32(version)) +
         " written in the other byte order); alcal model files are little-endian on every machine");
   if (!known(version))
     r.fail("unknown model file version " + std::to_string(version) +
-           " (this alcal reads versions 1 to 4)");
+           " (this alcal reads versions 1 to 5)");
   const auto count = r.get<std::uint32_t>("layer count");
   if (count < 2 || count > 64)
     r.fail("layer count " + std::to_string(count) + " is not in [2, 64]");
@@ -456,7 +475,8 @@ Model deserialize_model(std::string_view bytes, const std::string& source) {
                std::to_string(cfg.sizes.front()));
     }
     if (flags & 1) {
-      base = get_chain(r, version >= kOriginVersion, version >= kJointErrorVersion);
+      base = get_chain(r, version >= kOriginVersion, version >= kJointErrorVersion,
+                       version >= kGearVersion);
       const int inputs = base->dof() * (features == InputFeatures::SinCos ? 2 : 1);
       if (inputs != cfg.sizes.front() || cfg.sizes.back() != 7)
         r.fail("the base robot has " + std::to_string(base->dof()) + " joints; the network takes " +

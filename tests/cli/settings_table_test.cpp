@@ -38,6 +38,7 @@ Given non_default(const alcal::SettingRow& row) {
   if (key == "optimizer") return {"direct-l", "\"direct-l\""};
   if (key == "pose_counts") return {"5,9", "[5, 9]"};
   if (key == "payload_com_mm") return {"0,0,50", "\"0,0,50\""};
+  if (key == "gear_ratios") return {"100,0,50", "\"100,0,50\""};
   return std::visit(
       [](const auto& a) -> Given {
         using T = std::decay_t<decltype(a.get(alcal::RunSettings{}))>;

@@ -67,6 +67,13 @@ Model hybrid_with_joint_errors(const DhChain& robot, const JointErrorShape& shap
   return m;
 }
 
+// A gear ratio for every other joint.
+std::vector<double> gear_ratios(const DhChain& robot) {
+  std::vector<double> n;
+  for (int j = 0; j < robot.dof(); ++j) n.push_back(j % 2 ? 0.0 : 80.0 + 20.0 * j);
+  return n;
+}
+
 // The robot in origin form (URDF joints) with every active joint turned about an axis of
 // its own, not z, and a fixed tool link after it.
 DhChain urdf_like(const DhChain& robot, Rng& rng) {
@@ -161,8 +168,12 @@ struct ExportFixture {
     save_model(dir.file("plain.alm"), plain_model(robot, rng));
     save_model(dir.file("hybrid.alm"), hybrid(robot, rng));
     save_model(dir.file("lumped.alm"),
-               hybrid_with_joint_errors(
-                   robot, {.compliance = ComplianceForm::Lumped, .harmonics = 2}, rng));
+               hybrid_with_joint_errors(robot,
+                                        {.compliance = ComplianceForm::Lumped,
+                                         .harmonics = 2,
+                                         .gear_harmonics = 1,  // the motors' angles too
+                                         .gear_ratios = gear_ratios(robot)},
+                                        rng));
     save_model(dir.file("joints.alm"),
                hybrid_with_joint_errors(robot,
                                         {.compliance = ComplianceForm::Joints,

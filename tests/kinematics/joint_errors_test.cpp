@@ -235,6 +235,63 @@ TEST_CASE("an arm whose joints follow the model exactly is identified to the noi
   CHECK(plain.rms_position_mm >= 100 * r.rms_position_mm + 0.01);
 }
 
+TEST_CASE("harmonics of the motors' angles deflect a joint at its gear ratio and are identified") {
+  const DhChain nominal = icub();
+  std::vector<double> ratios;
+  for (int j = 0; j < nominal.dof(); ++j) ratios.push_back(j % 3 == 2 ? 0.0 : 50.0 + 10.0 * j);
+  const JointErrorShape shape{.harmonics = 1, .gear_harmonics = 2, .gear_ratios = ratios};
+  auto errors = std::make_shared<JointErrors>(zero_joint_errors(nominal, shape));
+  std::size_t expected = 0;
+  for (int j = 0; j < nominal.dof(); ++j) expected += 2 + (ratios[std::size_t(j)] > 0 ? 4 : 0);
+  CHECK(errors->terms.size() == expected);
+  std::set<std::string> names;
+  for (const JointErrorTerm& t : errors->terms) names.insert(term_name(t));
+  CHECK(names.count("j0 gear cos 2q") == 1);
+  CHECK(names.count("j2 gear sin q") == 0);  // no ratio, no motor terms
+
+  // One term at a time: the joint reaches q + value x sin(h N q), written out here.
+  Rng rng(21);
+  const Eigen::MatrixXd Q = sample_configurations(nominal, 300, rng);
+  for (std::size_t p = 0; p < errors->terms.size(); ++p) {
+    const JointErrorTerm& t = errors->terms[p];
+    if (t.gear_ratio == 0) continue;
+    auto one = std::make_shared<JointErrors>(*errors);
+    one->values[Eigen::Index(p)] = 1e-3;
+    const DhChain arm = nominal.with_joint_errors(one);
+    const Eigen::VectorXd q = Q.col(Eigen::Index(p));
+    const double angle = t.harmonic * ratios[std::size_t(t.joint)] * q[t.joint];
+    Eigen::VectorXd reached = q;
+    reached[t.joint] += 1e-3 * (t.cosine ? std::cos(angle) : std::sin(angle));
+    CAPTURE(term_name(t));
+    CHECK((arm.joint_angles(q.data()) - reached).cwiseAbs().maxCoeff() <= 1e-15);
+  }
+
+  // An arm whose motors follow the model exactly is identified to the noise-free floor.
+  Rng draw(22);
+  for (Eigen::Index p = 0; p < errors->values.size(); ++p)
+    errors->values[p] = 0.02 * kDeg * draw.normal();
+  const DhChain truth = nominal.with_joint_errors(errors);
+  IdentificationOptions o;
+  o.joint_errors = shape;
+  const IdentificationResult r = identify_dh(nominal, Q, truth.forward_batch(Q), o);
+  REQUIRE(r.chain.joint_errors() != nullptr);
+  CHECK(r.rms_position_mm <= 1e-9);
+  o.joint_errors = {.harmonics = 1};  // without the motors' terms a residual is left
+  CHECK(identify_dh(nominal, Q, truth.forward_batch(Q), o).rms_position_mm >= 1e-3);
+
+  // The robot file keeps the ratios; a wrong count or a missing ratio is refused.
+  const DhChain back = parse_robot(robot_to_toml(truth), "arm.toml");
+  REQUIRE(back.joint_errors() != nullptr);
+  CHECK(back.joint_errors()->shape == shape);
+  CHECK(back.forward_batch(Q) == truth.forward_batch(Q));
+  CHECK(thrown_message([&] {
+          zero_joint_errors(nominal, {.gear_harmonics = 1, .gear_ratios = {100.0}});
+        }).find("gear_ratios has 1 ratios; robot") != std::string::npos);
+  CHECK(thrown_message([&] {
+          zero_joint_errors(nominal, {.gear_harmonics = 1});
+        }).find("gear_ratios are not given") != std::string::npos);
+}
+
 TEST_CASE("a robot file holds the gravity and the joint errors and reads back to the same arm") {
   const DhChain nominal = icub();
   REQUIRE(nominal.gravity() == Eigen::Vector3d(-9.81, 0, 0));  // the iCub file says so

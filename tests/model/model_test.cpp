@@ -83,7 +83,7 @@ TEST_CASE("corrupt model files give errors that say what is wrong") {
   std::string v = good;
   v[8] = 7;
   CHECK(error_of(v) ==
-        "m.alm: unknown model file version 7 (this alcal reads versions 1 to 4) (byte 12)");
+        "m.alm: unknown model file version 7 (this alcal reads versions 1 to 5) (byte 12)");
   std::string swapped = good;  // a writer of the other byte order
   std::swap(swapped[8], swapped[11]);
   std::swap(swapped[9], swapped[10]);
@@ -249,6 +249,28 @@ TEST_CASE("a hybrid model over a base with joint errors keeps them and its loads
     rigid.base = m.base->with_joint_errors(nullptr);
     CHECK((rigid.predict_poses(Q) - m.predict_poses(Q)).cwiseAbs().maxCoeff() > 1e-3);
   }
+}
+
+TEST_CASE("a base with harmonics of the motors' angles keeps its gear ratios: version 5") {
+  Model m = random_hybrid(15);
+  std::vector<double> ratios(std::size_t(m.base->dof()), 0.0);
+  ratios[1] = 101.5, ratios[3] = 50;
+  auto e = std::make_shared<JointErrors>(
+      zero_joint_errors(*m.base, {.gear_harmonics = 2, .gear_ratios = ratios}));
+  for (Eigen::Index p = 0; p < e->values.size(); ++p) e->values[p] = 1e-3 * double(p + 1);
+  m.base = m.base->with_joint_errors(e);
+  const std::string bytes = serialize_model(m);
+  std::uint32_t version = 0;
+  std::memcpy(&version, &bytes[8], 4);
+  CHECK(version == 5);
+  const Model r = deserialize_model(bytes, "g.alm");
+  REQUIRE(r.base);
+  REQUIRE(r.base->joint_errors() != nullptr);
+  CHECK(r.base->joint_errors()->shape.gear_ratios == ratios);
+  CHECK(serialize_model(r) == bytes);
+  Rng rng(16);
+  const Eigen::MatrixXd Q = sample_configurations(*m.base, 30, rng);
+  CHECK(r.predict_poses(Q) == m.predict_poses(Q));
 }
 
 TEST_CASE(

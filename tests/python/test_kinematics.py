@@ -175,6 +175,22 @@ def test_identify_with_joint_errors_writes_the_cli_robot(cli, data_dir, tmp_path
         nominal.identify(q, poses, compliance="soft")
 
 
+def test_identify_with_gear_harmonics_writes_the_cli_robot(cli, data_dir, tmp_path):
+    """Harmonics of the motors' angles through Python give the robot file the CLI writes."""
+    scenario = alcal.Scenario.from_file(str(data_dir / "scenarios" / "compliant.toml"))
+    q, poses = scenario.sample(120, seed=4)
+    write_labeled(tmp_path / "l.csv", q, poses)
+    ratios = [100, 0, 0, 120, 0, 0, 50]
+    cli("identify", "--labeled", tmp_path / "l.csv", "--gear-harmonics", "1", "--gear-ratios",
+        ",".join(str(n) for n in ratios), "--out", tmp_path / "id.toml")
+    nominal = alcal.Robot.from_file(str(data_dir / "icub_right_arm.toml"))
+    result = nominal.identify(q, poses, gear_harmonics=1, gear_ratios=ratios)
+    assert result.robot.to_toml() == (tmp_path / "id.toml").read_text()
+    assert 'name = "j3 gear cos q"' in result.robot.to_toml()
+    with pytest.raises(ValueError, match="gear_ratios are not given"):
+        nominal.identify(q, poses, gear_harmonics=1)
+
+
 def test_identify_with_joint_compliance_writes_the_cli_robot(cli, data_dir, tmp_path):
     """One compliance a joint, from the links' known loads, as the CLI identifies it."""
     import re
