@@ -355,8 +355,11 @@ std::vector<ReplayRecord> run_simulated_cell(const CalibrationConfig& config,
   for (const Target& t : true_cell.targets) like.targets.push_back(t.id);
   like.include_fixed_links = settings.identification.include_fixed_links;
   like.still_joint_deg = settings.identification.still_joint_deg;
-  // Identification knows nothing of the true cell: every block unknown, at the identity.
-  const SensorCell start_cell = complete_cell({}, preview, "the cell");
+  // Identification knows nothing of the true cell: every block unknown, at the identity;
+  // it knows the tracker's data sheet, its beam noise.
+  SensorCell start_cell = complete_cell({}, preview, "the cell");
+  for (SensorStation& st : start_cell.stations)
+    st.noise = {noise.along_mm, noise.along_mm_per_m, noise.across_mm_per_m};
   const CalibrationConfig c = design_config(config, like);
   const RowLoop loop{c, settings, nominal, start_cell, like};
   std::vector<ReplayRecord> out;

@@ -131,10 +131,11 @@ SensorCell parse_sensor_cell(const std::string& text, const std::string& source)
   }
   std::set<int> seen;
   for (const toml::table* t : sensors) {
-    c.only_keys(*t,
-                {"station", "xyz_mm", "quat_wxyz", "state", "sigma_mm", "sigma_deg", "std_mm",
-                 "std_deg", "identification"},
-                "[sensor]");
+    c.only_keys(
+        *t,
+        {"station", "xyz_mm", "quat_wxyz", "state", "sigma_mm", "sigma_deg", "std_mm", "std_deg",
+         "identification", "noise_along_mm", "noise_along_mm_per_m", "noise_across_mm_per_m"},
+        "[sensor]");
     SensorStation s;
     s.station = c.r.integer<int>(*t, "station", 0, 0);
     if (!seen.insert(s.station).second)
@@ -145,6 +146,14 @@ SensorCell parse_sensor_cell(const std::string& text, const std::string& source)
     s.sigma_mm = c.r.number(*t, "sigma_mm", 0);
     s.sigma_deg = c.r.number(*t, "sigma_deg", 0);
     s.outcome = c.outcome(*t, s.std_mm, s.std_deg);
+    s.noise.along_mm = c.r.number(*t, "noise_along_mm", 0);
+    s.noise.along_mm_per_m = c.r.number(*t, "noise_along_mm_per_m", 0);
+    s.noise.across_mm_per_m = c.r.number(*t, "noise_across_mm_per_m", 0);
+    try {
+      s.noise.validate();
+    } catch (const FieldError& e) {
+      c.r.fail(*t->get(e.field()), "field '" + e.field() + "'" + e.detail());
+    }
     cell.stations.push_back(s);
   }
   seen.clear();
@@ -209,6 +218,10 @@ std::string format_sensor_cell(const SensorCell& cell, const std::string& header
     s << "station = " << st.station << "\n";
     s << "xyz_mm = " << array(st.base_from_sensor.t) << "\n";
     s << "quat_wxyz = " << array(quaternion_from_rotation(st.base_from_sensor.R)) << "\n";
+    if (st.noise.any())
+      s << "noise_along_mm = " << exact_number(st.noise.along_mm)
+        << "\nnoise_along_mm_per_m = " << exact_number(st.noise.along_mm_per_m)
+        << "\nnoise_across_mm_per_m = " << exact_number(st.noise.across_mm_per_m) << "\n";
     common(st.state, st.sigma_mm, st.sigma_deg, st.outcome, st.std_mm, st.std_deg, true);
   }
   for (const Target& t : cell.targets) {

@@ -1,6 +1,9 @@
 #include "alcal/measure/cell.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <string>
+#include <utility>
 
 #include "alcal/core/error.hpp"
 
@@ -31,6 +34,25 @@ const Target* SensorCell::target(int id) const {
   return nullptr;
 }
 Target* SensorCell::target(int id) { return const_cast<Target*>(std::as_const(*this).target(id)); }
+
+double BeamNoise::along_variance(double range_mm) const {
+  const double s = along_mm + along_mm_per_m * range_mm * 1e-3;
+  return s * s;
+}
+
+double BeamNoise::across_variance(double range_mm) const {
+  const double s = across_mm_per_m * range_mm * 1e-3;
+  return s * s;
+}
+
+void BeamNoise::validate() const {
+  const std::pair<const char*, double> fields[] = {{"noise_along_mm", along_mm},
+                                                   {"noise_along_mm_per_m", along_mm_per_m},
+                                                   {"noise_across_mm_per_m", across_mm_per_m}};
+  for (const auto& [name, v] : fields)
+    if (!(v >= 0 && std::isfinite(v)))
+      throw FieldError(name, " = " + std::to_string(v) + "; must be >= 0");
+}
 
 SensorCell unknown_cell(const MeasurementSet& m) { return complete_cell({}, m, "the cell"); }
 

@@ -71,6 +71,9 @@ struct Problem {
   Eigen::Index columns = 0;
   std::vector<Eigen::Index> rows;                          // measurement rows in use
   Eigen::VectorXd position_sigma, rotation_sigma, robust;  // per row of m [mm], [rad], weight
+  // Where a station has a beam noise model: per row of m, Σ^(-1/2) of its position in the
+  // station's frame (position_sigma is then its isotropic equivalent); empty: none has.
+  std::vector<Eigen::Matrix3d> beam_whitening;
   Eigen::Index prior_rows = 0;
   // Joint error terms with a prior at zero: (free column, σ), one row each after the
   // cell's priors.
@@ -191,7 +194,13 @@ Eigen::VectorXd evaluate(const Problem& p, const State& s, Eigen::MatrixXd* J) {
     const Target& t = s.cell.targets[ti];
     const Pose pred = predicted_in_base(t, ws.frames.back());
     const Pose meas = measured_in_base(s.cell, p.m, r);
-    const double wp = std::sqrt(p.robust[r]) / p.position_sigma[r];
+    // The position rows' whitening, applied to base-frame differences.
+    const Eigen::Matrix3d wp =
+        p.beam_whitening.empty()
+            ? Eigen::Matrix3d(Eigen::Matrix3d::Identity() *
+                              (std::sqrt(p.robust[r]) / p.position_sigma[r]))
+            : Eigen::Matrix3d(std::sqrt(p.robust[r]) * p.beam_whitening[std::size_t(r)] *
+                              s.cell.stations[si].base_from_sensor.R.transpose());
     const double wr =
         p.m.kind == TargetKind::Pose ? std::sqrt(p.robust[r]) / p.rotation_sigma[r] : 0;
     e.segment<3>(row) = wp * (pred.t - meas.t);
@@ -208,7 +217,7 @@ Eigen::VectorXd evaluate(const Problem& p, const State& s, Eigen::MatrixXd* J) {
       if (k == 6) J->block(row + 3, 0, 3, K) = wr * Jk.bottomRows(3);
     }
     if (const Eigen::Index c = station_col[si]; c >= 0) {
-      J->block<3, 3>(row, c) = -wp * Eigen::Matrix3d::Identity();
+      J->block<3, 3>(row, c) = -wp;
       J->block<3, 3>(row, c + 3) = wp * skew(meas.t);
       if (k == 6) J->block<3, 3>(row + 3, c + 3) = -wr * Eigen::Matrix3d::Identity();
     }
@@ -705,10 +714,31 @@ CellIdentificationResult identify_in_base_gravity(const SerialChain& given_nomin
   const auto given_sigma_rad = [&](Eigen::Index r) {
     return m.sigma_deg.size() ? m.sigma_deg[r] * kDeg : 0.0;
   };
-  // Unwhitened residuals of every row at `s`: distance [mm] and angle [rad].
-  const auto row_errors = [&](const State& st, Eigen::VectorXd& dist, Eigen::VectorXd& angle) {
+  // A station's beam noise model, when any station has one (the rows are then whitened
+  // by their full covariance).
+  const auto beam_of = [&](Eigen::Index r) -> const BeamNoise& {
+    return start.station(m.station[std::size_t(r)])->noise;
+  };
+  const bool beams = std::any_of(start.stations.begin(), start.stations.end(),
+                                 [](const SensorStation& st) { return st.noise.any(); });
+  // The isotropic part of row r's variance [mm²]: with a beam model the row's own σ is
+  // its total (as the simulator and tracker software write it), the model its shape.
+  const auto beam_mean_variance = [&](Eigen::Index r) {
+    if (!beams) return 0.0;
+    const double range = m.Y.col(r).head<3>().norm();
+    return (beam_of(r).along_variance(range) + 2 * beam_of(r).across_variance(range)) / 3;
+  };
+  const auto own_isotropic_variance = [&](Eigen::Index r) {
+    return std::max(0.0, given_sigma_mm(r) * given_sigma_mm(r) - beam_mean_variance(r));
+  };
+  // Unwhitened residuals of every row at `s`: distance [mm], angle [rad] and the position
+  // difference in its station's frame [mm].
+  Eigen::VectorXd dist, angle;
+  Eigen::Matrix3Xd offset;
+  const auto row_errors = [&](const State& st) {
     dist.resize(M);
     angle.setZero(M);
+    offset.resize(3, M);
     FkWorkspace ws(st.chain);
     for (Eigen::Index r = 0; r < M; ++r) {
       st.chain.forward_frames(m.Q.col(r).data(), ws);
@@ -716,31 +746,74 @@ CellIdentificationResult identify_in_base_gravity(const SerialChain& given_nomin
           predicted_in_base(*st.cell.target(m.target[std::size_t(r)]), ws.frames.back());
       const Pose meas = measured_in_base(st.cell, m, r);
       dist[r] = (pred.t - meas.t).norm();
+      offset.col(r) = st.cell.station(m.station[std::size_t(r)])->base_from_sensor.R.transpose() *
+                      (pred.t - meas.t);
       if (pose) angle[r] = log_so3(pred.R * meas.R.transpose()).norm();
     }
   };
+  // Σ^(-1/2) of row r's position in its station's frame: Σ = σ_a² u uᵀ + σ_c² (I − u uᵀ)
+  // + isotropic·I, u the beam's direction.
+  const auto whitening = [&](Eigen::Index r, double isotropic) {
+    const Eigen::Vector3d y = m.Y.col(r).head<3>();
+    const double range = y.norm();
+    const Eigen::Vector3d u = range > 0 ? Eigen::Vector3d(y / range) : Eigen::Vector3d::UnitZ();
+    const Eigen::Matrix3d along = u * u.transpose();
+    const double floor = 1e-12;
+    return Eigen::Matrix3d(
+        along / std::sqrt(std::max(beam_of(r).along_variance(range) + isotropic, floor)) +
+        (Eigen::Matrix3d::Identity() - along) /
+            std::sqrt(std::max(beam_of(r).across_variance(range) + isotropic, floor)));
+  };
+  // The smallest extra isotropic variance x >= 0 at which the median of the kept rows'
+  // whitened position residuals is at most the χ₃ median (bisection: it falls with x).
+  const auto extra_isotropic_variance = [&] {
+    p.beam_whitening.resize(std::size_t(M));
+    const auto median_at = [&](double x) {
+      std::vector<double> u;
+      for (Eigen::Index r = 0; r < M; ++r)
+        if (kept[std::size_t(r)])
+          u.push_back((whitening(r, own_isotropic_variance(r) + x) * offset.col(r)).norm());
+      return median(u);
+    };
+    if (median_at(0) <= kChi3Median) return 0.0;
+    double lo = 0, hi = 1e-6;
+    while (median_at(hi) > kChi3Median && hi < 1e12) hi *= 4;
+    for (int i = 0; i < 60; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (median_at(mid) > kChi3Median ? lo : hi) = mid;
+    }
+    return hi;
+  };
+  // Row r's position residual in units of its σ (whitened, with a beam model).
+  const auto position_sigmas = [&](Eigen::Index r) {
+    return beams ? (p.beam_whitening[std::size_t(r)] * offset.col(r)).norm()
+                 : dist[r] / p.position_sigma[r];
+  };
   // σ of each row: its own, widened by the residual scale the fit cannot explain; then the
   // M-estimator's weight.
-  const auto reweigh = [&](const Eigen::VectorXd& dist, const Eigen::VectorXd& angle) {
+  const auto reweigh = [&] {
     std::vector<double> d, a, gm, ga;
     for (Eigen::Index r = 0; r < M; ++r)
       if (kept[std::size_t(r)]) {
         d.push_back(dist[r]);
         a.push_back(angle[r]);
-        gm.push_back(given_sigma_mm(r) * given_sigma_mm(r));
+        gm.push_back(own_isotropic_variance(r) + beam_mean_variance(r));
         ga.push_back(given_sigma_rad(r) * given_sigma_rad(r));
       }
     const double sp = median(d) / kChi3Median, sa = median(a) / kChi3Median;
-    const double extra_p = std::max(0.0, sp * sp - median(gm));
     const double extra_a = std::max(0.0, sa * sa - median(ga));
+    // With a beam model the extra is the isotropic variance at which the median whitened
+    // residual is the χ₃ median (the scale of an ellipsoid's residuals is not sp).
+    const double extra_p = beams ? extra_isotropic_variance() : std::max(0.0, sp * sp - median(gm));
     out.residual_scale_mm = sp;
     double change = 0;
     for (Eigen::Index r = 0; r < M; ++r) {
-      p.position_sigma[r] =
-          std::max(std::sqrt(given_sigma_mm(r) * given_sigma_mm(r) + extra_p), 1e-6);
+      const double isotropic = own_isotropic_variance(r) + extra_p;
+      p.position_sigma[r] = std::max(std::sqrt(isotropic + beam_mean_variance(r)), 1e-6);
+      if (beams) p.beam_whitening[std::size_t(r)] = whitening(r, isotropic);
       p.rotation_sigma[r] =
           std::max(std::sqrt(given_sigma_rad(r) * given_sigma_rad(r) + extra_a), 1e-8);
-      double u = dist[r] / p.position_sigma[r];
+      double u = position_sigmas(r);
       if (pose) u = std::hypot(u, angle[r] / p.rotation_sigma[r]);
       const double k = 2 * std::sqrt(double(residual_rows(m.kind)));
       double w = 1;
@@ -755,10 +828,9 @@ CellIdentificationResult identify_in_base_gravity(const SerialChain& given_nomin
     p.rows.clear();
     for (Eigen::Index r = 0; r < M; ++r)
       if (kept[std::size_t(r)]) p.rows.push_back(r);
-    Eigen::VectorXd dist, angle;
     for (int round = 0; round < 10; ++round) {
-      row_errors(s, dist, angle);
-      const double change = reweigh(dist, angle);
+      row_errors(s);
+      const double change = reweigh();
       if (round > 0 && change < 1e-3) break;
       const int taken = solve(p, s, o);
       out.iterations += taken;
@@ -766,17 +838,16 @@ CellIdentificationResult identify_in_base_gravity(const SerialChain& given_nomin
           out.warnings.end() == std::find(out.warnings.begin(), out.warnings.end(), kNotConverged))
         out.warnings.push_back(kNotConverged);
     }
-    row_errors(s, dist, angle);
-    reweigh(dist, angle);
-    return std::pair{dist, angle};
+    row_errors(s);
+    reweigh();
   };
-  auto [dist, angle] = fit();
+  fit();
   // Rows beyond K σ: dropped, reported, and the fit repeated without them.
   for (int pass = 0; pass < 3 && o.reject_sigma > 0; ++pass) {
     bool dropped = false;
     for (Eigen::Index r = 0; r < M; ++r) {
       if (!kept[std::size_t(r)]) continue;
-      double u = dist[r] / p.position_sigma[r];
+      double u = position_sigmas(r);
       if (pose) u = std::max(u, angle[r] / p.rotation_sigma[r]);
       if (u > o.reject_sigma) {
         kept[std::size_t(r)] = 0;
@@ -785,7 +856,7 @@ CellIdentificationResult identify_in_base_gravity(const SerialChain& given_nomin
       }
     }
     if (!dropped) break;
-    std::tie(dist, angle) = fit();
+    fit();
   }
   std::sort(out.rejected.begin(), out.rejected.end(),
             [](const RejectedRow& a, const RejectedRow& b) { return a.row < b.row; });

@@ -425,6 +425,23 @@ TEST_CASE("the cell file's gravity in a sensor frame reads back; given otherwise
                     doctest::Contains("field 'gravity_frame' = 'tracker'"));
 }
 
+TEST_CASE("a station's beam noise model reads back from the cell file; a negative one is refused") {
+  std::string text = kTrueCell;
+  text.insert(text.find("[[target]]"),
+              "noise_along_mm = 0.008\nnoise_along_mm_per_m = 0.0025\n"
+              "noise_across_mm_per_m = 0.003\n");
+  const alcal::SensorCell cell = alcal::parse_sensor_cell(text, "n.toml");
+  CHECK(cell.stations[0].noise.along_mm == 0.008);
+  CHECK(cell.stations[0].noise.across_mm_per_m == 0.003);
+  const alcal::SensorCell again =
+      alcal::parse_sensor_cell(alcal::format_sensor_cell(cell), "again.toml");
+  CHECK(again.stations[0].noise == cell.stations[0].noise);
+  CHECK_FALSE(alcal::parse_sensor_cell(kTrueCell, "none.toml").stations[0].noise.any());
+  text.replace(text.find("0.003"), 5, "-0.003");
+  CHECK_THROWS_WITH(alcal::parse_sensor_cell(text, "bad.toml"),
+                    doctest::Contains("bad.toml:6: field 'noise_across_mm_per_m'"));
+}
+
 TEST_CASE("alcal sample --scenario with a cell: its tracker's rows, with its [sensor] noise") {
   TempDir d("cli-sample-cell");
   const std::string path = alcal::test::data_path("scenarios/ur5e_tracker.toml");

@@ -304,6 +304,55 @@ TEST_CASE("the fit's covariance predicts the held-out target error (linearized, 
   CHECK(ratio < 1.15);
 }
 
+TEST_CASE("a tracker's beam noise model weights each point by its full covariance") {
+  // σ along the beam 0.05 mm, across it 0.4 mm per metre of range: 1.2 mm at 3 m.
+  BeamNoise beam;
+  beam.along_mm = 0.05;
+  beam.across_mm_per_m = 0.4;
+  const SerialChain nominal = six_axis_arm();
+  Rng rng(41);
+  double with_model = 0, isotropic = 0, predicted = 0;
+  for (int rep = 0; rep < 10; ++rep) {
+    const SerialChain truth = perturbed_in_gauge(nominal, rng);
+    SensorCell cell = random_cell(3, TargetKind::Point, 3000, rng);
+    cell.stations[0].base_from_sensor.t = cell.stations[0].base_from_sensor.t.normalized() * 3000;
+    MeasurementSet train = measure(truth, cell, sample_configurations(nominal, 60, rng), 0, rng);
+    train.sigma_mm.setZero();
+    // The noise drawn here, on the beam's own axes: one range and two angles.
+    for (Eigen::Index r = 0; r < train.size(); ++r) {
+      const Eigen::Vector3d y = train.Y.col(r).head<3>();
+      const Eigen::Vector3d u = y.normalized();
+      const Eigen::Vector3d e1 = u.unitOrthogonal(), e2 = u.cross(e1);
+      const double range_m = y.norm() / 1000;
+      train.Y.col(r).head<3>() +=
+          (beam.along_mm + beam.along_mm_per_m * range_m) * rng.normal() * u +
+          beam.across_mm_per_m * range_m * (rng.normal() * e1 + rng.normal() * e2);
+    }
+    const MeasurementSet test =
+        measure(truth, cell, sample_configurations(nominal, 200, rng), 0, rng);
+    const auto mean_square = [&](const CellIdentificationResult& r) {
+      const Eigen::VectorXd e =
+          target_errors(r.chain.forward_batch(test.Q), test, r.cell).position_mm;
+      return e.squaredNorm() / double(e.size());
+    };
+    CellIdentificationOptions o;
+    o.predict_on = &test;
+    SensorCell given = unknown_like(cell);
+    const CellIdentificationResult plain = identify_with_cell(nominal, train, given, o);
+    given.stations[0].noise = beam;
+    const CellIdentificationResult r = identify_with_cell(nominal, train, given, o);
+    with_model += mean_square(r);
+    isotropic += mean_square(plain);
+    predicted += r.predicted_rms_mm * r.predicted_rms_mm;
+  }
+  const double gain = std::sqrt(isotropic / with_model), ratio = std::sqrt(with_model / predicted);
+  CAPTURE(gain);
+  CAPTURE(ratio);
+  CHECK(gain > 1.5);   // the ranges' precision is used
+  CHECK(ratio > 0.8);  // and the covariance predicts the error it leaves
+  CHECK(ratio < 1.25);
+}
+
 TEST_CASE("two tracker stations and a reflector on the base: every frame recovered") {
   const SerialChain nominal = six_axis_arm();
   Rng rng(41);

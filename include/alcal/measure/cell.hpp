@@ -19,11 +19,26 @@ const char* block_state_name(BlockState state);
 // What identification made of a block, for the cell it writes back.
 enum class BlockOutcome : std::uint8_t { Given, Identified, Unidentifiable };
 
+// A laser tracker's noise, for weighting its rows: it measures a range along its beam and
+// two angles, so its error is an ellipsoid about the beam from the station's origin to the
+// point: σ along it along_mm + along_mm_per_m · range, σ across it across_mm_per_m ·
+// range (range in m). None: the rows' σ is the same on every axis.
+struct BeamNoise {
+  double along_mm = 0, along_mm_per_m = 0, across_mm_per_m = 0;
+  bool any() const { return along_mm > 0 || along_mm_per_m > 0 || across_mm_per_m > 0; }
+  // σ² along and across the beam at a point `range_mm` from the station [mm²].
+  double along_variance(double range_mm) const;
+  double across_variance(double range_mm) const;
+  void validate() const;  // throws FieldError naming the field
+  bool operator==(const BeamNoise&) const = default;
+};
+
 struct SensorStation {
   int station = 0;
   Pose base_from_sensor;
   BlockState state = BlockState::Unknown;
   double sigma_mm = 0, sigma_deg = 0;  // of a prior
+  BeamNoise noise;                     // of the points it measures
   // After identification: the standard deviations of the translation [mm] and of the
   // rotation about the base axes [deg].
   BlockOutcome outcome = BlockOutcome::Given;
