@@ -222,6 +222,31 @@ Eigen::VectorXd residuals(const DhChain& chain, const Eigen::MatrixXd& Q, const 
   return r;
 }
 
+// (column, 1/σ) of every joint error term of `params` with a prior: σ the value that
+// deflects its joint by `prior_deg`, rms of its regressor over the columns of Q. None for
+// prior_deg 0, and for a term whose regressor vanishes there (it has no column to hold).
+std::vector<std::pair<Eigen::Index, double>> joint_error_priors(
+    const DhChain& chain, const Eigen::MatrixXd& Q, const std::vector<DhParameter>& params,
+    double prior_deg) {
+  std::vector<std::pair<Eigen::Index, double>> out;
+  const JointErrors* e = chain.joint_errors();
+  if (!(prior_deg > 0) || !e || e->terms.empty()) return out;
+  Eigen::VectorXd rms = Eigen::VectorXd::Zero(Eigen::Index(e->terms.size()));
+  Eigen::VectorXd r(rms.size());
+  FkWorkspace geometric(chain);
+  for (Eigen::Index n = 0; n < Q.cols(); ++n) {
+    chain.geometric_frames(Q.col(n).data(), geometric);
+    joint_error_regressors(chain, *e, Q.col(n).data(), geometric, r);
+    rms += r.cwiseAbs2();
+  }
+  rms = (rms / double(Q.cols())).cwiseSqrt();
+  const double sigma_rad = prior_deg * 3.14159265358979323846 / 180;
+  for (std::size_t c = 0; c < params.size(); ++c)
+    if (params[c].kind == kJointError && rms[params[c].term] > 0)
+      out.push_back({Eigen::Index(c), rms[params[c].term] / sigma_rad});
+  return out;
+}
+
 }  // namespace
 
 std::string parameter_name(const DhChain& chain, const DhParameter& p,
@@ -323,7 +348,17 @@ IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& 
   const Eigen::Index P = Eigen::Index(params.size());
   Eigen::VectorXd total = Eigen::VectorXd::Zero(P);
   DhChain current = start;
-  Eigen::VectorXd r = residuals(current, Q, Y, o);
+  // The joint error terms' prior rows, after the poses' (weight 1/σ a column).
+  const std::vector<std::pair<Eigen::Index, double>> priors =
+      joint_error_priors(start, Q, params, o.joint_error_prior_deg);
+  const auto all_residuals = [&](const DhChain& chain, const Eigen::VectorXd& at) {
+    Eigen::VectorXd r(6 * Q.cols() + Eigen::Index(priors.size()));
+    r.head(6 * Q.cols()) = residuals(chain, Q, Y, o);
+    for (std::size_t k = 0; k < priors.size(); ++k)
+      r[6 * Q.cols() + Eigen::Index(k)] = -priors[k].second * at[priors[k].first];
+    return r;
+  };
+  Eigen::VectorXd r = all_residuals(current, total);
   double lambda = 1e-6;
   IdentificationResult out{current};
   out.parameters = int(P);
@@ -336,8 +371,16 @@ IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& 
     }
     return J;
   };
+  const auto jacobian_with_priors = [&](const DhChain& chain) {
+    if (priors.empty()) return weighted_jacobian(chain);
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(6 * Q.cols() + Eigen::Index(priors.size()), P);
+    J.topRows(6 * Q.cols()) = weighted_jacobian(chain);
+    for (std::size_t k = 0; k < priors.size(); ++k)
+      J(6 * Q.cols() + Eigen::Index(k), priors[k].first) = priors[k].second;
+    return J;
+  };
   for (int it = 0; it < o.max_iterations; ++it) {
-    const Eigen::MatrixXd J = weighted_jacobian(current);
+    const Eigen::MatrixXd J = jacobian_with_priors(current);
     // Truncated-SVD Levenberg–Marquardt step: damp the kept directions, drop the
     // unidentifiable ones (their corrections stay at zero).
     const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeThinU | Eigen::ComputeThinV);
@@ -354,7 +397,7 @@ IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& 
     out.rank = rank;
     const Eigen::VectorXd step = svd.matrixV() * coef;
     const DhChain trial = with_parameters(start, current, params, total + step, step);
-    const Eigen::VectorXd r_trial = residuals(trial, Q, Y, o);
+    const Eigen::VectorXd r_trial = all_residuals(trial, total + step);
     out.iterations = it + 1;
     if (r_trial.squaredNorm() <= r.squaredNorm()) {
       total += step;

@@ -10,6 +10,7 @@
 #include "alcal/core/error.hpp"
 #include "alcal/core/units.hpp"
 #include "alcal/io/robot_file.hpp"
+#include "alcal/io/scenario_file.hpp"
 #include "alcal/io/urdf_robot.hpp"
 #include "alcal/kinematics/dh_identification.hpp"
 #include "alcal/kinematics/sampling.hpp"
@@ -218,6 +219,7 @@ TEST_CASE("an arm whose joints follow the model exactly is identified to the noi
   const Eigen::MatrixXd Qtest = sample_configurations(nominal, 100, rng);
   IdentificationOptions o;
   o.joint_errors = {.compliance = ComplianceForm::Lumped, .harmonics = 2};
+  o.joint_error_prior_deg = 0;  // exact data: nothing to hold back
   const IdentificationResult r = identify_dh(nominal, Q, truth.forward_batch(Q), o);
   REQUIRE(r.chain.joint_errors() != nullptr);
   CHECK(r.parameters == int(identified_parameters(nominal, o).size() + errors->terms.size()));
@@ -233,6 +235,32 @@ TEST_CASE("an arm whose joints follow the model exactly is identified to the noi
   // Without the joint error terms the same data leave a residual.
   const IdentificationResult plain = identify_dh(nominal, Q, truth.forward_batch(Q), {});
   CHECK(plain.rms_position_mm >= 100 * r.rms_position_mm + 0.01);
+}
+
+TEST_CASE("the joint error prior keeps a lumped model sane from fewer poses than it has terms") {
+  // The compliant scenario's arm (the simulator's own compliance and encoder harmonics),
+  // 10 poses: 60 rows for 36 geometric and 154 joint error parameters.
+  const Scenario scenario = load_scenario(test::data_path("scenarios/compliant.toml"));
+  const TrueRobot truth = scenario.true_robot();
+  Rng rng(12);
+  const Eigen::MatrixXd Q = sample_configurations(scenario.nominal, 10, rng);
+  const Eigen::MatrixXd Y = measure_batch(truth, Q, scenario.noise, rng);
+  const Eigen::MatrixXd Qtest = sample_configurations(scenario.nominal, 200, rng);
+  const Eigen::MatrixXd Ytest = truth.poses(Qtest);
+  const auto held_out_mm = [&](const DhChain& model) {
+    return (model.forward_batch(Qtest) - Ytest).topRows(3).colwise().norm().mean();
+  };
+  IdentificationOptions o;
+  o.joint_errors = {.compliance = ComplianceForm::Lumped, .harmonics = 3};
+  const double with_prior = held_out_mm(identify_dh(scenario.nominal, Q, Y, o).chain);
+  o.joint_error_prior_deg = 0;
+  const double without = held_out_mm(identify_dh(scenario.nominal, Q, Y, o).chain);
+  const double geometry_only = held_out_mm(identify_dh(scenario.nominal, Q, Y, {}).chain);
+  CAPTURE(with_prior);
+  CAPTURE(without);
+  CAPTURE(geometry_only);
+  CHECK(with_prior < geometry_only);
+  CHECK(without > 3 * geometry_only);  // the terms fit the few poses and miss elsewhere
 }
 
 TEST_CASE("harmonics of the motors' angles deflect a joint at its gear ratio and are identified") {
@@ -273,6 +301,7 @@ TEST_CASE("harmonics of the motors' angles deflect a joint at its gear ratio and
   const DhChain truth = nominal.with_joint_errors(errors);
   IdentificationOptions o;
   o.joint_errors = shape;
+  o.joint_error_prior_deg = 0;
   const IdentificationResult r = identify_dh(nominal, Q, truth.forward_batch(Q), o);
   REQUIRE(r.chain.joint_errors() != nullptr);
   CHECK(r.rms_position_mm <= 1e-9);
@@ -490,6 +519,7 @@ TEST_CASE("compliance form joints and a payload are identified to the noise-free
   const Eigen::MatrixXd Qtest = sample_configurations(nominal, 100, rng);
   IdentificationOptions o;
   o.joint_errors = shape;
+  o.joint_error_prior_deg = 0;  // exact data: nothing to hold back
   const IdentificationResult r = identify_dh(nominal, Q, truth.forward_batch(Q), o);
   REQUIRE(r.chain.joint_errors() != nullptr);
   CHECK(r.rms_position_mm <= 1e-9);

@@ -22,6 +22,11 @@ struct IdentificationOptions {
   JointErrorShape joint_errors{};
   double position_weight = 1.0;       // per mm
   double orientation_weight = 100.0;  // per rad (1 mrad weighs like 0.1 mm)
+  // A prior at zero on each joint error term: σ the value that deflects its joint by this
+  // many degrees (rms over the measured configurations). With fewer poses than the terms
+  // need, their combinations that the poses barely fix otherwise take values that fit
+  // the noise and miss everywhere else; 0: no prior.
+  double joint_error_prior_deg = 0.1;
   int max_iterations = 50;
   double tolerance = 1e-12;       // stop when the step's norm falls below this
   double singular_cutoff = 1e-9;  // singular values below cutoff·σ_max are dropped
