@@ -161,6 +161,12 @@ std::shared_ptr<const JointErrors> parse_joint_errors(const Context& ctx, const 
       throw ConfigError(ctx.where(name ? *name : *term) + owner + ": field 'name' must be '" +
                         term_name(e.terms[p]) + "'");
     e.values[Eigen::Index(p)] = number(ctx, *term, "value", owner);
+    bool has_std = false;
+    const double sd = number(ctx, *term, "std", owner, &has_std);
+    if (has_std) {
+      if (e.std.size() == 0) e.std = Eigen::VectorXd::Zero(e.values.size());
+      e.std[Eigen::Index(p)] = sd;
+    }
   }
   return std::make_shared<const JointErrors>(std::move(e));
 }
@@ -295,7 +301,10 @@ std::string robot_to_toml(const DhChain& chain) {
     for (std::size_t p = 0; p < e->terms.size(); ++p)
       s += "\n[[joint_errors.term]]\nname = \"" + term_name(e->terms[p]) +
            "\"\nvalue = " + exact_number(e->values[Eigen::Index(p)]) + "   # " +
-           term_unit(e->terms[p]) + "\n";
+           term_unit(e->terms[p]) + "\n" +
+           (e->std.size() == e->values.size()
+                ? "std = " + exact_number(e->std[Eigen::Index(p)]) + "   # its standard deviation\n"
+                : "");
   }
   return s;
 }

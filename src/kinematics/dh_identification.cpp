@@ -222,6 +222,29 @@ Eigen::VectorXd residuals(const DhChain& chain, const Eigen::MatrixXd& Q, const 
   return r;
 }
 
+// `chain` with the standard deviations of its joint error values: the residual variance
+// (data rows `r`) times the pseudo-inverse of JᵀJ over the directions J keeps.
+DhChain with_joint_error_std(const DhChain& chain, const std::vector<DhParameter>& params,
+                             const Eigen::MatrixXd& J, const Eigen::VectorXd& r) {
+  const JointErrors* e = chain.joint_errors();
+  if (!e || J.cols() == 0) return chain;
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeThinV);
+  const Eigen::VectorXd& s = svd.singularValues();
+  Eigen::Index rank = 0;
+  while (rank < s.size() && s[rank] > 1e-9 * s[0]) ++rank;
+  const double variance = r.squaredNorm() / double(std::max<Eigen::Index>(1, r.size() - rank));
+  auto out = std::make_shared<JointErrors>(*e);
+  out->std = Eigen::VectorXd::Zero(e->values.size());
+  for (std::size_t c = 0; c < params.size(); ++c)
+    if (params[c].kind == kJointError)
+      out->std[params[c].term] =
+          std::sqrt(variance * (svd.matrixV().row(Eigen::Index(c)).head(rank).array() /
+                                s.head(rank).transpose().array())
+                                   .square()
+                                   .sum());
+  return chain.with_joint_errors(std::move(out));
+}
+
 // (column, 1/σ) of every joint error term of `params` with a prior: σ the value that
 // deflects its joint by `prior_deg`, rms of its regressor over the columns of Q. None for
 // prior_deg 0, and for a term whose regressor vanishes there (it has no column to hold).
@@ -410,7 +433,8 @@ IdentificationResult identify_dh(const DhChain& nominal, const Eigen::MatrixXd& 
       if (lambda > 1e10) break;
     }
   }
-  out.chain = current;
+  out.chain =
+      with_joint_error_std(current, params, jacobian_with_priors(current), r.head(6 * Q.cols()));
   if (P > 0)
     report_observability(
         weighted_jacobian(current), o.singular_cutoff,

@@ -956,6 +956,14 @@ CellIdentificationResult identify_in_base_gravity(const SerialChain& given_nomin
     out.warnings.push_back("fewer residuals (" + std::to_string(ob.rows) + ") than parameters (" +
                            std::to_string(ob.parameters) + "): measure more poses");
   out.chain = s.chain;
+  if (const JointErrors* e = s.chain.joint_errors()) {
+    auto with_std = std::make_shared<JointErrors>(*e);
+    with_std->std = Eigen::VectorXd::Zero(e->values.size());
+    for (std::size_t c = 0; c < p.all.size(); ++c)
+      if (p.all[c].kind == kJointError && p.all[c].term < with_std->std.size())
+        with_std->std[p.all[c].term] = out.parameters[c].std;
+    out.chain = s.chain.with_joint_errors(std::move(with_std));
+  }
   out.cell = s.cell;
   return out;
 }

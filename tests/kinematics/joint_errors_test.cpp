@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <string>
@@ -237,7 +238,8 @@ TEST_CASE("an arm whose joints follow the model exactly is identified to the noi
   CHECK(plain.rms_position_mm >= 100 * r.rms_position_mm + 0.01);
 }
 
-TEST_CASE("the joint error prior keeps a lumped model sane from fewer poses than it has terms") {
+TEST_CASE("the joint error prior keeps a lumped model sane from fewer poses than it has terms" *
+          doctest::test_suite("slow")) {
   // The compliant scenario's arm (the simulator's own compliance and encoder harmonics),
   // 10 poses: 60 rows for 36 geometric and 154 joint error parameters.
   const Scenario scenario = load_scenario(test::data_path("scenarios/compliant.toml"));
@@ -261,6 +263,59 @@ TEST_CASE("the joint error prior keeps a lumped model sane from fewer poses than
   CAPTURE(geometry_only);
   CHECK(with_prior < geometry_only);
   CHECK(without > 3 * geometry_only);  // the terms fit the few poses and miss elsewhere
+}
+
+TEST_CASE("the joint error values' standard deviations match their spread over noise draws") {
+  const DhChain nominal = icub();
+  auto errors = std::make_shared<JointErrors>(zero_joint_errors(nominal, {.harmonics = 1}));
+  for (Eigen::Index p = 0; p < errors->values.size(); ++p)
+    errors->values[p] = 0.05 * kDeg * double(p % 3 + 1);
+  const DhChain truth = nominal.with_joint_errors(errors);
+  Rng rng(23);
+  const Eigen::MatrixXd Q = sample_configurations(nominal, 40, rng);
+  const Eigen::MatrixXd exact = truth.forward_batch(Q);
+  // Noise of the same size in each row's weight: 0.05 mm, and 0.05 mm / 100 per rad.
+  IdentificationOptions o;
+  o.joint_errors = {.harmonics = 1};
+  o.joint_error_prior_deg = 0;
+  const int draws = 40;
+  const Eigen::Index T = errors->values.size();
+  Eigen::VectorXd sum = Eigen::VectorXd::Zero(T), square = sum, reported = sum;
+  for (int d = 0; d < draws; ++d) {
+    Eigen::MatrixXd Y = exact;
+    for (Eigen::Index n = 0; n < Y.cols(); ++n) {
+      Y.col(n).head<3>() += 0.05 * Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal());
+      const Eigen::Vector3d w =
+          0.05 / o.orientation_weight * Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal());
+      const Eigen::Quaterniond turned =
+          Eigen::Quaterniond(Eigen::AngleAxisd(w.norm(), w.normalized())) *
+          Eigen::Quaterniond(Y(3, n), Y(4, n), Y(5, n), Y(6, n));
+      Y.col(n).tail<4>() << turned.w(), turned.x(), turned.y(), turned.z();
+    }
+    const JointErrors& got = *identify_dh(nominal, Q, Y, o).chain.joint_errors();
+    REQUIRE(got.std.size() == T);
+    sum += got.values;
+    square += got.values.cwiseAbs2();
+    reported += got.std;
+  }
+  const Eigen::VectorXd spread =
+      ((square - sum.cwiseAbs2() / draws) / (draws - 1)).cwiseMax(0).cwiseSqrt();
+  reported /= draws;
+  // Over the terms, the reported σ against the spread: 40 draws fix a σ to about 11 %.
+  std::vector<double> ratio;
+  for (Eigen::Index p = 0; p < T; ++p) ratio.push_back(reported[p] / spread[p]);
+  std::sort(ratio.begin(), ratio.end());
+  CAPTURE(ratio.front());
+  CAPTURE(ratio[ratio.size() / 2]);
+  CAPTURE(ratio.back());
+  CHECK(ratio[ratio.size() / 2] > 0.85);
+  CHECK(ratio[ratio.size() / 2] < 1.15);
+  CHECK(ratio.front() > 0.6);
+  CHECK(ratio.back() < 1.6);
+  // The robot file keeps them.
+  const DhChain back =
+      parse_robot(robot_to_toml(identify_dh(nominal, Q, exact, o).chain), "arm.toml");
+  REQUIRE(back.joint_errors()->std.size() == T);
 }
 
 TEST_CASE("harmonics of the motors' angles deflect a joint at its gear ratio and are identified") {

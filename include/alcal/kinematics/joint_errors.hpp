@@ -99,6 +99,9 @@ struct JointErrors {
   Eigen::Vector3d gravity{0, 0, -9.81};  // [m/s^2] in the frame of the poses
   std::vector<JointErrorTerm> terms;     // joint_error_terms(chain, shape)
   Eigen::VectorXd values;                // θ, one per term
+  // Each value's standard deviation from the identification that made it (empty: not
+  // known). The robot file keeps it; it changes no prediction, and other files leave it out.
+  Eigen::VectorXd std;
   // Joints form: every link's load (the chain's, the payload added to the last link).
   std::vector<LinkLoad> loads;
 };
