@@ -292,7 +292,8 @@ TEST_CASE("the joint error values' standard deviations match their spread over n
           Eigen::Quaterniond(Y(3, n), Y(4, n), Y(5, n), Y(6, n));
       Y.col(n).tail<4>() << turned.w(), turned.x(), turned.y(), turned.z();
     }
-    const JointErrors& got = *identify_dh(nominal, Q, Y, o).chain.joint_errors();
+    const IdentificationResult fit = identify_dh(nominal, Q, Y, o);
+    const JointErrors& got = *fit.chain.joint_errors();
     REQUIRE(got.std.size() == T);
     sum += got.values;
     square += got.values.cwiseAbs2();
