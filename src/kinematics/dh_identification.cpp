@@ -247,7 +247,8 @@ DhChain with_joint_error_std(const DhChain& chain, const std::vector<DhParameter
 
 // (column, 1/σ) of every joint error term of `params` with a prior: σ the value that
 // deflects its joint by `prior_deg`, rms of its regressor over the columns of Q. None for
-// prior_deg 0, and for a term whose regressor vanishes there (it has no column to hold).
+// prior_deg 0, for a term whose regressor vanishes there (it has no column to hold), and
+// for the joints form's compliances (one a joint, and deflections of degrees are real).
 std::vector<std::pair<Eigen::Index, double>> joint_error_priors(
     const DhChain& chain, const Eigen::MatrixXd& Q, const std::vector<DhParameter>& params,
     double prior_deg) {
@@ -265,7 +266,8 @@ std::vector<std::pair<Eigen::Index, double>> joint_error_priors(
   rms = (rms / double(Q.cols())).cwiseSqrt();
   const double sigma_rad = prior_deg * 3.14159265358979323846 / 180;
   for (std::size_t c = 0; c < params.size(); ++c)
-    if (params[c].kind == kJointError && rms[params[c].term] > 0)
+    if (params[c].kind == kJointError && rms[params[c].term] > 0 &&
+        !e->terms[std::size_t(params[c].term)].joint_compliance())
       out.push_back({Eigen::Index(c), rms[params[c].term] / sigma_rad});
   return out;
 }

@@ -596,7 +596,9 @@ CellIdentificationResult identify_in_base_gravity(const SerialChain& given_nomin
     // the measured configurations.
     for (std::size_t f = 0; f < p.free.size(); ++f) {
       const DhParameter& q = p.all[p.free[f]];
-      if (q.kind == kJointError)
+      // The joints form's compliances are few, and its arm's deflections can be degrees.
+      if (q.kind == kJointError &&
+          !nominal.joint_errors()->terms[std::size_t(q.term)].joint_compliance())
         p.joint_priors.push_back(
             {Eigen::Index(f), o.joint_error_prior_deg * kDeg / term_rms[q.term]});
     }

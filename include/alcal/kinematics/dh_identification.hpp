@@ -22,7 +22,8 @@ struct IdentificationOptions {
   JointErrorShape joint_errors{};
   double position_weight = 1.0;       // per mm
   double orientation_weight = 100.0;  // per rad (1 mrad weighs like 0.1 mm)
-  // A prior at zero on each joint error term: σ the value that deflects its joint by this
+  // A prior at zero on each joint error term but the joints form's compliances (few, and
+  // an arm's deflections can be degrees): σ the value that deflects its joint by this
   // many degrees (rms over the measured configurations). With fewer poses than the terms
   // need, their combinations that the poses barely fix otherwise take values that fit
   // the noise and miss everywhere else; 0: no prior.
