@@ -72,7 +72,8 @@ def calibrate(settings=None, *, progress=None, as_frame=None, **kwargs):
       pool_size=20000, reps=1, seed=1, model_kind='mlp', threads=1. ``robot``,
       ``true_robot`` and ``scenario`` take a file path or a Robot / TrueRobot /
       Scenario; ``base`` and ``tip`` choose the chain of URDF robot files (the CLI's
-      --base, --tip; ``robot`` must then be a .urdf path). Other settings: noise_pos, noise_rot, hybrid_base, compliance, harmonics, pose_counts, evals,
+      --base, --tip; ``robot`` must then be a .urdf path). Other settings: noise_pos, noise_rot, hybrid_base, compliance, harmonics,
+      gear_harmonics, gear_ratios, payload_kg, payload_com, pose_counts, evals,
       seconds, optimizer, normalize, route, diverse_m, uncertainty_weight,
       movement_penalty, max_poses, target_mm, plateau, plateau_batches,
       uncertainty_below, pretrain_samples, pretrain_epochs, train_epochs,
