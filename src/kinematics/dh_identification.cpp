@@ -255,15 +255,7 @@ std::vector<std::pair<Eigen::Index, double>> joint_error_priors(
   std::vector<std::pair<Eigen::Index, double>> out;
   const JointErrors* e = chain.joint_errors();
   if (!(prior_deg > 0) || !e || e->terms.empty()) return out;
-  Eigen::VectorXd rms = Eigen::VectorXd::Zero(Eigen::Index(e->terms.size()));
-  Eigen::VectorXd r(rms.size());
-  FkWorkspace geometric(chain);
-  for (Eigen::Index n = 0; n < Q.cols(); ++n) {
-    chain.geometric_frames(Q.col(n).data(), geometric);
-    joint_error_regressors(chain, *e, Q.col(n).data(), geometric, r);
-    rms += r.cwiseAbs2();
-  }
-  rms = (rms / double(Q.cols())).cwiseSqrt();
+  const Eigen::VectorXd rms = joint_error_regressor_rms(chain, Q);
   const double sigma_rad = prior_deg * 3.14159265358979323846 / 180;
   for (std::size_t c = 0; c < params.size(); ++c)
     if (params[c].kind == kJointError && rms[params[c].term] > 0 &&

@@ -133,6 +133,20 @@ JointErrors zero_joint_errors(const SerialChain& chain, const JointErrorShape& s
   return e;
 }
 
+Eigen::VectorXd joint_error_regressor_rms(const SerialChain& chain, const Eigen::MatrixXd& Q) {
+  const JointErrors* e = chain.joint_errors();
+  if (!e) return {};
+  Eigen::VectorXd r(e->values.size());
+  Eigen::VectorXd rms = Eigen::VectorXd::Zero(e->values.size());
+  FkWorkspace geometric(chain);
+  for (Eigen::Index n = 0; n < Q.cols(); ++n) {
+    chain.geometric_frames(Q.col(n).data(), geometric);
+    joint_error_regressors(chain, *e, Q.col(n).data(), geometric, r);
+    rms += r.cwiseAbs2();
+  }
+  return (rms / double(Q.cols())).cwiseSqrt();
+}
+
 void joint_error_regressors(const SerialChain& chain, const JointErrors& errors, const double* q,
                             const FkWorkspace& geometric, Eigen::Ref<Eigen::VectorXd> r) {
   ALCAL_ASSERT(r.size() == Eigen::Index(errors.terms.size()));

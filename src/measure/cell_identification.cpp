@@ -491,18 +491,7 @@ CellIdentificationResult identify_in_base_gravity(const SerialChain& given_nomin
   // Each joint error term's regressor, rms over the measured configurations on the nominal
   // arm: a term that vanishes there (a vertical joint's torque, a link's mass on the axis
   // of the joint before it) has nothing to be identified from, and is held at zero.
-  Eigen::VectorXd term_rms;
-  if (const JointErrors* je = nominal.joint_errors()) {
-    Eigen::VectorXd r(je->values.size());
-    term_rms.setZero(je->values.size());
-    FkWorkspace geometric(nominal);
-    for (Eigen::Index n = 0; n < m.size(); ++n) {
-      nominal.geometric_frames(m.Q.col(n).data(), geometric);
-      joint_error_regressors(nominal, *je, m.Q.col(n).data(), geometric, r);
-      term_rms += r.cwiseAbs2();
-    }
-    term_rms = (term_rms / double(m.size())).cwiseSqrt();
-  }
+  const Eigen::VectorXd term_rms = joint_error_regressor_rms(nominal, m.Q);
   const auto role_of = [&](const DhParameter& q) {
     if (o.hold_kinematics) return ParameterRole::HeldKinematics;
     if (q.kind == kJointError) {

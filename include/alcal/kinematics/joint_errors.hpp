@@ -114,4 +114,8 @@ JointErrors zero_joint_errors(const SerialChain& chain, const JointErrorShape& s
 void joint_error_regressors(const SerialChain& chain, const JointErrors& errors, const double* q,
                             const FkWorkspace& geometric, Eigen::Ref<Eigen::VectorXd> r);
 
+// Each of the chain's joint error terms' regressor, rms over the columns of Q (dof × N
+// [rad], N >= 1); empty for a chain without joint errors.
+Eigen::VectorXd joint_error_regressor_rms(const SerialChain& chain, const Eigen::MatrixXd& Q);
+
 }  // namespace alcal
