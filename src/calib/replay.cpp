@@ -173,7 +173,11 @@ struct RowLoop {
   const MeasurementDesign& like;  // targets, station, σ
 };
 
-void check_row_loop(const CalibrationConfig& config) {
+}  // namespace
+
+void validate_row_loop(const CalibrationConfig& config) {
+  validate_member("schedule", [&] { validate(config.schedule); });
+  validate_selection(config);
   const Method method = config.selection.method;
   const bool hybrid = config.model.kind == ModelKind::Hybrid;
   if (config.model.kind == ModelKind::Mlp)
@@ -207,6 +211,8 @@ void check_row_loop(const CalibrationConfig& config) {
                      " is set; a loop on target rows has no stopping rules yet: its schedule "
                      "is the pose counts");
 }
+
+namespace {
 
 // One repetition: batches picked from the source, the arm and the cell identified (and a
 // hybrid's network trained) after each, scored on the source's test rows.
@@ -303,9 +309,7 @@ std::vector<ReplayRecord> run_replay(const CalibrationConfig& config,
                                      const MeasurementSet& m, const SensorCell& given_cell,
                                      const ReplayCallback& progress) {
   validate_member("replay", [&] { settings.validate(); });
-  validate_member("schedule", [&] { validate(config.schedule); });
-  validate_selection(config);
-  check_row_loop(config);
+  validate_row_loop(config);
   if (m.dof() != nominal.dof())
     throw ConfigError(m.source + ": " + std::to_string(m.dof()) + " joint columns, the robot has " +
                       std::to_string(nominal.dof()) + " joints");
@@ -337,33 +341,32 @@ std::vector<ReplayRecord> run_simulated_cell(const CalibrationConfig& config,
                                              const SensorCell& true_cell, const SensorNoise& noise,
                                              const ReplayCallback& progress) {
   validate_member("replay", [&] { settings.validate(); });
-  validate_member("schedule", [&] { validate(config.schedule); });
-  validate_selection(config);
-  check_row_loop(config);
+  validate_row_loop(config);
   noise.validate();
   if (truth.chain().dof() != nominal.dof())
     throw ConfigError("the true robot has " + std::to_string(truth.chain().dof()) +
                       " joints, the nominal robot " + std::to_string(nominal.dof()));
-  // What the sensor's rows will look like (their σ), from a few configurations.
-  Rng preview_rng(config.schedule.seed);
-  const MeasurementSet preview = simulate_measurements(
-      truth, sample_configurations(nominal, 16, preview_rng), true_cell, noise, preview_rng);
-  if (preview.size() == 0) throw ConfigError("the simulated cell loses every row");
-  const JacobianFeatureOptions& jf = config.selection.design.jacobian;
-  MeasurementDesign like = design_like(preview, jf.position_sigma_mm, jf.rotation_sigma_rad);
-  like.targets.clear();
-  for (const Target& t : true_cell.targets) like.targets.push_back(t.id);
-  like.include_fixed_links = settings.identification.include_fixed_links;
-  like.still_joint_deg = settings.identification.still_joint_deg;
-  // Identification knows nothing of the true cell: every block unknown, at the identity;
-  // it knows the tracker's data sheet, its beam noise.
-  SensorCell start_cell = complete_cell({}, preview, "the cell");
-  for (SensorStation& st : start_cell.stations)
-    st.noise = {noise.along_mm, noise.along_mm_per_m, noise.across_mm_per_m};
-  const CalibrationConfig c = design_config(config, like);
-  const RowLoop loop{c, settings, nominal, start_cell, like};
   std::vector<ReplayRecord> out;
-  for (int rep = 0; rep < c.schedule.repetitions; ++rep) {
+  for (int rep = 0; rep < config.schedule.repetitions; ++rep) {
+    // What the sensor's rows will look like (their σ), from a few configurations of the
+    // repetition's own seed: repetition r is the run of seed + r alone.
+    Rng preview_rng(config.schedule.seed + std::uint64_t(rep));
+    const MeasurementSet preview = simulate_measurements(
+        truth, sample_configurations(nominal, 16, preview_rng), true_cell, noise, preview_rng);
+    if (preview.size() == 0) throw ConfigError("the simulated cell loses every row");
+    const JacobianFeatureOptions& jf = config.selection.design.jacobian;
+    MeasurementDesign like = design_like(preview, jf.position_sigma_mm, jf.rotation_sigma_rad);
+    like.targets.clear();
+    for (const Target& t : true_cell.targets) like.targets.push_back(t.id);
+    like.include_fixed_links = settings.identification.include_fixed_links;
+    like.still_joint_deg = settings.identification.still_joint_deg;
+    // Identification knows nothing of the true cell: every block unknown, at the identity;
+    // it knows the tracker's data sheet, its beam noise.
+    SensorCell start_cell = complete_cell({}, preview, "the cell");
+    for (SensorStation& st : start_cell.stations)
+      st.noise = {noise.along_mm, noise.along_mm_per_m, noise.across_mm_per_m};
+    const CalibrationConfig c = design_config(config, like);
+    const RowLoop loop{c, settings, nominal, start_cell, like};
     const Rng root(c.schedule.seed + std::uint64_t(rep));
     CellSource source(c, nominal, truth, true_cell, noise, root);
     run_repetition(loop, source, rep, root, progress, out);
@@ -388,6 +391,22 @@ std::vector<ReplaySummary> summarize(const std::vector<ReplayRecord>& records) {
     s.sem_mm = rs.size() > 1 ? std::sqrt(ss / (n - 1) / n) : 0.0;
     out.push_back(s);
   }
+  return out;
+}
+
+IterationRecord iteration_record(const ReplayRecord& r) {
+  IterationRecord out;
+  out.repetition = r.repetition;
+  out.iteration = r.iteration;
+  out.n_train = r.poses;
+  out.errors.position_mm = r.test.mean_mm;
+  out.errors.geodesic_deg = r.test.mean_deg;
+  out.errors.angular_rad = r.test.mean_deg * 3.14159265358979323846 / 360;  // half the angle
+  out.travel_deg = std::numeric_limits<double>::quiet_NaN();
+  out.seconds_select = r.seconds_select;
+  out.seconds_train = r.seconds_fit;
+  out.design_regime = r.design_regime;
+  out.lack_of_fit_position = r.lack_of_fit;
   return out;
 }
 

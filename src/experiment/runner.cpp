@@ -1,15 +1,25 @@
 #include "alcal/experiment/runner.hpp"
 
+#include <array>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <map>
+#include <sstream>
+#include <tuple>
 
+#include "alcal/calib/replay.hpp"
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
 #include "alcal/experiment/optimizer.hpp"
 #include "alcal/io/cell_file.hpp"
+#include "alcal/io/exact_number.hpp"
+#include "alcal/io/measurement_csv.hpp"
 #include "alcal/io/robot_file.hpp"
+#include "alcal/io/robot_source.hpp"
 #include "alcal/io/scenario_file.hpp"
+#include "alcal/io/sensor_cell_file.hpp"
 #include "alcal/select/method_registry.hpp"
 
 namespace fs = std::filesystem;
@@ -46,6 +56,75 @@ std::string cell_results(const std::string& dir, const Cell& c) {
 std::string cell_timing(const std::string& dir, const Cell& c) {
   return (fs::path(dir) / "cells" / (c.id() + ".timing.csv")).string();
 }
+// A cell of a scenario with a sensor cell: its per-target errors beside the results.
+std::string cell_targets(const std::string& dir, const Cell& c) {
+  return (fs::path(dir) / "cells" / (c.id() + ".targets.csv")).string();
+}
+
+// The target errors of the cells measured through a sensor cell: the test rows' mean,
+// rms, p95 and max target error of every iteration (the results table's position_mm is
+// the mean), keyed like the results.
+const char* const kTargetsHeader =
+    "method,mode,batch,pool,rep,iteration,n_train,rows,rejected,test_rows,mean_mm,rms_mm,p95_mm,"
+    "max_mm,mean_deg,p95_deg,max_deg,regime,lack_of_fit,scenario,model\n";
+std::string targets_rows(const CellKey& k, const std::vector<ReplayRecord>& records) {
+  std::string s;
+  for (const ReplayRecord& r : records)
+    s += k.method + "," + k.mode + "," + std::to_string(k.batch) + "," + std::to_string(k.pool) +
+         "," + std::to_string(r.repetition) + "," + std::to_string(r.iteration) + "," +
+         std::to_string(r.poses) + "," + std::to_string(r.rows) + "," + std::to_string(r.rejected) +
+         "," + std::to_string(r.test.n) + "," + exact_number(r.test.mean_mm) + "," +
+         exact_number(r.test.rms_mm) + "," + exact_number(r.test.p95_mm) + "," +
+         exact_number(r.test.max_mm) + "," + exact_number(r.test.mean_deg) + "," +
+         exact_number(r.test.p95_deg) + "," + exact_number(r.test.max_deg) + "," + r.design_regime +
+         "," + exact_number(r.lack_of_fit) + "," + k.scenario + "," + k.model + "\n";
+  return s;
+}
+
+// summary.md's part for targets.csv: mean ± SEM over repetitions of each statistic, per
+// scenario, model kind, method and iteration.
+std::string targets_summary(const std::string& table) {
+  // scenario, model, mode, batch, pool, method, iteration -> n_train, rows of statistics
+  using Key =
+      std::tuple<std::string, std::string, std::string, std::string, std::string, std::string, int>;
+  std::map<Key, std::pair<std::string, std::vector<std::array<double, 4>>>> by;
+  std::istringstream in(table);
+  std::string line;
+  std::getline(in, line);  // the header
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    std::string field;
+    while (std::getline(ss, field, ',')) f.push_back(field);
+    if (f.size() < 21) continue;  // the cells' files were sealed: not reached
+    auto& entry = by[Key{f[19], f[20], f[1], f[2], f[3], f[0], std::stoi(f[5])}];
+    entry.first = f[6];
+    entry.second.push_back(
+        {std::stod(f[10]), std::stod(f[11]), std::stod(f[12]), std::stod(f[13])});
+  }
+  std::string s =
+      "\n## Target errors through a sensor cell (targets.csv)\n\nThe test rows' target-point "
+      "error [mm], mean ± standard error over repetitions of each repetition's statistic; the "
+      "tables above show the mean as position.\n\n| scenario | model | mode | method | iteration "
+      "| n_train | mean | rms | p95 | max |\n|---|---|---|---|---|---|---|---|---|---|\n";
+  char buf[160];
+  for (const auto& [k, entry] : by) {
+    const auto& rows = entry.second;
+    const double n = double(rows.size());
+    s += "| " + std::get<0>(k) + " | " + std::get<1>(k) + " | " + std::get<2>(k) + " | " +
+         std::get<5>(k) + " | " + std::to_string(std::get<6>(k)) + " | " + entry.first + " |";
+    for (std::size_t j = 0; j < 4; ++j) {
+      double mean = 0, ss = 0;
+      for (const auto& r : rows) mean += r[j] / n;
+      for (const auto& r : rows) ss += (r[j] - mean) * (r[j] - mean);
+      const double sem = rows.size() > 1 ? std::sqrt(ss / (n - 1) / n) : 0.0;
+      std::snprintf(buf, sizeof buf, " %.4f ± %.4f |", mean, sem);
+      s += buf;
+    }
+    s += "\n";
+  }
+  return s;
+}
 
 // The table of a finished cell's results file, or why it is not one (missing: empty
 // reason and no table).
@@ -69,6 +148,9 @@ CellStamp results_stamp(const std::string& grid_id, const Cell& c) { return {gri
 CellStamp timing_stamp(const std::string& grid_id, const Cell& c) {
   return {grid_id, c.id() + ".timing"};
 }
+CellStamp targets_stamp(const std::string& grid_id, const Cell& c) {
+  return {grid_id, c.id() + ".targets"};
+}
 
 // A cell is finished when both its files open: results (the mark of a finished cell,
 // written last) and timing. A missing timing file beside a finished results file is a
@@ -90,6 +172,29 @@ FinishedCell read_finished_cell(const std::string& dir, const std::string& grid_
           read_cell(cell_timing(dir, c), timing_stamp(grid_id, c))};
 }
 
+// A grid's replay read: its robot, log, cell and loop settings, and its pool's size
+// (the configurations outside the test set, the same for every repetition).
+struct LoadedReplay {
+  RobotSource robot;
+  MeasurementSet log;
+  SensorCell cell;
+  ReplaySettings settings;
+  long pool = 0;
+};
+LoadedReplay load_replay(const ExperimentGrid::Replay& p) {
+  LoadedReplay l{load_robot_source(p.robot, UrdfOptions{p.base_link, p.tip_link}), {}, {}, {}, 0};
+  l.log = read_measurements(p.measurements, {.dof = l.robot.chain.dof(),
+                                             .joint_names = joint_names(l.robot),
+                                             .length_scale = length_unit_scale(p.length_unit)})
+              .set;
+  if (!p.cell.empty()) l.cell = load_sensor_cell(p.cell);
+  l.settings.test_fraction = p.test_fraction;
+  l.settings.identification.reject_sigma = p.reject_sigma;
+  l.settings.identification.link_names = link_names(l.robot);
+  l.pool = long(replay_split(l.log, p.test_fraction, 0, 0).pool.size());
+  return l;
+}
+
 void remove_abandoned_temporaries(const fs::path& dir, double stale_after) {
   for (const auto& e : fs::directory_iterator(dir))
     if (e.path().filename().string().find(".tmp.") != std::string::npos &&
@@ -109,21 +214,45 @@ ShardReport run_experiment(const std::string& grid_path, const std::string& out_
   std::map<std::string, Scenario> scenarios;  // each file read once
   for (const auto& path : grid.scenarios) {
     Scenario scenario = load_scenario(path);
-    // A cell's loop is on target rows, not poses: the grid's cells and summaries are not it.
-    if (scenario.cell)
-      throw ConfigError(grid_path + ": scenario " + path +
-                        " measures through a cell (target rows), which grids do not run yet: "
-                        "run it with calibrate --scenario, or compare selectors on it with "
-                        "tools/study-replay --scenario");
     scenarios.emplace(path, std::move(scenario));
   }
+  std::vector<LoadedReplay> replays;
+  for (const auto& p : grid.replays) try {
+      replays.push_back(load_replay(p));
+    } catch (const ConfigError& e) {
+      throw ConfigError(grid_path + ": replay " + p.name + ": " + e.what());
+    }
+  // A replay, and a scenario with a sensor cell, run the loop on target rows
+  // (calib/replay.hpp).
+  auto measures_targets = [&](const Cell& cell) {
+    return cell.replay >= 0 ||
+           (!cell.scenario.empty() && scenarios.at(cell.scenario).cell.has_value());
+  };
   auto config = [&](const Cell& cell) {
-    return cell_config(
+    CalibrationConfig c = cell_config(
         grid, cell,
         cell.scenario.empty() ? grid.base.config.noise : scenarios.at(cell.scenario).noise);
+    // A replay's candidates: its log's configurations outside the test set.
+    if (cell.replay >= 0 && c.selection.mode == SelectionMode::Pool)
+      c.selection.pool_size = replays[std::size_t(cell.replay)].pool;
+    return c;
   };
   for (const auto& cell : cells) try {  // fail before any work
-      validate(config(cell));
+      if (!measures_targets(cell)) {
+        validate(config(cell));
+        continue;
+      }
+      try {
+        const CalibrationConfig c = config(cell);
+        validate_row_loop(c);
+        validate_member("schedule", [&] { validate_fits_pool(c.schedule, c.selection.pool_size); });
+      } catch (const ConfigError& e) {  // the pair, not a settings key, cannot run
+        throw ConfigError((cell.replay >= 0 ? "replay " + cell.scenario_name + " replays"
+                                            : "scenario " + cell.scenario + " measures") +
+                          " target points through a sensor cell; method " + to_string(cell.method) +
+                          ", model kind " + to_string(cell.model) + ", mode " +
+                          to_string(cell.mode) + " cannot run on it: " + e.what());
+      }
     } catch (const ConfigError& e) {
       throw grid_setting_error(grid, e);
     }
@@ -182,10 +311,28 @@ ShardReport run_experiment(const std::string& grid_path, const std::string& out_
       on_cell(e);
     }
     const auto t0 = std::chrono::steady_clock::now();
-    auto records = cell.scenario.empty()
-                       ? run_calibration(config(cell), grid_nominal, grid_truth)
-                       : run_calibration(config(cell), scenarios.at(cell.scenario).nominal,
-                                         scenarios.at(cell.scenario).true_robot());
+    std::vector<IterationRecord> records;
+    if (measures_targets(cell)) {
+      std::vector<ReplayRecord> rows;
+      if (cell.replay >= 0) {
+        const LoadedReplay& l = replays[std::size_t(cell.replay)];
+        rows = run_replay(config(cell), l.settings, l.robot.chain, l.log, l.cell);
+      } else {
+        const Scenario& sc = scenarios.at(cell.scenario);
+        rows = run_simulated_cell(config(cell), ReplaySettings{}, sc.nominal, sc.true_robot(),
+                                  *sc.cell, sc.sensor);
+      }
+      for (auto& r : rows) r.repetition = cell.rep;
+      for (const auto& r : rows) records.push_back(iteration_record(r));
+      write_file_atomically(cell_targets(out_dir, cell),
+                            seal_cell_file(kTargetsHeader + targets_rows(cell.key(), rows),
+                                           targets_stamp(grid_id, cell)));
+    } else {
+      records = cell.scenario.empty()
+                    ? run_calibration(config(cell), grid_nominal, grid_truth)
+                    : run_calibration(config(cell), scenarios.at(cell.scenario).nominal,
+                                      scenarios.at(cell.scenario).true_robot());
+    }
     for (auto& r : records) r.repetition = cell.rep;
     // Timing first: the results file is the mark of a finished cell.
     write_file_atomically(cell_timing(out_dir, cell),
@@ -209,7 +356,7 @@ MergeReport merge_experiment(const std::string& dir, const MergeOptions& options
   const std::string grid_path = (fs::path(dir) / "grid.toml").string();
   const ExperimentGrid grid = load_grid(grid_path);
   const std::string grid_id = grid_identity(read_file(grid_path));
-  std::string results = results_header(), timing = timing_header();
+  std::string results = results_header(), timing = timing_header(), targets = kTargetsHeader;
   std::vector<ResultRow> rows;
   MergeReport report;
   const auto cells = grid_cells(grid);
@@ -232,15 +379,24 @@ MergeReport merge_experiment(const std::string& dir, const MergeOptions& options
       timing += state.timing.table.substr(state.timing.table.find('\n') + 1);
     else
       report.untimed.push_back(state.problem(timing_path));
+    // Written before the results: a finished cell of a sensor cell's scenario has it.
+    const CellState cell_targets_state =
+        read_cell(cell_targets(dir, cell), targets_stamp(grid_id, cell));
+    if (!cell_targets_state.problem.empty()) report.refused.push_back(cell_targets_state.problem);
+    if (cell_targets_state.finished)
+      targets += cell_targets_state.table.substr(cell_targets_state.table.find('\n') + 1);
   }
   if (rows.empty()) throw FileError(dir + ": no finished cells to merge");
   if (!report.complete() && !options.partial) return report;  // nothing written
   write_file_atomically((fs::path(dir) / "results.csv").string(), results);
   write_file_atomically((fs::path(dir) / "timing.csv").string(), timing);
   write_file_atomically((fs::path(dir) / "summary.csv").string(), summary_csv(rows));
+  const bool any_targets = targets.size() > std::string(kTargetsHeader).size();
+  if (any_targets) write_file_atomically((fs::path(dir) / "targets.csv").string(), targets);
   write_file_atomically(
       (fs::path(dir) / "summary.md").string(),
-      summary_markdown(rows, grid.name, report.merged, report.total, grid_skips(grid)));
+      summary_markdown(rows, grid.name, report.merged, report.total, grid_skips(grid)) +
+          (any_targets ? targets_summary(targets) : ""));
   report.written = true;
   return report;
 }

@@ -18,6 +18,7 @@
 #include "alcal/core/atomic_file.hpp"
 #include "alcal/core/error.hpp"
 #include "alcal/io/exact_number.hpp"
+#include "alcal/io/measurement_csv.hpp"
 #include "alcal/select/method_registry.hpp"
 #include "alcal/select/selector.hpp"
 #include "toml_document.hpp"
@@ -79,6 +80,62 @@ void read_base_settings(const toml::table& root, const TomlReader& r, Experiment
 
 }  // namespace
 
+namespace {
+
+// The [[replay]] tables: each a log with its robot and cell; names unique among the
+// scenarios' and replays' (they prefix the cells' ids).
+void read_replays(const toml::table& root, const TomlReader& r, const std::filesystem::path& dir,
+                  ExperimentGrid& g) {
+  const toml::node* n = root.get("replay");
+  if (!n) return;
+  const toml::array* a = n->as_array();
+  if (!a || a->empty()) r.fail(*n, "field 'replay' must be [[replay]] tables");
+  auto path = [&](const std::string& v) {
+    return v.empty() || std::filesystem::path(v).is_absolute() ? v : (dir / v).string();
+  };
+  std::set<std::string> names;
+  for (const auto& s : g.scenarios) names.insert(std::filesystem::path(s).stem().string());
+  static const std::set<std::string> keys = {"name",        "measurements",  "robot",
+                                             "base_link",   "tip_link",      "cell",
+                                             "length_unit", "test_fraction", "reject_sigma"};
+  for (std::size_t i = 0; i < a->size(); ++i) {
+    const std::string what = "replay " + std::to_string(i);
+    const toml::table* t = (*a)[i].as_table();
+    if (!t) r.fail((*a)[i], what + ": must be a table");
+    for (auto&& [k, v] : *t)
+      if (!keys.count(std::string(k.str())))
+        r.fail(v, what + ": unknown field '" + std::string(k.str()) + "'");
+    ExperimentGrid::Replay p;
+    p.measurements = path(r.string(*t, "measurements", ""));
+    if (p.measurements.empty()) r.fail(*t, what + ": needs 'measurements' (the log's path)");
+    p.name = r.string(*t, "name", std::filesystem::path(p.measurements).stem().string());
+    if (p.name.empty() || p.name.find_first_of("/\\ ,") != std::string::npos)
+      r.fail(*t, what + ": name '" + p.name + "' must be non-empty, without '/', ',' or spaces");
+    if (!names.insert(p.name).second)
+      r.fail(*t, what + ": name '" + p.name +
+                     "' is another scenario's or replay's (it prefixes the cells' ids)");
+    p.robot = path(r.string(*t, "robot", ""));
+    p.base_link = r.string(*t, "base_link", "");
+    p.tip_link = r.string(*t, "tip_link", "");
+    p.cell = path(r.string(*t, "cell", ""));
+    p.length_unit = r.string(*t, "length_unit", p.length_unit);
+    try {
+      length_unit_scale(p.length_unit);
+    } catch (const ConfigError& e) {
+      r.fail(*t->get("length_unit"), what + ": field 'length_unit': " + e.what());
+    }
+    p.test_fraction = r.number(*t, "test_fraction", p.test_fraction);
+    if (!(p.test_fraction > 0 && p.test_fraction < 1))
+      r.fail(*t->get("test_fraction"), what + ": field 'test_fraction' must be in (0, 1)");
+    p.reject_sigma = r.number(*t, "reject_sigma", p.reject_sigma);
+    if (p.reject_sigma < 0 || (p.reject_sigma > 0 && p.reject_sigma < 1))
+      r.fail(*t->get("reject_sigma"), what + ": field 'reject_sigma' must be 0 or >= 1");
+    g.replays.push_back(p);
+  }
+}
+
+}  // namespace
+
 ConfigError grid_setting_error(const ExperimentGrid& g, const ConfigError& e) {
   const auto* fe = dynamic_cast<const FieldError*>(&e);
   const SettingRow* row = fe ? setting_by_field(fe->field()) : nullptr;
@@ -92,9 +149,9 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   const toml::table root = parse_toml(text, source);
   const TomlReader r{source};
   // The axes and the robots; every other key is a row of the settings table.
-  static const std::set<std::string> grid_keys = {"name",       "methods",   "modes",
-                                                  "pools",      "batch",     "robot",
-                                                  "true_robot", "scenarios", "model_kinds"};
+  static const std::set<std::string> grid_keys = {
+      "name",  "methods",    "modes",     "pools",       "batch",
+      "robot", "true_robot", "scenarios", "model_kinds", "replay"};
   for (auto&& [k, v] : root)
     if (!grid_keys.count(std::string(k.str())) && !setting_by_key(std::string(k.str())))
       r.fail(v, "unknown field '" + std::string(k.str()) + "'");
@@ -124,7 +181,8 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
         r.fail(*n, "field 'pools': every pool size must be an integer >= 1");
       g.pools.push_back(long(e.value<std::int64_t>().value()));
     }
-  } else if (pool_mode) {
+  } else if (pool_mode && !(root.get("replay") && !root.get("scenarios"))) {
+    // (a replay's pool is its log's configurations outside the test set)
     throw ConfigError(source + ": missing field 'pools' (needed by mode 'pool')");
   }
   const toml::node* bn = root.get("batch");
@@ -189,13 +247,14 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
     }
   }
   if (root.get("model_kinds")) g.model_kinds = names_of("model_kinds", model_kind_from_string);
+  read_replays(root, r, dir, g);
   return g;
 }
 
 ExperimentGrid load_grid(const std::string& path) { return parse_grid(read_file(path), path); }
 
 std::string Cell::id() const {
-  return (scenario.empty() ? "" : scenario_name + "_") +
+  return (scenario_name.empty() ? "" : scenario_name + "_") +
          (model == ModelKind::Mlp ? "" : to_string(model) + "_") + to_string(method) + "_" +
          to_string(mode) + "_b" + std::to_string(batch) + "_p" + std::to_string(pool) + "_r" +
          std::to_string(rep);
@@ -225,22 +284,31 @@ std::string skip_reason(Method method, ModelKind model, FeatureMap f) {
 
 std::vector<Cell> grid_cells(const ExperimentGrid& g) {
   std::vector<Cell> cells;
-  const std::vector<std::string> scenarios =
-      g.scenarios.empty() ? std::vector<std::string>{""} : g.scenarios;
+  // What the cells measure: the scenarios, then the replays (or the grid's robots).
+  struct Source {
+    std::string scenario, name;
+    int replay = -1;
+  };
+  std::vector<Source> sources;
+  for (const auto& s : g.scenarios)
+    sources.push_back({s, std::filesystem::path(s).stem().string()});
+  for (std::size_t i = 0; i < g.replays.size(); ++i)
+    sources.push_back({"", g.replays[i].name, int(i)});
+  if (sources.empty()) sources.push_back({});
   const FeatureMap f = g.base.config.selection.design.features;
-  for (const auto& scenario : scenarios) {
-    const std::string name = std::filesystem::path(scenario).stem().string();
+  for (const auto& [scenario, name, replay] : sources) {
     for (const ModelKind model : g.model_kinds)
       for (const SelectionMode mode : g.modes)
         for (const auto& b : g.batches) {
+          // A replay's pool is its log's: pool 0 in its cells' ids.
           const std::vector<long> pools =
-              mode == SelectionMode::Pool ? g.pools : std::vector<long>{0};
+              mode == SelectionMode::Pool && replay < 0 ? g.pools : std::vector<long>{0};
           for (long pool : pools)
             for (const Method method : g.methods) {
               if (!skip_reason(method, model, f).empty()) continue;
               for (int rep = 0; rep < g.base.config.schedule.repetitions; ++rep)
                 cells.push_back(
-                    {method, mode, b.size, pool, b.iterations, rep, scenario, name, model});
+                    {method, mode, b.size, pool, b.iterations, rep, scenario, name, model, replay});
             }
         }
   }

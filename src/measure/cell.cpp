@@ -45,6 +45,21 @@ double BeamNoise::across_variance(double range_mm) const {
   return s * s;
 }
 
+double BeamNoise::mean_variance(double range_mm) const {
+  return (along_variance(range_mm) + 2 * across_variance(range_mm)) / 3;
+}
+
+Eigen::Matrix3d BeamNoise::whitening(const Eigen::Vector3d& point,
+                                     double isotropic_variance) const {
+  const double range = point.norm();
+  const Eigen::Vector3d u = range > 0 ? Eigen::Vector3d(point / range) : Eigen::Vector3d::UnitZ();
+  const Eigen::Matrix3d along = u * u.transpose();
+  const double floor = 1e-12;
+  return along / std::sqrt(std::max(along_variance(range) + isotropic_variance, floor)) +
+         (Eigen::Matrix3d::Identity() - along) /
+             std::sqrt(std::max(across_variance(range) + isotropic_variance, floor));
+}
+
 void BeamNoise::validate() const {
   const std::pair<const char*, double> fields[] = {{"noise_along_mm", along_mm},
                                                    {"noise_along_mm_per_m", along_mm_per_m},

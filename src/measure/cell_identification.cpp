@@ -716,8 +716,7 @@ CellIdentificationResult identify_in_base_gravity(const SerialChain& given_nomin
   // its total (as the simulator and tracker software write it), the model its shape.
   const auto beam_mean_variance = [&](Eigen::Index r) {
     if (!beams) return 0.0;
-    const double range = m.Y.col(r).head<3>().norm();
-    return (beam_of(r).along_variance(range) + 2 * beam_of(r).across_variance(range)) / 3;
+    return beam_of(r).mean_variance(m.Y.col(r).head<3>().norm());
   };
   const auto own_isotropic_variance = [&](Eigen::Index r) {
     return std::max(0.0, given_sigma_mm(r) * given_sigma_mm(r) - beam_mean_variance(r));
@@ -742,18 +741,9 @@ CellIdentificationResult identify_in_base_gravity(const SerialChain& given_nomin
       if (pose) angle[r] = log_so3(pred.R * meas.R.transpose()).norm();
     }
   };
-  // Σ^(-1/2) of row r's position in its station's frame: Σ = σ_a² u uᵀ + σ_c² (I − u uᵀ)
-  // + isotropic·I, u the beam's direction.
+  // Σ^(-1/2) of row r's position in its station's frame.
   const auto whitening = [&](Eigen::Index r, double isotropic) {
-    const Eigen::Vector3d y = m.Y.col(r).head<3>();
-    const double range = y.norm();
-    const Eigen::Vector3d u = range > 0 ? Eigen::Vector3d(y / range) : Eigen::Vector3d::UnitZ();
-    const Eigen::Matrix3d along = u * u.transpose();
-    const double floor = 1e-12;
-    return Eigen::Matrix3d(
-        along / std::sqrt(std::max(beam_of(r).along_variance(range) + isotropic, floor)) +
-        (Eigen::Matrix3d::Identity() - along) /
-            std::sqrt(std::max(beam_of(r).across_variance(range) + isotropic, floor)));
+    return beam_of(r).whitening(m.Y.col(r).head<3>(), isotropic);
   };
   // The smallest extra isotropic variance x >= 0 at which the median of the kept rows'
   // whitened position residuals is at most the χ₃ median (bisection: it falls with x).

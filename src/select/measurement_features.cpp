@@ -164,9 +164,21 @@ Eigen::MatrixXd MeasurementFeatures::jacobian(const Eigen::MatrixXd& Q) const {
     if (t.state == BlockState::Known) J.middleCols(column, size).setZero();
     column += size;
   }
+  // Whitened as identification whitens: with a tracker's beam model by each point's own
+  // covariance (the design's σ its total, the model its shape), else by σ per axis.
   const int k = residual_rows(d_.kind);
+  const SensorStation& station = *cell.station(d_.station);
+  const double variance = d_.position_sigma_mm * d_.position_sigma_mm;
   for (Eigen::Index r = 0; r < n * T; ++r) {
-    J.middleRows(r * k, 3) /= d_.position_sigma_mm;
+    if (station.noise.any()) {
+      const Eigen::Vector3d y = m.Y.col(r).head<3>();
+      const double isotropic = std::max(0.0, variance - station.noise.mean_variance(y.norm()));
+      const Eigen::Matrix3d w =
+          station.noise.whitening(y, isotropic) * station.base_from_sensor.R.transpose();
+      J.middleRows(r * k, 3) = (w * J.middleRows(r * k, 3)).eval();
+    } else {
+      J.middleRows(r * k, 3) /= d_.position_sigma_mm;
+    }
     if (k == 6) J.middleRows(r * k + 3, 3) /= d_.rotation_sigma_rad;
   }
   return J;

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <sstream>
 #include <thread>
 
 #include "alcal/io/cell_file.hpp"
@@ -138,7 +139,8 @@ TEST_CASE("bad grids and options give errors naming the field, and write no resu
         "g.toml:4: field 'pose_counts' = 200; more poses than the pool holds (100)");
   fails(ok + "colour = 3\n", "unknown field 'colour'");
   fails("scenarios = [\"" + alcal::test::data_path("scenarios/ur5e_tracker.toml") + "\"]\n" + ok,
-        "ur5e_tracker.toml measures through a cell (target rows), which grids do not run yet");
+        "ur5e_tracker.toml measures target points through a sensor cell; method gsx, model kind "
+        "mlp, mode pool cannot run on it: model.kind = mlp");
   fails("methods = [\"gsx\"\n", "g.toml:1:");
   const auto r =
       run_cli("experiment --config " + kGrid + " --out " + d.file("o2") + " --shard 3/2");
@@ -226,4 +228,67 @@ TEST_CASE(
       0);
   REQUIRE(run_cli("merge " + d.file("b")).status == 0);
   CHECK(read_text(d.file("b/summary.csv")) == summary);
+}
+
+namespace {
+// The given column of a CSV table, by header name.
+std::vector<std::string> csv_column(const std::string& table, const std::string& name) {
+  std::istringstream in(table);
+  std::string line, field;
+  std::getline(in, line);
+  std::stringstream hs(line);
+  int col = -1;
+  for (int i = 0; std::getline(hs, field, ','); ++i)
+    if (field == name) col = i;
+  REQUIRE(col >= 0);
+  std::vector<std::string> out;
+  while (std::getline(in, line)) {
+    std::stringstream ls(line);
+    for (int i = 0; std::getline(ls, field, ','); ++i)
+      if (i == col) out.push_back(field);
+  }
+  return out;
+}
+}  // namespace
+
+TEST_CASE("a grid over a tracker-cell scenario gives calibrate --scenario's target errors") {
+  TempDir d("cli-grid-cell");
+  const std::string scenario = alcal::test::data_path("scenarios/ur5e_tracker.toml");
+  alcal::test::write_text(d.file("g.toml"),
+                          "scenarios = [\"" + scenario +
+                              "\"]\nmodel_kinds = [\"dh\"]\nmethods = [\"random\", "
+                              "\"maxdet\"]\nmodes = [\"pool\"]\npools = [150]\npose_counts = "
+                              "[12, 24]\nrepetitions = 2\nseed = 5\n");
+  REQUIRE(run_cli("experiment --config " + d.file("g.toml") + " --out " + d.file("out")).status ==
+          0);
+  const auto merged = run_cli("merge " + d.file("out"));
+  REQUIRE(merged.status == 0);
+  const std::string targets = read_text(d.file("out/targets.csv"));
+  const std::string results = read_text(d.file("out/results.csv"));
+  CHECK(read_text(d.file("out/summary.md")).find("Target errors through a sensor cell") !=
+        std::string::npos);
+  // Independently: calibrate on the scenario, repetition r being the grid's cell r.
+  for (const char* method : {"random", "maxdet"}) {
+    CAPTURE(method);
+    const std::string out = d.file(std::string(method) + ".csv");
+    REQUIRE(run_cli(std::string("calibrate --scenario ") + scenario + " --method " + method +
+                    " --pool-size 150 --pose-counts 12,24 --reps 2 --seed 5 "
+                    "--out " +
+                    out)
+                .status == 0);
+    const std::string own = read_text(out);
+    std::vector<std::string> grid_mean, grid_p95, grid_position;
+    const auto methods = csv_column(targets, "method"), means = csv_column(targets, "mean_mm"),
+               p95 = csv_column(targets, "p95_mm");
+    const auto result_methods = csv_column(results, "method"),
+               positions = csv_column(results, "position_mm");
+    for (std::size_t i = 0; i < methods.size(); ++i)
+      if (methods[i] == method) grid_mean.push_back(means[i]), grid_p95.push_back(p95[i]);
+    for (std::size_t i = 0; i < result_methods.size(); ++i)
+      if (result_methods[i] == method) grid_position.push_back(positions[i]);
+    CHECK(grid_mean.size() == 4);
+    CHECK(grid_mean == csv_column(own, "mean_mm"));
+    CHECK(grid_p95 == csv_column(own, "p95_mm"));
+    CHECK(grid_position == grid_mean);  // the results' position is the mean target error
+  }
 }

@@ -232,6 +232,58 @@ TEST_CASE(
                   "--cell is an option of --replay", out);
 }
 
+TEST_CASE("a grid's [[replay]] gives calibrate --replay's bytes per repetition") {
+  TempDir d("cli-grid-replay");
+  simulate(d, 60, 5, d.file("log.csv"));
+  const std::string grid_text =
+      "methods = [\"random\", \"maxdet\"]\nmodes = [\"pool\"]\nmodel_kinds = [\"dh\"]\n"
+      "pose_counts = [10, 20]\nrepetitions = 2\nseed = 3\n[[replay]]\nname = \"arm\"\n"
+      "measurements = \"log.csv\"\ntest_fraction = 0.4\n";
+  write_text(d.file("g.toml"), grid_text);
+  REQUIRE(run_cli("experiment --config " + d.file("g.toml") + " --out " + d.file("out")).status ==
+          0);
+  REQUIRE(run_cli("merge " + d.file("out")).status == 0);
+  const auto targets = csv_rows(d.file("out/targets.csv"));
+  REQUIRE(targets.size() == 9);  // the header, 2 methods × 2 repetitions × 2 batches
+  CHECK(targets[0][10] == "mean_mm");
+  CHECK(targets[1][19] == "arm");
+  for (const char* method : {"random", "maxdet"}) {
+    CAPTURE(method);
+    const std::string out = d.file(std::string(method) + ".csv");
+    REQUIRE(run_cli("calibrate --replay " + d.file("log.csv") + " --test-fraction 0.4 --method " +
+                    method + " --pose-counts 10,20 --reps 2 --seed 3 --out " + out)
+                .status == 0);
+    const auto own = csv_rows(out);
+    std::vector<std::string> from_grid, from_calibrate;
+    for (const auto& row : targets)
+      if (row[0] == method) from_grid.push_back(row[10] + " " + row[12] + " " + row[13]);
+    for (std::size_t i = 1; i < own.size(); ++i)
+      from_calibrate.push_back(own[i][9] + " " + own[i][11] + " " + own[i][12]);
+    CHECK(from_grid.size() == 4);
+    CHECK(from_grid == from_calibrate);  // mean, p95 and max target errors, to the byte
+  }
+  // Refused before any work: a pair the loop cannot run, a schedule the log's pool cannot
+  // hold, a name of another source.
+  auto refused = [&](const std::string& text, const std::string& why) {
+    write_text(d.file("bad.toml"), text);
+    const auto r = run_cli("experiment --config " + d.file("bad.toml") + " --out " + d.file("bad"));
+    CAPTURE(r.output);
+    CHECK(r.status != 0);
+    CHECK(r.output.find(why) != std::string::npos);
+    CHECK_FALSE(std::filesystem::exists(d.file("bad/cells")));
+  };
+  std::string mlp = grid_text;
+  mlp.replace(mlp.find("[\"dh\"]"), 6, "[\"mlp\"]");
+  refused(mlp,
+          "replay arm replays target points through a sensor cell; method random, model "
+          "kind mlp, mode pool cannot run on it");
+  std::string big = grid_text;
+  big.replace(big.find("[10, 20]"), 8, "[10, 40]");
+  refused(big, "more poses than the pool holds (36)");
+  refused(grid_text + "[[replay]]\nname = \"arm\"\nmeasurements = \"log.csv\"\n",
+          "replay 1: name 'arm' is another scenario's or replay's");
+}
+
 TEST_CASE("alcal identify --measurements --harmonics: joint errors beside the arm and the cell") {
   TempDir d("cli-measure-joint-errors");
   simulate(d, 80, 1, d.file("train.csv"));

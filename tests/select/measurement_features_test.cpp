@@ -2,6 +2,9 @@
 
 #include <doctest/doctest.h>
 
+#include <Eigen/Eigenvalues>
+#include <cmath>
+
 #include "alcal/core/rng.hpp"
 #include "alcal/core/units.hpp"
 #include "alcal/kinematics/sampling.hpp"
@@ -156,4 +159,53 @@ TEST_CASE("the lack of fit of noisy target rows at the true arm and cell is abou
   CHECK(plan_robust_design(measurement_lack_of_fit(d, 0)).regime == DesignRegime::Robust);
   d.measured = nullptr;
   CHECK(std::isnan(measurement_lack_of_fit(d, 0).position));
+}
+
+TEST_CASE("a tracker's beam noise whitens each point's rows by its own covariance") {
+  const SerialChain chain = test::six_axis_origin_arm();
+  Rng rng(9);
+  const Eigen::MatrixXd basis = sample_configurations(chain, 60, rng);
+  const Eigen::MatrixXd C = sample_configurations(chain, 12, rng);
+  SensorCell cell = known_cell(TargetKind::Point, {{60, 0, 20}, {-30, 50, 20}, {-30, -50, 20}});
+  SensorStation& st = cell.stations.front();
+  st.base_from_sensor.t = Eigen::Vector3d(2500, -400, 700);
+  st.base_from_sensor.R = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).matrix();
+  st.state = BlockState::Unknown;  // its columns count
+  MeasurementDesign plain = design_of(chain, cell);
+  plain.position_sigma_mm = 1;  // the unwhitened Jacobian
+  const BlockFeatures F = MeasurementFeatures(plain, basis).features(C);
+  SensorCell beam_cell = cell;
+  beam_cell.stations.front().noise = {0.005, 0, 0.4};  // 60:1 at 3 m
+  MeasurementDesign beam = design_of(chain, beam_cell);
+  beam.position_sigma_mm = 1e-6;  // below the beam model: no isotropic part
+  const BlockFeatures G = MeasurementFeatures(beam, basis).features(C);
+  REQUIRE(G.Phi.rows() == F.Phi.rows());
+  // Independently: Σ^(-1/2) from the eigen decomposition of each point's covariance in the
+  // sensor frame, applied to the base-frame rows rotated into it.
+  Eigen::MatrixXd W = Eigen::MatrixXd::Zero(F.Phi.rows(), F.Phi.rows());
+  const Pose sensor_from_base = st.base_from_sensor.inverse();
+  for (Eigen::Index c = 0; c < C.cols(); ++c) {
+    const Pose tip = chain.forward(C.col(c).data());
+    for (Eigen::Index t = 0; t < 3; ++t) {
+      const Eigen::Vector3d y =
+          sensor_from_base.compose(predicted_in_base(cell.targets[std::size_t(t)], tip)).t;
+      const double range_m = y.norm() * 1e-3;
+      const Eigen::Vector3d u = y.normalized();
+      const Eigen::Matrix3d sigma =
+          0.005 * 0.005 * u * u.transpose() +
+          std::pow(0.4 * range_m, 2) * (Eigen::Matrix3d::Identity() - u * u.transpose());
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(sigma);
+      const Eigen::Matrix3d inv_sqrt = eig.eigenvectors() *
+                                       eig.eigenvalues().cwiseInverse().cwiseSqrt().asDiagonal() *
+                                       eig.eigenvectors().transpose();
+      W.block<3, 3>(9 * c + 3 * t, 9 * c + 3 * t) = inv_sqrt * st.base_from_sensor.R.transpose();
+    }
+  }
+  const Eigen::MatrixXd expected = W * gram(F) * W.transpose();
+  CHECK((gram(G) - expected).norm() <= 1e-8 * expected.norm());
+  // And not the isotropic weighting of the same total σ: the beam's shape matters.
+  MeasurementDesign iso = design_of(chain, cell);
+  iso.position_sigma_mm = 0.4 * 3;
+  const Eigen::MatrixXd Giso = gram(MeasurementFeatures(iso, basis).features(C));
+  CHECK((Giso / Giso.norm() - expected / expected.norm()).norm() > 0.1);
 }

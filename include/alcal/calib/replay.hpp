@@ -59,6 +59,11 @@ struct ReplayProgress {
 };
 using ReplayCallback = std::function<void(const ReplayProgress&)>;
 
+// Throws FieldError for the settings a loop on target rows cannot run (model kind mlp,
+// igs, a network's method for dh, query mode, stopping rules); run_replay and
+// run_simulated_cell check it before any work.
+void validate_row_loop(const CalibrationConfig& c);
+
 // Runs c's schedule (batch and iterations, or pose counts; repetitions; seed) with c's
 // selection method and settings in pool mode, c's model kind (dh or hybrid; hybrid with
 // the nominal base fits the cell only), on the log m of `nominal` measured in `cell`
@@ -89,5 +94,11 @@ struct ReplaySummary {
   double mean_mm = 0, sem_mm = 0;
 };
 std::vector<ReplaySummary> summarize(const std::vector<ReplayRecord>& records);
+
+// A row-loop iteration as the pose loop's record, for the tables both loops share (an
+// experiment grid's): n_train the configurations picked, position_mm the test rows' mean
+// target error, geodesic_deg and angular_rad their mean rotation error (NaN for point
+// targets), travel NaN (a row loop plans no route); the fit's time counts as training.
+IterationRecord iteration_record(const ReplayRecord& r);
 
 }  // namespace alcal

@@ -26,6 +26,13 @@
 //   # Realistic studies (docs/studies/realistic-robot.md):
 //   # scenarios = ["scenarios/compliant.toml"] (relative to the grid file; instead of
 //   # robot, true_robot and noise), model_kinds = ["mlp", "hybrid", "dh"]
+//   # Recorded logs replayed (calib/replay.hpp), beside or instead of scenarios:
+//   # [[replay]]
+//   # name = "motoman"                    # the cells' prefix (default: the log's stem)
+//   # measurements = "logs/motoman.csv"   # paths relative to the grid file
+//   # robot = "motoman.urdf"              # base_link, tip_link: a URDF's chain
+//   # cell = "cell.toml"                  # optional; length_unit, test_fraction,
+//   #                                     # reject_sigma as calibrate --replay's
 #include <cstddef>
 #include <map>
 #include <string>
@@ -55,6 +62,13 @@ struct ExperimentGrid {
   std::vector<long> pools;
   std::vector<Batch> batches;
   std::vector<std::string> scenarios;  // scenario file paths (resolved); empty: robot/true_robot
+  // A recorded log the cells replay (paths resolved; loaded by the runner).
+  struct Replay {
+    std::string name, measurements, robot, base_link, tip_link, cell;
+    std::string length_unit = "mm";
+    double test_fraction = 0.5, reject_sigma = 4;
+  };
+  std::vector<Replay> replays;
   std::vector<ModelKind> model_kinds{ModelKind::Mlp};
 };
 
@@ -73,17 +87,23 @@ struct Cell {
   long batch = 0, pool = 0;  // pool 0 in query mode; batch 0: the grid's pose_counts
   int iterations = 0, rep = 0;
   std::string scenario,
-      scenario_name;  // path and file stem; empty: the grid's robot and true robot
+      scenario_name;  // path and file stem, or empty and the replay's name; both empty: the
+                      // grid's robot and true robot
   ModelKind model = ModelKind::Mlp;
+  int replay = -1;  // index into the grid's replays, or -1
   // File stem, e.g. "gsx_pool_b250_p20000_r3" or "compliant_hybrid_gsx_pool_b0_p20000_r3".
   std::string id() const;
   CellKey key() const {
-    return {
-        to_string(method), to_string(mode), batch, pool, scenario.empty() ? "none" : scenario_name,
-        to_string(model)};
+    return {to_string(method),
+            to_string(mode),
+            batch,
+            pool,
+            scenario_name.empty() ? "none" : scenario_name,
+            to_string(model)};
   }
 };
-// Every cell of the grid in a fixed order (scenario, model, mode, batch, pool, method, rep);
+// Every cell of the grid in a fixed order (scenario then replay, model, mode, batch, pool,
+// method, rep);
 // model kind dh runs only with the methods that need no network (random, gsx and the
 // design selectors); a design selector only where the model has the features it asks for
 // (with auto features, maxdet and bait skip model kind mlp).

@@ -29,6 +29,10 @@ struct BeamNoise {
   // σ² along and across the beam at a point `range_mm` from the station [mm²].
   double along_variance(double range_mm) const;
   double across_variance(double range_mm) const;
+  double mean_variance(double range_mm) const;  // of the three axes
+  // Σ^(-1/2) of a point measured at `point` (the station's frame [mm]): Σ = σ_a² u uᵀ +
+  // σ_c² (I − u uᵀ) + isotropic·I, u the beam's direction (z at the station's origin).
+  Eigen::Matrix3d whitening(const Eigen::Vector3d& point, double isotropic_variance) const;
   void validate() const;  // throws FieldError naming the field
   bool operator==(const BeamNoise&) const = default;
 };

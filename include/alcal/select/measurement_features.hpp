@@ -28,7 +28,9 @@ struct MeasurementDesign {
   int station = 0;           // the station that measures them
   // The rows measured so far (auto's lack of fit); null or empty before the first batch.
   const MeasurementSet* measured = nullptr;
-  double position_sigma_mm = 0.1;  // of a row's position (and of the lack of fit)
+  // Of a row's position (and of the lack of fit); with a beam model in the station's
+  // noise, a point's total σ (the model gives its ellipsoid's shape).
+  double position_sigma_mm = 0.1;
   double rotation_sigma_rad = 0.05 * 3.14159265358979323846 / 180;
   double singular_cutoff = 1e-8;  // of the column-scaled Jacobian of the basis sample
   double still_joint_deg = 0.1;   // a joint whose range in the basis sample is below this
