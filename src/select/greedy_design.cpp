@@ -250,6 +250,13 @@ void subtract_symmetric(Eigen::MatrixXd& P, const Eigen::MatrixXd& U, const Eige
   }
 }
 
+// Asks for the cache lines of n doubles from x on, ahead of their use.
+void prefetch(const double* x, Eigen::Index n) {
+  const char* bytes = reinterpret_cast<const char*>(x);
+  for (std::size_t b = 0; b < std::size_t(n) * sizeof(double); b += 64)
+    __builtin_prefetch(bytes + b);
+}
+
 Eigen::MatrixXd inverse_spd(const Eigen::MatrixXd& A) {
   Eigen::MatrixXd P = A.llt().solve(Eigen::MatrixXd::Identity(A.rows(), A.cols()));
   return 0.5 * (P + P.transpose());
@@ -436,7 +443,17 @@ void GreedyDesign::refresh(const std::vector<Eigen::Index>& candidates) {
         applied_[std::size_t(i)] = updates_;
       }
     }
-    for (Eigen::Index i : candidates) bring_up_to_date(i);
+    // Each candidate's block is a random place in a pool's features (30 MB for 20 000
+    // jacobian blocks): fetching the next one while the current is computed hides most of
+    // the wait for memory, which otherwise costs as much as the arithmetic.
+    for (std::size_t j = 0; j < candidates.size(); ++j) {
+      if (j + 1 < candidates.size()) {
+        const Eigen::Index next = candidates[j + 1];
+        prefetch(F_.Phi.row(next * k_).data(), k_ * p_);
+        prefetch(G_.col(next * k_).data(), k_ * k_);
+      }
+      bring_up_to_date(candidates[j]);
+    }
     return;
   }
   // Each candidate's arithmetic is its own; their costs differ (by the updates due).
