@@ -84,9 +84,11 @@ std::string targets_rows(const CellKey& k, const std::vector<ReplayRecord>& reco
 // summary.md's part for targets.csv: mean ± SEM over repetitions of each statistic, per
 // scenario, model kind, method and iteration.
 std::string targets_summary(const std::string& table) {
-  // scenario, model, mode, batch, pool, method, iteration -> n_train, rows of statistics
-  using Key =
-      std::tuple<std::string, std::string, std::string, std::string, std::string, std::string, int>;
+  // scenario, model, mode, batch, pool, method (in the grid's order: the cells'), iteration
+  // -> n_train, rows of statistics
+  using Key = std::tuple<std::string, std::string, std::string, std::string, std::string, int,
+                         std::string, int>;
+  std::map<std::string, int> method_order;
   std::map<Key, std::pair<std::string, std::vector<std::array<double, 4>>>> by;
   std::istringstream in(table);
   std::string line;
@@ -97,7 +99,8 @@ std::string targets_summary(const std::string& table) {
     std::string field;
     while (std::getline(ss, field, ',')) f.push_back(field);
     if (f.size() < 21) continue;  // the cells' files were sealed: not reached
-    auto& entry = by[Key{f[19], f[20], f[1], f[2], f[3], f[0], std::stoi(f[5])}];
+    const int order = method_order.emplace(f[0], int(method_order.size())).first->second;
+    auto& entry = by[Key{f[19], f[20], f[1], f[2], f[3], order, f[0], std::stoi(f[5])}];
     entry.first = f[6];
     entry.second.push_back(
         {std::stod(f[10]), std::stod(f[11]), std::stod(f[12]), std::stod(f[13])});
@@ -112,7 +115,7 @@ std::string targets_summary(const std::string& table) {
     const auto& rows = entry.second;
     const double n = double(rows.size());
     s += "| " + std::get<0>(k) + " | " + std::get<1>(k) + " | " + std::get<2>(k) + " | " +
-         std::get<5>(k) + " | " + std::to_string(std::get<6>(k)) + " | " + entry.first + " |";
+         std::get<6>(k) + " | " + std::to_string(std::get<7>(k)) + " | " + entry.first + " |";
     for (std::size_t j = 0; j < 4; ++j) {
       double mean = 0, ss = 0;
       for (const auto& r : rows) mean += r[j] / n;
