@@ -245,6 +245,7 @@ void run_repetition(const RowLoop& loop, RowSource& source, int rep, const Rng& 
     design.chain = fit ? &fit->chain : &loop.nominal;
     design.cell = fit ? &fit->cell : &loop.start_cell;
     design.measured = &measured;
+    if (fit) design.unexplained_mm = fit->residual_scale_mm;
     SelectionInputs in;
     in.labeled_Q = &picked_q;
     in.measurements = &design;

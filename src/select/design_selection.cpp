@@ -129,6 +129,13 @@ class FeatureSource {
         return mf_ ? mf_->features(Q, threads) : jf_->features(Q, threads);
     }
   }
+  // bait's target features: errors in millimetres, not in units of a tracker's beam
+  // ellipsoid (which would weigh the configurations near the tracker more); null: those
+  // of features().
+  std::optional<BlockFeatures> target_features(const Eigen::MatrixXd& Q, int threads) const {
+    if (map_ != FeatureMap::Jacobian || !mf_ || !mf_->by_beam()) return std::nullopt;
+    return mf_->features(Q, threads, false);
+  }
   Eigen::MatrixXd block(const Eigen::VectorXd& q) const {
     if (map_ == FeatureMap::Jacobian) return mf_ ? mf_->block(q.data()) : jf_->block(q.data());
     return features(q, 1).Phi;
@@ -305,8 +312,11 @@ Selection select_by_design(const SelectorOptions& o, Pool& pool, const Selection
     Lcmd lcmd(f, measured, o.threads);
     s.indices = lcmd_picks(lcmd, taken, k, o.movement_penalty, &Q, has_prev ? &prev : nullptr);
   } else {
-    const Eigen::MatrixXd W =
-        o.method == Method::Bait ? target_moment(f, o.design.bait_targets, rng) : Eigen::MatrixXd();
+    Eigen::MatrixXd W;
+    if (o.method == Method::Bait) {
+      const auto target = source.target_features(Q, o.threads);
+      W = target_moment(target ? *target : f, o.design.bait_targets, rng);
+    }
     GreedyDesignOptions go = design_options(o.method, o.design, o.threads);
     // Lazy recomputes only the candidates near the top, each at most at the cost an eager
     // update spends on every candidate (measured in bench/); a penalty that moves with
@@ -382,7 +392,11 @@ Selection synthesize_by_design(const QueryOptions& o, const BoxMinimizer& minimi
     }
     return s;
   }
-  const Eigen::MatrixXd W = o.method == Method::Bait ? target_moment(f, 0, rng) : Eigen::MatrixXd();
+  Eigen::MatrixXd W;
+  if (o.method == Method::Bait) {
+    const auto target = source.target_features(sample, 1);
+    W = target_moment(target ? *target : f, 0, rng);
+  }
   GreedyDesignOptions go = design_options(o.method, o.design, 1);
   go.lazy = !o.design.exchange;  // the gains of the sample are never read here
   GreedyDesign design(go, f, measured.Phi, W);

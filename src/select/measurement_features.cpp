@@ -117,7 +117,9 @@ MeasurementFeatures::MeasurementFeatures(const MeasurementDesign& d, const Eigen
   }
 }
 
-Eigen::MatrixXd MeasurementFeatures::jacobian(const Eigen::MatrixXd& Q) const {
+bool MeasurementFeatures::by_beam() const { return d_.cell->station(d_.station)->noise.any(); }
+
+Eigen::MatrixXd MeasurementFeatures::jacobian(const Eigen::MatrixXd& Q, bool by_beam) const {
   const SerialChain& chain = *d_.chain;
   const SensorCell& cell = *d_.cell;
   const Pose sensor_from_base = cell.station(d_.station)->base_from_sensor.inverse();
@@ -169,10 +171,12 @@ Eigen::MatrixXd MeasurementFeatures::jacobian(const Eigen::MatrixXd& Q) const {
   const int k = residual_rows(d_.kind);
   const SensorStation& station = *cell.station(d_.station);
   const double variance = d_.position_sigma_mm * d_.position_sigma_mm;
+  const double unexplained = std::max(0.0, d_.unexplained_mm * d_.unexplained_mm - variance);
   for (Eigen::Index r = 0; r < n * T; ++r) {
-    if (station.noise.any()) {
+    if (by_beam && station.noise.any()) {
       const Eigen::Vector3d y = m.Y.col(r).head<3>();
-      const double isotropic = std::max(0.0, variance - station.noise.mean_variance(y.norm()));
+      const double isotropic =
+          std::max(0.0, variance - station.noise.mean_variance(y.norm())) + unexplained;
       const Eigen::Matrix3d w =
           station.noise.whitening(y, isotropic) * station.base_from_sensor.R.transpose();
       J.middleRows(r * k, 3) = (w * J.middleRows(r * k, 3)).eval();
@@ -189,7 +193,8 @@ Eigen::MatrixXd MeasurementFeatures::block(const double* q) const {
   return jacobian(column) * B_;
 }
 
-BlockFeatures MeasurementFeatures::features(const Eigen::MatrixXd& Q, int threads) const {
+BlockFeatures MeasurementFeatures::features(const Eigen::MatrixXd& Q, int threads,
+                                            bool by_beam) const {
   if (Q.rows() != d_.chain->dof())
     throw ConfigError("measurement features: configurations have " + std::to_string(Q.rows()) +
                       " joints, the robot " + std::to_string(d_.chain->dof()));
@@ -203,7 +208,7 @@ BlockFeatures MeasurementFeatures::features(const Eigen::MatrixXd& Q, int thread
 #pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
   for (Eigen::Index c = 0; c < chunks; ++c) {
     const Eigen::Index lo = c * kChunk, count = std::min(kChunk, Q.cols() - lo);
-    f.Phi.middleRows(lo * rows_, count * rows_) = jacobian(Q.middleCols(lo, count)) * B_;
+    f.Phi.middleRows(lo * rows_, count * rows_) = jacobian(Q.middleCols(lo, count), by_beam) * B_;
   }
   return f;
 }

@@ -203,9 +203,21 @@ TEST_CASE("a tracker's beam noise whitens each point's rows by its own covarianc
   }
   const Eigen::MatrixXd expected = W * gram(F) * W.transpose();
   CHECK((gram(G) - expected).norm() <= 1e-8 * expected.norm());
-  // And not the isotropic weighting of the same total σ: the beam's shape matters.
+  // And not the isotropic weighting of the same total σ: the beam's shape changes the
+  // information the configurations carry (its spectrum, which no rotation of the rows or
+  // of the basis changes).
+  auto spectrum = [](const BlockFeatures& f) {
+    const Eigen::MatrixXd info = f.Phi.transpose() * f.Phi;
+    const Eigen::VectorXd e = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(info).eigenvalues();
+    return Eigen::VectorXd(e / e.sum());
+  };
   MeasurementDesign iso = design_of(chain, cell);
   iso.position_sigma_mm = 0.4 * 3;
-  const Eigen::MatrixXd Giso = gram(MeasurementFeatures(iso, basis).features(C));
-  CHECK((Giso / Giso.norm() - expected / expected.norm()).norm() > 0.1);
+  const Eigen::VectorXd s_iso = spectrum(MeasurementFeatures(iso, basis).features(C));
+  CHECK((spectrum(G) - s_iso).norm() > 0.05 * s_iso.norm());
+  // A fit that leaves far more than the beam's noise (a model error) weighs every axis
+  // alike again, as identification then does.
+  beam.unexplained_mm = 100;
+  const Eigen::VectorXd s_fit = spectrum(MeasurementFeatures(beam, basis).features(C));
+  CHECK((s_fit - s_iso).norm() < 1e-3 * s_iso.norm());
 }

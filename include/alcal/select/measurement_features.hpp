@@ -32,6 +32,11 @@ struct MeasurementDesign {
   // noise, a point's total σ (the model gives its ellipsoid's shape).
   double position_sigma_mm = 0.1;
   double rotation_sigma_rad = 0.05 * 3.14159265358979323846 / 180;
+  // The last fit's position residual scale per axis (CellIdentificationResult's), 0 before
+  // one: with a beam model, what it leaves beyond the rows' σ is added on every axis, as
+  // identification adds it, so that a model error far above a tracker's few micrometres
+  // is not weighed as the beam's shape.
+  double unexplained_mm = 0;
   double singular_cutoff = 1e-8;  // of the column-scaled Jacobian of the basis sample
   double still_joint_deg = 0.1;   // a joint whose range in the basis sample is below this
   bool include_fixed_links = true;
@@ -53,12 +58,17 @@ class MeasurementFeatures {
   Eigen::Index rows_per_configuration() const { return rows_; }
   // The block of configuration q (rows_per_configuration() × rank()).
   Eigen::MatrixXd block(const double* q) const;
-  // The blocks of configurations Q (dof × N); OpenMP over configurations.
-  BlockFeatures features(const Eigen::MatrixXd& Q, int threads = 1) const;
+  // The blocks of configurations Q (dof × N); OpenMP over configurations. Whitened by the
+  // rows' noise: with a tracker's beam model each point by its ellipsoid (the information
+  // a measurement carries), or `by_beam` false: by the design's σ on every axis (errors in
+  // millimetres, as bait's target weighs them).
+  BlockFeatures features(const Eigen::MatrixXd& Q, int threads = 1, bool by_beam = true) const;
+  // Whether the station's rows are whitened by a beam model.
+  bool by_beam() const;
 
  private:
   // Unscaled, unprojected Jacobian of configurations Q: (N · rows) × parameters.
-  Eigen::MatrixXd jacobian(const Eigen::MatrixXd& Q) const;
+  Eigen::MatrixXd jacobian(const Eigen::MatrixXd& Q, bool by_beam = true) const;
   MeasurementDesign d_;
   std::vector<DhParameter> params_;
   Eigen::VectorXd still_;  // per joint: the value a joint that never moves is held at, or NaN
