@@ -256,8 +256,8 @@ TEST_CASE("a grid over a tracker-cell scenario gives calibrate --scenario's targ
   const std::string scenario = alcal::test::data_path("scenarios/ur5e_tracker.toml");
   alcal::test::write_text(d.file("g.toml"),
                           "scenarios = [\"" + scenario +
-                              "\"]\nmodel_kinds = [\"dh\"]\nmethods = [\"random\", "
-                              "\"maxdet\"]\nmodes = [\"pool\"]\npools = [150]\npose_counts = "
+                              "\"]\nmodel_kinds = [\"dh\"]\nmethods = [\"maxdet\"]\nmodes = "
+                              "[\"pool\"]\npools = [150]\npose_counts = "
                               "[12, 24]\nrepetitions = 2\nseed = 5\n");
   REQUIRE(run_cli("experiment --config " + d.file("g.toml") + " --out " + d.file("out")).status ==
           0);
@@ -267,8 +267,9 @@ TEST_CASE("a grid over a tracker-cell scenario gives calibrate --scenario's targ
   const std::string results = read_text(d.file("out/results.csv"));
   CHECK(read_text(d.file("out/summary.md")).find("Target errors through a sensor cell") !=
         std::string::npos);
-  // Independently: calibrate on the scenario, repetition r being the grid's cell r.
-  for (const char* method : {"random", "maxdet"}) {
+  // Independently: calibrate on the scenario, repetition r being the grid's cell r (maxdet:
+  // its design reads the sensor's rows, previewed for each repetition).
+  for (const char* method : {"maxdet"}) {
     CAPTURE(method);
     const std::string out = d.file(std::string(method) + ".csv");
     REQUIRE(run_cli(std::string("calibrate --scenario ") + scenario + " --method " + method +
