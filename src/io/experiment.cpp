@@ -82,6 +82,11 @@ void read_base_settings(const toml::table& root, const TomlReader& r, Experiment
 
 namespace {
 
+// A path a grid file gives, relative to the grid file's folder `dir` (empty stays empty).
+std::string grid_relative(const std::filesystem::path& dir, const std::string& v) {
+  return v.empty() || std::filesystem::path(v).is_absolute() ? v : (dir / v).string();
+}
+
 // The [[replay]] tables: each a log with its robot and cell; names unique among the
 // scenarios' and replays' (they prefix the cells' ids).
 void read_replays(const toml::table& root, const TomlReader& r, const std::filesystem::path& dir,
@@ -90,9 +95,7 @@ void read_replays(const toml::table& root, const TomlReader& r, const std::files
   if (!n) return;
   const toml::array* a = n->as_array();
   if (!a || a->empty()) r.fail(*n, "field 'replay' must be [[replay]] tables");
-  auto path = [&](const std::string& v) {
-    return v.empty() || std::filesystem::path(v).is_absolute() ? v : (dir / v).string();
-  };
+  auto path = [&](const std::string& v) { return grid_relative(dir, v); };
   std::set<std::string> names;
   for (const auto& s : g.scenarios) names.insert(std::filesystem::path(s).stem().string());
   static const std::set<std::string> keys = {"name",        "measurements",  "robot",
@@ -230,10 +233,7 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
   }
   // Robot paths are relative to the grid file.
   const auto dir = std::filesystem::path(source).parent_path();
-  auto path_field = [&](const char* key) {
-    const std::string v = r.string(root, key, "");
-    return v.empty() || std::filesystem::path(v).is_absolute() ? v : (dir / v).string();
-  };
+  auto path_field = [&](const char* key) { return grid_relative(dir, r.string(root, key, "")); };
   g.robot = path_field("robot");
   g.true_robot = path_field("true_robot");
   if (const toml::node* n = root.get("scenarios")) {
@@ -243,7 +243,7 @@ ExperimentGrid parse_grid(const std::string& text, const std::string& source) {
                        other + "'");
     for (const auto& s : r.strings(root, "scenarios")) {
       // Loaded by the runner, not here: merge parses the grid's copy, away from the files.
-      g.scenarios.push_back(std::filesystem::path(s).is_absolute() ? s : (dir / s).string());
+      g.scenarios.push_back(grid_relative(dir, s));
     }
   }
   if (root.get("model_kinds")) g.model_kinds = names_of("model_kinds", model_kind_from_string);
